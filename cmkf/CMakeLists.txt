@@ -1,0 +1,28 @@
+# cmkf: the filter library (model, observability, covariance matching, Kalman filter, seed
+# model, truth simulator, counter-based random numbers).
+add_library(cmkf_core
+  src/error.cpp
+  src/det_math.cpp
+  src/random.cpp
+  src/lti_model.cpp
+  src/observability.cpp
+  src/least_squares.cpp
+  src/moving_average.cpp
+  src/seed_model.cpp
+  src/simulator.cpp)
+add_library(cmkf::core ALIAS cmkf_core)
+target_include_directories(cmkf_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(cmkf_core PUBLIC cxx_std_20)
+# Eigen, fmt and Random123 appear in public headers; SuiteSparse only in the sources.
+target_link_libraries(cmkf_core
+  PUBLIC Eigen3::Eigen fmt::fmt Random123::Random123
+  PRIVATE SuiteSparse::SPQR)
+set_target_properties(cmkf_core PROPERTIES OUTPUT_NAME cmkf POSITION_INDEPENDENT_CODE ON)
+cmkf_target_warnings(cmkf_core)
+cmkf_target_fp_strict(cmkf_core)
+
+if(CMKF_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,195 @@
+#pragma once
+/// @file covariance_matching.hpp
+/// The seed's covariance-matching estimator of the process-noise parameters theta, on-line with
+/// O(1) work per step.
+///
+/// Per step: the pseudo-state xbar_{k-l+1} = O_l^+ (Y_k - Gu U_k), the residual
+/// Z_k = xbar_{k-l+1} - F xbar_{k-l} - B u_{k-l}, the running second moment
+/// C_k = (1/k) sum Z Z^T (about zero: Z has zero mean by construction), and the least-squares
+/// solution of vec(C_k - K0) = [vec D_1 ... vec D_p] theta over all n^2 entries.
+/// @note The note, section 2 ("estimator of the seed"); the seed's eqs. (29)-(35).
+/// The first Z is formed as soon as the window and one step are filled (z_0 .. z_l, u_0 ..
+/// u_{l-1}); every later step adds one. This exact convention is the one called "seed".
+#include <Eigen/Eigenvalues>
+#include <limits>
+#include <vector>
+
+#include "cmkf/least_squares.hpp"
+#include "cmkf/moving_average.hpp"
+#include "cmkf/noise_estimator.hpp"
+
+namespace cmkf {
+
+/// Which raw estimates may be used by the filter.
+enum class Admissibility {
+  /// The seed's rule: every theta_i > 0 (with PSD Q0, Phi_i this makes Q(theta) PSD; for the
+  /// seed, S_v > 0 on both axes, i.e. a positive definite Q_a block).
+  PositiveParameters,
+  /// Q(theta) = Q0 + sum theta_i Phi_i positive semidefinite (for bases with signed entries).
+  PsdCovariance,
+};
+
+struct CovarianceMatchingOptions {
+  Admissibility admissibility = Admissibility::PositiveParameters;
+  LeastSquaresOptions least_squares;
+  ObservabilityOptions observability;
+};
+
+template <int N, int M, int U>
+class CovarianceMatchingEstimator final : public NoiseEstimator<N, M, U> {
+ public:
+  using Model = LtiModel<N, M, U>;
+  using typename NoiseEstimator<N, M, U>::MeasurementVector;
+  using typename NoiseEstimator<N, M, U>::InputVector;
+  static constexpr int kVecSize = size_product(N, N);
+
+  /// @pre theta0 has model.parameters() entries and is admissible under options.
+  /// @throws cmkf::Error if the model is unobservable or theta is not identifiable.
+  CovarianceMatchingEstimator(const Model& model, const VectorX& theta0,
+                              const CovarianceMatchingOptions& options = {})
+      : model_(model), options_(options) {
+    CMKF_ENSURE(theta0.size() == model.parameters(),
+                "initial theta has {} entries, the model has {} parameters", theta0.size(),
+                model.parameters());
+    CMKF_ENSURE(theta0.allFinite(), "initial theta must be finite");
+    const DynamicModel dyn = to_dynamic(model);
+    ma_ = moving_average_form(dyn, options.observability);
+    moments_ = lag0_moment_model(ma_, dyn);
+    const LinearLeastSquares ls(moments_.design, options.least_squares);
+    ls_summary_ = ls.summary();
+    pinv_ = ls.pseudo_inverse();
+    offset_ = pinv_ * moments_.K0.reshaped();
+    const int l = ma_.window, m = model.measurements(), u = model.inputs(), n = model.states();
+    for (int j = 0; j < l; ++j) Pz_.emplace_back(ma_.pseudo_inverse.middleCols(j * m, m));
+    // W_i = sum_j P_j Gu_(j,i): the input correction of the pseudo-state, per past input.
+    for (int i = 0; i + 1 < l; ++i)
+      Wu_.emplace_back(ma_.pseudo_inverse * ma_.input_map.middleCols(i * u, u));
+    z_.assign(static_cast<std::size_t>(l), MeasurementVector::Zero(m));
+    u_.assign(static_cast<std::size_t>(l), InputVector::Zero(u));
+    S_ = Covariance<N>::Zero(n, n);
+    xbar_prev_ = Vector<N>::Zero(n);
+    Z_last_ = Vector<N>::Zero(n);
+    est_.theta = theta0;
+    est_.theta_latest = VectorX::Constant(model.parameters(),
+                                          std::numeric_limits<double>::quiet_NaN());
+    CMKF_ENSURE(admissible(theta0), "initial theta is not admissible");
+  }
+
+  std::string_view name() const override { return "seed"; }
+
+  void start(const MeasurementVector& z0) override {
+    CMKF_ENSURE(fixes_ == 0, "start() called twice");
+    push_fix(z0);
+    advance_window();
+  }
+
+  void update(const InputVector& u_prev, const MeasurementVector& z) override {
+    CMKF_ENSURE(fixes_ > 0, "update() before start()");
+    push_input(u_prev);
+    push_fix(z);
+    advance_window();
+  }
+
+  const NoiseEstimate& estimate() const override { return est_; }
+
+  /// The newest residual Z_k (valid once samples > 0).
+  const Vector<N>& last_residual() const { return Z_last_; }
+  /// C_k, the running second moment of Z (zero before the first sample).
+  Covariance<N> second_moment() const {
+    return est_.samples > 0 ? Covariance<N>(S_ / static_cast<double>(est_.samples)) : S_;
+  }
+  /// Least-squares theta for a given second moment C (the step used on-line).
+  VectorX theta_from_moment(const Covariance<N>& C) const {
+    return pinv_ * C.reshaped() - offset_;
+  }
+  const MovingAverageForm& moving_average() const { return ma_; }
+  const MomentModel& moment_model() const { return moments_; }
+  const Matrix<Dynamic, kVecSize>& design_pseudo_inverse() const { return pinv_; }
+  const LeastSquaresSummary& least_squares_summary() const { return ls_summary_; }
+
+  bool admissible(const VectorX& theta) const {
+    if (!theta.allFinite()) return false;
+    if (options_.admissibility == Admissibility::PositiveParameters) return (theta.array() > 0).all();
+    const MatrixX q = model_.Q(theta);
+    const double scale = q.cwiseAbs().maxCoeff();
+    const Eigen::SelfAdjointEigenSolver<MatrixX> eig(q, Eigen::EigenvaluesOnly);
+    return eig.eigenvalues().minCoeff() >= -detail::kPsdTolerance * scale;
+  }
+
+ private:
+  // Forms the newest pseudo-state once l fixes are in, and Z_k once two consecutive
+  // pseudo-states exist (for l = 1 the first pseudo-state comes from z_0 alone).
+  void advance_window() {
+    const int l = ma_.window;
+    if (fixes_ < l) return;
+    // xbar_{k-l+1} = sum_j P_j z_{k-l+1+j} - sum_i W_i u_{k-l+1+i}.
+    Vector<N> xbar = Vector<N>::Zero(model_.states());
+    for (int j = 0; j < l; ++j) xbar.noalias() += Pz_[static_cast<std::size_t>(j)] * fix(j);
+    for (int i = 0; i + 1 < l; ++i)
+      xbar.noalias() -= Wu_[static_cast<std::size_t>(i)] * input(i + 1);
+    if (fixes_ > l) {
+      // Z_k = xbar_{k-l+1} - F xbar_{k-l} - B u_{k-l}; input(0) is u_{k-l}.
+      Vector<N> Z = xbar;
+      Z.noalias() -= model_.F() * xbar_prev_;
+      Z.noalias() -= model_.B() * input(0);
+      S_.noalias() += Z * Z.transpose();
+      Z_last_ = Z;
+      ++est_.samples;
+      solve();
+    }
+    xbar_prev_ = xbar;
+  }
+
+  void solve() {
+    // theta = G vec(S / k) - G vec(K0): O(p n^2), independent of k.
+    const double inv_k = 1.0 / static_cast<double>(est_.samples);
+    est_.theta_latest.noalias() = pinv_ * S_.reshaped();
+    est_.theta_latest *= inv_k;
+    est_.theta_latest -= offset_;
+    est_.admissible = admissible(est_.theta_latest);
+    if (est_.admissible) {
+      est_.theta = est_.theta_latest;
+    } else {
+      ++est_.inadmissible_steps;
+    }
+  }
+  // Ring buffers: fix(j) is z_{k-l+1+j} for the newest k (j = 0 oldest); input(i) is u_{k-l+i}.
+  void push_fix(const MeasurementVector& z) {
+    CMKF_ENSURE(z.size() == model_.measurements() && z.allFinite(),
+                "fix must have {} finite entries", model_.measurements());
+    z_[static_cast<std::size_t>(fixes_ % ma_.window)] = z;
+    ++fixes_;
+  }
+  void push_input(const InputVector& u) {
+    CMKF_ENSURE(u.size() == model_.inputs() && u.allFinite(), "input must have {} finite entries",
+                model_.inputs());
+    u_[static_cast<std::size_t>(inputs_ % ma_.window)] = u;
+    ++inputs_;
+  }
+  const MeasurementVector& fix(int j) const {
+    return z_[static_cast<std::size_t>((fixes_ - ma_.window + j) % ma_.window)];
+  }
+  const InputVector& input(int i) const {
+    return u_[static_cast<std::size_t>((inputs_ - ma_.window + i) % ma_.window)];
+  }
+
+  Model model_;
+  CovarianceMatchingOptions options_;
+  MovingAverageForm ma_;
+  MomentModel moments_;
+  LeastSquaresSummary ls_summary_;
+  Matrix<Dynamic, kVecSize> pinv_;
+  VectorX offset_;
+  std::vector<Matrix<N, M>> Pz_;
+  std::vector<Matrix<N, U>> Wu_;
+  std::vector<MeasurementVector> z_;
+  std::vector<InputVector> u_;
+  std::int64_t fixes_ = 0;
+  std::int64_t inputs_ = 0;
+  Covariance<N> S_;
+  Vector<N> xbar_prev_;
+  Vector<N> Z_last_;
+  NoiseEstimate est_;
+};
+
+}  // namespace cmkf

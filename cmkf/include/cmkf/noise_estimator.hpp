@@ -1,0 +1,61 @@
+#pragma once
+/// @file noise_estimator.hpp
+/// The one interface every on-line noise-parameter estimator implements (seed covariance
+/// matching now; maximum likelihood, ALS, Sage-Husa, Allan variance later), so that filters,
+/// campaigns, verification and reports treat them alike.
+///
+/// Data order: start(z_0), then update(u_{k-1}, z_k) for k = 1, 2, ... The estimate in force
+/// after update(u_{k-1}, z_k) uses data up to z_k and is what the filter propagates with from
+/// step k to k+1.
+#include <cstdint>
+#include <string_view>
+
+#include "cmkf/lti_model.hpp"
+
+namespace cmkf {
+
+struct NoiseEstimate {
+  VectorX theta;                ///< in force: the last admissible value, else the initial guess
+  VectorX theta_latest;         ///< latest raw value (NaN until the first sample)
+  std::int64_t samples = 0;     ///< number of Z_k (or equivalent) used so far
+  bool admissible = false;      ///< whether theta_latest was admissible (false before a sample)
+  std::int64_t inadmissible_steps = 0;  ///< raw values refused so far
+};
+
+template <int N, int M, int U>
+class NoiseEstimator {
+ public:
+  using MeasurementVector = Vector<M>;
+  using InputVector = Vector<U>;
+
+  virtual ~NoiseEstimator() = default;
+  /// Short identifier used in configuration and outputs ("seed", "fixed", ...).
+  virtual std::string_view name() const = 0;
+  virtual void start(const MeasurementVector& z0) = 0;
+  virtual void update(const InputVector& u_prev, const MeasurementVector& z) = 0;
+  virtual const NoiseEstimate& estimate() const = 0;
+};
+
+/// Holds theta at a given value: the non-adaptive reference filter (`estimator = "fixed"`).
+template <int N, int M, int U>
+class FixedEstimator final : public NoiseEstimator<N, M, U> {
+ public:
+  using typename NoiseEstimator<N, M, U>::MeasurementVector;
+  using typename NoiseEstimator<N, M, U>::InputVector;
+
+  explicit FixedEstimator(VectorX theta) {
+    CMKF_ENSURE(theta.size() > 0 && theta.allFinite(), "fixed theta must be finite, non-empty");
+    est_.theta = theta;
+    est_.theta_latest = theta;
+    est_.admissible = true;
+  }
+  std::string_view name() const override { return "fixed"; }
+  void start(const MeasurementVector&) override {}
+  void update(const InputVector&, const MeasurementVector&) override { ++est_.samples; }
+  const NoiseEstimate& estimate() const override { return est_; }
+
+ private:
+  NoiseEstimate est_;
+};
+
+}  // namespace cmkf

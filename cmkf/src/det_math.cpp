@@ -1,0 +1,119 @@
+#include "cmkf/det_math.hpp"
+
+#include <cmath>
+#include <limits>
+
+namespace cmkf::det {
+namespace {
+
+// ln 2 split so that k * kLn2Hi is exact for |k| < 2^11.
+constexpr double kLn2Hi = 6.93147180369123816490e-01;
+constexpr double kLn2Lo = 1.90821492927058770002e-10;
+
+}  // namespace
+
+double log(double x) {
+  if (!(x > 0.0) || !std::isfinite(x)) return std::numeric_limits<double>::quiet_NaN();
+  int e = 0;
+  double m = std::frexp(x, &e);  // exact: x = m 2^e, m in [0.5, 1)
+  if (m < 0.70710678118654752440) {
+    m *= 2.0;  // exact
+    e -= 1;
+  }
+  // m in [sqrt(1/2), sqrt(2)): log m = 2 atanh(s), s = (m-1)/(m+1), |s| < 0.1716.
+  const double f = m - 1.0;  // exact (Sterbenz)
+  const double s = f / (2.0 + f);
+  const double s2 = s * s;
+  // 2 atanh(s) = 2s + 2s^3/3 + 2s^5/5 + ... ; truncation below 1e-19 relative for |s| < 0.1716.
+  double p = 2.0 / 23.0;
+  p = p * s2 + 2.0 / 21.0;
+  p = p * s2 + 2.0 / 19.0;
+  p = p * s2 + 2.0 / 17.0;
+  p = p * s2 + 2.0 / 15.0;
+  p = p * s2 + 2.0 / 13.0;
+  p = p * s2 + 2.0 / 11.0;
+  p = p * s2 + 2.0 / 9.0;
+  p = p * s2 + 2.0 / 7.0;
+  p = p * s2 + 2.0 / 5.0;
+  p = p * s2 + 2.0 / 3.0;
+  // fdlibm's rearrangement: 2 atanh(s) = 2s + s*R with R = s2*p, and 2s = f - s f, so
+  // log(1+f) = f - (hfsq - s (hfsq + R)), hfsq = f^2/2; the large term f is added last.
+  const double hfsq = 0.5 * f * f;
+  const double R = s2 * p;
+  const double dk = static_cast<double>(e);
+  return dk * kLn2Hi - ((hfsq - (s * (hfsq + R) + dk * kLn2Lo)) - f);
+}
+
+namespace {
+
+// Taylor polynomial p with exp(r) = 1 + r + r^2 p(r) on |r| <= ln2/2, to r^17/17!
+// (truncation below 1e-19 relative).
+double exp_tail(double r) {
+  double p = 1.0 / 355687428096000.0;  // 1/17!
+  const double inv[] = {1.0 / 20922789888000.0, 1.0 / 1307674368000.0, 1.0 / 87178291200.0,
+                        1.0 / 6227020800.0,     1.0 / 479001600.0,     1.0 / 39916800.0,
+                        1.0 / 3628800.0,        1.0 / 362880.0,        1.0 / 40320.0,
+                        1.0 / 5040.0,           1.0 / 720.0,           1.0 / 120.0,
+                        1.0 / 24.0,             1.0 / 6.0,             0.5};
+  for (double c : inv) p = p * r + c;
+  return p;
+}
+
+}  // namespace
+
+double expm1(double x) {
+  if (std::abs(x) <= 0.34657359027997264) return x + x * x * exp_tail(x);
+  return exp(x) - 1.0;
+}
+
+double exp(double x) {
+  if (std::isnan(x)) return x;
+  // x = k ln2 + r, |r| <= ln2/2; exp(x) = 2^k exp(r).
+  const double kd = std::nearbyint(x * 1.44269504088896338700);
+  const double hi = x - kd * kLn2Hi;
+  const double lo = kd * kLn2Lo;
+  const double r = hi - lo;
+  const double p = exp_tail(r);
+  // exp(r) = 1 + r + r^2 * p(r); add the small terms first.
+  const double er = 1.0 + (r + r * r * p);
+  return std::ldexp(er, static_cast<int>(kd));
+}
+
+void sincos(double x, double& s, double& c) {
+  // Reduce by pi/2 with a three-part split of pi/2 (Cody-Waite); exact for |k| < 2^20.
+  constexpr double kTwoOverPi = 6.36619772367581382433e-01;
+  constexpr double kPio2_1 = 1.57079632673412561417e+00;   // first 33 bits of pi/2
+  constexpr double kPio2_2 = 6.07710050630396597660e-11;   // next 33 bits
+  constexpr double kPio2_3 = 2.02226624879595063154e-21;   // the rest
+  const double kd = std::nearbyint(x * kTwoOverPi);
+  const double r = ((x - kd * kPio2_1) - kd * kPio2_2) - kd * kPio2_3;
+  const double r2 = r * r;
+  // Taylor series on |r| <= pi/4, to r^21 (sin) and r^20 (cos): truncation below 1e-18.
+  double ps = -1.0 / 51090942171709440000.0;  // -1/21!
+  const double sin_c[] = {1.0 / 121645100408832000.0, -1.0 / 355687428096000.0,
+                          1.0 / 1307674368000.0,      -1.0 / 6227020800.0,
+                          1.0 / 39916800.0,           -1.0 / 362880.0,
+                          1.0 / 5040.0,               -1.0 / 120.0,
+                          1.0 / 6.0};
+  // sin r = r - r^3/6 + ...: accumulate p(r2) with alternating signs handled in coefficients.
+  for (double k : sin_c) ps = ps * r2 + k;
+  // ps now holds 1/6 - r2/120 + ... with the sign convention sin r = r - r^3 * ps.
+  const double sr = r - r * r2 * ps;
+  double pc = 1.0 / 2432902008176640000.0;  // 1/20!
+  const double cos_c[] = {-1.0 / 6402373705728000.0, 1.0 / 20922789888000.0,
+                          -1.0 / 87178291200.0,      1.0 / 479001600.0,
+                          -1.0 / 3628800.0,          1.0 / 40320.0,
+                          -1.0 / 720.0,              1.0 / 24.0};
+  for (double k : cos_c) pc = pc * r2 + k;
+  // cos r = 1 - r^2/2 + r^4 * pc.
+  const double cr = 1.0 - (0.5 * r2 - r2 * r2 * pc);
+  const long q = static_cast<long>(kd) & 3L;
+  switch (q) {
+    case 0: s = sr; c = cr; break;
+    case 1: s = cr; c = -sr; break;
+    case 2: s = -sr; c = -cr; break;
+    default: s = -cr; c = sr; break;
+  }
+}
+
+}  // namespace cmkf::det

@@ -1,0 +1,28 @@
+#include "cmkf/lti_model.hpp"
+
+namespace cmkf::detail {
+
+void ensure_symmetric_psd(const MatrixX& m, const std::string& name, bool definite) {
+  CMKF_ENSURE(m.rows() == m.cols(), "{} must be square, got {}x{}", name, m.rows(), m.cols());
+  CMKF_ENSURE(all_finite(m), "{} has a non-finite entry", name);
+  const double scale = m.cwiseAbs().maxCoeff();
+  if (scale == 0.0) {
+    CMKF_ENSURE(!definite, "{} must be positive definite, but it is zero", name);
+    return;
+  }
+  const double asym = (m - m.transpose()).cwiseAbs().maxCoeff();
+  CMKF_ENSURE(asym <= kPsdTolerance * scale, "{} is not symmetric (max |A - A^T| = {:.3g})", name,
+              asym);
+  const Eigen::SelfAdjointEigenSolver<MatrixX> eig(0.5 * (m + m.transpose()),
+                                                   Eigen::EigenvaluesOnly);
+  const double lmin = eig.eigenvalues().minCoeff();
+  if (definite) {
+    CMKF_ENSURE(lmin > kPsdTolerance * scale,
+                "{} must be positive definite, smallest eigenvalue is {:.6g}", name, lmin);
+  } else {
+    CMKF_ENSURE(lmin >= -kPsdTolerance * scale,
+                "{} must be positive semidefinite, smallest eigenvalue is {:.6g}", name, lmin);
+  }
+}
+
+}  // namespace cmkf::detail

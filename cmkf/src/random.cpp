@@ -1,0 +1,55 @@
+#include "cmkf/random.hpp"
+
+#include <cmath>
+
+#include "cmkf/det_math.hpp"
+
+namespace cmkf {
+
+RandomStream::RandomStream(const StreamKey& key) {
+  key_[0] = key.seed;
+  key_[1] = key.run;
+  ctr_[0] = key.stream;
+  ctr_[1] = 0;
+  ctr_[2] = 0;
+  ctr_[3] = 0;
+}
+
+void RandomStream::refill() {
+  Philox philox;
+  block_ = philox(ctr_, key_);
+  ctr_[1] += 1;  // next block of this stream
+  next_index_ = 0;
+}
+
+std::uint64_t RandomStream::next_u64() {
+  if (next_index_ == 4) refill();
+  ++words_;
+  return block_[static_cast<std::size_t>(next_index_++)];
+}
+
+double RandomStream::uniform() {
+  constexpr double kScale = 1.0 / 9007199254740992.0;  // 2^-53
+  return (static_cast<double>(next_u64() >> 11) + 0.5) * kScale;
+}
+
+double RandomStream::normal() {
+  if (has_cached_) {
+    has_cached_ = false;
+    return cached_normal_;
+  }
+  // Marsaglia polar method: (v1, v2) uniform on the unit disc; accepted with probability pi/4.
+  double v1 = 0.0, v2 = 0.0, s = 0.0;
+  do {
+    v1 = 2.0 * uniform() - 1.0;
+    v2 = 2.0 * uniform() - 1.0;
+    s = v1 * v1 + v2 * v2;
+  } while (s >= 1.0 || s == 0.0);
+  // sqrt is correctly rounded by IEEE 754, det::log is platform-independent.
+  const double f = std::sqrt(-2.0 * det::log(s) / s);
+  cached_normal_ = v2 * f;
+  has_cached_ = true;
+  return v1 * f;
+}
+
+}  // namespace cmkf
