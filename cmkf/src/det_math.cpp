@@ -50,11 +50,21 @@ namespace {
 // (truncation below 1e-19 relative).
 double exp_tail(double r) {
   double p = 1.0 / 355687428096000.0;  // 1/17!
-  const double inv[] = {1.0 / 20922789888000.0, 1.0 / 1307674368000.0, 1.0 / 87178291200.0,
-                        1.0 / 6227020800.0,     1.0 / 479001600.0,     1.0 / 39916800.0,
-                        1.0 / 3628800.0,        1.0 / 362880.0,        1.0 / 40320.0,
-                        1.0 / 5040.0,           1.0 / 720.0,           1.0 / 120.0,
-                        1.0 / 24.0,             1.0 / 6.0,             0.5};
+  const double inv[] = {1.0 / 20922789888000.0,
+                        1.0 / 1307674368000.0,
+                        1.0 / 87178291200.0,
+                        1.0 / 6227020800.0,
+                        1.0 / 479001600.0,
+                        1.0 / 39916800.0,
+                        1.0 / 3628800.0,
+                        1.0 / 362880.0,
+                        1.0 / 40320.0,
+                        1.0 / 5040.0,
+                        1.0 / 720.0,
+                        1.0 / 120.0,
+                        1.0 / 24.0,
+                        1.0 / 6.0,
+                        0.5};
   for (double c : inv) p = p * r + c;
   return p;
 }
@@ -82,37 +92,52 @@ double exp(double x) {
 void sincos(double x, double& s, double& c) {
   // Reduce by pi/2 with a three-part split of pi/2 (Cody-Waite); exact for |k| < 2^20.
   constexpr double kTwoOverPi = 6.36619772367581382433e-01;
-  constexpr double kPio2_1 = 1.57079632673412561417e+00;   // first 33 bits of pi/2
-  constexpr double kPio2_2 = 6.07710050630396597660e-11;   // next 33 bits
-  constexpr double kPio2_3 = 2.02226624879595063154e-21;   // the rest
+  constexpr double kPio2_1 = 1.57079632673412561417e+00;  // first 33 bits of pi/2
+  constexpr double kPio2_2 = 6.07710050630396597660e-11;  // next 33 bits
+  constexpr double kPio2_3 = 2.02226624879595063154e-21;  // the rest
   const double kd = std::nearbyint(x * kTwoOverPi);
   const double r = ((x - kd * kPio2_1) - kd * kPio2_2) - kd * kPio2_3;
   const double r2 = r * r;
   // Taylor series on |r| <= pi/4, to r^21 (sin) and r^20 (cos): truncation below 1e-18.
   double ps = -1.0 / 51090942171709440000.0;  // -1/21!
-  const double sin_c[] = {1.0 / 121645100408832000.0, -1.0 / 355687428096000.0,
-                          1.0 / 1307674368000.0,      -1.0 / 6227020800.0,
-                          1.0 / 39916800.0,           -1.0 / 362880.0,
-                          1.0 / 5040.0,               -1.0 / 120.0,
+  const double sin_c[] = {1.0 / 121645100408832000.0,
+                          -1.0 / 355687428096000.0,
+                          1.0 / 1307674368000.0,
+                          -1.0 / 6227020800.0,
+                          1.0 / 39916800.0,
+                          -1.0 / 362880.0,
+                          1.0 / 5040.0,
+                          -1.0 / 120.0,
                           1.0 / 6.0};
   // sin r = r - r^3/6 + ...: accumulate p(r2) with alternating signs handled in coefficients.
   for (double k : sin_c) ps = ps * r2 + k;
   // ps now holds 1/6 - r2/120 + ... with the sign convention sin r = r - r^3 * ps.
   const double sr = r - r * r2 * ps;
   double pc = 1.0 / 2432902008176640000.0;  // 1/20!
-  const double cos_c[] = {-1.0 / 6402373705728000.0, 1.0 / 20922789888000.0,
-                          -1.0 / 87178291200.0,      1.0 / 479001600.0,
-                          -1.0 / 3628800.0,          1.0 / 40320.0,
-                          -1.0 / 720.0,              1.0 / 24.0};
+  const double cos_c[] = {
+      -1.0 / 6402373705728000.0, 1.0 / 20922789888000.0, -1.0 / 87178291200.0, 1.0 / 479001600.0,
+      -1.0 / 3628800.0,          1.0 / 40320.0,          -1.0 / 720.0,         1.0 / 24.0};
   for (double k : cos_c) pc = pc * r2 + k;
   // cos r = 1 - r^2/2 + r^4 * pc.
   const double cr = 1.0 - (0.5 * r2 - r2 * r2 * pc);
   const long q = static_cast<long>(kd) & 3L;
   switch (q) {
-    case 0: s = sr; c = cr; break;
-    case 1: s = cr; c = -sr; break;
-    case 2: s = -sr; c = -cr; break;
-    default: s = -cr; c = sr; break;
+    case 0:
+      s = sr;
+      c = cr;
+      break;
+    case 1:
+      s = cr;
+      c = -sr;
+      break;
+    case 2:
+      s = -sr;
+      c = -cr;
+      break;
+    default:
+      s = -cr;
+      c = sr;
+      break;
   }
 }
 

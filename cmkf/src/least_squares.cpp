@@ -62,13 +62,13 @@ LeastSquaresSummary LinearLeastSquares::analyze(const MatrixX& A,
   s.unknowns = static_cast<int>(A.cols());
   s.rank = impl.factor(A, s.backend, options.rank_tolerance);
   s.full_rank = s.rank == s.unknowns;
-  s.message = s.full_rank
-                  ? fmt::format("design {}x{} has full column rank", s.rows, s.unknowns)
-                  : fmt::format(
-                        "the parameters are not identifiable: the design matrix has rank {} of "
-                        "{} unknowns ({} direction{} of the parameter space unobserved)",
-                        s.rank, s.unknowns, s.unknowns - s.rank,
-                        s.unknowns - s.rank == 1 ? "" : "s");
+  s.message =
+      s.full_rank
+          ? fmt::format("design {}x{} has full column rank", s.rows, s.unknowns)
+          : fmt::format(
+                "the parameters are not identifiable: the design matrix has rank {} of "
+                "{} unknowns ({} direction{} of the parameter space unobserved)",
+                s.rank, s.unknowns, s.unknowns - s.rank, s.unknowns - s.rank == 1 ? "" : "s");
   return s;
 }
 

@@ -45,8 +45,8 @@ ObservabilityReport analyze_observability(const MatrixX& F, const MatrixX& H,
   r.unobservable_directions = static_cast<int>(n) - r.rank;
   const Eigen::JacobiSVD<MatrixX> svd(O);
   const auto& sv = svd.singularValues();
-  r.condition_number = r.observable ? sv(0) / sv(sv.size() - 1)
-                                    : std::numeric_limits<double>::infinity();
+  r.condition_number =
+      r.observable ? sv(0) / sv(sv.size() - 1) : std::numeric_limits<double>::infinity();
   if (r.observable) {
     r.message = fmt::format("observable: index l = {}, rank {} of {}, cond(O_l) = {:.4g}", r.index,
                             r.rank, n, r.condition_number);

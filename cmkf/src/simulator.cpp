@@ -37,7 +37,8 @@ TruthSimulator::TruthSimulator(const TruthParameters& p, std::uint64_t seed, std
   }
   const double R = p.profile.radius;
   x_ << R, 0.0, 0.0, 0.0, R * omega_, 0.0;
-  for (std::size_t a = 0; a < 2; ++a) x_(3 * static_cast<int>(a) + 2) = p.sigma_ss[a] * rng_[a].normal();
+  for (std::size_t a = 0; a < 2; ++a)
+    x_(3 * static_cast<int>(a) + 2) = p.sigma_ss[a] * rng_[a].normal();
   draw_fix();
 }
 

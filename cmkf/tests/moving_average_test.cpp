@@ -44,7 +44,8 @@ TEST_P(MaIdentity, OnlineResidualEqualsMovingAverageOfNoise) {
   const int l = GetParam();
   const auto model = cmkf::testing::system_with_index(l);
   const VectorX theta = VectorX::Constant(model.parameters(), 0.3);
-  const auto rec = cmkf::testing::simulate(model, model.Q(theta), 60, 17 + static_cast<unsigned>(l));
+  const auto rec =
+      cmkf::testing::simulate(model, model.Q(theta), 60, 17 + static_cast<unsigned>(l));
   Estimator est(model, theta);
   ASSERT_EQ(est.moving_average().window, l);
   const auto& ma = est.moving_average();

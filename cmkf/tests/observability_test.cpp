@@ -51,8 +51,8 @@ TEST(Observability, CountsUnobservableDirections) {
 
 TEST(Observability, SeedWithoutVelocityFixStillObservable) {
   // Position only per axis: [r v b] with r measured; index 3 (bias enters r through T^2/2).
-  const auto axis = cmkf::seed::make_axis_model(0.1, 3600.0, 1e-3, 1e-8, 1e-6,
-                                                cmkf::seed::QaForm::Note);
+  const auto axis =
+      cmkf::seed::make_axis_model(0.1, 3600.0, 1e-3, 1e-8, 1e-6, cmkf::seed::QaForm::Note);
   const MatrixX H = MatrixX(axis.H()).topRows(1);
   const auto r = cmkf::analyze_observability(axis.F(), H);
   EXPECT_TRUE(r.observable);

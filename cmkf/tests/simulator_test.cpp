@@ -85,7 +85,9 @@ TEST(Simulator, NoiseVariancesMatchModel) {
     sr += std::pow(s.fix()(0) - s.state()(0), 2);
   }
   // Var of a sample variance of normals: 2 sigma^4 / K; 5 standard errors.
-  auto near = [&](double sum, double var) { EXPECT_NEAR(sum / K, var, 5 * var * std::sqrt(2.0 / K)); };
+  auto near = [&](double sum, double var) {
+    EXPECT_NEAR(sum / K, var, 5 * var * std::sqrt(2.0 / K));
+  };
   near(su, 1e-6 * 0.1);
   near(sw, cmkf::seed::bias_noise_variance(0.1, 3600.0, 1e-3));
   near(sr, 1e-8);

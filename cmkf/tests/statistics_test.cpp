@@ -27,8 +27,8 @@ double bonferroni_z(double alpha, int tests) {
 // Entries whose predicted sd is below 1e-9 of the largest are structural zeros of the MA form
 // (for the seed, the position part of Z vanishes identically): in floating point they hold only
 // rounding residue, so they are checked to be negligible instead of being z-tested.
-void expect_moment_matches(const MatrixX& C, const MatrixX& gamma0, const MatrixX& omega,
-                           double k, double alpha) {
+void expect_moment_matches(const MatrixX& C, const MatrixX& gamma0, const MatrixX& omega, double k,
+                           double alpha) {
   const int n = static_cast<int>(C.rows());
   double max_sd = 0.0;
   for (int i = 0; i < n * n; ++i) max_sd = std::max(max_sd, std::sqrt(omega(i, i) / k));
@@ -44,8 +44,8 @@ void expect_moment_matches(const MatrixX& C, const MatrixX& gamma0, const Matrix
     for (int a = 0; a <= b; ++a) {
       const double sd = std::sqrt(omega(a + n * b, a + n * b) / k);
       if (sd <= 1e-9 * max_sd) {
-        EXPECT_LT(std::abs(C(a, b) - gamma0(a, b)), 1e-6 * gmax) << "structural zero (" << a
-                                                                  << "," << b << ")";
+        EXPECT_LT(std::abs(C(a, b) - gamma0(a, b)), 1e-6 * gmax)
+            << "structural zero (" << a << "," << b << ")";
         continue;
       }
       const double z = (C(a, b) - gamma0(a, b)) / sd;
@@ -70,8 +70,8 @@ TEST(Section3, EmpiricalCovarianceOfZMatchesGamma0Seed) {
   const auto& ma = est.moving_average();
   const MatrixX g0 = cmkf::autocovariance(ma, Q, MatrixX(model.R()), 0);
   const MatrixX omega = cmkf::moment_covariance(ma, Q, MatrixX(model.R()));
-  expect_moment_matches(est.second_moment(), g0, omega,
-                        static_cast<double>(est.estimate().samples), 1e-3);
+  expect_moment_matches(est.second_moment(), g0, omega, static_cast<double>(est.estimate().samples),
+                        1e-3);
 }
 
 TEST(Section3, EmpiricalCovarianceOfZMatchesGamma0IndexThree) {
@@ -86,8 +86,8 @@ TEST(Section3, EmpiricalCovarianceOfZMatchesGamma0IndexThree) {
   const MatrixX Q = model.Q(theta);
   const MatrixX g0 = cmkf::autocovariance(est.moving_average(), Q, model.R(), 0);
   const MatrixX omega = cmkf::moment_covariance(est.moving_average(), Q, model.R());
-  expect_moment_matches(est.second_moment(), g0, omega,
-                        static_cast<double>(est.estimate().samples), 1e-3);
+  expect_moment_matches(est.second_moment(), g0, omega, static_cast<double>(est.estimate().samples),
+                        1e-3);
 }
 
 struct SpreadResult {

@@ -14,9 +14,9 @@ template <typename A, typename B>
                                       const Eigen::MatrixBase<B>& actual, double abs_tol,
                                       double rel_tol = 0.0) {
   if (expected.rows() != actual.rows() || expected.cols() != actual.cols()) {
-    return ::testing::AssertionFailure() << "shape mismatch: expected " << expected.rows() << "x"
-                                         << expected.cols() << ", actual " << actual.rows() << "x"
-                                         << actual.cols();
+    return ::testing::AssertionFailure()
+           << "shape mismatch: expected " << expected.rows() << "x" << expected.cols()
+           << ", actual " << actual.rows() << "x" << actual.cols();
   }
   const Eigen::MatrixXd e = expected.template cast<double>();
   const Eigen::MatrixXd a = actual.template cast<double>();

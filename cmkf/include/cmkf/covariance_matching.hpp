@@ -70,8 +70,8 @@ class CovarianceMatchingEstimator final : public NoiseEstimator<N, M, U> {
     xbar_prev_ = Vector<N>::Zero(n);
     Z_last_ = Vector<N>::Zero(n);
     est_.theta = theta0;
-    est_.theta_latest = VectorX::Constant(model.parameters(),
-                                          std::numeric_limits<double>::quiet_NaN());
+    est_.theta_latest =
+        VectorX::Constant(model.parameters(), std::numeric_limits<double>::quiet_NaN());
     CMKF_ENSURE(admissible(theta0), "initial theta is not admissible");
   }
 
@@ -99,9 +99,7 @@ class CovarianceMatchingEstimator final : public NoiseEstimator<N, M, U> {
     return est_.samples > 0 ? Covariance<N>(S_ / static_cast<double>(est_.samples)) : S_;
   }
   /// Least-squares theta for a given second moment C (the step used on-line).
-  VectorX theta_from_moment(const Covariance<N>& C) const {
-    return pinv_ * C.reshaped() - offset_;
-  }
+  VectorX theta_from_moment(const Covariance<N>& C) const { return pinv_ * C.reshaped() - offset_; }
   const MovingAverageForm& moving_average() const { return ma_; }
   const MomentModel& moment_model() const { return moments_; }
   const Matrix<Dynamic, kVecSize>& design_pseudo_inverse() const { return pinv_; }
@@ -109,7 +107,8 @@ class CovarianceMatchingEstimator final : public NoiseEstimator<N, M, U> {
 
   bool admissible(const VectorX& theta) const {
     if (!theta.allFinite()) return false;
-    if (options_.admissibility == Admissibility::PositiveParameters) return (theta.array() > 0).all();
+    if (options_.admissibility == Admissibility::PositiveParameters)
+      return (theta.array() > 0).all();
     const MatrixX q = model_.Q(theta);
     const double scale = q.cwiseAbs().maxCoeff();
     const Eigen::SelfAdjointEigenSolver<MatrixX> eig(q, Eigen::EigenvaluesOnly);

@@ -24,10 +24,10 @@ namespace detail {
 
 /// Checks a documented precondition; on failure throws cmkf::Error with the fmt-formatted
 /// message, the condition text and the function name.
-#define CMKF_ENSURE(condition, ...)                                                       \
-  do {                                                                                     \
-    if (!(condition)) {                                                                    \
-      ::cmkf::detail::throw_error(#condition, static_cast<const char*>(__func__),          \
-                                  ::fmt::format(__VA_ARGS__));                             \
-    }                                                                                      \
+#define CMKF_ENSURE(condition, ...)                                               \
+  do {                                                                            \
+    if (!(condition)) {                                                           \
+      ::cmkf::detail::throw_error(#condition, static_cast<const char*>(__func__), \
+                                  ::fmt::format(__VA_ARGS__));                    \
+    }                                                                             \
   } while (false)

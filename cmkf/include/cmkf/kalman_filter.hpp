@@ -20,9 +20,9 @@ struct KalmanFilterOptions {
 /// One measurement update's diagnostics.
 template <int M>
 struct Innovation {
-  Vector<M> nu;       ///< z - H x^-
-  Covariance<M> S;    ///< H P^- H^T + R
-  double nis = 0.0;   ///< nu^T S^-1 nu
+  Vector<M> nu;      ///< z - H x^-
+  Covariance<M> S;   ///< H P^- H^T + R
+  double nis = 0.0;  ///< nu^T S^-1 nu
 };
 
 /// e^T P^-1 e through a Cholesky factor. @throws cmkf::Error if P is not positive definite.

@@ -68,8 +68,8 @@ class LtiModel {
                 H_.cols());
     CMKF_ENSURE(R_.rows() == H_.rows() && R_.cols() == H_.rows(), "R must be {}x{}, got {}x{}",
                 H_.rows(), H_.rows(), R_.rows(), R_.cols());
-    CMKF_ENSURE(Q0_.rows() == n && Q0_.cols() == n, "Q0 must be {}x{}, got {}x{}", n, n,
-                Q0_.rows(), Q0_.cols());
+    CMKF_ENSURE(Q0_.rows() == n && Q0_.cols() == n, "Q0 must be {}x{}, got {}x{}", n, n, Q0_.rows(),
+                Q0_.cols());
     CMKF_ENSURE(!Phi_.empty(), "the noise model needs at least one parameter matrix Phi_i");
     CMKF_ENSURE(detail::all_finite(F_), "F has a non-finite entry");
     CMKF_ENSURE(detail::all_finite(B_), "B has a non-finite entry");
@@ -77,8 +77,8 @@ class LtiModel {
     detail::ensure_symmetric_psd(Q0_, "Q0", false);
     detail::ensure_symmetric_psd(R_, "R", true);
     for (std::size_t i = 0; i < Phi_.size(); ++i) {
-      CMKF_ENSURE(Phi_[i].rows() == n && Phi_[i].cols() == n, "Phi_{} must be {}x{}, got {}x{}",
-                  i, n, n, Phi_[i].rows(), Phi_[i].cols());
+      CMKF_ENSURE(Phi_[i].rows() == n && Phi_[i].cols() == n, "Phi_{} must be {}x{}, got {}x{}", i,
+                  n, n, Phi_[i].rows(), Phi_[i].cols());
       detail::ensure_symmetric_psd(Phi_[i], fmt::format("Phi_{}", i), false);
     }
   }
@@ -98,8 +98,8 @@ class LtiModel {
   /// Q(theta) = Q0 + sum_i theta_i Phi_i. @pre theta.size() == parameters().
   template <typename Theta>
   StateCovariance Q(const Theta& theta) const {
-    CMKF_ENSURE(theta.size() == parameters(), "theta has {} entries, the model {}",
-                theta.size(), parameters());
+    CMKF_ENSURE(theta.size() == parameters(), "theta has {} entries, the model {}", theta.size(),
+                parameters());
     StateCovariance q = Q0_;
     for (int i = 0; i < parameters(); ++i) q += theta[i] * Phi_[static_cast<std::size_t>(i)];
     return q;

@@ -20,14 +20,14 @@
 namespace cmkf {
 
 struct MovingAverageForm {
-  int window = 0;           ///< l, the observability index
-  int states = 0;           ///< n
-  int measurements = 0;     ///< m
-  int inputs = 0;           ///< u
-  MatrixX pseudo_inverse;   ///< O_l^+ (n x l m)
-  MatrixX input_map;        ///< Gu (l m x (l-1) u): block (j, i) = H F^(j-1-i) B for i < j
-  std::vector<MatrixX> A;   ///< A[j], j = 0..l: coefficient of xi_{k-j} in Z_k (A[0] = 0)
-  std::vector<MatrixX> C;   ///< C[j], j = 0..l: coefficient of eta_{k-j} in Z_k
+  int window = 0;          ///< l, the observability index
+  int states = 0;          ///< n
+  int measurements = 0;    ///< m
+  int inputs = 0;          ///< u
+  MatrixX pseudo_inverse;  ///< O_l^+ (n x l m)
+  MatrixX input_map;       ///< Gu (l m x (l-1) u): block (j, i) = H F^(j-1-i) B for i < j
+  std::vector<MatrixX> A;  ///< A[j], j = 0..l: coefficient of xi_{k-j} in Z_k (A[0] = 0)
+  std::vector<MatrixX> C;  ///< C[j], j = 0..l: coefficient of eta_{k-j} in Z_k
   ObservabilityReport observability;
 
   int order() const { return window; }  ///< MA order of Z (lags 0..l)

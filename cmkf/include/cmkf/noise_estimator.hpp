@@ -15,10 +15,10 @@
 namespace cmkf {
 
 struct NoiseEstimate {
-  VectorX theta;                ///< in force: the last admissible value, else the initial guess
-  VectorX theta_latest;         ///< latest raw value (NaN until the first sample)
-  std::int64_t samples = 0;     ///< number of Z_k (or equivalent) used so far
-  bool admissible = false;      ///< whether theta_latest was admissible (false before a sample)
+  VectorX theta;             ///< in force: the last admissible value, else the initial guess
+  VectorX theta_latest;      ///< latest raw value (NaN until the first sample)
+  std::int64_t samples = 0;  ///< number of Z_k (or equivalent) used so far
+  bool admissible = false;   ///< whether theta_latest was admissible (false before a sample)
   std::int64_t inadmissible_steps = 0;  ///< raw values refused so far
 };
 

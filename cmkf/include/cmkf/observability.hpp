@@ -19,13 +19,13 @@ struct ObservabilityOptions {
 
 struct ObservabilityReport {
   bool observable = false;
-  int states = 0;                  ///< n
-  int index = 0;                   ///< l (observability index), or n when unobservable
-  int rank = 0;                    ///< rank of O_l (of O_n when unobservable)
-  int unobservable_directions = 0; ///< n - rank
-  double condition_number = 0.0;   ///< sigma_max / sigma_min of O_l (inf when rank-deficient)
-  MatrixX O;                       ///< O_l, oldest-first: [H; HF; ...; HF^(l-1)]
-  std::string message;             ///< one line, for logs and errors
+  int states = 0;                   ///< n
+  int index = 0;                    ///< l (observability index), or n when unobservable
+  int rank = 0;                     ///< rank of O_l (of O_n when unobservable)
+  int unobservable_directions = 0;  ///< n - rank
+  double condition_number = 0.0;    ///< sigma_max / sigma_min of O_l (inf when rank-deficient)
+  MatrixX O;                        ///< O_l, oldest-first: [H; HF; ...; HF^(l-1)]
+  std::string message;              ///< one line, for logs and errors
 };
 
 /// Computes the observability index and O_l. Never throws for a rank-deficient pair; use

@@ -25,9 +25,9 @@ enum class QaForm {
 
 /// The filter's knowledge: everything but S_v, which is estimated.
 struct FilterParameters {
-  double dt = 0.1;                                ///< T, s
-  std::array<double, 2> tau{3600.0, 3600.0};      ///< bias time constants, s
-  std::array<double, 2> sigma_ss{1e-3, 1e-3};     ///< steady-state bias std, m/s^2
+  double dt = 0.1;                                       ///< T, s
+  std::array<double, 2> tau{3600.0, 3600.0};             ///< bias time constants, s
+  std::array<double, 2> sigma_ss{1e-3, 1e-3};            ///< steady-state bias std, m/s^2
   std::array<double, 4> R_diag{1e-8, 1e-6, 1e-8, 1e-6};  ///< fix noise variances
   QaForm qa_form = QaForm::Note;
 };

@@ -30,9 +30,9 @@ struct TableProfile {
 
 struct TruthParameters {
   double dt = 0.1;
-  std::array<double, 2> S_v{1e-6, 1e-6};         ///< VRW PSD, m^2/s^3
-  std::array<double, 2> sigma_ss{1e-3, 1e-3};    ///< m/s^2
-  std::array<double, 2> tau{3600.0, 3600.0};     ///< s
+  std::array<double, 2> S_v{1e-6, 1e-6};       ///< VRW PSD, m^2/s^3
+  std::array<double, 2> sigma_ss{1e-3, 1e-3};  ///< m/s^2
+  std::array<double, 2> tau{3600.0, 3600.0};   ///< s
   std::array<double, 4> R_diag{1e-8, 1e-6, 1e-8, 1e-6};
   TableProfile profile;
 };

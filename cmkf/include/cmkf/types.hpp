@@ -34,6 +34,8 @@ using VectorX = Eigen::VectorXd;
 using MatrixX = Eigen::MatrixXd;
 
 /// Compile-time size product that stays Dynamic when either factor is.
-constexpr int size_product(int a, int b) { return (a == Dynamic || b == Dynamic) ? Dynamic : a * b; }
+constexpr int size_product(int a, int b) {
+  return (a == Dynamic || b == Dynamic) ? Dynamic : a * b;
+}
 
 }  // namespace cmkf

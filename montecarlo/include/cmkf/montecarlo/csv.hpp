@@ -1,0 +1,28 @@
+#pragma once
+/// @file csv.hpp
+/// Strict numeric CSV: an exact header line, then rows of finite decimal numbers with exactly
+/// as many cells as the header. Anything else is an InputError at its file and line.
+#include <string>
+#include <vector>
+
+namespace cmkf::mc {
+
+struct CsvTable {
+  std::string path;
+  std::vector<std::string> header;
+  std::vector<std::vector<double>> rows;
+  std::vector<long> lines;  ///< file line of each row (1-based; the header is line 1)
+};
+
+/// Reads `path`; `expected_header` must match the first line exactly (after trimming a
+/// trailing CR). @throws InputError.
+CsvTable read_csv(const std::string& path, const std::vector<std::string>& expected_header);
+
+/// Parses CSV text (for tests and in-memory data). @throws InputError naming `source`.
+CsvTable parse_csv(const std::string& text, const std::string& source,
+                   const std::vector<std::string>& expected_header);
+
+/// Shortest decimal text that reads back to the same double (fmt's round-trip format).
+std::string format_double(double v);
+
+}  // namespace cmkf::mc

@@ -1,0 +1,31 @@
+#pragma once
+/// @file input_error.hpp
+/// Errors in what a user gave (files, options): always located as FILE:LINE so the CLI can print
+/// the one-line `cmkf: error: FILE:LINE: what is wrong` and exit with code 2 (DEVELOPERS.md,
+/// "Bad input"). For command-line options FILE is `<command line>` or `--set[i]` and LINE the
+/// position; for a whole-file problem LINE is 0.
+#include <fmt/format.h>
+
+#include <stdexcept>
+#include <string>
+
+namespace cmkf::mc {
+
+class InputError : public std::runtime_error {
+ public:
+  InputError(std::string file, long line, const std::string& what)
+      : std::runtime_error(fmt::format("{}:{}: {}", file, line, what)),
+        file_(std::move(file)),
+        line_(line) {}
+  const std::string& file() const { return file_; }
+  long line() const { return line_; }
+
+ private:
+  std::string file_;
+  long line_;
+};
+
+/// Exit code for bad input (usage errors included).
+inline constexpr int kExitInputError = 2;
+
+}  // namespace cmkf::mc

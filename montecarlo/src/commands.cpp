@@ -1,0 +1,141 @@
+#include "cmkf/montecarlo/commands.hpp"
+
+#include <fmt/format.h>
+#include <fmt/ostream.h>
+
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "cmkf/adaptive_filter.hpp"
+#include "cmkf/covariance_matching.hpp"
+#include "cmkf/montecarlo/csv.hpp"
+#include "cmkf/montecarlo/input_error.hpp"
+#include "cmkf/montecarlo/output_dir.hpp"
+#include "cmkf/montecarlo/recorded_data.hpp"
+#include "cmkf/montecarlo/scenario.hpp"
+#include "cmkf/simulator.hpp"
+
+namespace cmkf::mc {
+
+namespace {
+
+using SeedEstimator = NoiseEstimator<6, 4, 2>;
+
+std::string time_text(double t) { return fmt::format("{:.12g}", t); }
+
+std::unique_ptr<SeedEstimator> make_estimator(const Scenario& s, const seed::Model& model) {
+  VectorX theta0(2);
+  theta0 << s.filter.S_v0[0], s.filter.S_v0[1];
+  if (s.filter.estimator == "fixed") return std::make_unique<FixedEstimator<6, 4, 2>>(theta0);
+  return std::make_unique<CovarianceMatchingEstimator<6, 4, 2>>(model, theta0);
+}
+
+}  // namespace
+
+int run_simulate(const SimulateOptions& o) {
+  std::vector<std::string> sets = o.sets;
+  if (o.duration) {
+    if (!(*o.duration > 0.0) || !std::isfinite(*o.duration))
+      throw InputError("<command line>", 0,
+                       fmt::format("--duration must be positive, got {}", *o.duration));
+    sets.push_back(fmt::format("duration={}", format_double(*o.duration)));
+  }
+  const Scenario s = load_scenario(o.scenario, sets);
+  seed::TruthSimulator sim(s.truth, o.seed, o.run);
+  OutputDir out(o.out);
+  auto& imu = out.open("imu.csv");
+  auto& fixes = out.open("fixes.csv");
+  auto& truth = out.open("truth.csv");
+  imu << "t,dv_x,dv_y\n";
+  fixes << "t,r_x,v_x,r_y,v_y\n";
+  truth << "t,r_x,v_x,b_x,r_y,v_y,b_y\n";
+  auto write_state = [&]() {
+    const auto& z = sim.fix();
+    const auto& x = sim.state();
+    const std::string t = time_text(sim.time());
+    fmt::print(fixes, "{},{},{},{},{}\n", t, format_double(z(0)), format_double(z(1)),
+               format_double(z(2)), format_double(z(3)));
+    fmt::print(truth, "{},{},{},{},{},{},{}\n", t, format_double(x(0)), format_double(x(1)),
+               format_double(x(2)), format_double(x(3)), format_double(x(4)), format_double(x(5)));
+  };
+  const std::int64_t K = s.steps();
+  write_state();
+  for (std::int64_t k = 0; k < K; ++k) {
+    const std::string t = time_text(sim.time());
+    const Eigen::Vector2d u = sim.advance();
+    fmt::print(imu, "{},{},{}\n", t, format_double(u(0)), format_double(u(1)));
+    write_state();
+  }
+  nlohmann::json j;
+  j["command"] = "simulate";
+  j["seed"] = o.seed;
+  j["run"] = o.run;
+  j["steps"] = K;
+  j["scenario"] = to_json(s);
+  out.open("simulation.json") << j.dump(2) << "\n";
+  out.commit();
+  return 0;
+}
+
+int run_estimate(const EstimateOptions& o) {
+  const RecordedData data = read_recorded_data(o.imu, o.fixes);
+  // dt comes from the timestamps; the configuration supplies the rest of the filter.
+  std::vector<std::string> sets = o.sets;
+  sets.push_back(fmt::format("dt={}", format_double(data.dt)));
+  Scenario s = load_scenario(o.config, sets);
+  s.overrides = o.sets;  // record what the user gave, not the injected dt
+  const seed::FilterParameters fp = s.filter_parameters();
+  const seed::Model model = seed::make_model(fp);
+  const auto init = seed::initial_state_from_fix(fp, data.z.front());
+  AdaptiveKalmanFilter<6, 4, 2> akf(model, make_estimator(s, model), init.x, init.P,
+                                    data.z.front());
+
+  OutputDir out(o.out);
+  auto& hist = out.open("history.csv");
+  hist << "t,S_vx,S_vy,admissible,r_x,v_x,b_x,r_y,v_y,b_y,"
+          "sd_r_x,sd_v_x,sd_b_x,sd_r_y,sd_v_y,sd_b_y,nis\n";
+  auto write_row = [&](double t, double nis) {
+    const auto& f = akf.filter();
+    const auto& e = akf.estimator().estimate();
+    fmt::print(hist, "{},{},{},{}", time_text(t), format_double(e.theta(0)),
+               format_double(e.theta(1)), e.admissible ? 1 : 0);
+    for (int i = 0; i < 6; ++i) fmt::print(hist, ",{}", format_double(f.x()(i)));
+    for (int i = 0; i < 6; ++i) fmt::print(hist, ",{}", format_double(std::sqrt(f.P()(i, i))));
+    fmt::print(hist, ",{}\n", format_double(nis));
+  };
+  write_row(data.t.front(), std::numeric_limits<double>::quiet_NaN());
+  for (std::size_t k = 1; k < data.z.size(); ++k) {
+    const auto& inn = akf.step(data.u[k - 1], data.z[k]);
+    write_row(data.t[k], inn.nis);
+  }
+  const auto& e = akf.estimator().estimate();
+  nlohmann::json j;
+  j["estimator"] = std::string(akf.estimator().name());
+  j["samples"] = e.samples;
+  j["S_v"] = {e.theta(0), e.theta(1)};
+  j["S_v_latest"] = {e.theta_latest(0), e.theta_latest(1)};
+  j["admissible"] = e.admissible;
+  j["inadmissible_steps"] = e.inadmissible_steps;
+  j["dt"] = data.dt;
+  j["steps"] = data.z.size() - 1;
+  j["imu"] = o.imu;
+  j["fixes"] = o.fixes;
+  j["config"] = to_json(s);
+  std::vector<double> x(6), sd(6);
+  for (int i = 0; i < 6; ++i) {
+    x[static_cast<std::size_t>(i)] = akf.filter().x()(i);
+    sd[static_cast<std::size_t>(i)] = std::sqrt(akf.filter().P()(i, i));
+  }
+  j["final_state"] = x;
+  j["final_sd"] = sd;
+  out.open("estimate.json") << j.dump(2) << "\n";
+  out.commit();
+  if (!o.quiet)
+    fmt::print("estimator {}: S_v = [{:.10e}, {:.10e}] m^2/s^3 from {} samples ({} inadmissible)\n",
+               j["estimator"].get<std::string>(), e.theta(0), e.theta(1), e.samples,
+               e.inadmissible_steps);
+  return 0;
+}
+
+}  // namespace cmkf::mc

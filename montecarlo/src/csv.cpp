@@ -1,0 +1,111 @@
+#include "cmkf/montecarlo/csv.hpp"
+
+#include <fmt/format.h>
+
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "cmkf/montecarlo/input_error.hpp"
+
+namespace cmkf::mc {
+
+namespace {
+
+std::vector<std::string_view> split(std::string_view line) {
+  std::vector<std::string_view> cells;
+  std::size_t start = 0;
+  for (;;) {
+    const auto comma = line.find(',', start);
+    cells.push_back(line.substr(start, comma == std::string_view::npos ? comma : comma - start));
+    if (comma == std::string_view::npos) break;
+    start = comma + 1;
+  }
+  return cells;
+}
+
+std::string_view trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
+    s.remove_suffix(1);
+  return s;
+}
+
+}  // namespace
+
+CsvTable parse_csv(const std::string& text, const std::string& source,
+                   const std::vector<std::string>& expected_header) {
+  CsvTable t;
+  t.path = source;
+  std::istringstream in(text);
+  std::string line;
+  long lineno = 0;
+  bool have_header = false;
+  while (std::getline(in, line)) {
+    ++lineno;
+    std::string_view v = line;
+    if (!v.empty() && v.back() == '\r') v.remove_suffix(1);
+    if (!have_header) {
+      const auto cells = split(v);
+      std::vector<std::string> got;
+      for (auto c : cells) got.emplace_back(trim(c));
+      if (got != expected_header)
+        throw InputError(source, lineno,
+                         fmt::format("wrong header '{}', expected '{}'", std::string(v),
+                                     fmt::join(expected_header, ",")));
+      t.header = got;
+      have_header = true;
+      continue;
+    }
+    if (trim(v).empty()) {
+      // Only trailing empty lines are tolerated.
+      std::string rest;
+      while (std::getline(in, rest)) {
+        ++lineno;
+        if (!trim(rest).empty()) throw InputError(source, lineno - 1, "empty line inside data");
+      }
+      break;
+    }
+    const auto cells = split(v);
+    if (cells.size() != expected_header.size())
+      throw InputError(
+          source, lineno,
+          fmt::format("expected {} cells, got {}", expected_header.size(), cells.size()));
+    std::vector<double> row;
+    row.reserve(cells.size());
+    for (std::size_t c = 0; c < cells.size(); ++c) {
+      const std::string_view cell = trim(cells[c]);
+      double x = 0.0;
+      const auto* first = cell.data();
+      const auto* last = cell.data() + cell.size();
+      if (!cell.empty() && *first == '+') ++first;
+      const auto res = std::from_chars(first, last, x);
+      if (cell.empty() || res.ec != std::errc() || res.ptr != last)
+        throw InputError(source, lineno,
+                         fmt::format("column '{}': '{}' is not a number", expected_header[c],
+                                     std::string(cell)));
+      if (!std::isfinite(x))
+        throw InputError(source, lineno,
+                         fmt::format("column '{}': value {} is not finite", expected_header[c],
+                                     std::string(cell)));
+      row.push_back(x);
+    }
+    t.rows.push_back(std::move(row));
+    t.lines.push_back(lineno);
+  }
+  if (!have_header) throw InputError(source, 1, "empty file, expected a header line");
+  return t;
+}
+
+CsvTable read_csv(const std::string& path, const std::vector<std::string>& expected_header) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, 0, "cannot open file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return parse_csv(ss.str(), path, expected_header);
+}
+
+std::string format_double(double v) { return fmt::format("{}", v); }
+
+}  // namespace cmkf::mc

@@ -1,0 +1,68 @@
+#include "cmkf/montecarlo/recorded_data.hpp"
+
+#include <cmath>
+
+#include "cmkf/montecarlo/csv.hpp"
+#include "cmkf/montecarlo/input_error.hpp"
+
+namespace cmkf::mc {
+
+namespace {
+
+// Checks strictly increasing, uniform times in column 0; returns dt.
+double check_times(const CsvTable& t) {
+  if (t.rows.size() < 2)
+    throw InputError(t.path, t.lines.empty() ? 1 : t.lines.back(),
+                     fmt::format("need at least 2 data rows, got {}", t.rows.size()));
+  for (std::size_t i = 1; i < t.rows.size(); ++i)
+    if (!(t.rows[i][0] > t.rows[i - 1][0]))
+      throw InputError(t.path, t.lines[i],
+                       fmt::format("time {} does not increase (previous row {})", t.rows[i][0],
+                                   t.rows[i - 1][0]));
+  const double t0 = t.rows.front()[0];
+  const double dt = (t.rows.back()[0] - t0) / static_cast<double>(t.rows.size() - 1);
+  for (std::size_t i = 0; i < t.rows.size(); ++i) {
+    const double expected = t0 + static_cast<double>(i) * dt;
+    if (std::abs(t.rows[i][0] - expected) > kTimeTolerance * dt)
+      throw InputError(t.path, t.lines[i],
+                       fmt::format("time {} is not uniform: expected {} (dt = {}, tolerance "
+                                   "{:.1e} dt)",
+                                   t.rows[i][0], expected, dt, kTimeTolerance));
+  }
+  return dt;
+}
+
+}  // namespace
+
+RecordedData read_recorded_data(const std::string& imu_path, const std::string& fixes_path) {
+  const CsvTable imu = read_csv(imu_path, {"t", "dv_x", "dv_y"});
+  const CsvTable fix = read_csv(fixes_path, {"t", "r_x", "v_x", "r_y", "v_y"});
+  const double dt_imu = check_times(imu);
+  const double dt_fix = check_times(fix);
+  if (std::abs(dt_imu - dt_fix) > kTimeTolerance * dt_fix)
+    throw InputError(
+        fixes_path, fix.lines.front(),
+        fmt::format("fix period {} s differs from the IMU period {} s", dt_fix, dt_imu));
+  if (fix.rows.size() != imu.rows.size() && fix.rows.size() != imu.rows.size() + 1)
+    throw InputError(fixes_path, fix.lines.back(),
+                     fmt::format("{} fixes for {} IMU rows: expected as many or one more",
+                                 fix.rows.size(), imu.rows.size()));
+  for (std::size_t i = 0; i < imu.rows.size(); ++i)
+    if (std::abs(imu.rows[i][0] - fix.rows[i][0]) > kTimeTolerance * dt_fix)
+      throw InputError(imu_path, imu.lines[i],
+                       fmt::format("IMU time {} has no fix at the same time ({}:{} has {})",
+                                   imu.rows[i][0], fixes_path, fix.lines[i], fix.rows[i][0]));
+  RecordedData d;
+  d.dt = dt_fix;
+  for (std::size_t i = 0; i < fix.rows.size(); ++i) {
+    const auto& r = fix.rows[i];
+    d.t.push_back(r[0]);
+    d.z.emplace_back(r[1], r[2], r[3], r[4]);
+  }
+  // With equal counts the last IMU row has no closing fix and is not used.
+  const std::size_t nu = fix.rows.size() - 1;
+  for (std::size_t i = 0; i < nu; ++i) d.u.emplace_back(imu.rows[i][1], imu.rows[i][2]);
+  return d;
+}
+
+}  // namespace cmkf::mc

@@ -1,0 +1,100 @@
+#!/usr/bin/env bash
+# End-to-end checks of the `cmkf` CLI: simulate -> estimate works and is reproducible, and every
+# kind of bad input ends with exit code 2, exactly one stderr line
+# `cmkf: error: FILE:LINE: ...`, and no output file left that looks complete.
+set -u
+CMKF=$1
+REF=$2
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+fails=0
+pass=0
+ok() { pass=$((pass + 1)); }
+bad() { echo "FAIL: $*"; fails=$((fails + 1)); }
+
+# --- happy path -------------------------------------------------------------------------
+"$CMKF" --help >/dev/null || bad "--help"
+"$CMKF" simulate --seed 7 --duration 60 --out "$work/sim" || bad "simulate"
+"$CMKF" simulate --seed 7 --duration 60 --out "$work/sim2" || bad "simulate again"
+for f in imu.csv fixes.csv truth.csv; do
+  cmp -s "$work/sim/$f" "$work/sim2/$f" && ok || bad "simulate not reproducible: $f"
+done
+[ "$(wc -l < "$work/sim/imu.csv")" -eq 601 ] && ok || bad "imu.csv rows"
+[ "$(wc -l < "$work/sim/fixes.csv")" -eq 602 ] && ok || bad "fixes.csv rows"
+grep -q '"seed": 7' "$work/sim/simulation.json" && ok || bad "seed recorded"
+"$CMKF" simulate --seed 8 --duration 60 --out "$work/sim3" >/dev/null
+cmp -s "$work/sim/imu.csv" "$work/sim3/imu.csv" && bad "different seeds, same data" || ok
+"$CMKF" estimate --imu "$work/sim/imu.csv" --fixes "$work/sim/fixes.csv" --out "$work/est" \
+  > "$work/est.out" || bad "estimate"
+grep -q '"estimator": "seed"' "$work/est/estimate.json" && ok || bad "estimate.json estimator"
+grep -q '"samples": 599' "$work/est/estimate.json" && ok || bad "estimate.json samples"
+grep -q 'S_v = \[' "$work/est.out" && ok || bad "estimate prints S_v"
+[ "$(wc -l < "$work/est/history.csv")" -eq 602 ] && ok || bad "history.csv rows"
+"$CMKF" estimate --imu "$work/sim/imu.csv" --fixes "$work/sim/fixes.csv" --out "$work/estf" \
+  --set 'filter.estimator="fixed"' --quiet || bad "estimate fixed"
+grep -q '"estimator": "fixed"' "$work/estf/estimate.json" && ok || bad "fixed estimator"
+
+# --- bad input --------------------------------------------------------------------------
+mk() { mkdir -p "$work/in"; cp "$work/sim/imu.csv" "$work/sim/fixes.csv" "$work/in/"; }
+expect_error() {  # name, expected FILE:LINE prefix regex, command...
+  local name=$1 where=$2
+  shift 2
+  rm -rf "$work/out"
+  "$@" > "$work/stdout" 2> "$work/stderr"
+  local rc=$?
+  [ $rc -eq 2 ] || { bad "$name: exit code $rc, expected 2 ($(head -c 300 "$work/stderr"))"; return; }
+  [ "$(wc -l < "$work/stderr")" -eq 1 ] || { bad "$name: stderr is not one line: $(cat "$work/stderr")"; return; }
+  grep -Eq "^cmkf: error: ${where}: .+" "$work/stderr" || { bad "$name: message '$(cat "$work/stderr")' does not match '$where'"; return; }
+  if [ -d "$work/out" ]; then
+    local left
+    left=$(ls -A "$work/out")
+    [ -z "$left" ] || { bad "$name: output left behind: $left"; return; }
+  fi
+  ok
+}
+est() { "$CMKF" estimate --imu "$work/in/imu.csv" --fixes "$work/in/fixes.csv" --out "$work/out" "$@"; }
+
+mk; sed -i '1s/.*/t,dvx,dvy/' "$work/in/imu.csv"
+expect_error "wrong header" ".*/in/imu.csv:1" est
+mk; sed -i '5s/^\([^,]*\),[^,]*,/\1,abc,/' "$work/in/imu.csv"
+expect_error "non-numeric cell" ".*/in/imu.csv:5" est
+mk; sed -i '7s/^\([^,]*\),[^,]*,/\1,nan,/' "$work/in/fixes.csv"
+expect_error "NaN cell" ".*/in/fixes.csv:7" est
+mk; sed -i '9s/^\([^,]*\),[^,]*,/\1,inf,/' "$work/in/fixes.csv"
+expect_error "Inf cell" ".*/in/fixes.csv:9" est
+mk; sed -i '10s/^[^,]*,/0.3,/' "$work/in/imu.csv"
+expect_error "non-monotonic time" ".*/in/imu.csv:10" est
+mk; sed -i '10s/^[^,]*,/0.8123,/' "$work/in/fixes.csv"
+expect_error "non-uniform time" ".*/in/fixes.csv:10" est
+mk; sed -i '12s/,[^,]*$//' "$work/in/fixes.csv"
+expect_error "missing cell" ".*/in/fixes.csv:12" est
+mk; sed -i '$d' "$work/in/fixes.csv"; sed -i '$d' "$work/in/fixes.csv"
+expect_error "too few fixes" ".*/in/fixes.csv:[0-9]+" est
+expect_error "missing file" ".*/nonexistent.csv:0" "$CMKF" estimate --imu "$work/nonexistent.csv" --fixes "$work/in/fixes.csv" --out "$work/out"
+mk
+expect_error "unknown --set key" "--set\[1\]:1" est --set filter.bogus=1
+expect_error "wrong --set type" "--set\[1\]:1" est --set 'filter.tau="long"'
+expect_error "wrong --set length" "--set\[2\]:1" est --set filter.tau=[1,1] --set filter.R_diag=[1,2]
+expect_error "non-PD R" "--set\[1\]:1" est --set filter.R_diag=[1e-8,-1e-6,1e-8,1e-6]
+expect_error "bad --set syntax" "--set\[1\]:1" est --set filter.tau
+expect_error "unknown estimator" "--set\[1\]:1" est --set 'filter.estimator="magic"'
+printf 'dt = 0.1\n[filter]\ntau = [3600.0, 3600.0]\nsigma = 3\n' > "$work/bad.toml"
+expect_error "unknown key in config" ".*/bad.toml:4" est --config "$work/bad.toml"
+printf '[filter\n' > "$work/broken.toml"
+expect_error "TOML syntax error" ".*/broken.toml:1" est --config "$work/broken.toml"
+printf '[filter]\nsigma_ss = [1e-3, 0.0]\n' > "$work/zero.toml"
+expect_error "zero sigma_ss" ".*/zero.toml:2" est --config "$work/zero.toml"
+expect_error "unknown option" "<command line>:0" "$CMKF" estimate --bogus
+expect_error "missing required option" "<command line>:0" "$CMKF" simulate --out "$work/out"
+expect_error "negative duration" "<command line>:0" "$CMKF" simulate --seed 1 --duration -5 --out "$work/out"
+expect_error "non-numeric seed" "<command line>:0" "$CMKF" simulate --seed abc --out "$work/out"
+expect_error "scenario unknown key" "--set\[1\]:1" "$CMKF" simulate --seed 1 --set truth.S_vx=1 --out "$work/out"
+expect_error "missing scenario" ".*/none.toml:0" "$CMKF" simulate --seed 1 --scenario "$work/none.toml" --out "$work/out"
+
+# --- the reference recording --------------------------------------------------------------
+"$CMKF" estimate --imu "$REF/imu.csv" --fixes "$REF/fixes.csv" --set 'filter.estimator="seed"' \
+  --out "$work/ref" --quiet || bad "reference estimate"
+grep -q '"samples": 17999' "$work/ref/estimate.json" && ok || bad "reference samples"
+
+echo "$pass passed, $fails failed"
+[ "$fails" -eq 0 ]

@@ -1,0 +1,51 @@
+#include <gtest/gtest.h>
+
+#include "cmkf/montecarlo/csv.hpp"
+#include "cmkf/montecarlo/input_error.hpp"
+
+namespace {
+
+using cmkf::mc::InputError;
+using cmkf::mc::parse_csv;
+const std::vector<std::string> kHeader{"t", "a", "b"};
+
+void expect_error(const std::string& text, const std::string& where, const std::string& frag) {
+  try {
+    (void)parse_csv(text, "f.csv", kHeader);
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what.rfind(where + ": ", 0), 0u) << what;
+    EXPECT_NE(what.find(frag), std::string::npos) << what;
+  }
+}
+
+TEST(Csv, ParsesNumbersAndLines) {
+  const auto t = parse_csv("t,a,b\n0,1.5,-2e-3\r\n0.1, +3 ,4\n\n", "f.csv", kHeader);
+  ASSERT_EQ(t.rows.size(), 2u);
+  EXPECT_EQ(t.rows[1][1], 3.0);
+  EXPECT_EQ(t.rows[0][2], -2e-3);
+  EXPECT_EQ(t.lines[1], 3);
+}
+
+TEST(Csv, RejectsBadInputAtItsLine) {
+  expect_error("t,a\n0,1\n", "f.csv:1", "wrong header");
+  expect_error("", "f.csv:1", "empty file");
+  expect_error("t,a,b\n0,1,2\n0,x,2\n", "f.csv:3", "column 'a': 'x' is not a number");
+  expect_error("t,a,b\n0,1,nan\n", "f.csv:2", "not finite");
+  expect_error("t,a,b\n0,1,inf\n", "f.csv:2", "not finite");
+  expect_error("t,a,b\n0,1\n", "f.csv:2", "expected 3 cells, got 2");
+  expect_error("t,a,b\n0,1,2,3\n", "f.csv:2", "expected 3 cells, got 4");
+  expect_error("t,a,b\n0,1,\n", "f.csv:2", "is not a number");
+  expect_error("t,a,b\n0,1,2e\n", "f.csv:2", "is not a number");
+  expect_error("t,a,b\n0,1,2\n\n1,2,3\n", "f.csv:3", "empty line inside data");
+}
+
+TEST(Csv, FormatDoubleRoundTrips) {
+  for (double v : {0.1, 1.0 / 3.0, -2.5e-300, 1e-6, 123456789.123456789}) {
+    const auto t = parse_csv("t,a,b\n0,0," + cmkf::mc::format_double(v) + "\n", "f", kHeader);
+    EXPECT_EQ(t.rows[0][2], v);
+  }
+}
+
+}  // namespace

@@ -1,0 +1,76 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "cmkf/montecarlo/input_error.hpp"
+#include "cmkf/montecarlo/recorded_data.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Files {
+  fs::path dir = fs::temp_directory_path() / ("cmkf_rd_" + std::to_string(::getpid()));
+  Files() { fs::create_directories(dir); }
+  ~Files() { fs::remove_all(dir); }
+  std::string write(const std::string& name, const std::string& text) {
+    std::ofstream(dir / name) << text;
+    return (dir / name).string();
+  }
+};
+
+std::string imu(int n, double dt = 0.1) {
+  std::string s = "t,dv_x,dv_y\n";
+  for (int i = 0; i < n; ++i) s += std::to_string(i * dt) + ",0.001,-0.002\n";
+  return s;
+}
+std::string fixes(int n, double dt = 0.1) {
+  std::string s = "t,r_x,v_x,r_y,v_y\n";
+  for (int i = 0; i < n; ++i) s += std::to_string(i * dt) + ",0.5,0,0,0.15\n";
+  return s;
+}
+
+void expect_error(Files& f, const std::string& imu_text, const std::string& fix_text,
+                  const std::string& where, const std::string& frag) {
+  const auto a = f.write("imu.csv", imu_text), b = f.write("fixes.csv", fix_text);
+  try {
+    (void)cmkf::mc::read_recorded_data(a, b);
+    FAIL() << "accepted";
+  } catch (const cmkf::mc::InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(where + ": "), std::string::npos) << what;
+    EXPECT_NE(what.find(frag), std::string::npos) << what;
+  }
+}
+
+TEST(RecordedData, ReadsMatchedFiles) {
+  Files f;
+  const auto d =
+      cmkf::mc::read_recorded_data(f.write("imu.csv", imu(10)), f.write("fixes.csv", fixes(11)));
+  EXPECT_NEAR(d.dt, 0.1, 1e-12);
+  EXPECT_EQ(d.z.size(), 11u);
+  EXPECT_EQ(d.u.size(), 10u);
+  // Equal counts: the last IMU row has no closing fix.
+  const auto e =
+      cmkf::mc::read_recorded_data(f.write("imu.csv", imu(10)), f.write("fixes.csv", fixes(10)));
+  EXPECT_EQ(e.u.size(), 9u);
+}
+
+TEST(RecordedData, RejectsBadTiming) {
+  Files f;
+  std::string bad = imu(5);
+  bad.replace(bad.find("0.300000"), 8, "0.200000");
+  expect_error(f, bad, fixes(6), "imu.csv:5", "does not increase");
+  std::string jitter = imu(5);
+  jitter.replace(jitter.find("0.300000"), 8, "0.310000");
+  expect_error(f, jitter, fixes(6), "imu.csv:5", "not uniform");
+  expect_error(f, imu(5), fixes(8), "fixes.csv:9", "8 fixes for 5 IMU rows");
+  expect_error(f, imu(5, 0.1), fixes(6, 0.2), "fixes.csv:2", "differs from the IMU period");
+  expect_error(f, imu(1), fixes(2), "imu.csv:2", "at least 2 data rows");
+  std::string shifted = "t,r_x,v_x,r_y,v_y\n";
+  for (int i = 0; i < 6; ++i) shifted += std::to_string(0.05 + i * 0.1) + ",0.5,0,0,0.15\n";
+  expect_error(f, imu(5), shifted, "imu.csv:2", "has no fix at the same time");
+}
+
+}  // namespace

@@ -1,0 +1,96 @@
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "cmkf/montecarlo/input_error.hpp"
+#include "cmkf/montecarlo/scenario.hpp"
+
+namespace {
+
+using cmkf::mc::InputError;
+using cmkf::mc::parse_scenario;
+
+// Expects an InputError whose text starts with "SOURCE:LINE: " and contains `fragment`.
+void expect_input_error(const std::string& toml, const std::vector<std::string>& sets,
+                        const std::string& where, const std::string& fragment) {
+  try {
+    (void)parse_scenario(toml, "case.toml", sets);
+    FAIL() << "accepted; expected error at " << where << " containing '" << fragment << "'";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what.rfind(where + ": ", 0), 0u) << what;
+    EXPECT_NE(what.find(fragment), std::string::npos) << what;
+    EXPECT_EQ(what.find('\n'), std::string::npos) << "multi-line message: " << what;
+  }
+}
+
+TEST(Scenario, SeedDefaultsHoldThePapersNumbers) {
+  const auto s = cmkf::mc::load_scenario("seed");
+  EXPECT_EQ(s.dt, 0.1);
+  EXPECT_EQ(s.duration, 3600.0);
+  EXPECT_EQ(s.steps(), 36000);
+  EXPECT_EQ(s.truth.S_v[0], 1e-6);
+  EXPECT_EQ(s.truth.tau[1], 3600.0);
+  EXPECT_EQ(s.truth.R_diag[1], 1e-6);
+  EXPECT_EQ(s.filter.S_v0[0], 2e-6);
+  EXPECT_EQ(s.filter.estimator, "seed");
+  EXPECT_EQ(s.filter.qa_form, cmkf::seed::QaForm::Note);
+  EXPECT_NEAR(cmkf::seed::bias_noise_variance(s.dt, s.truth.tau[0], s.truth.sigma_ss[0]), 5.55e-11,
+              0.01e-11);
+}
+
+TEST(Scenario, SetOverridesWithTomlValues) {
+  const auto s = cmkf::mc::load_scenario(
+      "seed", {"filter.tau=[1800,5400]", "truth.profile.radius=1.5", "filter.estimator=\"fixed\"",
+               "filter.qa_form=\"paper\"", "duration=60"});
+  EXPECT_EQ(s.filter.tau[0], 1800.0);
+  EXPECT_EQ(s.filter.tau[1], 5400.0);
+  EXPECT_EQ(s.truth.profile.radius, 1.5);
+  EXPECT_EQ(s.filter.estimator, "fixed");
+  EXPECT_EQ(s.filter.qa_form, cmkf::seed::QaForm::Paper);
+  EXPECT_EQ(s.steps(), 600);
+  EXPECT_EQ(s.truth.tau[0], 3600.0);  // truth untouched
+}
+
+TEST(Scenario, FileErrorsAreLocated) {
+  expect_input_error("dt = 0.1\nbogus = 3\n", {}, "case.toml:2", "unknown key 'bogus'");
+  expect_input_error("[truth]\nS_v = [1e-6]\n", {}, "case.toml:2",
+                     "truth.S_v must be an array of 2");
+  expect_input_error("[filter]\nR_diag = [1e-8, 0, 1e-8, 1e-6]\n", {}, "case.toml:2",
+                     "filter.R_diag[1] must be > 0");
+  expect_input_error("dt = \"fast\"\n", {}, "case.toml:1", "dt must be a number");
+  expect_input_error("dt = nan\n", {}, "case.toml:1", "dt must be finite");
+  expect_input_error("dt = -0.1\n", {}, "case.toml:1", "dt must be > 0");
+  expect_input_error("\n\n[filter]\nestimator = \"magic\"\n", {}, "case.toml:4",
+                     "filter.estimator must be one of seed, fixed");
+  expect_input_error("[filter]\nqa_form = \"cubic\"\n", {}, "case.toml:2", "qa_form");
+  expect_input_error("dt = 0.1\n[truth\n", {}, "case.toml:2", "");
+  expect_input_error("truth = 3\n", {}, "case.toml:1", "truth must be a table");
+  expect_input_error("[truth.profile]\nperiod = 0\n", {}, "case.toml:2", "period must be > 0");
+  expect_input_error("[truth]\nS_v = [1e-6, -1e-6]\n", {}, "case.toml:2",
+                     "truth.S_v[1] must be >= 0");
+  expect_input_error("duration = 0.2\n", {}, "case.toml:1", "at least 3");
+}
+
+TEST(Scenario, SetErrorsAreLocatedAtTheOption) {
+  expect_input_error("", {"dt=0.1", "filter.tau=[1,2,3]"}, "--set[2]:1",
+                     "filter.tau must be an array of 2");
+  expect_input_error("", {"nokey"}, "--set[1]:1", "expected KEY=VALUE");
+  expect_input_error("", {"filter.tau=[1,"}, "--set[1]:1", "not a TOML value");
+  expect_input_error("", {"filter.oops=1"}, "--set[1]:1", "unknown key 'filter.oops'");
+  expect_input_error("dt = 0.1\n", {"dt.x=1"}, "--set[1]:1", "'dt' in key 'dt.x' is not a table");
+}
+
+TEST(Scenario, MissingFileIsAnError) {
+  EXPECT_THROW((void)cmkf::mc::load_scenario("/nonexistent/scenario.toml"), InputError);
+}
+
+TEST(Scenario, ToJsonRecordsResolvedValues) {
+  const auto s = cmkf::mc::load_scenario("seed", {"filter.S_v0=[1e-6,3e-6]"});
+  const auto j = cmkf::mc::to_json(s);
+  EXPECT_EQ(j["filter"]["S_v0"][1].get<double>(), 3e-6);
+  EXPECT_EQ(j["overrides"][0].get<std::string>(), "filter.S_v0=[1e-6,3e-6]");
+  EXPECT_EQ(j["truth"]["profile"]["period"].get<double>(), 20.0);
+}
+
+}  // namespace

@@ -1,0 +1,37 @@
+# cmkf::verification: the statistics of the verification suite (chi-square consistency tests,
+# whiteness, exact intervals, multiple testing, convergence-rate fits, streaming moments).
+add_library(cmkf_verification
+  src/consistency.cpp
+  src/multiple_testing.cpp
+  src/regression.cpp
+  src/sample_tests.cpp
+  src/streaming.cpp
+  src/whiteness.cpp)
+add_library(cmkf::verification ALIAS cmkf_verification)
+target_include_directories(cmkf_verification
+  PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:include>
+  PRIVATE
+    ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_features(cmkf_verification PUBLIC cxx_std_20)
+# Eigen types appear in the public headers (whiteness.hpp, streaming.hpp); Boost.Math and fmt
+# are used only inside the sources.
+target_link_libraries(cmkf_verification
+  PUBLIC Eigen3::Eigen
+  PRIVATE Boost::headers fmt::fmt)
+cmkf_target_warnings(cmkf_verification)
+cmkf_target_fp_strict(cmkf_verification)
+
+if(CMKF_BUILD_TESTS)
+  # The tests use Boost.Math directly for reference quantiles and power calculations.
+  cmkf_add_gtest(verification_tests
+    SOURCES
+      tests/consistency_test.cpp
+      tests/intervals_test.cpp
+      tests/regression_test.cpp
+      tests/streaming_test.cpp
+      tests/whiteness_test.cpp
+    LIBS cmkf::verification Boost::headers
+    LABELS unit)
+endif()
