@@ -22,6 +22,8 @@ void validate(const TruthParameters& p) {
               "profile radius must be >= 0, got {}", p.profile.radius);
   CMKF_ENSURE(std::isfinite(p.profile.period) && p.profile.period > 0.0,
               "profile period must be positive, got {}", p.profile.period);
+  CMKF_ENSURE(p.fix_delay >= 0 && p.fix_delay <= 1000,
+              "fix delay must be in [0, 1000] steps, got {}", p.fix_delay);
 }
 
 TruthSimulator::TruthSimulator(const TruthParameters& p, std::uint64_t seed, std::uint64_t run)
@@ -43,11 +45,35 @@ TruthSimulator::TruthSimulator(const TruthParameters& p, std::uint64_t seed, std
 }
 
 void TruthSimulator::draw_fix() {
+  Vector<4> z;
   for (std::size_t a = 0; a < 2; ++a) {
     const int s = 3 * static_cast<int>(a), m = 2 * static_cast<int>(a);
-    z_(m) = x_(s) + sd_r_[a] * rng_[a].normal();
-    z_(m + 1) = x_(s + 1) + sd_v_[a] * rng_[a].normal();
+    z(m) = x_(s) + sd_r_[a] * rng_[a].normal();
+    z(m + 1) = x_(s + 1) + sd_v_[a] * rng_[a].normal();
   }
+  if (p_.fix_delay == 0) {
+    z_ = z;
+    return;
+  }
+  // Delay line: the reported fix is the one drawn fix_delay steps ago (z_0 until then).
+  const auto len = static_cast<std::size_t>(p_.fix_delay) + 1;
+  if (delay_line_.empty()) delay_line_.assign(len, z);
+  delay_line_[static_cast<std::size_t>(k_) % len] = z;
+  const std::int64_t src = std::max<std::int64_t>(0, k_ - p_.fix_delay);
+  z_ = delay_line_[static_cast<std::size_t>(src) % len];
+}
+
+double TruthSimulator::vrw_sample(std::size_t axis) {
+  RandomStream& r = rng_[axis];
+  if (p_.vrw_shape == NoiseShape::Gaussian) return r.normal();
+  // Student-t, 4 dof: g / sqrt(V / 4) with V ~ chi2(4); variance 4 / (4 - 2) = 2.
+  const double g = r.normal();
+  double v = 0.0;
+  for (int i = 0; i < 4; ++i) {
+    const double n = r.normal();
+    v += n * n;
+  }
+  return g / std::sqrt(v / 4.0) / std::sqrt(2.0);
 }
 
 Vector<2> TruthSimulator::acceleration() const {
@@ -68,7 +94,7 @@ Vector<2> TruthSimulator::advance() {
   for (std::size_t a = 0; a < 2; ++a) {
     const int s = 3 * static_cast<int>(a);
     const auto ai = static_cast<int>(a);
-    const double nu = sd_nu_[a] * rng_[a].normal();
+    const double nu = sd_nu_[a] * vrw_sample(a);
     const double w = sd_w_[a] * rng_[a].normal();
     u(ai) = T * acc(ai) + T * x_(s + 2) + nu;
     x_(s) += T * x_(s + 1) + 0.5 * T * T * acc(ai);

@@ -93,4 +93,44 @@ TEST(Simulator, NoiseVariancesMatchModel) {
   near(sr, 1e-8);
 }
 
+TEST(Simulator, FixDelayReportsEarlierFix) {
+  TruthParameters p;
+  TruthSimulator plain(p, 21, 0);
+  p.fix_delay = 1;
+  TruthSimulator delayed(p, 21, 0);
+  Eigen::Vector4d previous = plain.fix();
+  EXPECT_EQ(delayed.fix(), plain.fix());  // k = 0: z_0
+  for (int k = 0; k < 50; ++k) {
+    plain.advance();
+    delayed.advance();
+    EXPECT_EQ(delayed.fix(), previous) << "k = " << k + 1;
+    EXPECT_EQ(delayed.state(), plain.state());
+    previous = plain.fix();
+  }
+}
+
+// Student-t VRW: same variance as the Gaussian one, excess kurtosis 6 / (4 - 4) is infinite
+// for nu = 4, so check the variance and that the tails are heavier (sample kurtosis > 4).
+TEST(Simulator, StudentTVrwHasModelVarianceAndHeavyTails) {
+  TruthParameters p;
+  p.vrw_shape = cmkf::seed::NoiseShape::StudentT4;
+  TruthSimulator s(p, 33, 0);
+  const int K = 200000;
+  double m2 = 0.0, m4 = 0.0;
+  for (int k = 0; k < K; ++k) {
+    const Eigen::Vector2d a = s.acceleration();
+    const double b = s.state()(2);
+    const auto u = s.advance();
+    const double nu = (u(0) - 0.1 * a(0) - 0.1 * b) / std::sqrt(1e-7);
+    m2 += nu * nu;
+    m4 += nu * nu * nu * nu;
+  }
+  m2 /= K;
+  m4 /= K;
+  // Var of the sample variance of t4 is infinite in theory; 5% is ~10 sd of a Gaussian sample
+  // and comfortably above the t4 fluctuation seen at this size for a fixed seed.
+  EXPECT_NEAR(m2, 1.0, 0.05);
+  EXPECT_GT(m4 / (m2 * m2), 4.0);
+}
+
 }  // namespace

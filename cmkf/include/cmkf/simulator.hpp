@@ -14,9 +14,11 @@
 /// a(t) = -radius w^2 (cos wt, sin wt), w = 2 pi / period.
 ///
 /// Randomness: axis a draws from stream (seed, run, a), in the order b_0, eta_0 (r, v), then per
-/// step nu_k, w_k, eta_{k+1} (r, v). Each axis is reproducible on its own.
+/// step nu_k, w_k, eta_{k+1} (r, v). Each axis is reproducible on its own. A Student-t VRW
+/// sample uses five normals (t = g / sqrt(chi2_4 / 4), scaled by 1/sqrt(2) to unit variance).
 #include <array>
 #include <cstdint>
+#include <vector>
 
 #include "cmkf/random.hpp"
 #include "cmkf/types.hpp"
@@ -28,6 +30,12 @@ struct TableProfile {
   double period = 20.0;  ///< s per revolution
 };
 
+/// Shape of the velocity-random-walk samples (always with variance S_v T).
+enum class NoiseShape {
+  Gaussian,   ///< the model's assumption
+  StudentT4,  ///< heavy-tailed: Student-t with 4 dof scaled to the same variance (a fault)
+};
+
 struct TruthParameters {
   double dt = 0.1;
   std::array<double, 2> S_v{1e-6, 1e-6};       ///< VRW PSD, m^2/s^3
@@ -35,6 +43,10 @@ struct TruthParameters {
   std::array<double, 2> tau{3600.0, 3600.0};   ///< s
   std::array<double, 4> R_diag{1e-8, 1e-6, 1e-8, 1e-6};
   TableProfile profile;
+  NoiseShape vrw_shape = NoiseShape::Gaussian;
+  /// Fault injection: the fix reported at t_k is the one of t_{k - fix_delay} (held at z_0
+  /// while k < fix_delay). 0 = no delay.
+  int fix_delay = 0;
 };
 
 /// @pre as for FilterParameters, plus S_v >= 0, radius >= 0, period > 0. @throws cmkf::Error.
@@ -64,7 +76,9 @@ class TruthSimulator {
   std::int64_t k_ = 0;
   Vector<6> x_;
   Vector<4> z_;
+  std::vector<Vector<4>> delay_line_;  ///< last fix_delay + 1 fixes, ring buffer
   void draw_fix();
+  double vrw_sample(std::size_t axis);
 };
 
 }  // namespace cmkf::seed
