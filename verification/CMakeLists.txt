@@ -35,3 +35,30 @@ if(CMKF_BUILD_TESTS)
     LIBS cmkf::verification Boost::headers
     LABELS unit)
 endif()
+
+# cmkf::verify: `cmkf verify` on campaign directories (requirements, checks, Holm family,
+# evidence.json). Separate from the statistics so that those stay free of file formats.
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/requirements.toml CMKF_REQUIREMENTS_TOML)
+configure_file(src/builtin_requirements.cpp.in
+               ${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_requirements.cpp @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
+             ${CMAKE_CURRENT_SOURCE_DIR}/requirements.toml)
+add_library(cmkf_verify
+  src/evidence.cpp
+  src/power.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_requirements.cpp)
+add_library(cmkf::verify ALIAS cmkf_verify)
+target_include_directories(cmkf_verify PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:include>)
+target_link_libraries(cmkf_verify
+  PUBLIC cmkf::verification cmkf::montecarlo nlohmann_json::nlohmann_json
+  PRIVATE cmkf::core Boost::headers fmt::fmt tomlplusplus::tomlplusplus)
+cmkf_target_warnings(cmkf_verify)
+cmkf_target_fp_strict(cmkf_verify)
+if(CMKF_BUILD_TESTS)
+  cmkf_add_gtest(verify_tests
+    SOURCES tests/evidence_test.cpp tests/power_test.cpp
+    LIBS cmkf::verify cmkf::core Boost::headers
+    LABELS unit)
+endif()

@@ -5,6 +5,7 @@
 #include <charconv>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "cmkf/montecarlo/input_error.hpp"
@@ -34,8 +35,12 @@ std::string_view trim(std::string_view s) {
 
 }  // namespace
 
-CsvTable parse_csv(const std::string& text, const std::string& source,
-                   const std::vector<std::string>& expected_header) {
+namespace {
+
+// One parser for both forms: with `expected` the header must match exactly and empty cells are
+// errors; without it any unique header is taken and empty cells read as NaN.
+CsvTable parse(const std::string& text, const std::string& source,
+               const std::vector<std::string>* expected) {
   CsvTable t;
   t.path = source;
   std::istringstream in(text);
@@ -50,10 +55,17 @@ CsvTable parse_csv(const std::string& text, const std::string& source,
       const auto cells = split(v);
       std::vector<std::string> got;
       for (auto c : cells) got.emplace_back(trim(c));
-      if (got != expected_header)
+      if (expected && got != *expected)
         throw InputError(source, lineno,
                          fmt::format("wrong header '{}', expected '{}'", std::string(v),
-                                     fmt::join(expected_header, ",")));
+                                     fmt::join(*expected, ",")));
+      for (std::size_t i = 0; i < got.size(); ++i) {
+        if (got[i].empty())
+          throw InputError(source, lineno, fmt::format("empty column name {}", i + 1));
+        for (std::size_t j = 0; j < i; ++j)
+          if (got[i] == got[j])
+            throw InputError(source, lineno, fmt::format("duplicate column '{}'", got[i]));
+      }
       t.header = got;
       have_header = true;
       continue;
@@ -68,27 +80,31 @@ CsvTable parse_csv(const std::string& text, const std::string& source,
       break;
     }
     const auto cells = split(v);
-    if (cells.size() != expected_header.size())
-      throw InputError(
-          source, lineno,
-          fmt::format("expected {} cells, got {}", expected_header.size(), cells.size()));
+    const std::vector<std::string>& names = t.header;
+    if (cells.size() != names.size())
+      throw InputError(source, lineno,
+                       fmt::format("expected {} cells, got {}", names.size(), cells.size()));
     std::vector<double> row;
     row.reserve(cells.size());
     for (std::size_t c = 0; c < cells.size(); ++c) {
       const std::string_view cell = trim(cells[c]);
       double x = 0.0;
+      if (cell.empty() && !expected) {
+        row.push_back(std::numeric_limits<double>::quiet_NaN());
+        continue;
+      }
       const auto* first = cell.data();
       const auto* last = cell.data() + cell.size();
       if (!cell.empty() && *first == '+') ++first;
       const auto res = std::from_chars(first, last, x);
       if (cell.empty() || res.ec != std::errc() || res.ptr != last)
-        throw InputError(source, lineno,
-                         fmt::format("column '{}': '{}' is not a number", expected_header[c],
-                                     std::string(cell)));
+        throw InputError(
+            source, lineno,
+            fmt::format("column '{}': '{}' is not a number", names[c], std::string(cell)));
       if (!std::isfinite(x))
-        throw InputError(source, lineno,
-                         fmt::format("column '{}': value {} is not finite", expected_header[c],
-                                     std::string(cell)));
+        throw InputError(
+            source, lineno,
+            fmt::format("column '{}': value {} is not finite", names[c], std::string(cell)));
       row.push_back(x);
     }
     t.rows.push_back(std::move(row));
@@ -98,12 +114,35 @@ CsvTable parse_csv(const std::string& text, const std::string& source,
   return t;
 }
 
-CsvTable read_csv(const std::string& path, const std::vector<std::string>& expected_header) {
+std::string slurp(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, 0, "cannot open file");
   std::ostringstream ss;
   ss << in.rdbuf();
-  return parse_csv(ss.str(), path, expected_header);
+  return ss.str();
+}
+
+}  // namespace
+
+CsvTable parse_csv(const std::string& text, const std::string& source,
+                   const std::vector<std::string>& expected_header) {
+  return parse(text, source, &expected_header);
+}
+
+CsvTable parse_csv_any(const std::string& text, const std::string& source) {
+  return parse(text, source, nullptr);
+}
+
+CsvTable read_csv(const std::string& path, const std::vector<std::string>& expected_header) {
+  return parse_csv(slurp(path), path, expected_header);
+}
+
+CsvTable read_csv_any(const std::string& path) { return parse_csv_any(slurp(path), path); }
+
+std::size_t column(const CsvTable& t, const std::string& name) {
+  for (std::size_t i = 0; i < t.header.size(); ++i)
+    if (t.header[i] == name) return i;
+  throw InputError(t.path, 1, fmt::format("missing column '{}'", name));
 }
 
 std::string format_double(double v) { return fmt::format("{}", v); }

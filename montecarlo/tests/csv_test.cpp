@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "cmkf/montecarlo/csv.hpp"
 #include "cmkf/montecarlo/input_error.hpp"
 
@@ -39,6 +41,18 @@ TEST(Csv, RejectsBadInputAtItsLine) {
   expect_error("t,a,b\n0,1,\n", "f.csv:2", "is not a number");
   expect_error("t,a,b\n0,1,2e\n", "f.csv:2", "is not a number");
   expect_error("t,a,b\n0,1,2\n\n1,2,3\n", "f.csv:3", "empty line inside data");
+}
+
+TEST(Csv, AnyHeaderFormReadsEmptyCellsAsNaN) {
+  const auto t = cmkf::mc::parse_csv_any("x,y\n1,\n,2\n", "g.csv");
+  ASSERT_EQ(t.rows.size(), 2u);
+  EXPECT_TRUE(std::isnan(t.rows[0][1]));
+  EXPECT_TRUE(std::isnan(t.rows[1][0]));
+  EXPECT_EQ(cmkf::mc::column(t, "y"), 1u);
+  EXPECT_THROW((void)cmkf::mc::column(t, "z"), InputError);
+  EXPECT_THROW((void)cmkf::mc::parse_csv_any("x,x\n1,2\n", "g.csv"), InputError);
+  EXPECT_THROW((void)cmkf::mc::parse_csv_any("x,,y\n1,2,3\n", "g.csv"), InputError);
+  EXPECT_THROW((void)cmkf::mc::parse_csv_any("x,y\n1,nan\n", "g.csv"), InputError);
 }
 
 TEST(Csv, FormatDoubleRoundTrips) {

@@ -22,6 +22,15 @@ CsvTable read_csv(const std::string& path, const std::vector<std::string>& expec
 CsvTable parse_csv(const std::string& text, const std::string& source,
                    const std::vector<std::string>& expected_header);
 
+/// Reads a numeric CSV with any header (column names unique and non-empty); an empty cell
+/// reads as NaN (undefined), every other cell must be a finite number. Use column() to find a
+/// column by name. @throws InputError.
+CsvTable read_csv_any(const std::string& path);
+CsvTable parse_csv_any(const std::string& text, const std::string& source);
+
+/// Index of column `name` in t.header. @throws InputError (`path:1: missing column NAME`).
+std::size_t column(const CsvTable& t, const std::string& name);
+
 /// Shortest decimal text that reads back to the same double (fmt's round-trip format).
 std::string format_double(double v);
 

@@ -1,0 +1,161 @@
+#include "cmkf/verification/power.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <sstream>
+
+#include "cmkf/montecarlo/csv.hpp"
+#include "cmkf/montecarlo/input_error.hpp"
+#include "cmkf/montecarlo/output_dir.hpp"
+#include "cmkf/verification/statistics.hpp"
+
+namespace cmkf::verification {
+
+using mc::InputError;
+
+std::vector<PowerRecord> read_power_results(const std::string& path) {
+  // Text columns (class, label) keep this off the numeric CSV reader; the format is simple and
+  // fixed, so parse it here with the same strictness.
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, 0, "cannot open file");
+  std::string line;
+  long lineno = 0;
+  std::vector<PowerRecord> out;
+  const std::string header = "class,magnitude,label,seed,runs,duration,failed";
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (lineno == 1) {
+      if (line != header)
+        throw InputError(path, 1, fmt::format("wrong header '{}', expected '{}'", line, header));
+      continue;
+    }
+    if (line.empty()) continue;
+    std::vector<std::string> c;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) c.push_back(cell);
+    if (c.size() != 7)
+      throw InputError(path, lineno, fmt::format("expected 7 cells, got {}", c.size()));
+    const std::string num = fmt::format("{},{},{},{},{}", c[1], c[3], c[4], c[5], c[6]);
+    const auto t = mc::parse_csv("m,s,r,d,f\n" + num + "\n", path, {"m", "s", "r", "d", "f"});
+    const auto& v = t.rows.at(0);
+    PowerRecord r;
+    r.fault_class = c[0];
+    r.label = c[2];
+    r.magnitude = v[0];
+    r.seed = static_cast<std::uint64_t>(v[1]);
+    r.runs = static_cast<int>(v[2]);
+    r.duration = v[3];
+    if (r.fault_class.empty()) throw InputError(path, lineno, "empty class");
+    if (v[4] != 0.0 && v[4] != 1.0) throw InputError(path, lineno, "failed must be 0 or 1");
+    if (!(r.magnitude > 0.0)) throw InputError(path, lineno, "magnitude must be > 0");
+    r.failed = v[4] == 1.0;
+    out.push_back(std::move(r));
+  }
+  if (lineno == 0) throw InputError(path, 1, "empty file, expected a header line");
+  return out;
+}
+
+namespace {
+void finish(PowerCell& c) {
+  const Interval iv = clopper_pearson(c.alarms, c.campaigns, 0.95);
+  c.rate = iv.estimate;
+  c.lower = iv.lower;
+  c.upper = iv.upper;
+}
+nlohmann::json cell_json(const PowerCell& c) {
+  return {{"class", c.fault_class},   {"magnitude", c.magnitude}, {"label", c.label},
+          {"campaigns", c.campaigns}, {"detections", c.alarms},   {"alarms", c.alarms},
+          {"rate", c.rate},           {"lower", c.lower},         {"upper", c.upper}};
+}
+}  // namespace
+
+PowerSummary summarize_power(const std::vector<PowerRecord>& records, double alpha_family) {
+  PowerSummary s;
+  s.alpha_family = alpha_family;
+  s.false_alarm.fault_class = "correct";
+  s.false_alarm.label = "correct filter";
+  std::vector<std::pair<std::string, double>> order;
+  std::map<std::pair<std::string, double>, PowerCell> cells;
+  for (const auto& r : records) {
+    s.runs = r.runs;
+    s.duration = r.duration;
+    if (r.fault_class == "correct") {
+      ++s.false_alarm.campaigns;
+      s.false_alarm.alarms += r.failed;
+      continue;
+    }
+    const auto key = std::make_pair(r.fault_class, r.magnitude);
+    if (!cells.count(key)) {
+      order.push_back(key);
+      cells[key] = PowerCell{r.fault_class, r.label, r.magnitude};
+    }
+    auto& c = cells[key];
+    ++c.campaigns;
+    c.alarms += r.failed;
+  }
+  if (s.false_alarm.campaigns > 0) finish(s.false_alarm);
+  for (const auto& k : order) {
+    finish(cells[k]);
+    s.classes.push_back(cells[k]);
+  }
+  // Smallest magnitude (distance from 1 in log scale) detected with rate >= 0.99, per class
+  // and direction.
+  std::map<std::pair<std::string, int>, const PowerCell*> best;
+  for (const auto& c : s.classes) {
+    const int dir = c.magnitude < 1.0 ? -1 : 1;
+    if (c.rate < 0.99) continue;
+    auto& b = best[{c.fault_class, dir}];
+    if (!b || std::abs(std::log(c.magnitude)) < std::abs(std::log(b->magnitude))) b = &c;
+  }
+  for (const auto& [k, c] : best)
+    s.smallest_detected.push_back({{"class", k.first},
+                                   {"direction", k.second < 0 ? "below" : "above"},
+                                   {"magnitude", c->magnitude},
+                                   {"rate", c->rate},
+                                   {"label", c->label}});
+  return s;
+}
+
+nlohmann::json PowerSummary::to_json() const {
+  nlohmann::json j;
+  j["format"] = "cmkf-power-1";
+  j["alpha_family"] = alpha_family;
+  j["campaign_size"] = {{"runs", runs}, {"duration", duration}};
+  j["false_alarm"] = cell_json(false_alarm);
+  j["classes"] = nlohmann::json::array();
+  for (const auto& c : classes) j["classes"].push_back(cell_json(c));
+  j["smallest_detected_at_0.99"] = smallest_detected;
+  return j;
+}
+
+int run_power_summary(const std::string& results, const std::string& out, double alpha_family) {
+  const auto s = summarize_power(read_power_results(results), alpha_family);
+  mc::OutputDir dir(out);
+  dir.open("power.json") << s.to_json().dump(2) << "\n";
+  auto& csv = dir.open("power.csv");
+  csv << "class,magnitude,label,campaigns,alarms,rate,lower,upper\n";
+  auto row = [&](const PowerCell& c) {
+    csv << fmt::format("{},{},{},{},{},{},{},{}\n", c.fault_class, mc::format_double(c.magnitude),
+                       c.label, c.campaigns, c.alarms, mc::format_double(c.rate),
+                       mc::format_double(c.lower), mc::format_double(c.upper));
+  };
+  row(s.false_alarm);
+  for (const auto& c : s.classes) row(c);
+  dir.commit();
+  std::cout << fmt::format("false-alarm rate {}/{} = {:.4f} [{:.4f}, {:.4f}] (designed {})\n",
+                           s.false_alarm.alarms, s.false_alarm.campaigns, s.false_alarm.rate,
+                           s.false_alarm.lower, s.false_alarm.upper, alpha_family);
+  for (const auto& c : s.classes)
+    std::cout << fmt::format("  {:<10} x{:<6g} detected {}/{} = {:.3f} [{:.3f}, {:.3f}]\n",
+                             c.fault_class, c.magnitude, c.alarms, c.campaigns, c.rate, c.lower,
+                             c.upper);
+  return 0;
+}
+
+}  // namespace cmkf::verification

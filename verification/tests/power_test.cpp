@@ -1,0 +1,54 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "cmkf/montecarlo/input_error.hpp"
+#include "cmkf/verification/power.hpp"
+
+namespace {
+
+using cmkf::verification::PowerRecord;
+
+TEST(Power, SummarisesRatesWithExactIntervals) {
+  std::vector<PowerRecord> r;
+  for (int i = 0; i < 100; ++i) r.push_back({"correct", 1.0, "correct", 1u + i, 50, 600, i == 7});
+  for (int i = 0; i < 20; ++i) r.push_back({"R", 2.0, "R x2", 1u + i, 50, 600, true});
+  for (int i = 0; i < 20; ++i) r.push_back({"R", 1.1, "R x1.1", 1u + i, 50, 600, i < 5});
+  const auto s = cmkf::verification::summarize_power(r, 0.01);
+  EXPECT_EQ(s.false_alarm.campaigns, 100);
+  EXPECT_EQ(s.false_alarm.alarms, 1);
+  EXPECT_DOUBLE_EQ(s.false_alarm.rate, 0.01);
+  EXPECT_NEAR(s.false_alarm.upper, 0.0545, 1e-4);  // Clopper-Pearson 1/100
+  ASSERT_EQ(s.classes.size(), 2u);
+  EXPECT_EQ(s.classes[0].rate, 1.0);
+  EXPECT_NEAR(s.classes[0].lower, 0.8316, 1e-4);  // 20/20
+  EXPECT_EQ(s.classes[1].alarms, 5);
+  ASSERT_EQ(s.smallest_detected.size(), 1u);
+  EXPECT_EQ(s.smallest_detected[0]["magnitude"], 2.0);
+  EXPECT_EQ(s.to_json()["classes"][1]["detections"], 5);
+}
+
+TEST(Power, ResultsFileIsValidated) {
+  const auto p = std::filesystem::temp_directory_path() / ("cmkf_pw_" + std::to_string(::getpid()));
+  auto expect = [&](const std::string& text, const std::string& where) {
+    std::ofstream(p) << text;
+    try {
+      (void)cmkf::verification::read_power_results(p.string());
+      FAIL() << text;
+    } catch (const cmkf::mc::InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(where), std::string::npos) << e.what();
+    }
+  };
+  const std::string h = "class,magnitude,label,seed,runs,duration,failed\n";
+  expect("class,x\n", ":1: wrong header");
+  expect(h + "R,2,R x2,1,50,600\n", ":2: expected 7 cells");
+  expect(h + "R,abc,R x2,1,50,600,0\n", ":2:");
+  expect(h + "R,2,R x2,1,50,600,3\n", ":2: failed must be 0 or 1");
+  expect(h + "R,-2,R x2,1,50,600,1\n", ":2: magnitude must be > 0");
+  std::ofstream(p) << h << "correct,1,ok,5,50,600,0\n";
+  EXPECT_EQ(cmkf::verification::read_power_results(p.string()).size(), 1u);
+  std::filesystem::remove(p);
+}
+
+}  // namespace
