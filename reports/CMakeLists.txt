@@ -1,17 +1,35 @@
-# Plotting module for the auditor reports: deterministic, self-contained SVG figures.
-add_library(cmkf_reports src/svg_plot.cpp)
+# cmkf::reports: the auditor reports (issue 6). A deterministic SVG plotting module, SHA-256 for
+# the manifest, and the report generator behind `cmkf report DIR [--pdf]`.
+add_library(cmkf_reports
+  src/svg_plot.cpp
+  src/sha256.cpp
+  src/json_doc.cpp
+  src/inputs.cpp
+  src/figures.cpp
+  src/document.cpp
+  src/report.cpp
+  src/command.cpp)
 add_library(cmkf::reports ALIAS cmkf_reports)
-target_include_directories(cmkf_reports PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_include_directories(cmkf_reports
+  PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE
+    ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_features(cmkf_reports PUBLIC cxx_std_20)
-target_link_libraries(cmkf_reports PRIVATE fmt::fmt)
+# The report functions throw cmkf::mc::InputError (montecarlo, which also brings the CSV reader,
+# OutputDir and nlohmann_json); the statistics (chi-square regions, window tests) come from
+# cmkf::verification; Boost.Math only for a normal quantile inside the sources.
+target_link_libraries(cmkf_reports
+  PUBLIC cmkf::montecarlo
+  PRIVATE cmkf::verification Boost::headers fmt::fmt)
 cmkf_target_warnings(cmkf_reports)
 cmkf_target_fp_strict(cmkf_reports)
 
 if(CMKF_BUILD_TESTS)
   cmkf_add_gtest(reports_tests
-    SOURCES tests/svg_plot_test.cpp
-    LIBS cmkf::reports fmt::fmt
+    SOURCES tests/svg_plot_test.cpp tests/sha256_test.cpp tests/report_test.cpp
+    LIBS cmkf::reports fmt::fmt nlohmann_json::nlohmann_json
     LABELS unit)
+  target_include_directories(reports_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 endif()

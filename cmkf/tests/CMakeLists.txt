@@ -20,3 +20,11 @@ cmkf_add_gtest(cmkf_statistical_tests
   LIBS cmkf::core Boost::headers
   LABELS statistical)
 target_include_directories(cmkf_statistical_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
+if(PROJECT_NAME STREQUAL "cmkf")
+# Consumer test of the installed package (find_package(cmkf) from a separate project).
+add_test(NAME cmkf.find_package_consumer
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.sh ${PROJECT_BINARY_DIR}
+          ${CMAKE_CURRENT_SOURCE_DIR}/consumer ${CMAKE_CURRENT_BINARY_DIR}/consumer-work)
+set_tests_properties(cmkf.find_package_consumer PROPERTIES LABELS "install" TIMEOUT 300)
+endif()

@@ -3,24 +3,71 @@
 #include <fmt/format.h>
 #include <CLI/CLI.hpp>
 
+#include <signal.h>
 #include <toml++/toml.h>
+#include <unistd.h>
+
+#include <atomic>
 #include <cstdio>
+#include <cstdlib>
+#include <memory>
 
 #include "cmkf/error.hpp"
+#include "cmkf/montecarlo/campaign.hpp"
 #include "cmkf/montecarlo/commands.hpp"
 #include "cmkf/montecarlo/input_error.hpp"
 #include "cmkf/montecarlo/scenario.hpp"
+#include "cmkf/reports/report.hpp"
+#include "cmkf/verification/evidence.hpp"
+#include "cmkf/verification/power.hpp"
+#ifdef CMKF_HAVE_MPI
+#include "cmkf/montecarlo/mpi_session.hpp"
+#endif
 
 namespace {
 
+// Set by SIGINT. The one piece of global state: a signal handler can reach nothing else. The
+// campaign polls it between runs and stops with its checkpoints intact.
+std::atomic<bool> g_interrupted{false};
+static_assert(std::atomic<bool>::is_always_lock_free, "the SIGINT flag must be lock-free");
+
+extern "C" void on_sigint(int) { g_interrupted.store(true); }
+
+void install_sigint_handler() {
+  struct sigaction sa {};
+  sa.sa_handler = on_sigint;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESETHAND;  // a second Ctrl-C ends the process at once
+  sigaction(SIGINT, &sa, nullptr);
+}
+
+int g_rank = 0;  // MPI rank: only rank 0 reports errors
+
 int report(const std::string& located) {
-  std::fprintf(stderr, "cmkf: error: %s\n", located.c_str());
+  if (g_rank == 0) std::fprintf(stderr, "cmkf: error: %s\n", located.c_str());
   return cmkf::mc::kExitInputError;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
+#ifdef CMKF_HAVE_MPI
+  std::unique_ptr<cmkf::mc::MpiSession> mpi;
+  if (cmkf::mc::launched_by_mpi()) {
+    mpi = std::make_unique<cmkf::mc::MpiSession>(argc, argv);
+    g_rank = mpi->transport().rank();
+  }
+#else
+  if (const char* n = std::getenv("OMPI_COMM_WORLD_SIZE"); n != nullptr && std::atoi(n) > 1) {
+    if (std::getenv("OMPI_COMM_WORLD_RANK") == nullptr ||
+        std::atoi(std::getenv("OMPI_COMM_WORLD_RANK")) == 0)
+      std::fprintf(stderr,
+                   "cmkf: error: <command line>:0: started by mpirun, but this cmkf was built "
+                   "without MPI (configure with -DCMKF_WITH_MPI=ON)\n");
+    return cmkf::mc::kExitInputError;
+  }
+#endif
+  const std::vector<std::string> command(argv, argv + argc);
   CLI::App app{
       "cmkf: verification and validation suite for adaptive navigation filters "
       "(Covariance Matching Kalman Filter, accelerometer calibration)"};
@@ -53,6 +100,69 @@ int main(int argc, char** argv) {
 
   auto* show = app.add_subcommand("show-scenario", "Print the built-in seed scenario (TOML)");
 
+  cmkf::mc::CampaignOptions camp;
+  std::int64_t camp_runs = 0;
+  std::uint64_t camp_seed = 0;
+  auto* c = app.add_subcommand(
+      "campaign",
+      "Monte Carlo campaign: many runs of the scenario, reduced into ensemble.csv, runs.csv, "
+      "blocks.csv, raw/run_NNNN.csv and campaign.json");
+  c->add_option("--scenario", camp.scenario, "\"seed\" (built-in) or a scenario TOML file")
+      ->capture_default_str();
+  c->add_option("--set", camp.sets, "Override a key: KEY=VALUE with a TOML value");
+  auto* c_runs = c->add_option("--runs", camp_runs, "Number of runs (campaign.runs)");
+  auto* c_seed = c->add_option("--seed", camp_seed, "Campaign seed (campaign.seed)");
+  c->add_option("--threads", camp.threads, "Worker threads (results do not depend on it)")
+      ->capture_default_str();
+  c->add_option("--shard", camp.shard,
+                "Compute shard K of M (0-based, K/M) and keep its checkpoints for `cmkf merge`");
+  c->add_flag("--resume", camp.resume,
+              "Continue the campaign in --out from its checkpoints (or start it)");
+  c->add_flag("--quiet", camp.quiet, "No progress line and no summary");
+  c->add_option("--out", camp.out, "Output directory")->required();
+  bool camp_no_verify = false, camp_no_report = false;
+  c->add_flag("--no-verify", camp_no_verify,
+              "Do not run `cmkf verify` (and the report) on the finished campaign");
+  c->add_flag("--no-report", camp_no_report, "Do not write the auditor report");
+
+  cmkf::mc::MergeOptions mrg;
+  auto* m = app.add_subcommand("merge", "Merge shard directories into one campaign's outputs");
+  m->add_option("dirs", mrg.inputs, "Shard directories (campaigns run with --shard)")->required();
+  m->add_option("--out", mrg.out, "Output directory")->required();
+  m->add_flag("--quiet", mrg.quiet, "Print nothing on success");
+
+  cmkf::verification::VerifyCommandOptions ver;
+  double ver_alpha = 0.0;
+  auto* v = app.add_subcommand(
+      "verify",
+      "Evaluate the requirements on a campaign directory and write DIR/evidence.json "
+      "(exit 0 pass, 1 fail, 2 error)");
+  v->add_option("dir", ver.dir, "Campaign directory")->required();
+  v->add_option("--requirements", ver.verify.requirements,
+                "\"builtin\" (verification/requirements.toml) or a requirements TOML file")
+      ->capture_default_str();
+  auto* v_alpha = v->add_option("--alpha", ver_alpha,
+                                "Family-wise false-alarm probability (default: the file's "
+                                "alpha_family, 0.01)");
+  v->add_flag("--quiet", ver.quiet, "Print nothing");
+
+  std::string pw_in, pw_out;
+  double pw_alpha = 0.01;
+  auto* pw = app.add_subcommand("power-summary",
+                                "Summarise a power study's results.csv into power.json and "
+                                "power.csv (rates with Clopper-Pearson intervals)");
+  pw->add_option("results", pw_in, "results.csv written by ci/power-study")->required();
+  pw->add_option("--out", pw_out, "Output directory")->required();
+  pw->add_option("--alpha", pw_alpha, "The verdicts' family-wise alpha")->capture_default_str();
+
+  cmkf::reports::ReportCommandOptions rep;
+  auto* r = app.add_subcommand("report",
+                               "Write the auditor report of a campaign directory "
+                               "(report.html, report.md, figures/, manifest.sha256)");
+  r->add_option("DIR", rep.dir, "Campaign directory (with evidence.json)")->required();
+  r->add_flag("--pdf", rep.pdf, "Also print report.pdf with headless Chromium");
+  r->add_flag("--quiet", rep.quiet, "Print nothing on success");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& h) {
@@ -69,6 +179,50 @@ int main(int argc, char** argv) {
       std::fputs(cmkf::mc::seed_scenario_toml().c_str(), stdout);
       return 0;
     }
+    if (c->parsed()) {
+      if (c_runs->count() > 0) camp.runs = camp_runs;
+      if (c_seed->count() > 0) camp.seed = camp_seed;
+      camp.command = command;
+      camp.progress = ::isatty(STDERR_FILENO) == 1;
+#ifdef CMKF_HAVE_MPI
+      if (mpi) camp.transport = &mpi->transport();
+#endif
+      if (camp.transport == nullptr) {
+        install_sigint_handler();
+        camp.stop = &g_interrupted;
+      }
+      const int rc = cmkf::mc::run_campaign(camp);
+      const bool root_rank = camp.transport == nullptr || camp.transport->rank() == 0;
+      if (rc != 0 || camp_no_verify || !camp.shard.empty() || !root_rank) return rc;
+      // A whole campaign ends with its verdict (exit 0 pass, 1 fail).
+      cmkf::verification::VerifyCommandOptions after;
+      after.dir = camp.out;
+      after.quiet = camp.quiet;
+      const int verdict = cmkf::verification::run_verify(after);
+      if (!camp_no_report) {
+        cmkf::reports::ReportCommandOptions ro;
+        ro.dir = camp.out;
+        ro.quiet = camp.quiet;
+        const int rrc = cmkf::reports::run_report(ro);
+        if (rrc != 0) return rrc;
+      }
+      return verdict;
+    }
+    if (r->parsed()) return cmkf::reports::run_report(rep);
+    if (v->parsed()) {
+      if (v_alpha->count() > 0) ver.verify.alpha_family = ver_alpha;
+      return cmkf::verification::run_verify(ver);
+    }
+    if (pw->parsed()) {
+      if (!(pw_alpha > 0.0 && pw_alpha < 0.5))
+        throw cmkf::mc::InputError("<command line>", 0,
+                                   fmt::format("--alpha must be in (0, 0.5), got {}", pw_alpha));
+      return cmkf::verification::run_power_summary(pw_in, pw_out, pw_alpha);
+    }
+    if (m->parsed()) {
+      mrg.command = command;
+      return cmkf::mc::run_merge(mrg);
+    }
   } catch (const cmkf::mc::InputError& err) {
     return report(err.what());
   } catch (const cmkf::Error& err) {
@@ -76,6 +230,9 @@ int main(int argc, char** argv) {
     return report(fmt::format("<configuration>:0: {}", err.what()));
   } catch (const std::exception& err) {
     std::fprintf(stderr, "cmkf: internal error: %s\n", err.what());
+#ifdef CMKF_HAVE_MPI
+    if (mpi && mpi->transport().size() > 1) mpi->abort(3);
+#endif
     return 3;
   }
   return 0;

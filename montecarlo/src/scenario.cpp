@@ -1,7 +1,9 @@
 #include "cmkf/montecarlo/scenario.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "toml_reader.hpp"
@@ -71,6 +73,21 @@ void read_truth(TableReader& top, Scenario& s) {
   r.numbers("sigma_ss", s.truth.sigma_ss, 0.0, true);
   r.numbers("tau", s.truth.tau, 0.0, true);
   r.numbers("R_diag", s.truth.R_diag, 0.0, true);
+  std::string shape;
+  if (r.string("vrw_shape", shape)) {
+    if (shape == "gaussian") {
+      s.truth.vrw_shape = seed::NoiseShape::Gaussian;
+    } else if (shape == "student_t4") {
+      s.truth.vrw_shape = seed::NoiseShape::StudentT4;
+    } else {
+      detail::fail_at(*t->get("vrw_shape"), top.source(),
+                      fmt::format("truth.vrw_shape must be \"gaussian\" or \"student_t4\", got "
+                                  "\"{}\"",
+                                  shape));
+    }
+  }
+  std::int64_t delay = 0;
+  if (r.integer("fix_delay", delay, 0, 1000)) s.truth.fix_delay = static_cast<int>(delay);
   if (const toml::table* p = r.table("profile")) {
     TableReader pr(*p, "truth.profile.", top.source());
     pr.number("radius", s.truth.profile.radius, 0.0, false);
@@ -101,7 +118,75 @@ void read_filter(TableReader& top, Scenario& s) {
   r.finish();
 }
 
+// Location of a key for errors found after the whole table was read (file:line of the key's
+// value when present, else the file with line 0).
+InputError error_at(const toml::table& root, const std::string& table, const std::string& key,
+                    const std::string& source, const std::string& what) {
+  const toml::node* n = nullptr;
+  if (const toml::table* t = table.empty() ? &root : root[table].as_table()) n = t->get(key);
+  if (!n) return InputError(source, 0, what);
+  return InputError(detail::source_name(n->source(), source),
+                    static_cast<long>(n->source().begin.line), what);
+}
+
+void read_campaign(TableReader& top, Scenario& s) {
+  const toml::table* t = top.table("campaign");
+  if (!t) return;
+  TableReader r(*t, "campaign.", top.source());
+  constexpr std::int64_t kMax = std::numeric_limits<std::int64_t>::max();
+  r.integer("runs", s.campaign.runs, 1, std::int64_t{1} << 40);
+  std::int64_t seed = 0;
+  if (r.integer("seed", seed, 0, kMax)) s.campaign.seed = static_cast<std::uint64_t>(seed);
+  r.integer("record_every", s.campaign.record_every, 1, kMax);
+  s.campaign.checkpoints_given = r.number_list("checkpoints", s.campaign.checkpoints, 0.0, true);
+  r.integer("raw_runs", s.campaign.raw_runs, 0, kMax);
+  r.integer("raw_every", s.campaign.raw_every, 1, kMax);
+  r.number("block", s.campaign.block, 0.0, true);
+  s.campaign.chunk_runs_given = r.integer("chunk_runs", s.campaign.chunk_runs, 1, 1 << 30);
+  r.finish();
+}
+
+// Checks that need the whole configuration (duration, dt), and fills in the defaults that
+// depend on it.
+void resolve_campaign(const toml::table& root, Scenario& s) {
+  CampaignConfig& c = s.campaign;
+  const std::string& src = s.source;
+  if (c.checkpoints_given) {
+    for (std::size_t i = 0; i < c.checkpoints.size(); ++i) {
+      if (i > 0 && !(c.checkpoints[i] > c.checkpoints[i - 1]))
+        throw error_at(root, "campaign", "checkpoints", src,
+                       fmt::format("campaign.checkpoints must be strictly increasing, but [{}] = "
+                                   "{} follows [{}] = {}",
+                                   i, c.checkpoints[i], i - 1, c.checkpoints[i - 1]));
+      // A relative tolerance admits a checkpoint printed as the duration's decimal value.
+      if (c.checkpoints[i] > s.duration * (1.0 + 1e-12))
+        throw error_at(root, "campaign", "checkpoints", src,
+                       fmt::format("campaign.checkpoints[{}] = {} s is beyond the duration {} s", i,
+                                   c.checkpoints[i], s.duration));
+    }
+  } else {
+    c.checkpoints.clear();
+    for (double t : default_checkpoints())
+      if (t <= s.duration * (1.0 + 1e-12)) c.checkpoints.push_back(t);
+  }
+  if (c.block < s.dt * (1.0 - 1e-12))
+    throw error_at(
+        root, "campaign", "block", src,
+        fmt::format("campaign.block = {} s is shorter than one step (dt = {} s)", c.block, s.dt));
+  if (!c.chunk_runs_given) {
+    // About 256 chunks (more beyond 65 536 runs), 4 to 256 runs each: enough chunks to balance
+    // threads and shards, few enough checkpoint files, and a per-chunk memory (the chunk's
+    // runs.csv and blocks.csv text) that stays bounded however many runs there are.
+    c.chunk_runs = std::clamp<std::int64_t>((c.runs + 255) / 256, 4, 256);
+  }
+}
+
 }  // namespace
+
+const std::vector<double>& default_checkpoints() {
+  static const std::vector<double> t{60.0, 300.0, 600.0, 1200.0, 1800.0, 2400.0, 3000.0, 3600.0};
+  return t;
+}
 
 const std::vector<std::string>& known_estimators() {
   static const std::vector<std::string> names{"seed", "fixed"};
@@ -120,6 +205,8 @@ S_v = [1e-6, 1e-6]              # VRW PSD per axis, m^2/s^3
 sigma_ss = [1e-3, 1e-3]         # steady-state bias std, m/s^2 (Q_b = 5.55e-11 at dt = 0.1)
 tau = [3600.0, 3600.0]          # bias time constant, s
 R_diag = [1e-8, 1e-6, 1e-8, 1e-6]  # fix noise: r_x (m^2), v_x (m^2/s^2), r_y, v_y
+vrw_shape = "gaussian"          # fault injection: "student_t4" (heavy-tailed VRW, same variance)
+fix_delay = 0                   # fault injection: fixes reported this many steps late
 
 [truth.profile]
 radius = 0.5        # m, table radius
@@ -132,6 +219,17 @@ tau = [3600.0, 3600.0]
 R_diag = [1e-8, 1e-6, 1e-8, 1e-6]
 estimator = "seed"              # "seed" (covariance matching) or "fixed" (hold S_v0)
 qa_form = "note"                # "note" (T^3/4) or "paper" (T^3/3)
+
+[campaign]          # read by `cmkf campaign`
+runs = 100
+seed = 1
+record_every = 10   # ensemble.csv every 10 steps (1 s)
+raw_runs = 20       # raw/run_NNNN.csv for runs 0..19
+raw_every = 1       # raw rows every step
+block = 60.0        # s, blocks.csv block length
+# checkpoints = [60.0, 300.0, 600.0, 1200.0, 1800.0, 2400.0, 3000.0, 3600.0]  # default,
+#               clipped to the duration
+# chunk_runs = 4    # default clamp(ceil(runs / 256), 4, 256)
 )";
   return text;
 }
@@ -168,6 +266,7 @@ Scenario parse_scenario(const std::string& toml_text, const std::string& source,
   top.number("duration", s.duration, 0.0, true);
   read_truth(top, s);
   read_filter(top, s);
+  read_campaign(top, s);
   top.finish();
   s.truth.dt = s.dt;
   if (s.steps() < 3) {
@@ -177,6 +276,7 @@ Scenario parse_scenario(const std::string& toml_text, const std::string& source,
                      fmt::format("duration {} s at dt {} s gives {} steps; at least 3 are needed",
                                  s.duration, s.dt, s.steps()));
   }
+  resolve_campaign(root, s);
   return s;
 }
 
@@ -187,6 +287,19 @@ Scenario load_scenario(const std::string& name, const std::vector<std::string>& 
   std::ostringstream ss;
   ss << in.rdbuf();
   return parse_scenario(ss.str(), name, sets);
+}
+
+nlohmann::json campaign_to_json(const CampaignConfig& c) {
+  nlohmann::json j;
+  j["runs"] = c.runs;
+  j["seed"] = c.seed;
+  j["record_every"] = c.record_every;
+  j["checkpoints"] = c.checkpoints;
+  j["raw_runs"] = c.raw_runs;
+  j["raw_every"] = c.raw_every;
+  j["block"] = c.block;
+  j["chunk_runs"] = c.chunk_runs;
+  return j;
 }
 
 std::string to_string(seed::QaForm f) { return f == seed::QaForm::Note ? "note" : "paper"; }
@@ -202,6 +315,8 @@ nlohmann::json to_json(const Scenario& s) {
       {"sigma_ss", s.truth.sigma_ss},
       {"tau", s.truth.tau},
       {"R_diag", s.truth.R_diag},
+      {"vrw_shape", s.truth.vrw_shape == seed::NoiseShape::StudentT4 ? "student_t4" : "gaussian"},
+      {"fix_delay", s.truth.fix_delay},
       {"profile", {{"radius", s.truth.profile.radius}, {"period", s.truth.profile.period}}}};
   j["filter"] = {{"S_v0", s.filter.S_v0},
                  {"sigma_ss", s.filter.sigma_ss},

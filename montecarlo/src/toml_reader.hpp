@@ -5,6 +5,7 @@
 #include <array>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "cmkf/montecarlo/input_error.hpp"
 
@@ -51,6 +52,22 @@ class TableReader {
       const std::string name = fmt::format("{}{}[{}]", prefix_, key, i);
       out[i] = as_number(e, name);
       check_range(e, name, out[i], lo, lo_open, 1e300);
+    }
+    return true;
+  }
+
+  /// An array of any length (possibly empty) of numbers, each in range.
+  bool number_list(const std::string& key, std::vector<double>& out, double lo, bool lo_open) {
+    const toml::node* n = find(key);
+    if (!n) return false;
+    const toml::array* a = n->as_array();
+    if (!a) fail_at(*n, src_, fmt::format("{} must be an array of numbers", prefix_ + key));
+    out.clear();
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      const toml::node& e = *a->get(i);
+      const std::string name = fmt::format("{}{}[{}]", prefix_, key, i);
+      out.push_back(as_number(e, name));
+      check_range(e, name, out.back(), lo, lo_open, 1e300);
     }
     return true;
   }

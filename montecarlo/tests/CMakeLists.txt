@@ -5,8 +5,52 @@ cmkf_add_gtest(montecarlo_tests
 target_compile_definitions(montecarlo_tests PRIVATE
   CMKF_REFERENCE_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data/seed-scenario-30min")
 
+# The campaign engine: bit-exact random numbers and truth, the per-axis fast path against the
+# 6-state filter, the accumulators against direct computation, and byte-identity across
+# threads, shards and interruptions.
+cmkf_add_gtest(campaign_tests
+  SOURCES seed_kernel_test.cpp campaign_test.cpp campaign_config_test.cpp
+  LIBS cmkf::montecarlo cmkf::verification
+  LABELS unit)
+target_include_directories(campaign_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../src)
+target_compile_options(campaign_tests PRIVATE -fno-math-errno -Wno-psabi)
+
 # End-to-end CLI checks: simulate -> estimate, and every bad input exits 2 with one located line.
 add_test(NAME cli.end_to_end_and_bad_input
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:cmkf_cli>
           ${CMAKE_CURRENT_SOURCE_DIR}/data/seed-scenario-30min)
 set_tests_properties(cli.end_to_end_and_bad_input PROPERTIES LABELS "cli" TIMEOUT 300)
+
+# `cmkf campaign` / `cmkf merge` from the command line: bad inputs, byte-identity for threads
+# and shards, SIGINT and kill -9 followed by --resume, and simulate == campaign run r.
+add_test(NAME cli.campaign
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/campaign_cli_test.sh $<TARGET_FILE:cmkf_cli>)
+set_tests_properties(cli.campaign PROPERTIES LABELS "cli" TIMEOUT 600)
+
+if(CMKF_WITH_MPI)
+  # mpirun -np 2 gives the same bytes as one process.
+  find_program(CMKF_MPIEXEC NAMES mpirun mpiexec REQUIRED)
+  add_test(NAME cli.campaign_mpi
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/campaign_mpi_test.sh $<TARGET_FILE:cmkf_cli>
+            ${CMKF_MPIEXEC})
+  set_tests_properties(cli.campaign_mpi PROPERTIES LABELS "cli;mpi" TIMEOUT 600)
+endif()
+
+# The seed scenario's 1-hour, 100-run campaign with 2 threads (several minutes: label
+# `campaign`, excluded with `ctest -LE campaign`).
+add_test(NAME campaign.seed_1h_100_runs
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/campaign_seed_test.sh $<TARGET_FILE:cmkf_cli>)
+set_tests_properties(campaign.seed_1h_100_runs PROPERTIES LABELS "campaign" TIMEOUT 3600)
+
+# Pull-request profile of the power study: the correct filter passes and each listed fault
+# class, at its listed magnitude, is detected (ci/power-study --profile ci).
+add_test(NAME verification.power_study_ci
+  COMMAND ${CMAKE_COMMAND} -E env CMKF=$<TARGET_FILE:cmkf_cli>
+          bash ${PROJECT_SOURCE_DIR}/ci/power-study --profile ci --threads 1
+          --out ${CMAKE_CURRENT_BINARY_DIR}/power-ci)
+set_tests_properties(verification.power_study_ci PROPERTIES LABELS "power" TIMEOUT 900)
+
+# The report of a real (small) campaign renders in headless Chromium (ci/check-report).
+add_test(NAME reports.check_report_chromium
+  COMMAND bash -c "rm -rf '${CMAKE_CURRENT_BINARY_DIR}/report-ci' && '$<TARGET_FILE:cmkf_cli>' campaign --runs 20 --seed 3 --set duration=900 --set campaign.raw_runs=3 --quiet --out '${CMAKE_CURRENT_BINARY_DIR}/report-ci'; [ $? -le 1 ] && bash '${PROJECT_SOURCE_DIR}/ci/check-report' '${CMAKE_CURRENT_BINARY_DIR}/report-ci'")
+set_tests_properties(reports.check_report_chromium PROPERTIES LABELS "report" TIMEOUT 900)

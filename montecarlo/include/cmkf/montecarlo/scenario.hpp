@@ -7,11 +7,15 @@
 ///
 /// Keys (units SI):
 ///   dt, duration
-///   [truth]          S_v (2), sigma_ss (2), tau (2), R_diag (4)
+///   [truth]          S_v (2), sigma_ss (2), tau (2), R_diag (4), vrw_shape ("gaussian" |
+///                    "student_t4"), fix_delay (steps, 0..1000): the last two inject faults
 ///   [truth.profile]  radius, period
 ///   [filter]         S_v0 (2), sigma_ss (2), tau (2), R_diag (4), estimator ("seed" | "fixed"),
 ///                    qa_form ("note" | "paper")
+///   [campaign]       runs, seed, record_every, checkpoints, raw_runs, raw_every, block,
+///                    chunk_runs (read by `cmkf campaign`; accepted and ignored elsewhere)
 #include <array>
+#include <cstdint>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -30,6 +34,28 @@ struct FilterConfig {
   seed::QaForm qa_form = seed::QaForm::Note;
 };
 
+/// The `[campaign]` table: what a Monte Carlo campaign runs and records (see campaign.hpp).
+struct CampaignConfig {
+  std::int64_t runs = 100;         ///< number of runs, >= 1
+  std::uint64_t seed = 1;          ///< campaign seed; run r uses the streams (seed, r, axis)
+  std::int64_t record_every = 10;  ///< ensemble.csv rows at k = 0, e, 2e, ... and K
+  /// Times (s) at which each run's S_v is kept in runs.csv: strictly increasing, in (0,
+  /// duration]. Default: 60, 300, 600, 1200, ..., 3600 clipped to the duration.
+  std::vector<double> checkpoints;
+  bool checkpoints_given = false;  ///< whether the list came from the configuration
+  std::int64_t raw_runs = 20;      ///< runs 0 .. raw_runs-1 also write raw/run_NNNN.csv
+  std::int64_t raw_every = 1;      ///< decimation of the raw files (1 = every step)
+  double block = 60.0;             ///< s, length of the blocks of blocks.csv
+  /// Runs per checkpointed chunk (the unit of threads, shards, resume and the fixed-order
+  /// reduction). Default clamp(ceil(runs / 256), 4, 256); part of the configuration because the
+  /// reduction order, hence the last bits of ensemble.csv, depends on it.
+  std::int64_t chunk_runs = 0;
+  bool chunk_runs_given = false;
+};
+
+/// The default checkpoint times before clipping to the duration.
+const std::vector<double>& default_checkpoints();
+
 struct Scenario {
   std::string source = "seed";         ///< "seed" or the TOML file's path
   std::vector<std::string> overrides;  ///< the --set arguments, in order
@@ -37,6 +63,7 @@ struct Scenario {
   double duration = 3600.0;
   seed::TruthParameters truth;  ///< truth.dt mirrors dt
   FilterConfig filter;
+  CampaignConfig campaign;  ///< resolved: checkpoints clipped, chunk_runs computed
 
   /// The filter's model parameters (dt from the scenario).
   seed::FilterParameters filter_parameters() const;
@@ -58,8 +85,13 @@ Scenario load_scenario(const std::string& name, const std::vector<std::string>& 
 Scenario parse_scenario(const std::string& toml_text, const std::string& source,
                         const std::vector<std::string>& sets = {});
 
-/// The resolved configuration, for outputs (deterministic key order).
+/// The resolved configuration, for outputs (deterministic key order). Does not include the
+/// `[campaign]` table; see campaign_to_json.
 nlohmann::json to_json(const Scenario& s);
+
+/// The resolved `[campaign]` table (runs, seed, record_every, checkpoints, raw_runs, raw_every,
+/// block, chunk_runs).
+nlohmann::json campaign_to_json(const CampaignConfig& c);
 
 std::string to_string(seed::QaForm f);
 

@@ -1,0 +1,5 @@
+cmake_minimum_required(VERSION 3.25)
+project(cmkf_consumer CXX)
+find_package(cmkf REQUIRED)
+add_executable(consumer main.cpp)
+target_link_libraries(consumer PRIVATE cmkf::core)

@@ -1,0 +1,122 @@
+#pragma once
+/// @file campaign.hpp
+/// Monte Carlo campaigns: `cmkf campaign` and `cmkf merge`.
+///
+/// A campaign runs `runs` independent runs of the configured scenario. Run r (0-based) is a
+/// pure function of (campaign seed, r) and the resolved configuration: its truth is
+/// cmkf::seed::TruthSimulator(truth, seed, r) bit for bit (so `cmkf simulate --seed S --run r`
+/// reproduces it) and the filter sees only that run's fixes and IMU samples.
+///
+/// Exactness. Runs are grouped in fixed chunks of `campaign.chunk_runs` consecutive runs. A
+/// chunk is reduced in run order into a partial accumulator and checkpointed atomically
+/// (DIR/.chunks/chunk_NNNNNN.bin, temp file + rename); the outputs are the fold of the chunk
+/// partials in chunk order. Threads, shards, MPI ranks and resumption only decide who computes
+/// which chunk and when, never the order of any floating-point operation, so the CSV outputs are
+/// byte-identical for any --threads, any --shard split followed by `cmkf merge`, any number of
+/// MPI ranks, and any interruption followed by --resume.
+///
+/// Outputs (README "Campaign outputs" documents every column):
+///   campaign.json, ensemble.csv, runs.csv, blocks.csv, raw/run_NNNN.csv.
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "cmkf/montecarlo/scenario.hpp"
+
+namespace cmkf::mc {
+
+/// Exit code after SIGINT (128 + 2): checkpoints are intact, --resume finishes the campaign.
+inline constexpr int kExitInterrupted = 130;
+
+/// Format tag of campaign.json.
+inline constexpr const char* kCampaignFormat = "cmkf-campaign-1";
+
+/// `--shard K/M`: shard K (0-based) of M. Shard K computes chunks [K n / M, (K+1) n / M) of the
+/// campaign's n chunks.
+struct Shard {
+  int index = 0;
+  int count = 1;
+};
+
+/// Parses "K/M" (integers, 0 <= K < M). @throws InputError at `<command line>:0`.
+Shard parse_shard(const std::string& text);
+
+/// Message passing between the processes of one campaign (MPI ranks). Only the main thread of
+/// each process calls it. nullptr everywhere means a single process.
+class Transport {
+ public:
+  virtual ~Transport() = default;
+  virtual int rank() const = 0;
+  virtual int size() const = 0;
+  /// Rank 0's `value` on every rank.
+  virtual std::string broadcast(const std::string& value) = 0;
+  /// From a rank > 0 to rank 0.
+  virtual void send_to_root(const std::string& blob) = 0;
+  /// On rank 0: the next blob any rank sent.
+  virtual std::string receive() = 0;
+  /// Logical AND of `ok` over all ranks (collective).
+  virtual bool all_ok(bool ok) = 0;
+};
+
+/// Which implementation runs a traced run (trace_run; campaigns always use Fast).
+enum class Engine {
+  Fast,       ///< per-axis 3-state filters and estimators in two SIMD lanes (the default)
+  Reference,  ///< cmkf::AdaptiveKalmanFilter<6, 4, 2> with the 6-state estimator
+};
+
+struct CampaignOptions {
+  std::string scenario = "seed";  ///< "seed" or a TOML file
+  std::vector<std::string> sets;  ///< --set KEY=VALUE overlays, in order
+  std::optional<std::int64_t> runs;
+  std::optional<std::uint64_t> seed;
+  int threads = 1;
+  std::string shard;      ///< "K/M", empty for the whole campaign
+  bool resume = false;    ///< continue the campaign in `out` (or start it if there is none)
+  bool quiet = false;     ///< no summary line
+  bool progress = false;  ///< draw a progress line on stderr (the CLI: stderr is a TTY)
+  std::string out;
+  std::vector<std::string> command;  ///< argv, recorded in campaign.json
+  /// Polled between steps; when it becomes true the campaign stops, keeping every completed
+  /// chunk, and returns kExitInterrupted.
+  const std::atomic<bool>* stop = nullptr;
+  Transport* transport = nullptr;
+};
+
+/// Runs (or resumes) a campaign. Returns 0, or kExitInterrupted after `stop`.
+/// @throws InputError for every user error (nothing that looks complete is left behind).
+int run_campaign(const CampaignOptions& o);
+
+struct MergeOptions {
+  std::vector<std::string> inputs;  ///< shard directories (campaigns run with --shard)
+  std::string out;
+  bool quiet = false;
+  std::vector<std::string> command;
+};
+
+/// Merges shards into the single-campaign outputs, byte-identical to one run.
+/// @throws InputError if the inputs have different configurations, overlap, or miss chunks.
+int run_merge(const MergeOptions& o);
+
+/// One step of one run as the engine computes it (tools and tests). Indices: states r_x, v_x,
+/// b_x, r_y, v_y, b_y; w: fix components r_x, v_x, r_y, v_y.
+struct RunStep {
+  std::int64_t k = 0;
+  std::array<double, 6> truth{}, estimate{}, variance{};
+  double nees = 0.0;          ///< 6-state NEES
+  double nis = 0.0;           ///< 4-dof NIS (NaN at k = 0)
+  std::array<double, 4> w{};  ///< L^-1 nu, S = L L^T (NaN at k = 0)
+  std::array<double, 2> theta{}, theta_raw{};
+  std::int64_t inadmissible_steps = 0;
+};
+
+/// The first min(max_steps, steps) + 1 steps (all when max_steps < 0) of run `run`.
+std::vector<RunStep> trace_run(const Scenario& s, std::uint64_t seed, std::uint64_t run,
+                               Engine engine = Engine::Fast, std::int64_t max_steps = -1);
+
+/// Histogram of ensemble.csv's S_v quantiles: 100 log-spaced bins per decade.
+inline constexpr int kSvBinsPerDecade = 100;
+
+}  // namespace cmkf::mc

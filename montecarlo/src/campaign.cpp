@@ -1,0 +1,798 @@
+// `cmkf campaign` and `cmkf merge`: who computes which chunk, checkpoints, resume, threads,
+// shards, MPI ranks, and the final fold of the chunk partials in chunk order.
+#include "cmkf/montecarlo/campaign.hpp"
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <deque>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "campaign_engine.hpp"
+#include "cmkf/montecarlo/input_error.hpp"
+#include "cmkf/montecarlo/output_dir.hpp"
+#include "provenance.hpp"
+
+namespace cmkf::mc {
+
+namespace fs = std::filesystem;
+using detail::ChunkData;
+using detail::Plan;
+
+Shard parse_shard(const std::string& text) {
+  const auto fail = [&]() -> Shard {
+    throw InputError("<command line>", 0,
+                     fmt::format("--shard must be K/M with integers 0 <= K < M (K is the 0-based "
+                                 "shard index), got '{}'",
+                                 text));
+  };
+  const auto slash = text.find('/');
+  if (slash == std::string::npos || slash == 0 || slash + 1 == text.size()) return fail();
+  const auto digits = [](const std::string& s) {
+    return !s.empty() && s.size() <= 9 && s.find_first_not_of("0123456789") == std::string::npos;
+  };
+  const std::string a = text.substr(0, slash), b = text.substr(slash + 1);
+  if (!digits(a) || !digits(b)) return fail();
+  Shard s{std::stoi(a), std::stoi(b)};
+  if (s.count < 1 || s.index >= s.count) return fail();
+  return s;
+}
+
+namespace {
+
+constexpr const char* kOutputNames[] = {"campaign.json", "ensemble.csv", "runs.csv",
+                                        "blocks.csv",    "raw",          ".chunks"};
+
+std::string chunk_name(std::int64_t i) { return fmt::format("chunk_{:06d}.bin", i); }
+
+std::string read_file(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary | std::ios::ate);
+  if (!in) throw InputError(p.string(), 0, "cannot open file");
+  std::string s(static_cast<std::size_t>(in.tellg()), '\0');
+  in.seekg(0);
+  in.read(s.data(), static_cast<std::streamsize>(s.size()));
+  if (!in) throw InputError(p.string(), 0, "read failed");
+  return s;
+}
+
+nlohmann::json read_json(const fs::path& p) {
+  try {
+    return nlohmann::json::parse(read_file(p));
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(p.string(), 0, fmt::format("not valid JSON: {}", e.what()));
+  }
+}
+
+// Writes `data` to `target` atomically: a temporary name in the same directory, then rename.
+void write_atomic(const fs::path& target, const std::string& data) {
+  const fs::path tmp =
+      target.parent_path() / fmt::format(".{}.tmp-{}-{}", target.filename().string(), ::getpid(),
+                                         std::hash<std::thread::id>{}(std::this_thread::get_id()));
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw InputError(tmp.string(), 0, "cannot open file for writing");
+    out.write(data.data(), static_cast<std::streamsize>(data.size()));
+    out.flush();
+    if (!out) {
+      out.close();
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw InputError(tmp.string(), 0, "write failed");
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, target, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw InputError(target.string(), 0, "cannot move file into place: " + ec.message());
+  }
+}
+
+// The first place where two configurations differ, as "key: A vs B".
+std::string first_difference(const nlohmann::json& a, const nlohmann::json& b) {
+  const nlohmann::json patch = nlohmann::json::diff(a, b);
+  if (patch.empty()) return "identical";
+  const std::string path = patch[0].value("path", std::string());
+  const nlohmann::json::json_pointer ptr(path);
+  const std::string va = a.contains(ptr) ? a[ptr].dump() : "(absent)";
+  const std::string vb = b.contains(ptr) ? b[ptr].dump() : "(absent)";
+  std::string key = path;
+  for (auto& ch : key)
+    if (ch == '/') ch = '.';
+  if (!key.empty() && key[0] == '.') key.erase(0, 1);
+  return fmt::format("{}: {} vs {}", key, va, vb);
+}
+
+nlohmann::json shard_json(const Shard* s) {
+  if (s == nullptr) return nullptr;
+  return {{"index", s->index}, {"count", s->count}};
+}
+
+// .chunks/config.json: what every chunk in the directory was computed for.
+nlohmann::json checkpoint_config(const Plan& plan, const Shard* shard) {
+  return {{"format", detail::kChunkFormatVersion},
+          {"fingerprint", plan.fingerprint},
+          {"config", plan.config},
+          {"chunks", plan.chunks},
+          {"chunk_runs", plan.chunk_runs},
+          {"shard", shard_json(shard)}};
+}
+
+// Exclusive lock on DIR/.chunks/lock for the process's lifetime (released by the kernel even
+// after kill -9), so that two processes never write one campaign.
+class DirLock {
+ public:
+  explicit DirLock(const fs::path& file) {
+    fd_ = ::open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd_ < 0) throw InputError(file.string(), 0, "cannot create the campaign lock file");
+    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      ::close(fd_);
+      fd_ = -1;
+      throw InputError(file.parent_path().parent_path().string(), 0,
+                       "the campaign directory is in use by another cmkf process");
+    }
+  }
+  ~DirLock() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  DirLock(const DirLock&) = delete;
+  DirLock& operator=(const DirLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
+// Chunk files in a .chunks directory, by index.
+std::map<std::int64_t, fs::path> list_chunks(const fs::path& dir) {
+  std::map<std::int64_t, fs::path> out;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const std::string n = e.path().filename().string();
+    if (n.size() == 16 && n.rfind("chunk_", 0) == 0 && n.substr(12) == ".bin" &&
+        n.substr(6, 6).find_first_not_of("0123456789") == std::string::npos)
+      out.emplace(std::stoll(n.substr(6, 6)), e.path());
+  }
+  return out;
+}
+
+// Header check of an existing chunk file (the full checksum is verified when it is folded).
+void check_chunk_header(const fs::path& p, const Plan& plan, std::int64_t index) {
+  std::ifstream in(p, std::ios::binary);
+  char head[36] = {};
+  in.read(head, sizeof head);
+  std::uint64_t hash = 0;
+  std::int64_t idx = -1;
+  std::memcpy(&hash, head + 12, sizeof hash);
+  std::memcpy(&idx, head + 20, sizeof idx);
+  if (!in || std::memcmp(head, "CMKFCHNK", 8) != 0)
+    throw InputError(p.string(), 0,
+                     "corrupt campaign checkpoint; delete it and rerun with --resume");
+  if (hash != plan.fingerprint_hash || idx != index)
+    throw InputError(p.string(), 0, "campaign checkpoint belongs to a different configuration");
+}
+
+Scenario scenario_from_json(const nlohmann::json& j) {
+  Scenario s;
+  const auto arr2 = [](const nlohmann::json& v) { return v.get<std::array<double, 2>>(); };
+  s.source = j.at("source").get<std::string>();
+  s.overrides = j.at("overrides").get<std::vector<std::string>>();
+  s.dt = j.at("dt").get<double>();
+  s.duration = j.at("duration").get<double>();
+  const auto& t = j.at("truth");
+  s.truth.dt = s.dt;
+  s.truth.S_v = arr2(t.at("S_v"));
+  s.truth.sigma_ss = arr2(t.at("sigma_ss"));
+  s.truth.tau = arr2(t.at("tau"));
+  s.truth.R_diag = t.at("R_diag").get<std::array<double, 4>>();
+  s.truth.vrw_shape = t.value("vrw_shape", std::string("gaussian")) == "student_t4"
+                          ? seed::NoiseShape::StudentT4
+                          : seed::NoiseShape::Gaussian;
+  s.truth.fix_delay = t.value("fix_delay", 0);
+  s.truth.profile.radius = t.at("profile").at("radius").get<double>();
+  s.truth.profile.period = t.at("profile").at("period").get<double>();
+  const auto& f = j.at("filter");
+  s.filter.S_v0 = arr2(f.at("S_v0"));
+  s.filter.sigma_ss = arr2(f.at("sigma_ss"));
+  s.filter.tau = arr2(f.at("tau"));
+  s.filter.R_diag = f.at("R_diag").get<std::array<double, 4>>();
+  s.filter.estimator = f.at("estimator").get<std::string>();
+  s.filter.qa_form =
+      f.at("qa_form").get<std::string>() == "paper" ? seed::QaForm::Paper : seed::QaForm::Note;
+  const auto& c = j.at("campaign");
+  s.campaign.runs = c.at("runs").get<std::int64_t>();
+  s.campaign.seed = c.at("seed").get<std::uint64_t>();
+  s.campaign.record_every = c.at("record_every").get<std::int64_t>();
+  s.campaign.checkpoints = c.at("checkpoints").get<std::vector<double>>();
+  s.campaign.checkpoints_given = true;
+  s.campaign.raw_runs = c.at("raw_runs").get<std::int64_t>();
+  s.campaign.raw_every = c.at("raw_every").get<std::int64_t>();
+  s.campaign.block = c.at("block").get<double>();
+  s.campaign.chunk_runs = c.at("chunk_runs").get<std::int64_t>();
+  s.campaign.chunk_runs_given = true;
+  return s;
+}
+
+void check_no_campaign(const fs::path& dir) {
+  for (const char* n : kOutputNames) {
+    std::error_code ec;
+    if (fs::exists(dir / n, ec))
+      throw InputError(dir.string(), 0,
+                       fmt::format("already holds a campaign (found {}); pass --resume to "
+                                   "continue it, or choose another --out",
+                                   n));
+  }
+}
+
+// --- progress ----------------------------------------------------------------------------
+
+using Clock = std::chrono::steady_clock;
+
+struct Progress {
+  std::int64_t runs_total = 0;    // runs this process (rank 0: the campaign) must have done
+  std::int64_t runs_already = 0;  // runs found checkpointed
+  std::int64_t steps_per_run = 0;
+  std::atomic<std::int64_t> runs_done{0};  // computed (or received) in this session
+  Clock::time_point start = Clock::now();
+};
+
+std::string hms(double s) {
+  if (!std::isfinite(s) || s < 0) return "?";
+  const auto t = static_cast<long long>(s + 0.5);
+  return t >= 3600 ? fmt::format("{}:{:02d}:{:02d}", t / 3600, (t / 60) % 60, t % 60)
+                   : fmt::format("{}:{:02d}", t / 60, t % 60);
+}
+
+class ProgressLine {
+ public:
+  ProgressLine(const Progress& p, bool enabled) : p_(p), enabled_(enabled) {
+    if (enabled_) thread_ = std::thread([this] { loop(); });
+  }
+  ~ProgressLine() { stop(); }
+  ProgressLine(const ProgressLine&) = delete;
+  ProgressLine& operator=(const ProgressLine&) = delete;
+  void stop() {
+    if (!thread_.joinable()) return;
+    {
+      std::lock_guard<std::mutex> lock(m_);
+      done_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+    std::fputs("\r\033[K", stderr);
+    std::fflush(stderr);
+  }
+
+ private:
+  void loop() {
+    std::unique_lock<std::mutex> lock(m_);
+    while (!cv_.wait_for(lock, std::chrono::milliseconds(250), [this] { return done_; })) {
+      const double t = std::chrono::duration<double>(Clock::now() - p_.start).count();
+      const std::int64_t done = p_.runs_done.load();
+      const double rate = t > 0 ? static_cast<double>(done * p_.steps_per_run) / t : 0.0;
+      const std::int64_t left = p_.runs_total - p_.runs_already - done;
+      const double eta = done > 0 ? t * static_cast<double>(left) / static_cast<double>(done)
+                                  : std::numeric_limits<double>::quiet_NaN();
+      std::fprintf(stderr, "\r\033[Kcampaign: %lld/%lld runs, %.3g run-steps/s, ETA %s",
+                   static_cast<long long>(p_.runs_already + done),
+                   static_cast<long long>(p_.runs_total), rate, hms(eta).c_str());
+      std::fflush(stderr);
+    }
+  }
+  const Progress& p_;
+  bool enabled_;
+  std::mutex m_;
+  std::condition_variable cv_;
+  bool done_ = false;
+  std::thread thread_;
+};
+
+// --- computing chunks ----------------------------------------------------------------------
+
+using Deliver = std::function<void(std::int64_t chunk, std::string blob)>;
+
+// Computes the chunks `mine` with `threads` workers, handing each finished chunk to `deliver`
+// (from the worker's thread). Returns false if `stop` interrupted it.
+bool compute_chunks(const Plan& plan, const detail::SeedKernel& kernel,
+                    const std::vector<std::int64_t>& mine, int threads,
+                    const std::atomic<bool>* stop, const Deliver& deliver, Progress& progress) {
+  std::atomic<std::size_t> next{0};
+  std::atomic<bool> stopped{false}, failed{false};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  const auto worker = [&] {
+    try {
+      ChunkData chunk(plan);
+      detail::RunRecorder rec(plan);
+      for (;;) {
+        if (failed.load()) return;
+        const std::size_t j = next.fetch_add(1);
+        if (j >= mine.size()) return;
+        const std::int64_t c = mine[j];
+        chunk.reset(c);
+        for (std::int64_t r = plan.first_run(c); r < plan.first_run(c) + plan.chunk_size(c); ++r) {
+          if (stop != nullptr && stop->load()) {
+            stopped.store(true);
+            return;
+          }
+          rec.begin(r, chunk);
+          kernel.run(plan.seed, static_cast<std::uint64_t>(r), rec);
+          rec.end();
+          progress.runs_done.fetch_add(1);
+        }
+        chunk.finish();
+        deliver(c, chunk.serialize(plan));
+      }
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(error_mutex);
+      if (!error) error = std::current_exception();
+      failed.store(true);
+    }
+  };
+  const int n = std::max(1, std::min<int>(threads, static_cast<int>(mine.size())));
+  std::vector<std::thread> pool;
+  for (int i = 1; i < n; ++i) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+  return !stopped.load();
+}
+
+// Folds chunk files (in chunk order) into the outputs in `dir`; campaign.json last.
+void finalize(const Plan& plan, const std::vector<fs::path>& files, const fs::path& dir,
+              nlohmann::json meta) {
+  detail::Totals totals(plan);
+  OutputDir out(dir);
+  auto& runs = out.open("runs.csv");
+  auto& blocks = out.open("blocks.csv");
+  runs << detail::runs_header(plan) << '\n';
+  blocks << detail::blocks_header() << '\n';
+  std::vector<std::string> names{"ensemble.csv", "runs.csv", "blocks.csv"};
+  std::unique_ptr<OutputDir> raw;
+  for (const fs::path& f : files) {
+    const std::string blob = read_file(f);
+    const ChunkData c = ChunkData::parse(blob, plan, f.string());
+    totals.add(c);
+    runs << c.runs_text();
+    blocks << c.blocks_text();
+    for (const auto& [run, text] : c.raw()) {
+      if (!raw) raw = std::make_unique<OutputDir>(dir / "raw");
+      raw->open(detail::raw_file_name(run))
+          .write(text.data(), static_cast<std::streamsize>(text.size()));
+      names.push_back("raw/" + detail::raw_file_name(run));
+    }
+  }
+  auto& ens = out.open("ensemble.csv");
+  totals.write_ensemble(ens);
+  if (raw) raw->commit();
+  out.commit();
+  meta["runs_in_outputs"] = totals.runs();
+  meta["provenance"]["end_time"] = detail::utc_now();
+  meta["files"] = names;
+  OutputDir json(dir);
+  json.open("campaign.json") << meta.dump(2) << '\n';
+  json.commit();
+}
+
+nlohmann::json campaign_meta(const Plan& plan, const Shard* shard,
+                             const std::vector<std::string>& command, const std::string& start) {
+  nlohmann::json m;
+  m["format"] = kCampaignFormat;
+  m["config"] = plan.config;
+  m["fingerprint"] = plan.fingerprint;
+  nlohmann::json prov = detail::build_provenance();
+  prov["host"] = detail::host_name();
+  prov["start_time"] = start;
+  prov["end_time"] = nullptr;
+  prov["command"] = detail::shell_join(command);
+  m["provenance"] = prov;
+  m["seed"] = plan.seed;
+  m["runs"] = plan.runs;
+  m["steps"] = plan.K;
+  m["chunks"] = {{"count", plan.chunks}, {"runs_per_chunk", plan.chunk_runs}};
+  m["shard"] = shard_json(shard);
+  return m;
+}
+
+struct Owned {
+  std::int64_t lo = 0, hi = 0;  // chunks [lo, hi)
+};
+
+Owned owned_chunks(const Plan& plan, const Shard* shard) {
+  if (shard == nullptr) return {0, plan.chunks};
+  const auto M = static_cast<std::int64_t>(shard->count);
+  const auto K = static_cast<std::int64_t>(shard->index);
+  return {K * plan.chunks / M, (K + 1) * plan.chunks / M};
+}
+
+enum class DirState { Todo, Complete };
+
+struct Prepared {
+  DirState state = DirState::Todo;
+  std::vector<std::int64_t> todo;
+  std::int64_t runs_already = 0;
+  std::unique_ptr<DirLock> lock;
+};
+
+// Rank 0: checks and prepares DIR; returns the chunks still to compute.
+Prepared prepare_dir(const Plan& plan, const CampaignOptions& o, const Shard* shard,
+                     const Owned& owned) {
+  const fs::path dir = o.out;
+  const fs::path chunks = dir / ".chunks";
+  const nlohmann::json want = checkpoint_config(plan, shard);
+  Prepared p;
+  std::error_code ec;
+  if (!o.resume) check_no_campaign(dir);
+  if (o.resume && fs::exists(dir / "campaign.json", ec)) {
+    const nlohmann::json have = read_json(dir / "campaign.json");
+    if (have.value("fingerprint", std::string()) != plan.fingerprint)
+      throw InputError(
+          (dir / "campaign.json").string(), 0,
+          fmt::format("--resume with a different configuration than the campaign "
+                      "in this directory ({})",
+                      first_difference(have.value("config", nlohmann::json()), plan.config)));
+    if (have.value("shard", nlohmann::json()) != shard_json(shard))
+      throw InputError((dir / "campaign.json").string(), 0,
+                       fmt::format("--resume with shard {} but the campaign was run with {}",
+                                   shard_json(shard).dump(), have["shard"].dump()));
+    if (shard == nullptr) fs::remove_all(chunks, ec);  // left over from an interrupted cleanup
+    p.state = DirState::Complete;
+    return p;
+  }
+  fs::create_directories(chunks, ec);
+  if (ec || !fs::is_directory(chunks))
+    throw InputError(dir.string(), 0,
+                     fmt::format("cannot create the campaign directory: {}",
+                                 ec ? ec.message() : "not a directory"));
+  p.lock = std::make_unique<DirLock>(chunks / "lock");
+  const fs::path cfg = chunks / "config.json";
+  if (fs::exists(cfg, ec)) {
+    const nlohmann::json have = read_json(cfg);
+    if (have.value("fingerprint", std::string()) != plan.fingerprint)
+      throw InputError(
+          cfg.string(), 0,
+          fmt::format("--resume with a different configuration than the campaign "
+                      "in this directory ({}); rerun it with its original options "
+                      "or choose another --out",
+                      first_difference(have.value("config", nlohmann::json()), plan.config)));
+    if (have.value("shard", nlohmann::json()) != shard_json(shard))
+      throw InputError(cfg.string(), 0,
+                       fmt::format("--resume with shard {} but the campaign was started with {}",
+                                   shard_json(shard).dump(), have["shard"].dump()));
+  } else {
+    write_atomic(cfg, want.dump(2) + "\n");
+  }
+  // Temporary files of an interrupted process.
+  for (const auto& e : fs::directory_iterator(chunks, ec)) {
+    const std::string n = e.path().filename().string();
+    if (n.find(".tmp-") != std::string::npos) fs::remove(e.path(), ec);
+  }
+  const auto present = list_chunks(chunks);
+  for (const auto& [i, path] : present) {
+    if (i < owned.lo || i >= owned.hi)
+      throw InputError(path.string(), 0, "checkpoint outside this shard's chunks");
+    check_chunk_header(path, plan, i);
+    p.runs_already += plan.chunk_size(i);
+  }
+  for (std::int64_t i = owned.lo; i < owned.hi; ++i)
+    if (!present.count(i)) p.todo.push_back(i);
+  return p;
+}
+
+std::string todo_message(const Prepared& p) {
+  if (p.state == DirState::Complete) return "DONE";
+  std::string s = fmt::format("TODO {}", p.runs_already);
+  for (auto i : p.todo) s += fmt::format(" {}", i);
+  return s;
+}
+
+// Blobs from worker threads to the main thread (MPI ranks > 0 send them to rank 0).
+class BlobQueue {
+ public:
+  void push(std::string blob) {
+    {
+      std::lock_guard<std::mutex> lock(m_);
+      q_.push_back(std::move(blob));
+    }
+    cv_.notify_one();
+  }
+  void close() {
+    {
+      std::lock_guard<std::mutex> lock(m_);
+      closed_ = true;
+    }
+    cv_.notify_all();
+  }
+  bool pop(std::string& out) {
+    std::unique_lock<std::mutex> lock(m_);
+    cv_.wait(lock, [this] { return closed_ || !q_.empty(); });
+    if (q_.empty()) return false;
+    out = std::move(q_.front());
+    q_.pop_front();
+    return true;
+  }
+
+ private:
+  std::mutex m_;
+  std::condition_variable cv_;
+  std::deque<std::string> q_;
+  bool closed_ = false;
+};
+
+}  // namespace
+
+int run_campaign(const CampaignOptions& o) {
+  Transport* const tr = o.transport;
+  const int rank = tr ? tr->rank() : 0;
+  const int ranks = tr ? tr->size() : 1;
+  const std::string start_time = detail::utc_now();
+
+  // 1. Options and configuration (every rank, identically).
+  std::optional<Shard> shard_value;
+  std::optional<Plan> plan_value;
+  std::unique_ptr<detail::SeedKernel> kernel;
+  std::exception_ptr local_error;
+  try {
+    if (o.out.empty()) throw InputError("<command line>", 0, "--out DIR is required");
+    if (o.threads < 1 || o.threads > 4096)
+      throw InputError("<command line>", 0,
+                       fmt::format("--threads must be in [1, 4096], got {}", o.threads));
+    std::vector<std::string> sets = o.sets;
+    if (o.runs) {
+      if (*o.runs < 1)
+        throw InputError("<command line>", 0, fmt::format("--runs must be >= 1, got {}", *o.runs));
+      sets.push_back(fmt::format("campaign.runs={}", *o.runs));
+    }
+    if (o.seed) {
+      if (*o.seed > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()))
+        throw InputError("<command line>", 0,
+                         fmt::format("--seed must be < 2^63, got {}", *o.seed));
+      sets.push_back(fmt::format("campaign.seed={}", *o.seed));
+    }
+    if (!o.shard.empty()) shard_value = parse_shard(o.shard);
+    Scenario s = load_scenario(o.scenario, sets);
+    s.overrides = o.sets;
+    plan_value = detail::make_plan(s);
+    if (shard_value && shard_value->count > plan_value->chunks)
+      throw InputError(
+          "<command line>", 0,
+          fmt::format("--shard {}: the campaign has only {} chunks of {} runs; use at "
+                      "most {} shards or set campaign.chunk_runs",
+                      o.shard, plan_value->chunks, plan_value->chunk_runs, plan_value->chunks));
+    kernel = std::make_unique<detail::SeedKernel>(s);
+  } catch (...) {
+    local_error = std::current_exception();
+  }
+  if (tr && !tr->all_ok(!local_error)) {
+    if (local_error) std::rethrow_exception(local_error);
+    throw InputError("<mpi>", 0, "another rank rejected the configuration");
+  }
+  if (local_error) std::rethrow_exception(local_error);
+  const Plan& plan = *plan_value;
+  const Shard* shard = shard_value ? &*shard_value : nullptr;
+  const Owned owned = owned_chunks(plan, shard);
+  const fs::path dir = o.out;
+
+  // 2. Directory state (rank 0), shared with the other ranks.
+  Prepared prep;
+  std::string status;
+  if (rank == 0) {
+    try {
+      prep = prepare_dir(plan, o, shard, owned);
+      status = todo_message(prep);
+    } catch (...) {
+      if (tr) tr->broadcast("ERROR");
+      throw;
+    }
+  }
+  if (tr) status = tr->broadcast(status);
+  if (status == "ERROR") throw InputError("<mpi>", 0, "rank 0 could not prepare the campaign");
+  if (status == "DONE") {
+    if (rank == 0 && !o.quiet) fmt::print("campaign in {} is already complete\n", o.out);
+    return 0;
+  }
+  std::vector<std::int64_t> todo;
+  std::int64_t runs_already = 0;
+  {
+    std::istringstream in(status.substr(5));
+    in >> runs_already;
+    std::int64_t i = 0;
+    while (in >> i) todo.push_back(i);
+  }
+  std::vector<std::int64_t> mine;
+  std::int64_t remote_chunks = 0;
+  for (std::size_t j = 0; j < todo.size(); ++j) {
+    if (static_cast<int>(j % static_cast<std::size_t>(ranks)) == rank) {
+      mine.push_back(todo[j]);
+    } else {
+      ++remote_chunks;
+    }
+  }
+
+  // 3. Compute.
+  Progress progress;
+  progress.steps_per_run = plan.K;
+  std::int64_t runs_owned = 0;
+  for (std::int64_t i = owned.lo; i < owned.hi; ++i) runs_owned += plan.chunk_size(i);
+  progress.runs_total = rank == 0 ? runs_owned : 0;
+  progress.runs_already = runs_already;
+  const fs::path chunks_dir = dir / ".chunks";
+  bool completed = true;
+  if (rank != 0) {
+    BlobQueue queue;
+    std::exception_ptr err;
+    std::thread compute([&] {
+      try {
+        compute_chunks(
+            plan, *kernel, mine, o.threads, nullptr,
+            [&](std::int64_t, std::string blob) { queue.push(std::move(blob)); }, progress);
+      } catch (...) {
+        err = std::current_exception();
+      }
+      queue.close();
+    });
+    std::string blob;
+    while (queue.pop(blob)) tr->send_to_root(blob);
+    compute.join();
+    if (err) std::rethrow_exception(err);
+    return 0;
+  }
+  {
+    ProgressLine line(progress, o.progress && !o.quiet);
+    const Deliver to_file = [&](std::int64_t c, std::string blob) {
+      write_atomic(chunks_dir / chunk_name(c), blob);
+    };
+    std::exception_ptr err;
+    std::thread compute([&] {
+      try {
+        completed = compute_chunks(plan, *kernel, mine, o.threads, tr ? nullptr : o.stop, to_file,
+                                   progress);
+      } catch (...) {
+        err = std::current_exception();
+      }
+    });
+    try {
+      for (std::int64_t i = 0; i < remote_chunks; ++i) {
+        const std::string blob = tr->receive();
+        const ChunkData c = ChunkData::parse(blob, plan, "<mpi>");
+        write_atomic(chunks_dir / chunk_name(c.index()), blob);
+        progress.runs_done.fetch_add(c.runs());
+      }
+    } catch (...) {
+      compute.join();
+      throw;
+    }
+    compute.join();
+    line.stop();
+    if (err) std::rethrow_exception(err);
+  }
+  const double seconds = std::chrono::duration<double>(Clock::now() - progress.start).count();
+  const std::int64_t computed_runs = progress.runs_done.load();
+  if (!completed) {
+    const auto present = list_chunks(chunks_dir);
+    std::fprintf(stderr,
+                 "cmkf: interrupted: %zu of %lld chunks are checkpointed in %s; rerun the same "
+                 "command with --resume to finish\n",
+                 present.size(), static_cast<long long>(owned.hi - owned.lo),
+                 chunks_dir.string().c_str());
+    return kExitInterrupted;
+  }
+
+  // 4. Fold the chunks in chunk order into the outputs.
+  std::vector<fs::path> files;
+  for (std::int64_t i = owned.lo; i < owned.hi; ++i) files.push_back(chunks_dir / chunk_name(i));
+  nlohmann::json meta = campaign_meta(plan, shard, o.command, start_time);
+  const double run_steps = static_cast<double>(computed_runs) * static_cast<double>(plan.K);
+  meta["throughput"] = {{"runs_computed", computed_runs},
+                        {"run_steps_computed", run_steps},
+                        {"seconds", seconds},
+                        {"run_steps_per_second", seconds > 0 ? run_steps / seconds : 0.0},
+                        {"threads", o.threads},
+                        {"processes", ranks}};
+  finalize(plan, files, dir, meta);
+  std::error_code ec;
+  if (shard == nullptr) fs::remove_all(chunks_dir, ec);  // shards keep them for `cmkf merge`
+  if (!o.quiet) {
+    const double per = run_steps > 0 ? seconds * 1e9 * o.threads * ranks / run_steps : 0.0;
+    fmt::print(
+        "campaign: {} runs x {} steps computed in {:.3g} s: {:.3g} run-steps/s ({} "
+        "thread{} x {} process{}, {:.0f} ns per run-step per thread); outputs in {}\n",
+        computed_runs, plan.K, seconds, seconds > 0 ? run_steps / seconds : 0.0, o.threads,
+        o.threads == 1 ? "" : "s", ranks, ranks == 1 ? "" : "es", per, o.out);
+  }
+  return 0;
+}
+
+int run_merge(const MergeOptions& o) {
+  const std::string start_time = detail::utc_now();
+  if (o.inputs.empty()) throw InputError("<command line>", 0, "merge needs at least one DIR");
+  if (o.out.empty()) throw InputError("<command line>", 0, "--out DIR is required");
+  std::error_code ec;
+  const fs::path out = o.out;
+  const fs::path out_abs = fs::weakly_canonical(fs::absolute(out), ec);
+  std::vector<nlohmann::json> configs;
+  for (const auto& in : o.inputs) {
+    const fs::path cfg = fs::path(in) / ".chunks" / "config.json";
+    if (fs::weakly_canonical(fs::absolute(in), ec) == out_abs)
+      throw InputError("<command line>", 0, fmt::format("--out {} is one of the inputs", o.out));
+    if (!fs::exists(cfg, ec))
+      throw InputError(in, 0,
+                       "holds no campaign checkpoints (.chunks/config.json): only campaigns run "
+                       "with --shard keep them for merging");
+    configs.push_back(read_json(cfg));
+  }
+  const std::string fp = configs[0].value("fingerprint", std::string());
+  for (std::size_t i = 1; i < configs.size(); ++i) {
+    if (configs[i].value("fingerprint", std::string()) != fp)
+      throw InputError(
+          (fs::path(o.inputs[i]) / ".chunks" / "config.json").string(), 0,
+          fmt::format("configuration differs from that of {} ({}): shards of different "
+                      "campaigns cannot be merged",
+                      o.inputs[0],
+                      first_difference(configs[0].value("config", nlohmann::json()),
+                                       configs[i].value("config", nlohmann::json()))));
+  }
+  Plan plan;
+  try {
+    plan = detail::make_plan(scenario_from_json(configs[0].at("config")));
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError((fs::path(o.inputs[0]) / ".chunks" / "config.json").string(), 0,
+                     fmt::format("unreadable configuration: {}", e.what()));
+  }
+  if (plan.fingerprint != fp)
+    throw InputError((fs::path(o.inputs[0]) / ".chunks" / "config.json").string(), 0,
+                     "checkpoints written by another version of cmkf");
+  std::map<std::int64_t, std::pair<std::size_t, fs::path>> all;
+  for (std::size_t i = 0; i < o.inputs.size(); ++i) {
+    for (const auto& [c, path] : list_chunks(fs::path(o.inputs[i]) / ".chunks")) {
+      const auto [it, inserted] = all.emplace(c, std::make_pair(i, path));
+      if (!inserted)
+        throw InputError(path.string(), 0,
+                         fmt::format("chunk {} ({}) is also in {}: the shards overlap", c,
+                                     detail::run_range(plan, c), o.inputs[it->second.first]));
+      if (c >= plan.chunks)
+        throw InputError(path.string(), 0, "checkpoint beyond the campaign's chunks");
+    }
+  }
+  std::vector<fs::path> files;
+  for (std::int64_t c = 0; c < plan.chunks; ++c) {
+    const auto it = all.find(c);
+    if (it == all.end())
+      throw InputError("<command line>", 0,
+                       fmt::format("no input holds chunk {} ({}): a shard is missing or "
+                                   "incomplete (resume it with --resume)",
+                                   c, detail::run_range(plan, c)));
+    files.push_back(it->second.second);
+  }
+  check_no_campaign(out);
+  nlohmann::json meta = campaign_meta(plan, nullptr, o.command, start_time);
+  nlohmann::json from = nlohmann::json::array();
+  for (const auto& in : o.inputs) {
+    nlohmann::json e{{"dir", in}};
+    const fs::path cj = fs::path(in) / "campaign.json";
+    if (fs::exists(cj, ec)) {
+      const nlohmann::json j = read_json(cj);
+      e["shard"] = j.value("shard", nlohmann::json());
+      e["provenance"] = j.value("provenance", nlohmann::json());
+      e["throughput"] = j.value("throughput", nlohmann::json());
+    }
+    from.push_back(e);
+  }
+  meta["merged_from"] = from;
+  finalize(plan, files, out, meta);
+  if (!o.quiet)
+    fmt::print("merge: {} chunks ({} runs) from {} director{} into {}\n", plan.chunks, plan.runs,
+               o.inputs.size(), o.inputs.size() == 1 ? "y" : "ies", o.out);
+  return 0;
+}
+
+}  // namespace cmkf::mc

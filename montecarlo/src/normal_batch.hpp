@@ -1,0 +1,238 @@
+#pragma once
+// Batched, bit-exact replica of cmkf::RandomStream::normal() (random.hpp): the same Philox4x64-10
+// words, the same Marsaglia polar pairs and the same deterministic log, produced a few hundred at
+// a time so that the work vectorises and pipelines instead of running one dependent chain per
+// draw. Any sequence of next() calls returns exactly the values that the same sequence of
+// RandomStream::normal() calls returns (tested in seed_kernel_test for millions of draws); the
+// campaign's speed depends on it (the one-at-a-time stream costs ~37 ns per normal, 8 per step).
+#include <Random123/philox.h>
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+
+#include "cmkf/random.hpp"
+
+namespace cmkf::mc::detail {
+
+/// Bit casts (std::bit_cast is C++20 but kept explicit for older standard libraries).
+inline double as_double(std::uint64_t b) {
+  double d = 0.0;
+  std::memcpy(&d, &b, sizeof d);
+  return d;
+}
+inline std::uint64_t as_bits(double d) {
+  std::uint64_t b = 0;
+  std::memcpy(&b, &d, sizeof b);
+  return b;
+}
+
+/// Exact conversion of an integer below 2^52 to double through the bits of 2^52 + x (what
+/// static_cast<double> gives, but expressible in SSE2/AVX2 vector code).
+inline double small_to_double(std::uint64_t x) {
+  constexpr std::uint64_t kTwo52Bits = 0x4330000000000000ULL;
+  return as_double(kTwo52Bits | x) - 4503599627370496.0;
+}
+
+/// static_cast<double>(w >> 11), exactly (the value is below 2^53, so both halves are exact and
+/// so is their sum).
+inline double top53_to_double(std::uint64_t w) {
+  const std::uint64_t x = w >> 11;
+  return small_to_double(x >> 32) * 4294967296.0 + small_to_double(x & 0xffffffffULL);
+}
+
+/// Exact replica of cmkf::det::log (det_math.cpp) for x in (0, 2): the same IEEE operations in
+/// the same order, with frexp done on the bits so that a loop over it vectorises. Called with
+/// the polar method's s, which is never subnormal (s >= 2^-106); for the rejected candidates
+/// (s >= 1 or s == 0) the value is finite and unused.
+inline double polar_log(double x) {
+  std::uint64_t bits = as_bits(x);
+  // frexp: x = m 2^e, m in [0.5, 1): m keeps the mantissa with the biased exponent 1022; e is
+  // the biased exponent minus 1022 (held as a double, exactly).
+  const double biased = small_to_double((bits >> 52) & 0x7ffULL);
+  bits = (bits & 0x800fffffffffffffULL) | (std::uint64_t{1022} << 52);
+  double m = as_double(bits);
+  const bool small = m < 0.70710678118654752440;
+  m = small ? m * 2.0 : m;
+  const double dk = biased - (small ? 1023.0 : 1022.0);
+  constexpr double kLn2Hi = 6.93147180369123816490e-01;
+  constexpr double kLn2Lo = 1.90821492927058770002e-10;
+  const double f = m - 1.0;
+  const double s = f / (2.0 + f);
+  const double s2 = s * s;
+  double p = 2.0 / 23.0;
+  p = p * s2 + 2.0 / 21.0;
+  p = p * s2 + 2.0 / 19.0;
+  p = p * s2 + 2.0 / 17.0;
+  p = p * s2 + 2.0 / 15.0;
+  p = p * s2 + 2.0 / 13.0;
+  p = p * s2 + 2.0 / 11.0;
+  p = p * s2 + 2.0 / 9.0;
+  p = p * s2 + 2.0 / 7.0;
+  p = p * s2 + 2.0 / 5.0;
+  p = p * s2 + 2.0 / 3.0;
+  const double hfsq = 0.5 * f * f;
+  const double R = s2 * p;
+  return dk * kLn2Hi - ((hfsq - (s * (hfsq + R) + dk * kLn2Lo)) - f);
+}
+
+/// The vector part of a refill: candidate pairs from 2 kPairs words and their polar factor
+/// -2 log(s) / s. Compiled for AVX2 as well as the baseline where the compiler supports
+/// function multi-versioning: the same IEEE operations either way (no FMA contraction, the
+/// library is built with -ffp-contract=off), hence the same bits.
+template <int kPairs>
+struct PolarCandidates {
+  std::array<double, kPairs> v1, v2, s, g;  ///< g = sqrt(-2 log(s) / s)
+};
+
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+#define CMKF_MC_MULTIVERSION __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define CMKF_MC_MULTIVERSION
+#endif
+
+class NormalBatchStream {
+ public:
+  /// Blocks of four words generated per refill: 64 blocks give 128 candidate pairs, about 100
+  /// accepted, about 200 normals.
+  static constexpr int kBlocks = 64;
+  static constexpr int kCapacity = 2 * 2 * kBlocks + 8;  // a refill adds <= 4 kBlocks
+
+  explicit NormalBatchStream(const StreamKey& key) {
+    key_[0] = key.seed;
+    key_[1] = key.run;
+    ctr_[0] = key.stream;
+    ctr_[1] = 0;
+    ctr_[2] = 0;
+    ctr_[3] = 0;
+  }
+
+  double next() {
+    if (pos_ == len_) refill();
+    return buf_[static_cast<std::size_t>(pos_++)];
+  }
+
+  /// Pointer to the next four normals (consumed).
+  const double* take4() { return take(4); }
+  /// Pointer to the next n <= 16 normals (consumed).
+  const double* take(int n) {
+    if (len_ - pos_ < n) refill();
+    const double* p = buf_.data() + pos_;
+    pos_ += n;
+    return p;
+  }
+
+ private:
+  void refill() {
+    // Keep what is left, then append the normals of the next kBlocks blocks.
+    const int left = len_ - pos_;
+    for (int i = 0; i < left; ++i)
+      buf_[static_cast<std::size_t>(i)] = buf_[static_cast<std::size_t>(pos_ + i)];
+    pos_ = 0;
+    len_ = left;
+    using Philox = r123::Philox4x64;
+    Philox philox;
+    std::array<std::uint64_t, 4 * kBlocks> words;
+    for (int b = 0; b < kBlocks; ++b) {
+      const Philox::ctr_type out = philox(ctr_, key_);
+      ctr_[1] += 1;
+      for (int i = 0; i < 4; ++i) words[static_cast<std::size_t>(4 * b + i)] = out[i];
+    }
+    // Candidate pairs (v1, v2) from consecutive words, as RandomStream::uniform() makes them,
+    // then the accepted ones (s in (0, 1)) in order.
+    polar_candidates(words.data(), cand_);
+    int n = 0;
+    for (int c = 0; c < 2 * kBlocks; ++c) {
+      const auto i = static_cast<std::size_t>(c);
+      const double ss = cand_.s[i];
+      const double fj = cand_.g[i];
+      buf_[static_cast<std::size_t>(len_ + 2 * n)] = cand_.v1[i] * fj;
+      buf_[static_cast<std::size_t>(len_ + 2 * n + 1)] = cand_.v2[i] * fj;
+      n += (ss < 1.0 && ss != 0.0) ? 1 : 0;
+    }
+    len_ += 2 * n;
+  }
+
+  CMKF_MC_MULTIVERSION static void polar_candidates(const std::uint64_t* words,
+                                                    PolarCandidates<2 * kBlocks>& out) {
+    // The scalar steps of top53_to_double and polar_log, written with GCC/Clang vector types so
+    // that they vectorise for certain (four lanes; two SSE2 operations each on the baseline).
+    using v4d = double __attribute__((vector_size(32)));
+    using v4u = std::uint64_t __attribute__((vector_size(32)));
+    using v4i = std::int64_t __attribute__((vector_size(32)));
+    const auto to_d = [](v4u u) {
+      v4d d;
+      std::memcpy(&d, &u, sizeof d);
+      return d;
+    };
+    const auto to_u = [](v4d d) {
+      v4u u;
+      std::memcpy(&u, &d, sizeof u);
+      return u;
+    };
+    const v4u two52 = {0x4330000000000000ULL, 0x4330000000000000ULL, 0x4330000000000000ULL,
+                       0x4330000000000000ULL};
+    const auto small_to_d = [&](v4u x) { return to_d(two52 | x) - 4503599627370496.0; };
+    constexpr double kScale = 1.0 / 9007199254740992.0;  // 2^-53
+    constexpr double kLn2Hi = 6.93147180369123816490e-01;
+    constexpr double kLn2Lo = 1.90821492927058770002e-10;
+    for (int c = 0; c < 2 * kBlocks; c += 4) {
+      const auto i = static_cast<std::size_t>(c);
+      v4u wa, wb;
+      for (int l = 0; l < 4; ++l) {
+        wa[l] = words[2 * (i + static_cast<std::size_t>(l))] >> 11;
+        wb[l] = words[2 * (i + static_cast<std::size_t>(l)) + 1] >> 11;
+      }
+      const v4d da = small_to_d(wa >> 32) * 4294967296.0 + small_to_d(wa & 0xffffffffULL);
+      const v4d db = small_to_d(wb >> 32) * 4294967296.0 + small_to_d(wb & 0xffffffffULL);
+      const v4d a = 2.0 * ((da + 0.5) * kScale) - 1.0;
+      const v4d b = 2.0 * ((db + 0.5) * kScale) - 1.0;
+      const v4d ss = a * a + b * b;
+      // polar_log(ss), lane-wise.
+      v4u bits = to_u(ss);
+      const v4d biased = small_to_d((bits >> 52) & 0x7ffULL);
+      bits = (bits & 0x800fffffffffffffULL) | (std::uint64_t{1022} << 52);
+      v4d m = to_d(bits);
+      const v4i small = m < 0.70710678118654752440;
+      m = small ? m * 2.0 : m;
+      const v4d one = {1.0, 1.0, 1.0, 1.0};
+      const v4d zero = {0.0, 0.0, 0.0, 0.0};
+      const v4d dk = biased - (1022.0 + (small ? one : zero));
+      const v4d f = m - 1.0;
+      const v4d sv = f / (2.0 + f);
+      const v4d s2 = sv * sv;
+      v4d p = zero + 2.0 / 23.0;
+      p = p * s2 + 2.0 / 21.0;
+      p = p * s2 + 2.0 / 19.0;
+      p = p * s2 + 2.0 / 17.0;
+      p = p * s2 + 2.0 / 15.0;
+      p = p * s2 + 2.0 / 13.0;
+      p = p * s2 + 2.0 / 11.0;
+      p = p * s2 + 2.0 / 9.0;
+      p = p * s2 + 2.0 / 7.0;
+      p = p * s2 + 2.0 / 5.0;
+      p = p * s2 + 2.0 / 3.0;
+      const v4d hfsq = 0.5 * f * f;
+      const v4d R = s2 * p;
+      const v4d lg = dk * kLn2Hi - ((hfsq - (sv * (hfsq + R) + dk * kLn2Lo)) - f);
+      const v4d g = -2.0 * lg / ss;
+      std::memcpy(out.v1.data() + i, &a, sizeof a);
+      std::memcpy(out.v2.data() + i, &b, sizeof b);
+      std::memcpy(out.s.data() + i, &ss, sizeof ss);
+      std::memcpy(out.g.data() + i, &g, sizeof g);
+    }
+    // Correctly rounded in vector and scalar form alike (vectorises with -fno-math-errno).
+    for (auto& g : out.g) g = std::sqrt(g);
+  }
+
+  PolarCandidates<2 * kBlocks> cand_{};
+  r123::Philox4x64::key_type key_{};
+  r123::Philox4x64::ctr_type ctr_{};
+  std::array<double, kCapacity> buf_{};
+  int pos_ = 0;
+  int len_ = 0;
+};
+
+}  // namespace cmkf::mc::detail

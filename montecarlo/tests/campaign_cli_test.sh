@@ -1,0 +1,169 @@
+#!/usr/bin/env bash
+# End-to-end checks of `cmkf campaign` and `cmkf merge`:
+#   - byte-identical ensemble/runs/blocks/raw files for --threads 1 and 2, and for shards merged;
+#   - `cmkf simulate --seed S --run r` reproduces campaign run r's truth (raw file, as text);
+#   - kill -9 at random moments, then --resume, gives the bytes of an uninterrupted campaign;
+#   - SIGINT stops with exit code 130 and a message naming --resume;
+#   - every bad input exits 2 with one stderr line `cmkf: error: FILE:LINE: ...` and leaves no
+#     output that looks complete.
+set -u
+CMKF=$1
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+fails=0
+pass=0
+ok() { pass=$((pass + 1)); }
+bad() { echo "FAIL: $*"; fails=$((fails + 1)); }
+RANDOM=20240613  # the kill delays are random but reproducible from run to run
+
+small=(--runs 24 --seed 5 --set duration=60.0 --set campaign.raw_runs=2 --set campaign.block=20.0)
+same_outputs() {  # dirA dirB label
+  local f
+  for f in ensemble.csv runs.csv blocks.csv raw/run_0000.csv raw/run_0001.csv; do
+    cmp -s "$1/$f" "$2/$f" || { bad "$3: $f differs"; return; }
+  done
+  ok
+}
+
+# --- happy path, threads, shards ---------------------------------------------------------
+"$CMKF" campaign "${small[@]}" --threads 1 --quiet --out "$work/t1" > "$work/t1.out" || bad "campaign 1 thread"
+"$CMKF" campaign "${small[@]}" --threads 2 --out "$work/t2" > "$work/summary" || bad "campaign 2 threads"
+same_outputs "$work/t1" "$work/t2" "threads 1 vs 2"
+grep -q 'run-steps/s' "$work/summary" && ok || bad "no throughput summary: $(cat "$work/summary")"
+[ ! -s "$work/t1.out" ] && ok || bad "--quiet printed something"
+[ "$(wc -l < "$work/t1/runs.csv")" -eq 25 ] && ok || bad "runs.csv rows"
+[ "$(wc -l < "$work/t1/ensemble.csv")" -eq 62 ] && ok || bad "ensemble.csv rows"
+[ "$(wc -l < "$work/t1/blocks.csv")" -eq 73 ] && ok || bad "blocks.csv rows"
+[ "$(wc -l < "$work/t1/raw/run_0001.csv")" -eq 602 ] && ok || bad "raw rows"
+[ ! -e "$work/t1/raw/run_0002.csv" ] && ok || bad "raw file beyond raw_runs"
+[ ! -e "$work/t1/.chunks" ] && ok || bad "checkpoints left in a whole campaign"
+grep -q '"format": "cmkf-campaign-1"' "$work/t1/campaign.json" && ok || bad "campaign.json format"
+for k in 0 1 2; do
+  "$CMKF" campaign "${small[@]}" --shard "$k/3" --quiet --out "$work/s$k" || bad "shard $k/3"
+done
+"$CMKF" merge "$work/s1" "$work/s0" "$work/s2" --out "$work/merged" --quiet || bad "merge"
+same_outputs "$work/t1" "$work/merged" "shards merged vs one campaign"
+
+# --- the campaign's truth is `cmkf simulate`'s ---------------------------------------------
+"$CMKF" simulate --seed 5 --run 1 --duration 60 --out "$work/sim" || bad "simulate"
+if cmp -s <(tail -n +2 "$work/sim/truth.csv") <(cut -d, -f1-7 "$work/t1/raw/run_0001.csv" | tail -n +2); then
+  ok
+else
+  bad "simulate --run 1 truth differs from campaign run 1"
+fi
+
+# --- kill -9 and SIGINT, then --resume ----------------------------------------------------
+long=(--runs 960 --seed 3 --set duration=300.0 --set campaign.raw_runs=2 --set campaign.chunk_runs=2
+      --set campaign.block=50.0 --threads 2)
+"$CMKF" campaign "${long[@]}" --quiet --out "$work/ref" || bad "reference campaign"
+killed=0
+for trial in 1 2 3 4; do
+  out="$work/kill$trial"
+  delay=$(printf '0.%02d' $((2 + RANDOM % 18)))
+  "$CMKF" campaign "${long[@]}" --quiet --out "$out" &
+  pid=$!
+  sleep "$delay"
+  kill -9 "$pid" 2>/dev/null
+  wait "$pid" 2>/dev/null
+  rc=$?
+  if [ $rc -ne 0 ]; then
+    killed=$((killed + 1))
+    [ ! -e "$out/campaign.json" ] && ok || bad "kill $trial: campaign.json after kill -9"
+    "$CMKF" campaign "${long[@]}" --quiet --resume --out "$out" || bad "resume after kill $trial"
+  fi
+  same_outputs "$work/ref" "$out" "kill -9 after ${delay}s (rc $rc) then --resume"
+done
+[ $killed -gt 0 ] && ok || bad "no kill -9 landed before the campaign ended: the test tested nothing"
+echo "kill -9 interrupted $killed of 4 campaigns"
+out="$work/int"
+"$CMKF" campaign "${long[@]}" --out "$out" > /dev/null 2> "$work/int.err" &
+pid=$!
+sleep 0.15
+kill -INT "$pid"
+wait "$pid"
+rc=$?
+if [ $rc -eq 130 ]; then
+  grep -q -- '--resume' "$work/int.err" && ok || bad "SIGINT message: $(cat "$work/int.err")"
+  [ ! -e "$out/ensemble.csv" ] && ok || bad "outputs after SIGINT"
+  ls "$out/.chunks"/chunk_*.bin > /dev/null 2>&1 && ok || bad "no checkpoints after SIGINT"
+  "$CMKF" campaign "${long[@]}" --quiet --resume --out "$out" || bad "resume after SIGINT"
+else
+  [ $rc -eq 0 ] && ok || bad "SIGINT: exit code $rc, expected 130"
+fi
+same_outputs "$work/ref" "$out" "SIGINT then --resume"
+"$CMKF" campaign "${long[@]}" --resume --out "$out" | grep -q 'already complete' && ok \
+  || bad "resume of a complete campaign"
+
+# --- bad input ------------------------------------------------------------------------------
+expect_error() {  # name, expected FILE:LINE prefix regex, command...
+  local name=$1 where=$2
+  shift 2
+  rm -rf "$work/out"
+  "$@" > "$work/stdout" 2> "$work/stderr"
+  local rc=$?
+  [ $rc -eq 2 ] || { bad "$name: exit code $rc, expected 2 ($(head -c 300 "$work/stderr"))"; return; }
+  [ "$(wc -l < "$work/stderr")" -eq 1 ] || { bad "$name: stderr is not one line: $(cat "$work/stderr")"; return; }
+  grep -Eq "^cmkf: error: ${where}: .+" "$work/stderr" || { bad "$name: message '$(cat "$work/stderr")' does not match '$where'"; return; }
+  if [ -d "$work/out" ]; then
+    local left
+    left=$(ls -A "$work/out")
+    [ -z "$left" ] || { bad "$name: output left behind: $left"; return; }
+  fi
+  ok
+}
+# --set[1] is the duration; the option under test is --set[2].
+camp() { "$CMKF" campaign --set duration=10.0 --quiet --out "$work/out" "$@"; }
+expect_error "runs 0" "<command line>:0" camp --runs 0
+expect_error "runs -3" "<command line>:0" camp --runs -3
+expect_error "campaign.runs=0" "--set\[2\]:1" camp --set campaign.runs=0
+expect_error "shard 3/2" "<command line>:0" camp --shard 3/2
+expect_error "shard 2/2" "<command line>:0" camp --shard 2/2
+expect_error "shard abc" "<command line>:0" camp --shard abc
+expect_error "shard 1/0" "<command line>:0" camp --shard 1/0
+expect_error "shard -1/2" "<command line>:0" camp --shard=-1/2
+expect_error "shard beyond chunks" "<command line>:0" camp --runs 8 --shard 2/3
+expect_error "threads 0" "<command line>:0" camp --threads 0
+expect_error "record_every -1" "--set\[2\]:1" camp --set campaign.record_every=-1
+expect_error "record_every 0" "--set\[2\]:1" camp --set campaign.record_every=0
+expect_error "checkpoints beyond duration" "--set\[2\]:1" camp --set 'campaign.checkpoints=[5.0,20.0]'
+expect_error "checkpoints unsorted" "--set\[2\]:1" camp --set 'campaign.checkpoints=[5.0,2.0]'
+expect_error "checkpoint zero" "--set\[2\]:1" camp --set 'campaign.checkpoints=[0.0]'
+expect_error "block below dt" "--set\[2\]:1" camp --set campaign.block=0.01
+expect_error "raw_runs negative" "--set\[2\]:1" camp --set campaign.raw_runs=-1
+expect_error "unknown campaign key" "--set\[2\]:1" camp --set campaign.rns=3
+printf 'duration = 10.0\n[campaign]\nruns = 4\ncheckpoints = [1.0, 60.0]\n' > "$work/late.toml"
+expect_error "checkpoints beyond duration (file)" ".*/late.toml:4" camp --scenario "$work/late.toml"
+expect_error "missing --out" "<command line>:0" "$CMKF" campaign --runs 3
+expect_error "seed not a number" "<command line>:0" camp --seed x
+expect_error "merge unknown dir" ".*/nothing:0" "$CMKF" merge "$work/nothing" --out "$work/out"
+expect_error "merge whole campaign" ".*/t1:0" "$CMKF" merge "$work/t1" --out "$work/out"
+expect_error "merge overlapping shards" ".*/s1/\.chunks/chunk_[0-9]+\.bin:0" \
+  "$CMKF" merge "$work/s0" "$work/s1" "$work/s1" --out "$work/out"
+expect_error "merge missing shard" "<command line>:0" "$CMKF" merge "$work/s0" "$work/s2" --out "$work/out"
+"$CMKF" campaign "${small[@]}" --set 'filter.S_v0=[3e-6,3e-6]' --shard 1/3 --quiet --out "$work/other1" \
+  || bad "other campaign shard"
+expect_error "merge different configurations" ".*/other1/\.chunks/config\.json:0" \
+  "$CMKF" merge "$work/s0" "$work/other1" "$work/s2" --out "$work/out"
+expect_error "merge into an input" "<command line>:0" "$CMKF" merge "$work/s0" "$work/s1" "$work/s2" --out "$work/s1"
+# Existing campaigns: no overwrite without --resume; --resume with a changed configuration.
+before=$(cd "$work/t1" && ls -A | sort | tr '\n' ' ')
+expect_error "existing campaign without --resume" ".*/t1:0" "$CMKF" campaign "${small[@]}" --out "$work/t1"
+expect_error "resume with changed config (complete)" ".*/t1/campaign\.json:0" \
+  "$CMKF" campaign "${small[@]}" --set filter.tau=[100.0,100.0] --resume --out "$work/t1"
+[ "$(cd "$work/t1" && ls -A | sort | tr '\n' ' ')" = "$before" ] && ok || bad "failed resume changed $work/t1"
+same_outputs "$work/t2" "$work/t1" "outputs intact after refused resumes"
+"$CMKF" campaign "${long[@]}" --out "$work/part" > /dev/null 2>&1 &
+pid=$!
+sleep 0.1
+kill -9 "$pid" 2>/dev/null
+wait "$pid" 2>/dev/null
+if [ -d "$work/part/.chunks" ] && [ ! -e "$work/part/campaign.json" ]; then
+  expect_error "resume with changed config (partial)" ".*/part/\.chunks/config\.json:0" \
+    "$CMKF" campaign "${long[@]}" --set campaign.record_every=5 --resume --out "$work/part"
+  expect_error "resume with another shard" ".*/part/\.chunks/config\.json:0" \
+    "$CMKF" campaign "${long[@]}" --shard 0/2 --resume --out "$work/part"
+  [ ! -e "$work/part/ensemble.csv" ] && ok || bad "outputs after a refused resume"
+fi
+
+echo "$pass passed, $fails failed"
+[ "$fails" -eq 0 ]

@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# The seed scenario's 1-hour, 100-run campaign (the issue's CI campaign), with 2 threads into a
+# temporary directory; checks every output file's row count and prints the throughput line.
+set -u
+CMKF=$1
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+fails=0
+bad() { echo "FAIL: $*"; fails=$((fails + 1)); }
+start=$(date +%s%N)
+"$CMKF" campaign --scenario seed --threads 2 --out "$work/c" || bad "campaign failed"
+end=$(date +%s%N)
+echo "wall time: $(awk -v a="$start" -v b="$end" 'BEGIN { printf "%.1f", (b - a) / 1e9 }') s"
+c=$work/c
+rows() { wc -l < "$1"; }
+[ "$(rows "$c/ensemble.csv")" -eq 3602 ] || bad "ensemble.csv: $(rows "$c/ensemble.csv") lines, expected 3602"
+[ "$(rows "$c/runs.csv")" -eq 101 ] || bad "runs.csv: $(rows "$c/runs.csv") lines, expected 101"
+[ "$(rows "$c/blocks.csv")" -eq 6001 ] || bad "blocks.csv: $(rows "$c/blocks.csv") lines, expected 6001"
+n=$(ls "$c/raw" | wc -l)
+[ "$n" -eq 20 ] || bad "raw/: $n files, expected 20"
+for f in "$c"/raw/run_00{00,19}.csv; do
+  [ "$(rows "$f")" -eq 36002 ] || bad "$f: $(rows "$f") lines, expected 36002"
+done
+grep -q '"runs_in_outputs": 100' "$c/campaign.json" || bad "campaign.json runs_in_outputs"
+du -sh "$c" | sed 's/^/output size: /'
+[ "$fails" -eq 0 ] && echo "seed campaign OK"
+[ "$fails" -eq 0 ]

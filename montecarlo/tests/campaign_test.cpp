@@ -1,0 +1,401 @@
+// The campaign engine in-process: outputs against direct computation from traced runs, and
+// byte-identity for 1 vs 2 threads, for shards merged vs one campaign, and after an
+// interruption followed by --resume; configuration mismatches are located errors.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "cmkf/montecarlo/campaign.hpp"
+#include "cmkf/montecarlo/input_error.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using cmkf::mc::CampaignOptions;
+using cmkf::mc::InputError;
+
+// 40 runs x 120 s in 10 chunks of 4, three raw files, 30 s blocks.
+const std::vector<std::string> kSets{
+    "duration=120.0",      "campaign.runs=40",    "campaign.seed=7",
+    "campaign.raw_runs=3", "campaign.block=30.0", "campaign.checkpoints=[0.25,10.0,60.0,119.95]"};
+
+class TempDir {
+ public:
+  explicit TempDir(const std::string& name)
+      : path_(fs::temp_directory_path() /
+              ("cmkf_campaign_" + name + "_" + std::to_string(::getpid()))) {
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~TempDir() { fs::remove_all(path_); }
+  fs::path operator/(const std::string& s) const { return path_ / s; }
+
+ private:
+  fs::path path_;
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+int campaign(const fs::path& out, std::vector<std::string> extra = {}, int threads = 1,
+             const std::string& shard = "", bool resume = false,
+             const std::atomic<bool>* stop = nullptr) {
+  CampaignOptions o;
+  o.sets = kSets;
+  o.sets.insert(o.sets.end(), extra.begin(), extra.end());
+  o.threads = threads;
+  o.shard = shard;
+  o.resume = resume;
+  o.quiet = true;
+  o.out = out.string();
+  o.stop = stop;
+  o.command = {"cmkf", "campaign", "(test)"};
+  return cmkf::mc::run_campaign(o);
+}
+
+const std::vector<std::string> kCompared{"ensemble.csv",     "runs.csv",
+                                         "blocks.csv",       "raw/run_0000.csv",
+                                         "raw/run_0001.csv", "raw/run_0002.csv"};
+
+void expect_same_outputs(const fs::path& a, const fs::path& b) {
+  for (const auto& f : kCompared) {
+    ASSERT_TRUE(fs::exists(a / f)) << a / f;
+    ASSERT_TRUE(fs::exists(b / f)) << b / f;
+    EXPECT_TRUE(slurp(a / f) == slurp(b / f)) << f << " differs between " << a << " and " << b;
+  }
+  EXPECT_FALSE(fs::exists(a / "raw" / "run_0003.csv"));
+}
+
+// A CSV table whose empty cells read as NaN.
+struct Table {
+  std::vector<std::string> header;
+  std::vector<std::vector<double>> rows;
+  std::size_t col(const std::string& name) const {
+    const auto it = std::find(header.begin(), header.end(), name);
+    if (it == header.end()) throw std::runtime_error("no column " + name);
+    return static_cast<std::size_t>(it - header.begin());
+  }
+  double at(std::size_t row, const std::string& name) const { return rows.at(row).at(col(name)); }
+};
+
+Table load(const fs::path& p) {
+  Table t;
+  std::istringstream in(slurp(p));
+  std::string line;
+  bool first = true;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::size_t start = 0;
+    for (;;) {
+      const auto c = line.find(',', start);
+      cells.push_back(line.substr(start, c == std::string::npos ? c : c - start));
+      if (c == std::string::npos) break;
+      start = c + 1;
+    }
+    if (first) {
+      t.header = cells;
+      first = false;
+      continue;
+    }
+    std::vector<double> row;
+    for (const auto& c : cells)
+      row.push_back(c.empty() ? std::numeric_limits<double>::quiet_NaN() : std::stod(c));
+    EXPECT_EQ(row.size(), t.header.size()) << p;
+    t.rows.push_back(row);
+  }
+  return t;
+}
+
+::testing::AssertionResult Rel(const char* what, double got, double want, double tol) {
+  if (std::isnan(got) && std::isnan(want)) return ::testing::AssertionSuccess();
+  const double d = std::abs(got - want);
+  if (d <= tol * std::max(std::abs(want), 1e-300)) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << what << ": got " << got << ", expected " << want
+                                       << ", relative difference " << d / std::abs(want);
+}
+
+TEST(Campaign, ThreadsOneAndTwoGiveIdenticalBytes) {
+  TempDir d("threads");
+  ASSERT_EQ(campaign(d / "t1", {}, 1), 0);
+  ASSERT_EQ(campaign(d / "t2", {}, 2), 0);
+  expect_same_outputs(d / "t1", d / "t2");
+  EXPECT_TRUE(fs::exists(d / "t1" / "campaign.json"));
+  EXPECT_FALSE(fs::exists(d / "t1" / ".chunks")) << "a whole campaign keeps no checkpoints";
+}
+
+TEST(Campaign, ShardsMergedGiveIdenticalBytes) {
+  TempDir d("shards");
+  ASSERT_EQ(campaign(d / "one", {}, 2), 0);
+  for (int k = 0; k < 3; ++k)
+    ASSERT_EQ(campaign(d / fmt::format("s{}", k), {}, 1, fmt::format("{}/3", k)), 0);
+  EXPECT_TRUE(fs::exists(d / "s1" / ".chunks" / "config.json"));
+  cmkf::mc::MergeOptions m;
+  m.inputs = {(d / "s2").string(), (d / "s0").string(), (d / "s1").string()};
+  m.out = (d / "merged").string();
+  m.quiet = true;
+  ASSERT_EQ(cmkf::mc::run_merge(m), 0);
+  expect_same_outputs(d / "one", d / "merged");
+  // A shard's own outputs cover its runs only.
+  const Table r1 = load(d / "s1" / "runs.csv");
+  ASSERT_FALSE(r1.rows.empty());
+  EXPECT_GT(r1.at(0, "run"), 0.0);
+}
+
+TEST(Campaign, MergeRefusesOverlapsGapsAndForeignShards) {
+  TempDir d("merge_errors");
+  ASSERT_EQ(campaign(d / "a0", {}, 1, "0/2"), 0);
+  ASSERT_EQ(campaign(d / "a0bis", {}, 1, "0/2"), 0);
+  ASSERT_EQ(campaign(d / "b1", {"filter.S_v0=[3e-6,3e-6]"}, 1, "1/2"), 0);
+  cmkf::mc::MergeOptions m;
+  m.quiet = true;
+  m.out = (d / "out").string();
+  const auto expect_error = [&](std::vector<std::string> in, const std::string& fragment) {
+    m.inputs = std::move(in);
+    try {
+      cmkf::mc::run_merge(m);
+      ADD_FAILURE() << "merge accepted; expected an error containing '" << fragment << "'";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    }
+    EXPECT_FALSE(fs::exists(d / "out" / "ensemble.csv"));
+  };
+  expect_error({(d / "a0").string(), (d / "a0bis").string()}, "overlap");
+  expect_error({(d / "a0").string()}, "no input holds chunk 5");
+  expect_error({(d / "a0").string(), (d / "b1").string()}, "filter.S_v0");
+}
+
+TEST(Campaign, InterruptedThenResumedGivesIdenticalBytes) {
+  TempDir d("resume");
+  ASSERT_EQ(campaign(d / "ref", {}, 1), 0);
+  // Stopped before any chunk: nothing but checkpoints, then --resume completes it.
+  std::atomic<bool> stop{true};
+  EXPECT_EQ(campaign(d / "a", {}, 2, "", false, &stop), cmkf::mc::kExitInterrupted);
+  EXPECT_FALSE(fs::exists(d / "a" / "ensemble.csv"));
+  EXPECT_FALSE(fs::exists(d / "a" / "campaign.json"));
+  EXPECT_TRUE(fs::exists(d / "a" / ".chunks" / "config.json"));
+  EXPECT_EQ(campaign(d / "a", {}, 1, "", true), 0);
+  expect_same_outputs(d / "ref", d / "a");
+  // Stopped part-way at several moments (wherever the stop lands, the result is the same).
+  for (int delay_ms : {5, 20, 60}) {
+    const fs::path out = d / fmt::format("b{}", delay_ms);
+    std::atomic<bool> later{false};
+    std::thread t([&] {
+      std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+      later.store(true);
+    });
+    const int rc = campaign(out, {}, 2, "", false, &later);
+    t.join();
+    EXPECT_TRUE(rc == 0 || rc == cmkf::mc::kExitInterrupted) << rc;
+    if (rc != 0) {
+      EXPECT_EQ(campaign(out, {}, 2, "", true), 0);
+    }
+    expect_same_outputs(d / "ref", out);
+  }
+  // Resuming a complete campaign is a no-op.
+  EXPECT_EQ(campaign(d / "a", {}, 1, "", true), 0);
+  expect_same_outputs(d / "ref", d / "a");
+}
+
+TEST(Campaign, ConfigurationMismatchesAreErrors) {
+  TempDir d("mismatch");
+  std::atomic<bool> stop{true};
+  EXPECT_EQ(campaign(d / "a", {}, 1, "", false, &stop), cmkf::mc::kExitInterrupted);
+  const auto expect_error = [&](const std::function<void()>& f, const std::string& where,
+                                const std::string& fragment) {
+    try {
+      f();
+      ADD_FAILURE() << "accepted; expected an error containing '" << fragment << "'";
+    } catch (const InputError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find(where), std::string::npos) << what;
+      EXPECT_NE(what.find(fragment), std::string::npos) << what;
+      EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+    }
+  };
+  expect_error([&] { campaign(d / "a", {"filter.tau=[1000.0,1000.0]"}, 1, "", true); },
+               "config.json:0", "filter.tau");
+  expect_error([&] { campaign(d / "a", {}, 1, "0/2", true); }, "config.json:0", "shard");
+  expect_error([&] { campaign(d / "a", {}, 1); }, (d / "a").string(), "--resume");
+  ASSERT_EQ(campaign(d / "a", {}, 1, "", true), 0);
+  expect_error([&] { campaign(d / "a", {"campaign.runs=41"}, 1, "", true); }, "campaign.json:0",
+               "campaign.runs");
+  expect_error([&] { campaign(d / "c", {}, 1, "20/30"); }, "<command line>:0", "chunks");
+  expect_error([&] { campaign(d / "c", {}, 0); }, "<command line>:0", "--threads");
+  EXPECT_FALSE(fs::exists(d / "c"));
+}
+
+// Direct computation from the traced runs (the same kernel, one run at a time).
+TEST(Campaign, OutputsAgreeWithDirectComputation) {
+  TempDir d("direct");
+  ASSERT_EQ(campaign(d / "c", {}, 2), 0);
+  const auto s = cmkf::mc::load_scenario("seed", kSets);
+  const std::int64_t K = s.steps();
+  const std::size_t N = static_cast<std::size_t>(s.campaign.runs);
+  std::vector<std::vector<cmkf::mc::RunStep>> runs;
+  for (std::size_t r = 0; r < N; ++r) runs.push_back(cmkf::mc::trace_run(s, 7, r));
+  const char* states[] = {"r_x", "v_x", "b_x", "r_y", "v_y", "b_y"};
+
+  // runs.csv: time averages, final errors, checkpoints, whiteness.
+  const Table rt = load(d / "c" / "runs.csv");
+  ASSERT_EQ(rt.rows.size(), N);
+  const std::int64_t kw = K / 2;  // no checkpoint >= 600 s: whiteness over the second half
+  for (std::size_t r = 0; r < N; ++r) {
+    const auto& tr = runs[r];
+    double nees = 0.0, nis = 0.0;
+    for (std::int64_t k = 1; k <= K; ++k) {
+      nees += tr[static_cast<std::size_t>(k)].nees;
+      nis += tr[static_cast<std::size_t>(k)].nis;
+    }
+    EXPECT_EQ(rt.at(r, "run"), static_cast<double>(r));
+    EXPECT_EQ(rt.at(r, "seed"), 7.0);
+    EXPECT_EQ(rt.at(r, "nees_avg"), nees / static_cast<double>(K));
+    EXPECT_EQ(rt.at(r, "nis_avg"), nis / static_cast<double>(K));
+    EXPECT_EQ(rt.at(r, "inadmissible_steps"), static_cast<double>(tr.back().inadmissible_steps));
+    for (int i = 0; i < 6; ++i) {
+      const auto u = static_cast<std::size_t>(i);
+      EXPECT_EQ(rt.at(r, std::string("final_err_") + states[i]),
+                tr.back().estimate[u] - tr.back().truth[u]);
+      EXPECT_EQ(rt.at(r, std::string("final_sd_") + states[i]), std::sqrt(tr.back().variance[u]));
+    }
+    // Checkpoints: the S_v in force at the last step with t_k <= c.
+    const std::pair<const char*, std::size_t> cks[] = {
+        {"0.25", 2}, {"10", 100}, {"60", 600}, {"119.95", 1199}};
+    for (const auto& [c, k] : cks) {
+      EXPECT_EQ(rt.at(r, std::string("Sv_x@") + c), tr[k].theta[0]) << c;
+      EXPECT_EQ(rt.at(r, std::string("Sv_y@") + c), tr[k].theta[1]) << c;
+      const double raw = rt.at(r, std::string("Sv_raw_x@") + c);
+      if (std::isnan(tr[k].theta_raw[0])) {
+        EXPECT_TRUE(std::isnan(raw));
+      } else {
+        EXPECT_EQ(raw, tr[k].theta_raw[0]);
+      }
+    }
+    // Whiteness: sum_k w(k) w(k+L) / sum_k w(k)^2 over k > K/2.
+    const char* comps[] = {"r_x", "v_x", "r_y", "v_y"};
+    for (std::size_t j = 0; j < 4; ++j) {
+      double den = 0.0;
+      for (std::int64_t k = kw + 1; k <= K; ++k)
+        den += std::pow(tr[static_cast<std::size_t>(k)].w[j], 2);
+      for (int L = 1; L <= 5; ++L) {
+        double num = 0.0;
+        for (std::int64_t k = kw + 1; k + L <= K; ++k)
+          num += tr[static_cast<std::size_t>(k)].w[j] * tr[static_cast<std::size_t>(k + L)].w[j];
+        EXPECT_TRUE(Rel("rho", rt.at(r, fmt::format("rho_{}_{}", comps[j], L)), num / den, 1e-12));
+      }
+    }
+  }
+
+  // ensemble.csv: Monte Carlo means across runs at every recorded step.
+  const Table et = load(d / "c" / "ensemble.csv");
+  ASSERT_EQ(et.rows.size(), static_cast<std::size_t>(K / 10 + 1));
+  const double bin = std::pow(10.0, 1.0 / cmkf::mc::kSvBinsPerDecade);
+  for (std::size_t row = 0; row < et.rows.size(); ++row) {
+    const auto k = static_cast<std::size_t>(et.at(row, "step"));
+    EXPECT_EQ(k, 10 * row);
+    EXPECT_EQ(et.at(row, "runs"), static_cast<double>(N));
+    double nees = 0.0, nis = 0.0;
+    std::vector<double> sv;
+    double e2[6] = {}, sd[6] = {};
+    for (std::size_t r = 0; r < N; ++r) {
+      const auto& st = runs[r][k];
+      nees += st.nees;
+      nis += st.nis;
+      sv.push_back(st.theta[0]);
+      for (std::size_t i = 0; i < 6; ++i) {
+        e2[i] += std::pow(st.estimate[i] - st.truth[i], 2);
+        sd[i] += std::sqrt(st.variance[i]);
+      }
+    }
+    const double n = static_cast<double>(N);
+    EXPECT_TRUE(Rel("nees_mean", et.at(row, "nees_mean"), nees / n, 1e-12));
+    if (k == 0) {
+      EXPECT_TRUE(std::isnan(et.at(row, "nis_mean"))) << "NIS is undefined at k = 0";
+    } else {
+      EXPECT_TRUE(Rel("nis_mean", et.at(row, "nis_mean"), nis / n, 1e-12));
+    }
+    for (std::size_t i = 0; i < 6; ++i) {
+      EXPECT_TRUE(Rel("err_rms", et.at(row, std::string("err_rms_") + states[i]),
+                      std::sqrt(e2[i] / n), 1e-12));
+      EXPECT_TRUE(
+          Rel("sd_mean", et.at(row, std::string("sd_mean_") + states[i]), sd[i] / n, 1e-12));
+    }
+    double mean = 0.0;
+    for (double v : sv) mean += v;
+    mean /= n;
+    double var = 0.0;
+    for (double v : sv) var += (v - mean) * (v - mean);
+    EXPECT_TRUE(Rel("Sv_mean", et.at(row, "Sv_mean_x"), mean, 1e-12));
+    // The SD to 1e-9 of the mean (Welford's and the two-pass sum round differently).
+    EXPECT_NEAR(et.at(row, "Sv_sd_x"), std::sqrt(var / (n - 1)), 1e-9 * mean) << "step " << k;
+    std::sort(sv.begin(), sv.end());
+    EXPECT_EQ(et.at(row, "Sv_min_x"), sv.front());
+    EXPECT_EQ(et.at(row, "Sv_max_x"), sv.back());
+    // Quantiles: the ceil(q N)-th smallest value, to within one bin of the histogram.
+    for (const auto& [name, q] : {std::pair{"Sv_q05_x", 5}, {"Sv_q50_x", 50}, {"Sv_q95_x", 95}}) {
+      const double exact = sv[static_cast<std::size_t>((q * N + 99) / 100) - 1];
+      const double got = et.at(row, name);
+      EXPECT_LE(got, exact * bin) << name << " at step " << k;
+      EXPECT_GE(got, exact / bin) << name << " at step " << k;
+    }
+  }
+
+  // blocks.csv: per-run 30 s averages (4 blocks of 300 steps).
+  const Table bt = load(d / "c" / "blocks.csv");
+  ASSERT_EQ(bt.rows.size(), 4 * N);
+  for (std::size_t row = 0; row < bt.rows.size(); ++row) {
+    const auto r = static_cast<std::size_t>(bt.at(row, "run"));
+    const auto b = static_cast<std::int64_t>(bt.at(row, "block"));
+    EXPECT_EQ(bt.at(row, "steps"), 300.0);
+    EXPECT_EQ(bt.at(row, "t_start"), 30.0 * static_cast<double>(b));
+    double nees = 0.0;
+    for (std::int64_t k = 300 * b + 1; k <= 300 * (b + 1); ++k)
+      nees += runs[r][static_cast<std::size_t>(k)].nees;
+    EXPECT_EQ(bt.at(row, "nees_avg"), nees / 300.0);
+  }
+
+  // raw/run_0001.csv: every step of run 1.
+  const Table raw = load(d / "c" / "raw" / "run_0001.csv");
+  ASSERT_EQ(raw.rows.size(), static_cast<std::size_t>(K + 1));
+  for (std::size_t k = 0; k < raw.rows.size(); k += 97) {
+    const auto& st = runs[1][k];
+    for (std::size_t i = 0; i < 6; ++i) {
+      EXPECT_EQ(raw.at(k, std::string("true_") + states[i]), st.truth[i]);
+      EXPECT_EQ(raw.at(k, std::string("est_") + states[i]), st.estimate[i]);
+      EXPECT_EQ(raw.at(k, std::string("sd_") + states[i]), std::sqrt(st.variance[i]));
+    }
+    EXPECT_EQ(raw.at(k, "Sv_y"), st.theta[1]);
+    EXPECT_EQ(raw.at(k, "nees"), st.nees);
+  }
+  EXPECT_TRUE(std::isnan(raw.at(static_cast<std::size_t>(K), "acc_err_x")));
+}
+
+TEST(Campaign, CampaignJsonRecordsConfigurationAndProvenance) {
+  TempDir d("json");
+  ASSERT_EQ(campaign(d / "c", {}, 1), 0);
+  const auto j = nlohmann::json::parse(slurp(d / "c" / "campaign.json"));
+  EXPECT_EQ(j["format"], "cmkf-campaign-1");
+  EXPECT_EQ(j["config"]["campaign"]["runs"], 40);
+  EXPECT_EQ(j["config"]["campaign"]["block"], 30.0);
+  EXPECT_EQ(j["config"]["duration"], 120.0);
+  EXPECT_EQ(j["seed"], 7);
+  EXPECT_TRUE(j["shard"].is_null());
+  for (const char* key : {"git_commit", "git_dirty", "compiler", "flags", "build_type",
+                          "dependencies", "host", "start_time", "end_time", "command"})
+    EXPECT_TRUE(j["provenance"].contains(key)) << key;
+  EXPECT_EQ(j["files"].size(), 6u);
+}
+
+}  // namespace
