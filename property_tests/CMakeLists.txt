@@ -1,0 +1,38 @@
+# Property-based tests (RapidCheck through its GoogleTest integration): issue 5. Each
+# RC_GTEST_PROP is one ctest test, label `property`. RC_PARAMS in the environment sets the
+# seed and the case count (README.md: CI and nightly profiles, how to replay a failure); without
+# it, default_params.cpp applies the CI profile so that a plain `ctest` is deterministic.
+# Generators for every family live in generators.hpp; support.hpp has the assertion helpers.
+
+# The filter library: observability, MA form, covariance matching, least squares, Kalman
+# filter, seed model, deterministic numerics and random streams.
+cmkf_add_gtest(property_tests
+  SOURCES
+    observability_properties.cpp
+    moment_properties.cpp
+    filter_properties.cpp
+    seed_properties.cpp
+    numerics_properties.cpp
+    default_params.cpp
+  LIBS cmkf::core rapidcheck rapidcheck_gtest Boost::headers
+  LABELS property)
+target_include_directories(property_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
+# The verification layer's streaming moments and chi-square regions (issue 4), when built.
+if(TARGET cmkf::verification)
+  cmkf_add_gtest(property_tests_verification
+    SOURCES verification_properties.cpp default_params.cpp
+    LIBS cmkf::verification cmkf::core rapidcheck rapidcheck_gtest Boost::headers
+    LABELS property)
+  target_include_directories(property_tests_verification PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+endif()
+
+# Self-checks of the CSV/TOML text generators against reference oracles (toml++ and a small
+# CSV reader), for the parser properties of the CLI and campaign modules.
+if(TARGET tomlplusplus::tomlplusplus)
+  cmkf_add_gtest(property_tests_text
+    SOURCES text_generator_properties.cpp default_params.cpp
+    LIBS cmkf::core tomlplusplus::tomlplusplus rapidcheck rapidcheck_gtest
+    LABELS property)
+  target_include_directories(property_tests_text PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+endif()
