@@ -8,7 +8,11 @@ trap 'rm -rf "$work"' EXIT
 fails=0
 bad() { echo "FAIL: $*"; fails=$((fails + 1)); }
 start=$(date +%s%N)
-"$CMKF" campaign --scenario seed --threads 2 --out "$work/c" || bad "campaign failed"
+# The campaign ends with its verdict: 0 pass, 1 fail (the seed estimator is expected to fail
+# its consistency requirements during the first hour); 2 or more is an error.
+"$CMKF" campaign --scenario seed --threads 2 --out "$work/c"
+rc=$?
+[ $rc -le 1 ] || bad "campaign failed with exit code $rc"
 end=$(date +%s%N)
 echo "wall time: $(awk -v a="$start" -v b="$end" 'BEGIN { printf "%.1f", (b - a) / 1e9 }') s"
 c=$work/c
@@ -22,6 +26,7 @@ for f in "$c"/raw/run_00{00,19}.csv; do
   [ "$(rows "$f")" -eq 36002 ] || bad "$f: $(rows "$f") lines, expected 36002"
 done
 grep -q '"runs_in_outputs": 100' "$c/campaign.json" || bad "campaign.json runs_in_outputs"
+[ -f "$c/evidence.json" ] && [ -f "$c/report.html" ] || bad "evidence.json or report.html missing"
 du -sh "$c" | sed 's/^/output size: /'
 [ "$fails" -eq 0 ] && echo "seed campaign OK"
 [ "$fails" -eq 0 ]
