@@ -3,23 +3,14 @@
 
 #include "cmkf/montecarlo/input_error.hpp"
 #include "cmkf/montecarlo/scenario.hpp"
+#include "scenario_test_helpers.hpp"
 
 namespace {
 
 using cmkf::mc::InputError;
 using cmkf::mc::parse_scenario;
 
-void expect_error(const std::string& toml, const std::vector<std::string>& sets,
-                  const std::string& where, const std::string& fragment) {
-  try {
-    (void)parse_scenario(toml, "case.toml", sets);
-    FAIL() << "accepted; expected error at " << where << " containing '" << fragment << "'";
-  } catch (const InputError& e) {
-    const std::string what = e.what();
-    EXPECT_EQ(what.rfind(where + ": ", 0), 0u) << what;
-    EXPECT_NE(what.find(fragment), std::string::npos) << what;
-  }
-}
+using cmkf::mc::testing::expect_input_error;
 
 TEST(CampaignConfig, DefaultsAndClippedCheckpoints) {
   const auto s = cmkf::mc::load_scenario("seed");
@@ -59,24 +50,25 @@ TEST(CampaignConfig, KeysAreRead) {
 }
 
 TEST(CampaignConfig, ErrorsAreLocated) {
-  expect_error("[campaign]\nruns = 0\n", {}, "case.toml:2", "campaign.runs must be in [1");
-  expect_error("[campaign]\nruns = 1.5\n", {}, "case.toml:2", "campaign.runs must be an integer");
-  expect_error("[campaign]\nrecord_every = -1\n", {}, "case.toml:2", "campaign.record_every");
-  expect_error("[campaign]\nseed = -3\n", {}, "case.toml:2", "campaign.seed");
-  expect_error("duration = 100.0\n[campaign]\ncheckpoints = [10.0, 5.0]\n", {}, "case.toml:3",
-               "strictly increasing");
-  expect_error("duration = 100.0\n[campaign]\ncheckpoints = [10.0, 200.0]\n", {}, "case.toml:3",
-               "beyond the duration");
-  expect_error("[campaign]\ncheckpoints = [0.0]\n", {}, "case.toml:2", "must be > 0");
-  expect_error("[campaign]\ncheckpoints = 5\n", {}, "case.toml:2", "array of numbers");
-  expect_error("[campaign]\nblock = 0.01\n", {}, "case.toml:2", "shorter than one step");
-  expect_error("[campaign]\nraw_every = 0\n", {}, "case.toml:2", "campaign.raw_every");
-  expect_error("[campaign]\nchunk_runs = 0\n", {}, "case.toml:2", "campaign.chunk_runs");
-  expect_error("[campaign]\nrun = 3\n", {}, "case.toml:2", "unknown key 'campaign.run'");
+  expect_input_error("[campaign]\nruns = 0\n", {}, "case.toml:2", "campaign.runs must be in [1");
+  expect_input_error("[campaign]\nruns = 1.5\n", {}, "case.toml:2",
+                     "campaign.runs must be an integer");
+  expect_input_error("[campaign]\nrecord_every = -1\n", {}, "case.toml:2", "campaign.record_every");
+  expect_input_error("[campaign]\nseed = -3\n", {}, "case.toml:2", "campaign.seed");
+  expect_input_error("duration = 100.0\n[campaign]\ncheckpoints = [10.0, 5.0]\n", {}, "case.toml:3",
+                     "strictly increasing");
+  expect_input_error("duration = 100.0\n[campaign]\ncheckpoints = [10.0, 200.0]\n", {},
+                     "case.toml:3", "beyond the duration");
+  expect_input_error("[campaign]\ncheckpoints = [0.0]\n", {}, "case.toml:2", "must be > 0");
+  expect_input_error("[campaign]\ncheckpoints = 5\n", {}, "case.toml:2", "array of numbers");
+  expect_input_error("[campaign]\nblock = 0.01\n", {}, "case.toml:2", "shorter than one step");
+  expect_input_error("[campaign]\nraw_every = 0\n", {}, "case.toml:2", "campaign.raw_every");
+  expect_input_error("[campaign]\nchunk_runs = 0\n", {}, "case.toml:2", "campaign.chunk_runs");
+  expect_input_error("[campaign]\nrun = 3\n", {}, "case.toml:2", "unknown key 'campaign.run'");
   // A duration shortened by --set makes the file's checkpoints too late: located at the key.
-  expect_error("[campaign]\ncheckpoints = [60.0, 3000.0]\n", {"duration=100.0"}, "case.toml:2",
-               "beyond the duration");
-  expect_error("", {"campaign.checkpoints=[1.0,1.0]"}, "--set[1]:1", "strictly increasing");
+  expect_input_error("[campaign]\ncheckpoints = [60.0, 3000.0]\n", {"duration=100.0"},
+                     "case.toml:2", "beyond the duration");
+  expect_input_error("", {"campaign.checkpoints=[1.0,1.0]"}, "--set[1]:1", "strictly increasing");
 }
 
 TEST(CampaignConfig, FaultInjectionKeys) {
@@ -85,8 +77,8 @@ TEST(CampaignConfig, FaultInjectionKeys) {
   EXPECT_EQ(s.truth.vrw_shape, cmkf::seed::NoiseShape::StudentT4);
   EXPECT_EQ(s.truth.fix_delay, 3);
   EXPECT_EQ(cmkf::mc::to_json(s)["truth"]["vrw_shape"], "student_t4");
-  expect_error("[truth]\nvrw_shape = \"cauchy\"\n", {}, "case.toml:2", "truth.vrw_shape");
-  expect_error("[truth]\nfix_delay = 1001\n", {}, "case.toml:2", "truth.fix_delay");
+  expect_input_error("[truth]\nvrw_shape = \"cauchy\"\n", {}, "case.toml:2", "truth.vrw_shape");
+  expect_input_error("[truth]\nfix_delay = 1001\n", {}, "case.toml:2", "truth.fix_delay");
 }
 
 }  // namespace

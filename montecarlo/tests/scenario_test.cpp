@@ -4,6 +4,7 @@
 
 #include "cmkf/montecarlo/input_error.hpp"
 #include "cmkf/montecarlo/scenario.hpp"
+#include "scenario_test_helpers.hpp"
 
 namespace {
 
@@ -11,18 +12,7 @@ using cmkf::mc::InputError;
 using cmkf::mc::parse_scenario;
 
 // Expects an InputError whose text starts with "SOURCE:LINE: " and contains `fragment`.
-void expect_input_error(const std::string& toml, const std::vector<std::string>& sets,
-                        const std::string& where, const std::string& fragment) {
-  try {
-    (void)parse_scenario(toml, "case.toml", sets);
-    FAIL() << "accepted; expected error at " << where << " containing '" << fragment << "'";
-  } catch (const InputError& e) {
-    const std::string what = e.what();
-    EXPECT_EQ(what.rfind(where + ": ", 0), 0u) << what;
-    EXPECT_NE(what.find(fragment), std::string::npos) << what;
-    EXPECT_EQ(what.find('\n'), std::string::npos) << "multi-line message: " << what;
-  }
-}
+using cmkf::mc::testing::expect_input_error;
 
 TEST(Scenario, SeedDefaultsHoldThePapersNumbers) {
   const auto s = cmkf::mc::load_scenario("seed");
