@@ -348,7 +348,7 @@ void RunRecorder::begin(std::int64_t run, ChunkData& chunk) {
   for (int i = 0; i < kWhitenessLags; ++i) {
     ring_r_[i] = ring_v_[i] = num_r_[i] = num_v_[i] = splat(0.0);
   }
-  den_r_ = den_v_ = splat(0.0);
+  den_r_ = den_v_ = quad_r_ = quad_v_ = splat(0.0);
   white_n_ = 0;
   inadmissible_ = 0;
   have_pending_ = false;
@@ -385,8 +385,11 @@ void RunRecorder::flush_block() {
 
 void RunRecorder::whiteness(const StepView& v) {
   // rho_j(L) = sum_k w_j(k) w_j(k+L) / sum_k w_j(k)^2 over the window's steps.
-  den_r_ += v.w_r * v.w_r;
-  den_v_ += v.w_v * v.w_v;
+  const d2 sq_r = v.w_r * v.w_r, sq_v = v.w_v * v.w_v;
+  den_r_ += sq_r;
+  den_v_ += sq_v;
+  quad_r_ += sq_r * sq_r;
+  quad_v_ += sq_v * sq_v;
   const std::int64_t n = white_n_;
   const std::int64_t lags = std::min<std::int64_t>(n, kWhitenessLags);
   for (std::int64_t L = 1; L <= lags; ++L) {
@@ -508,6 +511,17 @@ void RunRecorder::end() {
       const double num = vel ? num_v_[L - 1][a] : num_r_[L - 1][a];
       cell_sep(s, white_n_ > L && den > 0.0 ? num / den : kNaN);
     }
+  }
+  // Sample kurtosis n sum w^4 / (sum w^2)^2 per fix component over the same window; its mean
+  // under white Gaussian innovations is 3n / (n + 2) (verification: kurtosis check).
+  fmt::format_to(std::back_inserter(s), ",{}", white_n_);
+  for (int j = 0; j < 4; ++j) {
+    const int a = j / 2;
+    const bool vel = j % 2 == 1;
+    const double den = vel ? den_v_[a] : den_r_[a];
+    const double quad = vel ? quad_v_[a] : quad_r_[a];
+    cell_sep(s,
+             white_n_ > 0 && den > 0.0 ? static_cast<double>(white_n_) * quad / (den * den) : kNaN);
   }
   s.push_back('\n');
   chunk_->end_run();
@@ -639,6 +653,8 @@ std::string runs_header(const Plan& plan) {
   }
   for (const char* j : kFixNames)
     for (int L = 1; L <= kWhitenessLags; ++L) h += fmt::format(",rho_{}_{}", j, L);
+  h += ",white_steps";
+  for (const char* j : kFixNames) h += fmt::format(",kurt_{}", j);
   return h;
 }
 

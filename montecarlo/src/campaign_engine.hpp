@@ -24,7 +24,7 @@ namespace cmkf::mc::detail {
 
 /// Version of the checkpoint format and of the numerics behind it: chunks written by another
 /// version are refused on --resume and by merge.
-inline constexpr int kChunkFormatVersion = 1;
+inline constexpr int kChunkFormatVersion = 2;
 
 /// Sums kept per recorded step (see EnsembleSum).
 enum EnsembleSum : int {
@@ -226,6 +226,7 @@ class RunRecorder {
   std::int64_t white_n_ = 0;
   d2 num_r_[kWhitenessLags]{}, num_v_[kWhitenessLags]{};
   d2 den_r_{}, den_v_{};
+  d2 quad_r_{}, quad_v_{};  ///< sums of w^4 (kurtosis)
   // Final step and counters.
   std::int64_t inadmissible_ = 0;
   double final_err_[6]{}, final_sd_[6]{};

@@ -283,12 +283,17 @@ TEST(Campaign, OutputsAgreeWithDirectComputation) {
         EXPECT_EQ(raw, tr[k].theta_raw[0]);
       }
     }
-    // Whiteness: sum_k w(k) w(k+L) / sum_k w(k)^2 over k > K/2.
+    // Whiteness: sum_k w(k) w(k+L) / sum_k w(k)^2 over k > K/2; kurtosis over the same steps.
     const char* comps[] = {"r_x", "v_x", "r_y", "v_y"};
+    EXPECT_EQ(rt.at(r, "white_steps"), static_cast<double>(K - kw));
     for (std::size_t j = 0; j < 4; ++j) {
-      double den = 0.0;
-      for (std::int64_t k = kw + 1; k <= K; ++k)
+      double den = 0.0, quad = 0.0;
+      for (std::int64_t k = kw + 1; k <= K; ++k) {
         den += std::pow(tr[static_cast<std::size_t>(k)].w[j], 2);
+        quad += std::pow(tr[static_cast<std::size_t>(k)].w[j], 4);
+      }
+      EXPECT_TRUE(Rel("kurt", rt.at(r, fmt::format("kurt_{}", comps[j])),
+                      static_cast<double>(K - kw) * quad / (den * den), 1e-12));
       for (int L = 1; L <= 5; ++L) {
         double num = 0.0;
         for (std::int64_t k = kw + 1; k + L <= K; ++k)

@@ -49,8 +49,8 @@ std::string read_string(const toml::table& t, const char* key, const std::string
 
 const std::vector<std::string>& known_checks() {
   static const std::vector<std::string> k{
-      "nees_window", "nees_steps", "nees_components", "nis_window",    "nis_steps",
-      "whiteness",   "sv_bias",    "sv_spread",       "sv_exceedance", "sv_rate"};
+      "nees_window", "nees_steps", "nees_components", "nis_window",    "nis_steps", "whiteness",
+      "kurtosis",    "sv_bias",    "sv_spread",       "sv_exceedance", "sv_rate"};
   return k;
 }
 
@@ -420,6 +420,25 @@ Evidence verify_campaign(const std::filesystem::path& dir, const VerifyOptions& 
             add(r, fmt::format("{}.{}.lag{}", r.id, j, L), wt, "whiteness",
                 [v](double al) { return mean_test(v, 0.0, al); });
           }
+      } else if (r.check == "kurtosis") {
+        // Per-run sample kurtosis n sum w^4 / (sum w^2)^2 of each normalised fix innovation
+        // over the whiteness window. Under white N(0, 1) innovations w_j^2 / sum w^2 is
+        // Beta(1/2, (n-1)/2), so its exact mean is 3n / (n + 2); the per-run values are
+        // independent across runs, so a t-test of their mean is valid whatever the correlation
+        // in time. A heavy-tailed (or light-tailed) noise moves it; a variance mis-scaling alone
+        // does not (the ratio is scale-free), which keeps this check about shape.
+        const auto n_col = run_column(runs, "white_steps");
+        const double n = n_col.empty() ? 0.0 : n_col.front();
+        for (std::size_t k = 0; k < n_col.size(); ++k)
+          if (!(n_col[k] == n && n > 0.0))
+            throw InputError(runs.path, runs.lines[k],
+                             "white_steps must be positive and the same in every run");
+        const double expected = 3.0 * n / (n + 2.0);
+        for (const char* j : kFixes) {
+          auto v = run_column(runs, fmt::format("kurt_{}", j));
+          add(r, fmt::format("{}.{}", r.id, j), wt, "whiteness",
+              [v, expected](double al) { return mean_test(v, expected, al); });
+        }
       } else {
         // S_v checks at the checkpoints.
         if (cps.empty()) {

@@ -29,6 +29,7 @@ struct Synthetic {
   double nees_scale = 1.0;  // departure: NEES inflated
   double sv_bias = 0.0;     // departure: relative bias of the S_v estimate
   double rho_mean = 0.0;    // departure: coloured innovations
+  double kurt_shift = 0.0;  // departure: non-Gaussian (heavy-tailed) innovations
   std::uint64_t seed = 1;
 };
 
@@ -113,6 +114,8 @@ fs::path write_campaign(const Synthetic& s, const std::string& name) {
         << format_double(c) << ",Sv_raw_y@" << format_double(c);
     for (const char* j : kFixes)
       for (int L = 1; L <= 5; ++L) f << ",rho_" << j << "_" << L;
+    f << ",white_steps";
+    for (const char* j : kFixes) f << ",kurt_" << j;
     f << "\n";
     std::vector<double> sd;
     for (double c : s.checkpoints) sd.push_back(predicted_sd(c));
@@ -126,6 +129,12 @@ fs::path write_campaign(const Synthetic& s, const std::string& name) {
       }
       for (int j = 0; j < 20; ++j)
         f << "," << format_double(s.rho_mean + n01(g) / std::sqrt(30000.0));
+      // Per-run sample kurtosis of n = 30000 Gaussian steps: mean 3n/(n+2), sd sqrt(24/n).
+      const double n = 30000.0;
+      f << "," << n;
+      for (int j = 0; j < 4; ++j)
+        f << ","
+          << format_double(3.0 * n / (n + 2.0) + s.kurt_shift + std::sqrt(24.0 / n) * n01(g));
       f << "\n";
     }
   }
@@ -152,10 +161,10 @@ TEST(Verify, NullCampaignPasses) {
     EXPECT_GT(n, 0) << r.id;
   }
   // 2 NEES windows + 6 checkpoints >= 600 s + 12 components + 2 NIS windows + 6 NIS steps + 20
-  // whiteness + 8 S_v checks.
+  // whiteness + 4 kurtosis + 8 S_v checks.
   int applicable = 0;
   for (const auto& t : ev.tests) applicable += t.applicable;
-  EXPECT_EQ(applicable, 2 + 6 + 12 + 2 + 6 + 20 + 8);
+  EXPECT_EQ(applicable, 2 + 6 + 12 + 2 + 6 + 20 + 4 + 8);
   const auto* w = find(ev, "REQ-NEES-01.w600-1800");
   ASSERT_NE(w, nullptr);
   EXPECT_EQ(w->window, "[600, 1800] s");
@@ -201,6 +210,23 @@ TEST(Verify, ColouredInnovationsFailWhiteness) {
   fs::remove_all(dir);
   EXPECT_FALSE(ev.pass);
   EXPECT_EQ(ev.failed_requirements, std::vector<std::string>{"REQ-WHITE-01"});
+}
+
+TEST(Verify, HeavyTailedInnovationsFailKurtosisOnly) {
+  Synthetic s;
+  // A per-run sd of sqrt(24/30000) = 0.028 gives a 200-run standard error of 0.002: 0.02 is
+  // about 10 standard errors per check.
+  s.kurt_shift = 0.02;
+  const auto dir = write_campaign(s, "kurt");
+  const auto ev = cmkf::verification::verify_campaign(dir);
+  fs::remove_all(dir);
+  EXPECT_FALSE(ev.pass);
+  EXPECT_EQ(ev.failed_requirements, std::vector<std::string>{"REQ-GAUSS-01"});
+  for (const char* j : {"r_x", "v_x", "r_y", "v_y"}) {
+    const auto* t = find(ev, std::string("REQ-GAUSS-01.") + j);
+    ASSERT_NE(t, nullptr) << j;
+    EXPECT_FALSE(t->passed) << j;
+  }
 }
 
 TEST(Verify, FixedEstimatorMakesSvChecksNotApplicable) {
