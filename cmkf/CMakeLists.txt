@@ -9,7 +9,9 @@ add_library(cmkf_core
   src/least_squares.cpp
   src/moving_average.cpp
   src/seed_model.cpp
-  src/simulator.cpp)
+  src/fisher.cpp
+  src/simulator.cpp
+  src/ml_estimator.cpp)
 add_library(cmkf::core ALIAS cmkf_core)
 target_include_directories(cmkf_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

@@ -8,7 +8,9 @@ add_library(cmkf_reports
   src/figures.cpp
   src/document.cpp
   src/report.cpp
-  src/command.cpp)
+  src/command.cpp
+  src/outputs.cpp
+  src/comparison.cpp)
 add_library(cmkf::reports ALIAS cmkf_reports)
 target_include_directories(cmkf_reports
   PUBLIC
@@ -32,4 +34,10 @@ if(CMKF_BUILD_TESTS)
     LIBS cmkf::reports fmt::fmt nlohmann_json::nlohmann_json
     LABELS unit)
   target_include_directories(reports_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  # The paired estimator comparison on small campaigns run in-process (campaign engine and
+  # `cmkf verify`).
+  cmkf_add_gtest(reports_comparison_tests
+    SOURCES tests/comparison_test.cpp
+    LIBS cmkf::reports cmkf::verify fmt::fmt nlohmann_json::nlohmann_json
+    LABELS unit)
 endif()

@@ -15,10 +15,11 @@ target_include_directories(cmkf_verification
   PRIVATE
     ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_features(cmkf_verification PUBLIC cxx_std_20)
-# Eigen types appear in the public headers (whiteness.hpp, streaming.hpp); Boost.Math and fmt
-# are used only inside the sources.
+# Eigen types appear in the public headers (whiteness.hpp, streaming.hpp), and the bootstrap
+# test takes the library's counter-based StreamKey (statistics.hpp); Boost.Math and fmt are
+# used only inside the sources.
 target_link_libraries(cmkf_verification
-  PUBLIC Eigen3::Eigen
+  PUBLIC Eigen3::Eigen cmkf::core
   PRIVATE Boost::headers fmt::fmt)
 cmkf_target_warnings(cmkf_verification)
 cmkf_target_fp_strict(cmkf_verification)

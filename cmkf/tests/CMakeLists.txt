@@ -10,6 +10,7 @@ cmkf_add_gtest(cmkf_unit_tests
     kalman_filter_test.cpp
     seed_model_test.cpp
     simulator_test.cpp
+    fisher_test.cpp
   LIBS cmkf::core Boost::headers
   LABELS unit)
 target_include_directories(cmkf_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -20,6 +21,14 @@ cmkf_add_gtest(cmkf_statistical_tests
   LIBS cmkf::core Boost::headers
   LABELS statistical)
 target_include_directories(cmkf_statistical_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
+# The "ml" estimator (issue 7): sensitivities, fast path against the generic class, robustness,
+# and a short Monte Carlo against the Cramer-Rao bound.
+cmkf_add_gtest(cmkf_ml_estimator_tests
+  SOURCES ml_estimator_test.cpp
+  LIBS cmkf::core Boost::headers
+  LABELS unit statistical)
+target_include_directories(cmkf_ml_estimator_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
 if(PROJECT_NAME STREQUAL "cmkf")
 # Consumer test of the installed package (find_package(cmkf) from a separate project).

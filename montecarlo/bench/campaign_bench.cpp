@@ -2,7 +2,7 @@
 //
 //   cmkf_bench --benchmark_filter=Pipeline     the full per-run pipeline (what campaigns pay)
 //   BM_Pipeline/threads:2                       two threads, each on its own runs (real time)
-//   BM_KernelOnly                               truth + filter + estimator, no accumulators
+//   BM_KernelOnly/{fixed,seed,ml}               truth + filter + estimator, no accumulators
 //   BM_Normals                                  the batched normal generator (8 per step)
 //   BM_ReferencePipeline                        TruthSimulator + AdaptiveKalmanFilter<6,4,2>
 //
@@ -66,16 +66,21 @@ struct NullSink {
   void operator()(const detail::StepView& v) { acc += v.nees[0] + v.nis[1]; }
 };
 
-void BM_KernelOnly(benchmark::State& state) {
-  static const Scenario s = bench_scenario();
-  static const detail::SeedKernel kernel(s);
+// The estimator's cost is the difference to BM_KernelOnly/fixed.
+void BM_KernelOnly(benchmark::State& state, const char* estimator) {
+  Scenario s = bench_scenario();
+  s.filter.estimator = estimator;
+  s.filter.estimators = {estimator};
+  const detail::SeedKernel kernel(s);
   NullSink sink;
   std::uint64_t run = 0;
   for (auto _ : state) kernel.run(1, run++, sink);
   benchmark::DoNotOptimize(sink.acc);
   set_counters(state, static_cast<double>(kernel.steps() + 1));
 }
-BENCHMARK(BM_KernelOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_KernelOnly, fixed, "fixed")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_KernelOnly, seed, "seed")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_KernelOnly, ml, "ml")->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_Normals(benchmark::State& state) {
   detail::NormalBatchStream x({1, 0, 0}), y({1, 0, 1});

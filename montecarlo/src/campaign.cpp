@@ -206,6 +206,7 @@ Scenario scenario_from_json(const nlohmann::json& j) {
   s.filter.tau = arr2(f.at("tau"));
   s.filter.R_diag = f.at("R_diag").get<std::array<double, 4>>();
   s.filter.estimator = f.at("estimator").get<std::string>();
+  s.filter.estimators = {s.filter.estimator};
   s.filter.qa_form =
       f.at("qa_form").get<std::string>() == "paper" ? seed::QaForm::Paper : seed::QaForm::Note;
   const auto& c = j.at("campaign");

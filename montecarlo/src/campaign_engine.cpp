@@ -115,6 +115,13 @@ Plan make_plan(const Scenario& s) {
   p.seed = c.seed;
   p.chunk_runs = c.chunk_runs;
   p.chunks = (p.runs + p.chunk_runs - 1) / p.chunk_runs;
+  if (s.filter.estimators.size() > 1)
+    throw InputError(
+        "<configuration>", 0,
+        fmt::format("filter.estimator lists {} estimators ({}); one campaign runs one: "
+                    "`cmkf campaign` runs the list as a paired comparison, one "
+                    "folder per estimator",
+                    s.filter.estimators.size(), fmt::join(s.filter.estimators, ", ")));
   p.adaptive = s.filter.estimator != "fixed";
   for (std::int64_t k = 0; k <= p.K; k += c.record_every) p.rec_steps.push_back(k);
   if (p.rec_steps.back() != p.K) p.rec_steps.push_back(p.K);

@@ -7,16 +7,20 @@
 #include <toml++/toml.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <memory>
+#include <vector>
 
 #include "cmkf/error.hpp"
 #include "cmkf/montecarlo/campaign.hpp"
 #include "cmkf/montecarlo/commands.hpp"
 #include "cmkf/montecarlo/input_error.hpp"
 #include "cmkf/montecarlo/scenario.hpp"
+#include "cmkf/reports/comparison.hpp"
 #include "cmkf/reports/report.hpp"
 #include "cmkf/verification/evidence.hpp"
 #include "cmkf/verification/power.hpp"
@@ -146,6 +150,16 @@ int main(int argc, char** argv) {
                                 "alpha_family, 0.01)");
   v->add_flag("--quiet", ver.quiet, "Print nothing");
 
+  cmkf::reports::CompareCommandOptions cmp;
+  auto* cp = app.add_subcommand(
+      "compare",
+      "Compare paired campaigns of different S_v estimators against the Cramer-Rao bound "
+      "(comparison.json, .csv, .md, .html, figures/compare_*.svg)");
+  cp->add_option("DIR", cmp.dirs, "Campaign directories (with evidence.json), same seed")
+      ->required();
+  cp->add_option("--out", cmp.out, "Output directory")->required();
+  cp->add_flag("--quiet", cmp.quiet, "Print nothing on success");
+
   std::string pw_in, pw_out;
   double pw_alpha = 0.01;
   auto* pw = app.add_subcommand("power-summary",
@@ -191,24 +205,59 @@ int main(int argc, char** argv) {
         install_sigint_handler();
         camp.stop = &g_interrupted;
       }
-      const int rc = cmkf::mc::run_campaign(camp);
-      const bool root_rank = camp.transport == nullptr || camp.transport->rank() == 0;
-      if (rc != 0 || camp_no_verify || !camp.shard.empty() || !root_rank) return rc;
-      // A whole campaign ends with its verdict (exit 0 pass, 1 fail).
-      cmkf::verification::VerifyCommandOptions after;
-      after.dir = camp.out;
-      after.quiet = camp.quiet;
-      const int verdict = cmkf::verification::run_verify(after);
-      if (!camp_no_report) {
-        cmkf::reports::ReportCommandOptions ro;
-        ro.dir = camp.out;
-        ro.quiet = camp.quiet;
-        const int rrc = cmkf::reports::run_report(ro);
-        if (rrc != 0) return rrc;
+      // One campaign, then (unless told otherwise) its verdict and report.
+      const auto one = [&](const cmkf::mc::CampaignOptions& o) {
+        const int rc = cmkf::mc::run_campaign(o);
+        const bool root_rank = o.transport == nullptr || o.transport->rank() == 0;
+        if (rc != 0 || camp_no_verify || !o.shard.empty() || !root_rank) return rc;
+        // A whole campaign ends with its verdict (exit 0 pass, 1 fail).
+        cmkf::verification::VerifyCommandOptions after;
+        after.dir = o.out;
+        after.quiet = o.quiet;
+        const int verdict = cmkf::verification::run_verify(after);
+        if (!camp_no_report) {
+          cmkf::reports::ReportCommandOptions ro;
+          ro.dir = o.out;
+          ro.quiet = o.quiet;
+          const int rrc = cmkf::reports::run_report(ro);
+          if (rrc != 0) return rrc;
+        }
+        return verdict;
+      };
+      const auto estimators = cmkf::mc::load_scenario(camp.scenario, camp.sets).filter.estimators;
+      if (estimators.size() == 1) return one(camp);
+      // A list of estimators: a paired comparison. Each estimator runs the same campaign (same
+      // seed, so the same truth, IMU and fixes in every run) into OUT/<estimator>; the
+      // comparison of their evidence goes into OUT.
+      if (!camp.shard.empty() || camp.transport != nullptr)
+        throw cmkf::mc::InputError(
+            "<command line>", 0,
+            "a list of estimators runs as one campaign per estimator; shard or distribute each "
+            "one on its own (--set filter.estimator=\"NAME\")");
+      int worst = 0;
+      std::vector<std::filesystem::path> dirs;
+      for (const std::string& name : estimators) {
+        cmkf::mc::CampaignOptions o = camp;
+        o.sets.push_back(fmt::format("filter.estimator=\"{}\"", name));
+        o.out = (std::filesystem::path(camp.out) / name).string();
+        if (!camp.quiet) fmt::print("estimator \"{}\": campaign in {}\n", name, o.out);
+        const int rc = one(o);
+        if (rc != 0 && rc != 1) return rc;
+        worst = std::max(worst, rc);
+        dirs.push_back(o.out);
       }
-      return verdict;
+      if (!camp_no_verify) {
+        cmkf::reports::CompareCommandOptions co;
+        co.out = camp.out;
+        for (const auto& d : dirs) co.dirs.push_back(d.string());
+        co.quiet = camp.quiet;
+        const int crc = cmkf::reports::run_compare(co);
+        if (crc != 0) return crc;
+      }
+      return worst;
     }
     if (r->parsed()) return cmkf::reports::run_report(rep);
+    if (cp->parsed()) return cmkf::reports::run_compare(cmp);
     if (v->parsed()) {
       if (v_alpha->count() > 0) ver.verify.alpha_family = ver_alpha;
       return cmkf::verification::run_verify(ver);

@@ -42,7 +42,10 @@ void apply_override(toml::table& root, const std::string& assignment, int index)
     }
     toml::node* n = t->get(part);
     if (!n) {
-      t->insert_or_assign(part, toml::table{});
+      // A table parsed from this option (not a default-constructed one), so that it carries
+      // the source `--set[index]`, line 1: an unknown table is then reported at this option.
+      toml::table created = toml::parse("t = {}", std::string_view(src));
+      created.get("t")->visit([&](auto&& table) { t->insert_or_assign(part, std::move(table)); });
       n = t->get(part);
     }
     if (!n->is_table())
@@ -105,12 +108,22 @@ void read_filter(TableReader& top, Scenario& s) {
   r.numbers("sigma_ss", s.filter.sigma_ss, 0.0, true);
   r.numbers("tau", s.filter.tau, 0.0, true);
   r.numbers("R_diag", s.filter.R_diag, 0.0, true);
-  if (r.string("estimator", s.filter.estimator)) {
+  if (std::vector<std::string> names; r.string_or_list("estimator", names)) {
     const auto& known = known_estimators();
-    if (std::find(known.begin(), known.end(), s.filter.estimator) == known.end())
-      detail::fail_at(*t->get("estimator"), top.source(),
-                      fmt::format("filter.estimator must be one of {}, got \"{}\"",
-                                  fmt::join(known, ", "), s.filter.estimator));
+    const toml::node& where = *t->get("estimator");
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      const toml::node& at = where.is_array() ? *where.as_array()->get(i) : where;
+      if (std::find(known.begin(), known.end(), names[i]) == known.end())
+        detail::fail_at(at, top.source(),
+                        fmt::format("filter.estimator must be one of {}, got \"{}\"",
+                                    fmt::join(known, ", "), names[i]));
+      if (std::find(names.begin(), names.begin() + static_cast<std::ptrdiff_t>(i), names[i]) !=
+          names.begin() + static_cast<std::ptrdiff_t>(i))
+        detail::fail_at(at, top.source(),
+                        fmt::format("filter.estimator lists \"{}\" twice", names[i]));
+    }
+    s.filter.estimator = names.front();
+    s.filter.estimators = std::move(names);
   }
   std::string qa;
   if (r.string("qa_form", qa))
@@ -189,7 +202,7 @@ const std::vector<double>& default_checkpoints() {
 }
 
 const std::vector<std::string>& known_estimators() {
-  static const std::vector<std::string> names{"seed", "fixed"};
+  static const std::vector<std::string> names{"seed", "fixed", "ml"};
   return names;
 }
 
@@ -217,7 +230,8 @@ S_v0 = [2e-6, 2e-6]             # initial S_v guess, m^2/s^3
 sigma_ss = [1e-3, 1e-3]
 tau = [3600.0, 3600.0]
 R_diag = [1e-8, 1e-6, 1e-8, 1e-6]
-estimator = "seed"              # "seed" (covariance matching) or "fixed" (hold S_v0)
+estimator = "seed"              # "seed" (covariance matching), "ml" (maximum likelihood),
+                                # "fixed" (hold S_v0), or a list: a paired comparison
 qa_form = "note"                # "note" (T^3/4) or "paper" (T^3/3)
 
 [campaign]          # read by `cmkf campaign`
@@ -322,7 +336,8 @@ nlohmann::json to_json(const Scenario& s) {
                  {"sigma_ss", s.filter.sigma_ss},
                  {"tau", s.filter.tau},
                  {"R_diag", s.filter.R_diag},
-                 {"estimator", s.filter.estimator},
+                 {"estimator", s.filter.estimators.size() > 1 ? nlohmann::json(s.filter.estimators)
+                                                              : nlohmann::json(s.filter.estimator)},
                  {"qa_form", to_string(s.filter.qa_form)}};
   return j;
 }

@@ -8,6 +8,7 @@
 #include "cmkf/covariance_matching.hpp"
 #include "cmkf/det_math.hpp"
 #include "cmkf/error.hpp"
+#include "cmkf/ml_estimator.hpp"
 #include "cmkf/montecarlo/campaign.hpp"
 #include "cmkf/seed_model.hpp"
 #include "cmkf/simulator.hpp"
@@ -31,9 +32,16 @@ SeedKernel::SeedKernel(const Scenario& s) {
   seed::validate(fp);
   K_ = s.steps();
   T_ = s.dt;
-  adaptive_ = s.filter.estimator != "fixed";
-  CMKF_ENSURE(s.filter.estimator == "seed" || s.filter.estimator == "fixed",
-              "the campaign engine has no fast path for estimator \"{}\"", s.filter.estimator);
+  if (s.filter.estimator == "fixed") {
+    estimator_ = KernelEstimator::Fixed;
+  } else if (s.filter.estimator == "seed") {
+    estimator_ = KernelEstimator::Seed;
+  } else if (s.filter.estimator == "ml") {
+    estimator_ = KernelEstimator::Ml;
+  } else {
+    CMKF_ENSURE(false, "the campaign engine has no estimator \"{}\"", s.filter.estimator);
+  }
+  fp_ = fp;
 
   // Truth: the constants of TruthSimulator's constructor, computed the same way.
   hTT_ = 0.5 * T_ * T_;
@@ -101,7 +109,7 @@ SeedKernel::SeedKernel(const Scenario& s) {
   P0_bb_ = lanes(fp.sigma_ss[0] * fp.sigma_ss[0], fp.sigma_ss[1] * fp.sigma_ss[1]);
   theta0_ = lanes(s.filter.S_v0[0], s.filter.S_v0[1]);
 
-  if (!adaptive_) return;
+  if (estimator_ != KernelEstimator::Seed) return;
   // Estimator: the per-axis CovarianceMatchingEstimator's constants.
   const seed::AxisModel* models[2] = {&mx, &my};
   for (int a = 0; a < 2; ++a) {
@@ -175,6 +183,8 @@ std::vector<RunStep> trace_reference(const Scenario& s, std::uint64_t seed, std:
   std::unique_ptr<NoiseEstimator<6, 4, 2>> est;
   if (s.filter.estimator == "fixed") {
     est = std::make_unique<FixedEstimator<6, 4, 2>>(theta0);
+  } else if (s.filter.estimator == "ml") {
+    est = std::make_unique<seed::SeedMlEstimator>(fp, theta0);
   } else {
     est = std::make_unique<CovarianceMatchingEstimator<6, 4, 2>>(model, theta0);
   }

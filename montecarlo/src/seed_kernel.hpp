@@ -18,12 +18,14 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <vector>
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
 
+#include "cmkf/ml_estimator.hpp"
 #include "cmkf/montecarlo/scenario.hpp"
 #include "normal_batch.hpp"
 
@@ -62,6 +64,13 @@ struct StepView {
   std::int64_t inadmissible_steps = 0;  ///< raw pairs refused by the joint rule so far
 };
 
+/// Which estimator of S_v drives the filter (filter.estimator).
+enum class KernelEstimator {
+  Fixed,  ///< "fixed": S_v0 held
+  Seed,   ///< "seed": the seed's covariance matching, written out in the lanes below
+  Ml,     ///< "ml": cmkf::seed::SeedMlEstimator (per-axis recursive ML), called per step
+};
+
 class SeedKernel {
  public:
   /// @throws cmkf::Error if the configuration makes no valid model (validated parameters that
@@ -70,25 +79,32 @@ class SeedKernel {
 
   std::int64_t steps() const { return K_; }
   double dt() const { return T_; }
-  bool adaptive() const { return adaptive_; }
+  bool adaptive() const { return estimator_ != KernelEstimator::Fixed; }
 
   /// Runs one campaign run; calls sink(view) for k = 0 .. steps(), in order.
   template <class Sink>
   void run(std::uint64_t seed, std::uint64_t run, Sink& sink) const {
-    if (adaptive_) {
-      run_impl<true>(seed, run, sink);
-    } else {
-      run_impl<false>(seed, run, sink);
+    switch (estimator_) {
+      case KernelEstimator::Fixed:
+        run_impl<KernelEstimator::Fixed>(seed, run, sink);
+        break;
+      case KernelEstimator::Seed:
+        run_impl<KernelEstimator::Seed>(seed, run, sink);
+        break;
+      case KernelEstimator::Ml:
+        run_impl<KernelEstimator::Ml>(seed, run, sink);
+        break;
     }
   }
 
  private:
-  template <bool kAdaptive, class Sink>
+  template <KernelEstimator kEstimator, class Sink>
   void run_impl(std::uint64_t seed, std::uint64_t run, Sink& sink) const;
 
   std::int64_t K_ = 0;
   double T_ = 0.0;
-  bool adaptive_ = true;
+  KernelEstimator estimator_ = KernelEstimator::Seed;
+  cmkf::seed::FilterParameters fp_;  ///< for the "ml" estimator (built per run from these)
   // Truth (TruthSimulator's constants; T and (0.5 T) T shared by both axes).
   double hTT_ = 0.0;
   d2 t_phi_{}, t_sd_w_{}, t_sd_nu_{}, t_sd_r_{}, t_sd_v_{}, t_sigma_{}, t_r0_{}, t_v0_{};
@@ -105,7 +121,7 @@ class SeedKernel {
   d2 pa_[3][2]{}, pb_[3][2]{}, wu_[3]{}, eF_[3][3]{}, eB_[3]{}, g_[6]{}, offset_{};
 };
 
-template <bool kAdaptive, class Sink>
+template <KernelEstimator kEstimator, class Sink>
 void SeedKernel::run_impl(std::uint64_t seed, std::uint64_t run, Sink& sink) const {
   NormalBatchStream nx({seed, run, 0}), ny({seed, run, 1});
   const d2 T = splat(T_);
@@ -128,7 +144,18 @@ void SeedKernel::run_impl(std::uint64_t seed, std::uint64_t run, Sink& sink) con
   d2 p00 = R_r_, p01 = splat(0.0), p02 = splat(0.0), p11 = R_v_, p12 = splat(0.0), p22 = P0_bb_;
   // Estimator.
   d2 theta = theta0_;
-  d2 raw = kAdaptive ? splat(std::numeric_limits<double>::quiet_NaN()) : theta0_;
+  // The covariance-matching estimate is undefined before its first sample; "ml" (like "fixed")
+  // has its starting value.
+  d2 raw = kEstimator == KernelEstimator::Seed ? splat(std::numeric_limits<double>::quiet_NaN())
+                                               : theta0_;
+  // "ml": one estimator per run, started from the first fix like the filter.
+  std::optional<cmkf::seed::SeedMlEstimator> ml;
+  if constexpr (kEstimator == KernelEstimator::Ml) {
+    VectorX th0(2);
+    th0 << theta0_[0], theta0_[1];
+    ml.emplace(fp_, th0);
+    ml->start(Vector<4>(zr[0], zv[0], zr[1], zv[1]));
+  }
   d2 zr_prev = zr, zv_prev = zv, u_prev = splat(0.0);
   d2 xbp0 = splat(0.0), xbp1 = splat(0.0), xbp2 = splat(0.0);
   d2 s00 = splat(0.0), s01 = splat(0.0), s02 = splat(0.0), s11 = splat(0.0), s12 = splat(0.0),
@@ -265,7 +292,14 @@ void SeedKernel::run_impl(std::uint64_t seed, std::uint64_t run, Sink& sink) con
     view.acc = acc;
 
     // --- estimator update with (u_{k-1}, z_k) ---------------------------------------------
-    if constexpr (kAdaptive) {
+    if constexpr (kEstimator == KernelEstimator::Ml) {
+      ml->update(Vector<2>(u[0], u[1]), Vector<4>(zr[0], zv[0], zr[1], zv[1]));
+      const NoiseEstimate& e = ml->estimate();
+      theta = lanes(e.theta(0), e.theta(1));
+      raw = lanes(e.theta_latest(0), e.theta_latest(1));
+      inadmissible = e.inadmissible_steps;
+    }
+    if constexpr (kEstimator == KernelEstimator::Seed) {
       const d2 xb0 =
           pa_[0][0] * zr_prev + pa_[0][1] * zv_prev + pb_[0][0] * zr + pb_[0][1] * zv - wu_[0] * u;
       const d2 xb1 =

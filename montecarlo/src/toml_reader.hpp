@@ -81,6 +81,28 @@ class TableReader {
     return true;
   }
 
+  /// A string, or a non-empty array of strings (returned as a list of one or more).
+  bool string_or_list(const std::string& key, std::vector<std::string>& out) {
+    const toml::node* n = find(key);
+    if (!n) return false;
+    const std::string what =
+        fmt::format("{} must be a string or a non-empty array of strings", prefix_ + key);
+    out.clear();
+    if (const auto v = n->value<std::string>(); n->is_string() && v) {
+      out.push_back(*v);
+      return true;
+    }
+    const toml::array* a = n->as_array();
+    if (!a || a->empty()) fail_at(*n, src_, what);
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      const toml::node& e = *a->get(i);
+      const auto v = e.value<std::string>();
+      if (!e.is_string() || !v) fail_at(e, src_, what);
+      out.push_back(*v);
+    }
+    return true;
+  }
+
   bool integer(const std::string& key, std::int64_t& out, std::int64_t lo, std::int64_t hi) {
     const toml::node* n = find(key);
     if (!n) return false;

@@ -44,6 +44,22 @@ done
 "$CMKF" merge "$work/s1" "$work/s0" "$work/s2" --out "$work/merged" --quiet || bad "merge"
 same_outputs "$work/t1" "$work/merged" "shards merged vs one campaign"
 
+# --- a list of estimators: one campaign per estimator on the same data (paired) -------------
+"$CMKF" campaign "${small[@]}" --set 'filter.estimator=["fixed","ml"]' --quiet --out "$work/pair"
+rc=$?
+[ $rc -le 1 ] && ok || bad "paired campaign exit code $rc"
+for e in fixed ml; do
+  [ -s "$work/pair/$e/evidence.json" ] && grep -q "\"estimator\": \"$e\"" "$work/pair/$e/evidence.json" \
+    && ok || bad "paired campaign: no evidence for $e"
+done
+if cmp -s <(cut -d, -f1-7 "$work/pair/fixed/raw/run_0001.csv") <(cut -d, -f1-7 "$work/pair/ml/raw/run_0001.csv"); then
+  ok
+else
+  bad "paired campaigns do not share the truth"
+fi
+cmp -s <(cut -d, -f8- "$work/pair/fixed/raw/run_0001.csv") <(cut -d, -f8- "$work/pair/ml/raw/run_0001.csv") \
+  && bad "fixed and ml filters gave the same estimates" || ok
+
 # --- the campaign's truth is `cmkf simulate`'s ---------------------------------------------
 "$CMKF" simulate --seed 5 --run 1 --duration 60 --out "$work/sim" || bad "simulate"
 if cmp -s <(tail -n +2 "$work/sim/truth.csv") <(cut -d, -f1-7 "$work/t1/raw/run_0001.csv" | tail -n +2); then
@@ -123,6 +139,10 @@ expect_error "shard 1/0" "<command line>:0" camp --shard 1/0
 expect_error "shard -1/2" "<command line>:0" camp --shard=-1/2
 expect_error "shard beyond chunks" "<command line>:0" camp --runs 8 --shard 2/3
 expect_error "threads 0" "<command line>:0" camp --threads 0
+expect_error "estimator list sharded" "<command line>:0" camp --set 'filter.estimator=["seed","ml"]' --shard 0/2
+expect_error "estimator list unknown name" "--set\[2\]:1" camp --set 'filter.estimator=["seed","best"]'
+expect_error "estimator list repeated" "--set\[2\]:1" camp --set 'filter.estimator=["ml","ml"]'
+
 expect_error "record_every -1" "--set\[2\]:1" camp --set campaign.record_every=-1
 expect_error "record_every 0" "--set\[2\]:1" camp --set campaign.record_every=0
 expect_error "checkpoints beyond duration" "--set\[2\]:1" camp --set 'campaign.checkpoints=[5.0,20.0]'

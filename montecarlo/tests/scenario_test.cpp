@@ -42,6 +42,16 @@ TEST(Scenario, SetOverridesWithTomlValues) {
   EXPECT_EQ(s.truth.tau[0], 3600.0);  // truth untouched
 }
 
+TEST(Scenario, EstimatorListIsAPairedComparison) {
+  const auto s = cmkf::mc::load_scenario("seed", {"filter.estimator=[\"seed\",\"ml\"]"});
+  EXPECT_EQ(s.filter.estimators, (std::vector<std::string>{"seed", "ml"}));
+  EXPECT_EQ(s.filter.estimator, "seed");
+  const auto one = cmkf::mc::load_scenario("seed", {"filter.estimator=\"ml\""});
+  EXPECT_EQ(one.filter.estimators, (std::vector<std::string>{"ml"}));
+  EXPECT_EQ(cmkf::mc::to_json(s)["filter"]["estimator"],
+            nlohmann::json(std::vector<std::string>{"seed", "ml"}));
+}
+
 TEST(Scenario, FileErrorsAreLocated) {
   expect_input_error("dt = 0.1\nbogus = 3\n", {}, "case.toml:2", "unknown key 'bogus'");
   expect_input_error("[truth]\nS_v = [1e-6]\n", {}, "case.toml:2",
@@ -52,7 +62,15 @@ TEST(Scenario, FileErrorsAreLocated) {
   expect_input_error("dt = nan\n", {}, "case.toml:1", "dt must be finite");
   expect_input_error("dt = -0.1\n", {}, "case.toml:1", "dt must be > 0");
   expect_input_error("\n\n[filter]\nestimator = \"magic\"\n", {}, "case.toml:4",
-                     "filter.estimator must be one of seed, fixed");
+                     "filter.estimator must be one of seed, fixed, ml");
+  expect_input_error("[filter]\nestimator = [\"seed\", \"nope\"]\n", {}, "case.toml:2",
+                     "got \"nope\"");
+  expect_input_error("[filter]\nestimator = [\"ml\", \"ml\"]\n", {}, "case.toml:2",
+                     "lists \"ml\" twice");
+  expect_input_error("[filter]\nestimator = []\n", {}, "case.toml:2",
+                     "must be a string or a non-empty array of strings");
+  expect_input_error("[filter]\nestimator = [\"seed\", 3]\n", {}, "case.toml:2",
+                     "must be a string or a non-empty array of strings");
   expect_input_error("[filter]\nqa_form = \"cubic\"\n", {}, "case.toml:2", "qa_form");
   expect_input_error("dt = 0.1\n[truth\n", {}, "case.toml:2", "");
   expect_input_error("truth = 3\n", {}, "case.toml:1", "truth must be a table");

@@ -166,6 +166,29 @@ TEST(SeedKernel, FastPathEqualsSixStateFilterFixedEstimator) {
   expect_equivalent({"filter.estimator=\"fixed\"", "filter.S_v0=[1e-6,1e-6]"}, 2000);
 }
 
+TEST(SeedKernel, FastPathEqualsSixStateFilterMlEstimator) {
+  // "ml": the kernel drives cmkf::seed::SeedMlEstimator itself, so the two paths differ only
+  // in the filter's operation order.
+  expect_equivalent({"filter.estimator=\"ml\""}, 3000);
+  expect_equivalent({"filter.estimator=\"ml\"", "truth.S_v=[4e-6,0.5e-6]",
+                     "filter.S_v0=[1e-6,3e-6]", "filter.tau=[1000.0,7200.0]"},
+                    2000);
+}
+
+TEST(SeedKernel, MlEstimatorMovesTowardTheTruthAndStaysPositive) {
+  // From S_v0 = 2 x truth, after 20 min the ML estimate of every lane is within 30% of the
+  // truth (its CRB relative sd there is 0.032 per axis, so this fails only for a broken
+  // estimator) and it never leaves (0, inf).
+  const auto s = cmkf::mc::load_scenario("seed", {"filter.estimator=\"ml\""});
+  for (std::uint64_t run : {0u, 1u, 2u}) {
+    const auto steps = cmkf::mc::trace_run(s, 5, run, Engine::Fast, 12000);
+    for (const RunStep& r : steps)
+      for (std::size_t a = 0; a < 2; ++a) ASSERT_GT(r.theta[a], 0.0) << "step " << r.k;
+    for (std::size_t a = 0; a < 2; ++a)
+      EXPECT_NEAR(steps.back().theta[a] / s.truth.S_v[a], 1.0, 0.3) << "run " << run;
+  }
+}
+
 TEST(SeedKernel, InadmissibleStepsOccurAndAreCountedJointly) {
   // Early raw estimates are noisy and often negative on one axis: the joint rule must have
   // refused some pairs in the first minute, and the S_v in force must then stay unchanged.

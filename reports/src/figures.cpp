@@ -531,8 +531,10 @@ void sv_figures(const Inputs& in, FigureSet& out) {
       "band wider than the funnel means the estimator is noisier than its theory, a mean off "
       "the truth means it is biased.",
       funnel_drawn ? " The funnel is the true value ± 1.645 times the predicted asymptotic "
-                     "standard deviation of the estimate at the checkpoints (evidence.json), "
-                     "i.e. where 90 % of the runs should lie."
+                     "standard deviation of the estimate at the checkpoints (evidence.json: "
+                     "the note's Omega prediction for the seed estimator, the Cramér-Rao bound "
+                     "for the efficient \"ml\" estimator), i.e. where 90 % of the runs should "
+                     "lie."
                    : " (No predicted funnel: evidence.json has no convergence predictions.)"));
   out.figures.push_back({FigureGroup::kConvergence, std::move(fig),
                          "S_v estimates against time with the predicted funnel", 960.0, 320.0});

@@ -14,6 +14,8 @@
 #include <sstream>
 
 #include "cmkf/covariance_matching.hpp"
+#include "cmkf/error.hpp"
+#include "cmkf/fisher.hpp"
 #include "cmkf/montecarlo/csv.hpp"
 #include "cmkf/montecarlo/input_error.hpp"
 #include "cmkf/montecarlo/output_dir.hpp"
@@ -170,6 +172,7 @@ struct Campaign {
   seed::FilterParameters filter;
   std::array<double, 2> S_v_true{}, truth_tau{}, truth_sigma{};
   std::array<double, 4> truth_R{};
+  std::uint64_t seed = 0;
 };
 
 Campaign read_campaign(const std::filesystem::path& dir) {
@@ -178,6 +181,11 @@ Campaign read_campaign(const std::filesystem::path& dir) {
   Campaign c;
   c.file = path.string();
   c.runs = static_cast<int>(number(j, "/runs", c.file));
+  if (const auto& sd = at(j, "/seed", c.file); sd.is_number_unsigned()) {
+    c.seed = sd.get<std::uint64_t>();
+  } else {
+    throw InputError(c.file, 0, "'/seed' must be a non-negative integer");
+  }
   c.dt = number(j, "/config/dt", c.file);
   c.duration = number(j, "/config/duration", c.file);
   c.S_v_true = numbers<2>(j, "/config/truth/S_v", c.file);
@@ -280,11 +288,17 @@ CheckResult not_applicable(const Requirement& r, std::string id, std::string win
   return c;
 }
 
-// Asymptotic sd of the seed estimator's raw S_v after k samples, per axis: G Omega G^T / k with
-// the filter's transform and the truth's noise (the note, section 3).
+// The spread each S_v estimator should show, per axis:
+// - the seed's covariance matching: its asymptotic sd G Omega G^T / k with the filter's
+//   transform and the truth's noise (the note, section 3);
+// - "ml", asymptotically efficient: the Cramer-Rao bound (K I)^-1 with I the Whittle Fisher
+//   information of the truth model per sample (fisher.hpp), K = t / dt fixes.
+// The CRB is reported for every estimator (efficiency = CRB variance / observed variance).
 struct Prediction {
   MatrixX design_pinv;
   MatrixX omega;
+  std::optional<FisherInformation> fisher;  ///< empty where the truth makes S_v unidentifiable
+  std::string estimator;
 };
 Prediction predict(const Campaign& c) {
   const seed::Model fm = seed::make_model(c.filter);
@@ -298,13 +312,86 @@ Prediction predict(const Campaign& c) {
   VectorX sv(2);
   sv << c.S_v_true[0], c.S_v_true[1];
   const MatrixX Q = tm.Q(sv), R = tm.R();
-  return {est.design_pseudo_inverse(), moment_covariance(est.moving_average(), Q, R)};
+  Prediction p{
+      est.design_pseudo_inverse(), moment_covariance(est.moving_average(), Q, R), {}, c.estimator};
+  if (sv.minCoeff() > 0.0) {
+    try {
+      p.fisher = whittle_fisher_information(tm, sv);
+      if (!p.fisher->identifiable) p.fisher.reset();
+    } catch (const cmkf::Error&) {
+      p.fisher.reset();  // reported as null: no bound where the information is singular
+    }
+  }
+  return p;
+}
+
+double crb_sd(const Prediction& p, double t, double dt, int axis) {
+  if (!p.fisher) return std::numeric_limits<double>::quiet_NaN();
+  const double samples = std::max(1.0, std::round(t / dt));  // fixes z_1 .. z_K
+  return cramer_rao_bound(*p.fisher, samples).std_dev(axis);
 }
 
 double predicted_sd(const Prediction& p, double t, double dt, int axis) {
+  if (p.estimator == "ml") return crb_sd(p, t, dt, axis);
   const double samples = std::max(1.0, std::round(t / dt) - 1.0);  // first Z at step 2
   const MatrixX cov = asymptotic_theta_covariance(p.design_pinv, p.omega, samples);
   return std::sqrt(cov(axis, axis));
+}
+
+}  // namespace
+
+namespace {
+
+// When the filter becomes consistent: the NEES (6 dof) and NIS (4 dof) per-run window averages
+// (independent across runs, so window_average_test is valid however correlated the steps are)
+// over consecutive windows of kOnsetWindow s, each tested at alpha_family / (2 W) (Bonferroni
+// over the W windows and both statistics). consistent_from is the start of the first window from
+// which every later window passes. A diagnostic for the estimator comparison (issue 7), not a
+// requirement: the verdict uses the requirements' own windows.
+constexpr double kOnsetWindow = 600.0;
+
+ConsistencyOnset consistency_onset(const mc::CsvTable& blocks, const Campaign& c,
+                                   double alpha_family) {
+  ConsistencyOnset on;
+  // Windows are whole numbers of blocks (blocks.csv has no finer resolution): the block length
+  // is that of the first block.
+  if (blocks.rows.empty()) throw InputError(blocks.path, 0, "no blocks");
+  const double block =
+      blocks.rows[0][mc::column(blocks, "t_end")] - blocks.rows[0][mc::column(blocks, "t_start")];
+  if (!(block > 0.0)) throw InputError(blocks.path, blocks.lines[0], "block of zero length");
+  const double len = std::max(1.0, std::round(kOnsetWindow / block)) * block;
+  on.window_length = len;
+  const auto W = static_cast<int>(std::floor(c.duration / len + 1e-9));
+  if (W < 1) {
+    on.note = fmt::format("the campaign is shorter than one {:g} s window", len);
+    return on;
+  }
+  on.alpha_each = alpha_family / (2.0 * W);
+  for (int w = 0; w < W; ++w) {
+    ConsistencyOnset::Window cw;
+    cw.t_start = w * len;
+    cw.t_end = (w + 1) * len;
+    const auto nees = window_averages(blocks, c.runs, "nees_avg", cw.t_start, cw.t_end, c.dt);
+    const auto nis = window_averages(blocks, c.runs, "nis_avg", cw.t_start, cw.t_end, c.dt);
+    const TestResult a = window_average_test(nees, 6, on.alpha_each);
+    const TestResult b = window_average_test(nis, 4, on.alpha_each);
+    cw.nees = a.statistic;
+    cw.nees_p = a.p_value;
+    cw.nis = b.statistic;
+    cw.nis_p = b.p_value;
+    cw.passed = a.passed && b.passed;
+    on.windows.push_back(cw);
+  }
+  for (int w = W - 1; w >= 0 && on.windows[static_cast<std::size_t>(w)].passed; --w)
+    on.consistent_from = on.windows[static_cast<std::size_t>(w)].t_start;
+  on.note = on.consistent_from
+                ? fmt::format("NEES and NIS pass in every {:g} s window from {:g} s on", len,
+                              *on.consistent_from)
+                : fmt::format(
+                      "NEES or NIS fail in the last {:g} s window: not consistent "
+                      "within the campaign",
+                      len);
+  return on;
 }
 
 }  // namespace
@@ -456,6 +543,10 @@ Evidence verify_campaign(const std::filesystem::path& dir, const VerifyOptions& 
             auto v = raw_at(tl);
             add(r, fmt::format("{}.{}", r.id, axn), fmt::format("t = {:g} s", tl), "sv",
                 [v, truth](double al) { return mean_test(v, truth, al); });
+          } else if ((r.check == "sv_spread" || r.check == "sv_exceedance") &&
+                     !(predicted_sd(pred, tl, c.dt, ax) > 0.0)) {
+            out.push_back(not_applicable(r, fmt::format("{}.{}", r.id, axn), wt,
+                                         "no asymptotic spread (S_v unidentifiable in the truth)"));
           } else if (r.check == "sv_spread") {
             auto v = raw_at(tl);
             const double sd = predicted_sd(pred, tl, c.dt, ax);
@@ -489,21 +580,25 @@ Evidence verify_campaign(const std::filesystem::path& dir, const VerifyOptions& 
                   return t;
                 });
           } else if (r.check == "sv_rate") {
-            std::vector<double> ts, rms;
-            for (double t : cps) {
-              auto v = raw_at(t);
-              double s = 0.0;
-              for (double e : v) s += (e - truth) * (e - truth);
-              ts.push_back(t);
-              rms.push_back(std::sqrt(s / static_cast<double>(v.size())));
+            // Per-run errors at every checkpoint; the slope's spread comes from resampling
+            // whole runs, since the checkpoints of one run are correlated (regression.cpp).
+            std::vector<double> ts(cps.begin(), cps.end());
+            std::vector<std::vector<double>> err(static_cast<std::size_t>(N),
+                                                 std::vector<double>(ts.size()));
+            for (std::size_t j = 0; j < ts.size(); ++j) {
+              const auto v = raw_at(ts[j]);
+              for (std::size_t k = 0; k < v.size(); ++k) err[k][j] = v[k] - truth;
             }
             if (ts.size() < 3) {
               out.push_back(not_applicable(r, fmt::format("{}.{}", r.id, axn), wt,
                                            "fewer than 3 checkpoints"));
               continue;
             }
-            add(r, fmt::format("{}.{}", r.id, axn), wt, "sv_rate",
-                [ts, rms](double al) { return loglog_slope_test(ts, rms, -0.5, al); });
+            // A fixed stream per campaign seed and axis: the same campaign, the same evidence.
+            const StreamKey key{c.seed, 0, 0x5105e000u + static_cast<std::uint64_t>(ax)};
+            add(r, fmt::format("{}.{}", r.id, axn), wt, "sv_rate", [ts, err, key](double al) {
+              return loglog_slope_bootstrap_test(ts, err, -0.5, al, key);
+            });
           }
         }
       }
@@ -522,7 +617,9 @@ Evidence verify_campaign(const std::filesystem::path& dir, const VerifyOptions& 
     pv.push_back(std::isfinite(cr.p_value) ? cr.p_value : 0.0);
     out.push_back(std::move(cr));
   }
-  const FamilyResult fam = holm_family(pv, ev.alpha_family);
+  // An empty family (every window beyond a short campaign) verifies nothing: the verdict is
+  // "fail" with a message saying so, never a vacuous pass.
+  const FamilyResult fam = m ? holm_family(pv, ev.alpha_family) : FamilyResult{};
   // The applicable entries of `out` are exactly the pending checks, in order.
   std::size_t k = 0;
   for (auto& cr : out) {
@@ -546,7 +643,7 @@ Evidence verify_campaign(const std::filesystem::path& dir, const VerifyOptions& 
     if (!cr.passed && std::find(ev.failed_requirements.begin(), ev.failed_requirements.end(),
                                 cr.requirement) == ev.failed_requirements.end())
       ev.failed_requirements.push_back(cr.requirement);
-  ev.pass = ev.failed_requirements.empty();
+  ev.pass = m > 0 && ev.failed_requirements.empty();
 
   // Estimates and convergence (reported whatever the estimator).
   for (int ax = 0; ax < 2; ++ax) {
@@ -561,32 +658,52 @@ Evidence verify_campaign(const std::filesystem::path& dir, const VerifyOptions& 
       for (double e : v) s += (e - truth) * (e - truth);
       conv.rms_error.push_back(std::sqrt(s / static_cast<double>(v.size())));
       conv.predicted_sd.push_back(adaptive ? predicted_sd(pred, t, c.dt, ax) : 0.0);
-      const double eps = kExceedanceEpsilon * truth;
-      std::int64_t x = 0;
-      for (double e : f) x += std::abs(e - truth) > eps ? 1 : 0;
-      const Interval iv = clopper_pearson(x, static_cast<std::int64_t>(f.size()), 0.95);
-      conv.exceedance.push_back({t, eps, iv.estimate, iv.lower, iv.upper});
-      if (t == cps.back()) {
+      {
         double mean = 0.0;
         for (double e : v) mean += e;
         mean /= static_cast<double>(v.size());
         double var = 0.0;
         for (double e : v) var += (e - mean) * (e - mean);
         var /= static_cast<double>(v.size() - 1);
-        ev.S_v_final_mean.push_back(mean);
-        ev.S_v_final_std.push_back(std::sqrt(var));
+        // An estimate that is the same in every run ("fixed") has no spread: the rounding of
+        // the two-pass sum would otherwise leave ~1e-21.
+        if (std::all_of(v.begin(), v.end(), [&](double e) { return e == v.front(); })) var = 0.0;
+        const double crb = crb_sd(pred, t, c.dt, ax);
+        conv.mean.push_back(mean);
+        conv.mc_sd.push_back(std::sqrt(var));
+        conv.crb_sd.push_back(crb);
+        // CRB variance / observed variance; undefined for an estimator that does not move.
+        conv.efficiency.push_back(adaptive && var > 0.0 ? crb * crb / var
+                                                        : std::numeric_limits<double>::quiet_NaN());
+      }
+      const double eps = kExceedanceEpsilon * truth;
+      std::int64_t x = 0;
+      for (double e : f) x += std::abs(e - truth) > eps ? 1 : 0;
+      const Interval iv = clopper_pearson(x, static_cast<std::int64_t>(f.size()), 0.95);
+      conv.exceedance.push_back({t, eps, iv.estimate, iv.lower, iv.upper});
+      if (t == cps.back()) {
+        ev.S_v_final_mean.push_back(conv.mean.back());
+        ev.S_v_final_std.push_back(conv.mc_sd.back());
         ev.S_v_predicted_std.push_back(adaptive ? predicted_sd(pred, t, c.dt, ax) : 0.0);
+        ev.S_v_crb_std.push_back(crb_sd(pred, t, c.dt, ax));
       }
     }
     ev.convergence.push_back(std::move(conv));
   }
-  ev.message =
-      ev.pass ? fmt::format("pass: {} checks, none rejected at family-wise alpha {}", m,
-                            ev.alpha_family)
-              : fmt::format(
-                    "fail: {} of {} checks rejected at family-wise alpha {}; failed "
-                    "requirements: {}",
-                    fam.rejections, m, ev.alpha_family, fmt::join(ev.failed_requirements, ", "));
+  ev.consistency = consistency_onset(blocks, c, ev.alpha_family);
+  if (m == 0) {
+    ev.message =
+        "fail: no applicable check (the campaign is shorter than every requirement's "
+        "window); nothing was verified";
+  } else {
+    ev.message =
+        ev.pass ? fmt::format("pass: {} checks, none rejected at family-wise alpha {}", m,
+                              ev.alpha_family)
+                : fmt::format(
+                      "fail: {} of {} checks rejected at family-wise alpha {}; failed "
+                      "requirements: {}",
+                      fam.rejections, m, ev.alpha_family, fmt::join(ev.failed_requirements, ", "));
+  }
   return ev;
 }
 
@@ -636,10 +753,16 @@ nlohmann::json Evidence::to_json() const {
                           {"note", t.note},
                           {"figure", t.figure}});
   }
+  auto nums = [&](const std::vector<double>& v) {
+    nlohmann::json a = nlohmann::json::array();
+    for (double x : v) a.push_back(num(x));
+    return a;
+  };
   j["estimates"] = {{"S_v_true", S_v_true},
                     {"S_v_final_mean", S_v_final_mean},
                     {"S_v_final_std", S_v_final_std},
-                    {"S_v_predicted_std", S_v_predicted_std}};
+                    {"S_v_predicted_std", S_v_predicted_std},
+                    {"S_v_crb_std", nums(S_v_crb_std)}};
   nlohmann::json conv;
   conv["checkpoints"] = checkpoints;
   conv["axes"] = nlohmann::json::array();
@@ -650,10 +773,30 @@ nlohmann::json Evidence::to_json() const {
           {{"t", e.t}, {"epsilon", e.epsilon}, {"p", e.p}, {"lower", e.lower}, {"upper", e.upper}});
     conv["axes"].push_back({{"axis", a.axis},
                             {"rms_error", a.rms_error},
-                            {"predicted_sd", a.predicted_sd},
+                            {"predicted_sd", nums(a.predicted_sd)},
+                            {"mean", a.mean},
+                            {"mc_sd", a.mc_sd},
+                            {"crb_sd", nums(a.crb_sd)},
+                            {"efficiency", nums(a.efficiency)},
                             {"exceedance", ex}});
   }
   j["convergence"] = conv;
+  nlohmann::json cw = nlohmann::json::array();
+  for (const auto& w : consistency.windows)
+    cw.push_back({{"t_start", w.t_start},
+                  {"t_end", w.t_end},
+                  {"nees", w.nees},
+                  {"nees_p", num(w.nees_p)},
+                  {"nis", w.nis},
+                  {"nis_p", num(w.nis_p)},
+                  {"passed", w.passed}});
+  j["consistency"] = {
+      {"window_length", consistency.window_length},
+      {"alpha_each", consistency.alpha_each},
+      {"consistent_from", consistency.consistent_from ? nlohmann::json(*consistency.consistent_from)
+                                                      : nlohmann::json()},
+      {"note", consistency.note},
+      {"windows", cw}};
   return j;
 }
 

@@ -7,6 +7,7 @@
 #include <limits>
 #include <string_view>
 
+#include "cmkf/random.hpp"
 #include "cmkf/verification/statistics.hpp"
 #include "distributions.hpp"
 #include "validate.hpp"
@@ -108,6 +109,67 @@ TestResult loglog_slope_test(std::span<const double> x, std::span<const double> 
   }
   r.passed = s.slope >= r.lower && s.slope <= r.upper;
   r.note = fmt::format("expected slope {:.6g}; {}", expected_slope, s.message);
+  return r;
+}
+
+TestResult loglog_slope_bootstrap_test(std::span<const double> t,
+                                       const std::vector<std::vector<double>>& errors,
+                                       double expected_slope, double alpha, const StreamKey& key,
+                                       int resamples) {
+  constexpr std::string_view fn = "loglog_slope_bootstrap_test";
+  detail::require_probability(fn, "alpha", alpha);
+  detail::require_finite(fn, "expected_slope", expected_slope);
+  if (resamples < 100) detail::fail(fn, "resamples must be >= 100, got {}", resamples);
+  const std::size_t C = t.size();
+  const std::size_t N = errors.size();
+  if (N < 2) detail::fail(fn, "need at least 2 runs, got {}", N);
+  for (std::size_t r = 0; r < N; ++r) {
+    if (errors[r].size() != C)
+      detail::fail(fn, "run {} has {} errors, expected one per time ({})", r, errors[r].size(), C);
+    detail::require_finite_values(fn, "errors", errors[r], 1);
+  }
+  // The squared errors, so that a resample's RMS at every time is one pass over its runs.
+  std::vector<double> sq(N * C);
+  for (std::size_t r = 0; r < N; ++r)
+    for (std::size_t c = 0; c < C; ++c) sq[r * C + c] = errors[r][c] * errors[r][c];
+  std::vector<double> rms(C, 0.0);
+  const auto rms_of = [&](auto&& run_at) {
+    std::fill(rms.begin(), rms.end(), 0.0);
+    for (std::size_t i = 0; i < N; ++i) {
+      const double* row = &sq[run_at(i) * C];
+      for (std::size_t c = 0; c < C; ++c) rms[c] += row[c];
+    }
+    for (double& v : rms) v = std::sqrt(v / static_cast<double>(N));
+  };
+  rms_of([](std::size_t i) { return i; });
+  const SlopeResult point = fit(fn, t, rms, 1.0 - alpha);
+  // Resample whole runs (independent), which keeps the correlation between times inside a run.
+  RandomStream rng(key);
+  double sum = 0.0, sum2 = 0.0;
+  for (int b = 0; b < resamples; ++b) {
+    rms_of([&](std::size_t) {
+      return std::min(N - 1, static_cast<std::size_t>(rng.uniform() * static_cast<double>(N)));
+    });
+    const double s = fit(fn, t, rms, 0.5).slope;
+    sum += s;
+    sum2 += s * s;
+  }
+  const double B = resamples;
+  const double sd = std::sqrt(std::max(0.0, (sum2 - sum * sum / B) / (B - 1.0)));
+  TestResult r;
+  r.name = "log-log slope (run bootstrap)";
+  r.statistic = point.slope;
+  const double z = detail::z_critical(alpha);
+  r.lower = expected_slope - z * sd;
+  r.upper = expected_slope + z * sd;
+  r.p_value = sd > 0.0 ? detail::normal_two_sided_p((point.slope - expected_slope) / sd)
+                       : (point.slope == expected_slope ? 1.0 : 0.0);
+  r.passed = r.p_value > alpha;
+  r.note = fmt::format(
+      "expected slope {:.6g}; log RMS = {:.6g} + {:.6g} log t over {} times and {} runs; slope "
+      "sd {:.3g} from {} bootstrap resamples of the runs (normal approximation; the OLS "
+      "t-interval would ignore that the times share the runs)",
+      expected_slope, point.intercept, point.slope, C, N, sd, resamples);
   return r;
 }
 

@@ -176,6 +176,49 @@ TEST(Verify, NullCampaignPasses) {
   EXPECT_EQ(j["verdict"], "pass");
   EXPECT_EQ(j["alpha_family"], 0.01);
   EXPECT_TRUE(j["tests"][0].contains("p_value"));
+  // The Cramer-Rao bound next to the estimator's own prediction (the note, section 3: relative
+  // sd 0.0187 at 1 h, against 0.32 for the seed's estimator), and the efficiency it implies.
+  EXPECT_NEAR(ev.S_v_crb_std[0] / 1e-6, 0.0187, 0.0002);
+  const auto& cx = ev.convergence[0];
+  ASSERT_EQ(cx.crb_sd.size(), ev.checkpoints.size());
+  for (std::size_t k = 0; k < cx.crb_sd.size(); ++k) {
+    EXPECT_NEAR(cx.efficiency[k], cx.crb_sd[k] * cx.crb_sd[k] / (cx.mc_sd[k] * cx.mc_sd[k]), 1e-12);
+    EXPECT_NEAR(cx.crb_sd[k] * std::sqrt(ev.checkpoints[k]),
+                ev.S_v_crb_std[0] * std::sqrt(ev.checkpoints.back()), 1e-12);  // 1/sqrt(t)
+  }
+  EXPECT_TRUE(j["convergence"]["axes"][0].contains("crb_sd"));
+  // NEES and NIS are on target in every window: consistent from the start.
+  ASSERT_TRUE(ev.consistency.consistent_from.has_value());
+  EXPECT_EQ(*ev.consistency.consistent_from, 0.0);
+  EXPECT_EQ(ev.consistency.windows.size(), 6u);
+  EXPECT_EQ(j["consistency"]["consistent_from"], 0.0);
+}
+
+TEST(Verify, MlSpreadIsJudgedAgainstTheCramerRaoBound) {
+  // The synthetic estimates spread as the seed's estimator does (0.32 relative at 1 h): right
+  // for "seed", but 17 times the bound an efficient "ml" estimator must reach.
+  Synthetic s;
+  s.estimator = "ml";
+  const auto dir = write_campaign(s, "ml");
+  const auto ev = cmkf::verification::verify_campaign(dir);
+  fs::remove_all(dir);
+  EXPECT_FALSE(ev.pass);
+  EXPECT_FALSE(find(ev, "REQ-SV-02.x")->passed);
+  EXPECT_TRUE(find(ev, "REQ-SV-01.x")->passed);
+  EXPECT_NEAR(ev.S_v_predicted_std[0], ev.S_v_crb_std[0], 1e-20);
+}
+
+TEST(Verify, NoApplicableCheckIsNotAPass) {
+  Synthetic s;
+  s.estimator = "fixed";
+  s.duration = 300;
+  s.checkpoints = {60, 300};
+  const auto dir = write_campaign(s, "empty");
+  const auto ev = cmkf::verification::verify_campaign(dir);
+  fs::remove_all(dir);
+  EXPECT_FALSE(ev.pass);
+  EXPECT_NE(ev.message.find("no applicable check"), std::string::npos) << ev.message;
+  EXPECT_FALSE(ev.consistency.consistent_from.has_value());  // shorter than one window
 }
 
 TEST(Verify, InflatedNeesFailsNamingTheRequirement) {
@@ -189,6 +232,7 @@ TEST(Verify, InflatedNeesFailsNamingTheRequirement) {
             ev.failed_requirements.end());
   EXPECT_FALSE(find(ev, "REQ-NEES-01.w1800-3600")->passed);
   EXPECT_TRUE(find(ev, "REQ-NIS-01.w1800-3600")->passed);
+  EXPECT_FALSE(ev.consistency.consistent_from.has_value()) << ev.consistency.note;
 }
 
 TEST(Verify, BiasedEstimateFailsSv01) {

@@ -2,11 +2,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdint>
 #include <limits>
 #include <random>
 #include <vector>
 
+#include "cmkf/random.hpp"
 #include "cmkf/verification/statistics.hpp"
 #include "test_support.hpp"
 
@@ -97,6 +99,69 @@ TEST(LoglogSlope, BadArgumentsThrowWithMessage) {
   EXPECT_TRUE(ThrowsInvalid([&] { (void)loglog_slope(x, with_nan, 0.95); }, {"y[1]", "nan"}));
   EXPECT_TRUE(ThrowsInvalid([&] { (void)loglog_slope(x, y, 0.0); }, {"confidence"}));
   EXPECT_TRUE(ThrowsInvalid([&] { (void)loglog_slope_test(x, y, -0.5, 2.0); }, {"alpha"}));
+}
+
+// Errors of a running-mean estimator at checkpoints t (in samples): e(t) = S(t) / t with S a
+// sum of t unit normals, so the RMS across runs falls exactly as t^(-1/2) (times `inflate(t)`
+// for a departure), and the errors of one run at different times are strongly correlated.
+std::vector<std::vector<double>> running_mean_errors(cmkf::RandomStream& rng, int runs,
+                                                     const std::vector<double>& t,
+                                                     double extra_slope = 0.0) {
+  std::vector<std::vector<double>> e(static_cast<std::size_t>(runs), std::vector<double>(t.size()));
+  for (auto& run : e) {
+    double S = 0.0, prev = 0.0;
+    for (std::size_t c = 0; c < t.size(); ++c) {
+      S += std::sqrt(t[c] - prev) * rng.normal();
+      prev = t[c];
+      run[c] = S / t[c] * std::pow(t[c], extra_slope);
+    }
+  }
+  return e;
+}
+
+const std::vector<double> kCheckpoints{600, 3000, 6000, 12000, 18000, 24000, 30000, 36000};
+
+TEST(LoglogSlopeBootstrap, FalseAlarmRateIsTheDesignedOneWhereOlsIsNot) {
+  // 200 campaigns of 200 runs under the null: the run bootstrap keeps its level, while the OLS
+  // t-test over the same (correlated) checkpoints rejects far more often than alpha. This is
+  // why sv_rate uses the bootstrap.
+  constexpr int kCampaigns = 1000;
+  constexpr double kAlpha = 0.05;
+  cmkf::RandomStream rng({99, 0, 0});
+  int boot_rejections = 0, ols_rejections = 0;
+  for (int m = 0; m < kCampaigns; ++m) {
+    const auto e = running_mean_errors(rng, 200, kCheckpoints);
+    const auto r = loglog_slope_bootstrap_test(kCheckpoints, e, -0.5, kAlpha,
+                                               {7, static_cast<std::uint64_t>(m), 1}, 300);
+    boot_rejections += r.passed ? 0 : 1;
+    std::vector<double> rms(kCheckpoints.size(), 0.0);
+    for (const auto& run : e)
+      for (std::size_t c = 0; c < rms.size(); ++c) rms[c] += run[c] * run[c] / 200.0;
+    for (double& v : rms) v = std::sqrt(v);
+    ols_rejections += loglog_slope_test(kCheckpoints, rms, -0.5, kAlpha).passed ? 0 : 1;
+  }
+  std::printf("  alpha %.2f: run bootstrap rejects %d of %d null campaigns, OLS t-test %d\n",
+              kAlpha, boot_rejections, kCampaigns, ols_rejections);
+  EXPECT_TRUE(RateConsistent(boot_rejections, kCampaigns, kAlpha))
+      << boot_rejections << " of " << kCampaigns;
+  EXPECT_GT(ols_rejections, 2 * kCampaigns * kAlpha) << "OLS: " << ols_rejections;
+}
+
+TEST(LoglogSlopeBootstrap, DetectsASlowerDecayAndIsDeterministic) {
+  cmkf::RandomStream rng({5, 0, 0});
+  const auto slow = running_mean_errors(rng, 200, kCheckpoints, 0.2);  // t^-0.3
+  const auto r = loglog_slope_bootstrap_test(kCheckpoints, slow, -0.5, 0.01, {1, 2, 3});
+  EXPECT_FALSE(r.passed) << r.note;
+  EXPECT_NEAR(r.statistic, -0.3, 0.05);
+  const auto again = loglog_slope_bootstrap_test(kCheckpoints, slow, -0.5, 0.01, {1, 2, 3});
+  EXPECT_EQ(r.p_value, again.p_value);
+  EXPECT_EQ(r.lower, again.lower);
+  EXPECT_TRUE(ThrowsInvalid(
+      [&] {
+        (void)loglog_slope_bootstrap_test(kCheckpoints, {{1.0, 2.0}, {1.0, 2.0}}, -0.5, 0.01,
+                                          {1, 2, 3});
+      },
+      {"run 0 has 2 errors"}));
 }
 
 }  // namespace

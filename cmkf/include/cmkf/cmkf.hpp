@@ -5,6 +5,7 @@
 #include "cmkf/covariance_matching.hpp"
 #include "cmkf/det_math.hpp"
 #include "cmkf/error.hpp"
+#include "cmkf/fisher.hpp"
 #include "cmkf/kalman_filter.hpp"
 #include "cmkf/least_squares.hpp"
 #include "cmkf/lti_model.hpp"

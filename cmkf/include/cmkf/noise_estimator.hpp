@@ -20,6 +20,9 @@ struct NoiseEstimate {
   std::int64_t samples = 0;  ///< number of Z_k (or equivalent) used so far
   bool admissible = false;   ///< whether theta_latest was admissible (false before a sample)
   std::int64_t inadmissible_steps = 0;  ///< raw values refused so far
+  /// Standard deviation of log theta_i as the estimator itself assesses it (for "ml": from the
+  /// accumulated expected information, see ml_estimator.hpp); empty if the estimator gives none.
+  VectorX theta_sd;
 };
 
 template <int N, int M, int U>

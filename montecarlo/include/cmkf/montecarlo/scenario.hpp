@@ -10,8 +10,9 @@
 ///   [truth]          S_v (2), sigma_ss (2), tau (2), R_diag (4), vrw_shape ("gaussian" |
 ///                    "student_t4"), fix_delay (steps, 0..1000): the last two inject faults
 ///   [truth.profile]  radius, period
-///   [filter]         S_v0 (2), sigma_ss (2), tau (2), R_diag (4), estimator ("seed" | "fixed"),
-///                    qa_form ("note" | "paper")
+///   [filter]         S_v0 (2), sigma_ss (2), tau (2), R_diag (4), estimator ("seed" | "fixed" |
+///                    "ml", or an array of them for a paired comparison), qa_form ("note" |
+///                    "paper")
 ///   [campaign]       runs, seed, record_every, checkpoints, raw_runs, raw_every, block,
 ///                    chunk_runs (read by `cmkf campaign`; accepted and ignored elsewhere)
 #include <array>
@@ -30,7 +31,10 @@ struct FilterConfig {
   std::array<double, 2> sigma_ss{1e-3, 1e-3};
   std::array<double, 2> tau{3600.0, 3600.0};
   std::array<double, 4> R_diag{1e-8, 1e-6, 1e-8, 1e-6};
-  std::string estimator = "seed";
+  std::string estimator = "seed";  ///< the estimator a campaign runs: estimators.front()
+  /// Every estimator listed (`estimator = ["seed", "ml"]`): `cmkf campaign` runs one campaign per
+  /// estimator on the same simulated data (same seed, so the comparison is paired).
+  std::vector<std::string> estimators{"seed"};
   seed::QaForm qa_form = seed::QaForm::Note;
 };
 

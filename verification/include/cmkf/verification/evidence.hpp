@@ -54,11 +54,30 @@ struct CheckResult {
 struct AxisConvergence {
   std::string axis;
   std::vector<double> rms_error;     ///< RMS of raw S_v error across runs, per checkpoint
-  std::vector<double> predicted_sd;  ///< asymptotic prediction, per checkpoint
+  std::vector<double> predicted_sd;  ///< the estimator's asymptotic sd, per checkpoint (seed:
+                                     ///< Omega, the note section 3; ml: the CRB)
+  std::vector<double> mean;          ///< Monte Carlo mean of the raw S_v estimate
+  std::vector<double> mc_sd;         ///< Monte Carlo sd of the raw S_v estimate
+  std::vector<double> crb_sd;        ///< Cramer-Rao bound sd (NaN where unidentifiable)
+  std::vector<double> efficiency;    ///< crb_sd^2 / mc_sd^2 (NaN for "fixed")
   struct Exceedance {
     double t, epsilon, p, lower, upper;
   };
   std::vector<Exceedance> exceedance;
+};
+
+/// When the filter becomes consistent (a diagnostic; see evidence.cpp consistency_onset).
+struct ConsistencyOnset {
+  struct Window {
+    double t_start = 0, t_end = 0;
+    double nees = 0, nees_p = 1, nis = 0, nis_p = 1;
+    bool passed = false;
+  };
+  double window_length = 0;
+  double alpha_each = 0;                  ///< per-test level: alpha_family / (2 windows)
+  std::optional<double> consistent_from;  ///< start of the first window after which all pass
+  std::string note;
+  std::vector<Window> windows;
 };
 
 struct Evidence {
@@ -71,9 +90,10 @@ struct Evidence {
   int runs = 0;
   std::string estimator;
   // estimates at the last checkpoint, per axis
-  std::vector<double> S_v_true, S_v_final_mean, S_v_final_std, S_v_predicted_std;
+  std::vector<double> S_v_true, S_v_final_mean, S_v_final_std, S_v_predicted_std, S_v_crb_std;
   std::vector<double> checkpoints;
   std::vector<AxisConvergence> convergence;
+  ConsistencyOnset consistency;
 
   nlohmann::json to_json() const;
 };

@@ -23,6 +23,8 @@
 #include <string>
 #include <vector>
 
+#include "cmkf/random.hpp"
+
 namespace cmkf::verification {
 
 /// Outcome of one hypothesis test (see the file comment for the meaning of the fields).
@@ -238,5 +240,18 @@ struct SlopeResult {
 /// 1 - alpha interval of the slope contains expected_slope.
 [[nodiscard]] TestResult loglog_slope_test(std::span<const double> x, std::span<const double> y,
                                            double expected_slope, double alpha);
+
+/// Convergence-rate test valid for errors of the same runs at several times: the log-log slope
+/// of the RMS error across runs against log t (errors[r][c]: run r at time t[c]), with its
+/// standard deviation from `resamples` bootstrap resamples of whole runs (independent across
+/// runs, correlated in time within a run: the OLS t-interval of loglog_slope_test is then too
+/// narrow). Two-sided normal test of slope == expected_slope at level alpha; `[lower, upper] =
+/// expected -/+ z sd`. Resampling draws from `key`'s stream, so the result is deterministic.
+/// @throws std::invalid_argument on fewer than 2 runs or 3 times, non-finite errors, ragged
+///         rows, resamples < 100.
+[[nodiscard]] TestResult loglog_slope_bootstrap_test(std::span<const double> t,
+                                                     const std::vector<std::vector<double>>& errors,
+                                                     double expected_slope, double alpha,
+                                                     const StreamKey& key, int resamples = 2000);
 
 }  // namespace cmkf::verification

@@ -1,0 +1,420 @@
+#pragma once
+/// @file ml_estimator.hpp
+/// On-line maximum-likelihood estimation of the process-noise parameters theta
+/// (`filter.estimator = "ml"`, issue 7): a recursive prediction-error method (RPEM) with a
+/// Gauss-Newton direction on the exact Kalman-innovations log-likelihood.
+///
+/// Model (the note, section 2): x_{k+1} = F x_k + B u_k + xi_k, z_k = H x_k + eta_k,
+/// Cov(xi) = Q(theta) = Q0 + sum_i theta_i Phi_i, Cov(eta) = R. For the seed model (the note,
+/// section 1) theta = (S_vx, S_vy) and the two axes are decoupled.
+///
+/// Log-likelihood by the prediction-error decomposition (Schweppe 1965; Ljung 1999, sect. 7.4):
+///
+///     l_k(theta) = -1/2 sum_{j<=k} (log det S_j + nu_j^T S_j^-1 nu_j)            (L)
+///
+/// with nu_j, S_j the innovation and its covariance of the Kalman filter run at theta. Its
+/// derivatives come from the filter's sensitivity recursions (Gupta & Mehra 1974), one set per
+/// parameter i, propagated alongside the filter:
+///
+///     dx-_i = F dx_i,                  dP-_i = F dP_i F^T + Phi_i                 (S1)
+///     dnu_i = -H dx-_i,                dS_i  = H dP-_i H^T                        (S2)
+///     dK_i  = (dP-_i H^T - K dS_i) S^-1                                           (S3)
+///     dx_i  = dx-_i + dK_i nu + K dnu_i                                           (S4)
+///     dP_i  = (I - K H) dP-_i (I - K H)^T                                         (S5)
+///
+/// (S5) is the derivative of P = (I - KH) P- (equivalently of the Joseph form) at the optimal
+/// gain: the dK terms cancel because S K^T = H P-. Per step the score and the expected
+/// information increment are
+///
+///     g_i  = -1/2 [tr(S^-1 dS_i) - nu^T S^-1 dS_i S^-1 nu] - dnu_i^T S^-1 nu       (G)
+///     J_ij = dnu_i^T S^-1 dnu_j + 1/2 tr(S^-1 dS_i S^-1 dS_j)                     (J)
+///
+/// and the recursive Gauss-Newton step (Ljung & Soderstrom 1983, ch. 3, the RPEM algorithm;
+/// Ljung 1999, sect. 11.4) is, with cumulative information R_k = lambda_k R_{k-1} + J_k:
+///
+///     theta_k = theta_{k-1} + R_k^-1 g_k        (StepSpace::Linear, default)      (GN)
+///     u_k     = u_{k-1} + R^u_k^-1 (theta o g_k) (StepSpace::Log, u = log theta)
+///
+/// Both are applied in u = log theta with |Delta u_i| <= max_step and u inside bounds around
+/// log theta0, so theta > 0 and Q(theta) PSD (Q0, Phi_i PSD) by construction. The sensitivities
+/// and the filter are evaluated at the running estimate (the RPEM approximation); by the usual
+/// RPEM argument (Ljung & Soderstrom 1983, ch. 4) the estimate has the asymptotic covariance of
+/// the off-line ML estimate, i.e. it reaches the Cramer-Rao bound (the note, section 3).
+///
+/// Why StepSpace::Linear is the default: where S is close to affine in theta (the seed: the
+/// innovation covariance is dominated by R and the Q_a term), the one-step Gauss-Newton
+/// pseudo-observation theta_{k-1} + g_k / J_k is conditionally unbiased for theta in theta, and
+/// theta_k is their information-weighted mean; in u = log theta the same pseudo-observation is
+/// biased by (u_{k-1} - u*)^2 / 2 and exp() adds Var(u) / 2, which matters while the estimate
+/// is still far from the truth (the first minutes of the seed scenario, started at 2 x S_v).
+///
+/// Uncertainty: sd(u_i) = sqrt((R^u_k)^-1)_ii, R^u_k = r0 I + sum_j D_j J_j D_j with
+/// D_j = diag(theta_{j-1}), the accumulated expected information in u = log theta
+/// (NoiseEstimate::theta_sd). Conservative option: the filter is given
+/// theta_used = theta_hat o exp(c sd(u)), an upper confidence value while the estimate
+/// converges (c = conservative_sigmas; 0 = the ML estimate itself).
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "cmkf/det_math.hpp"
+#include "cmkf/noise_estimator.hpp"
+#include "cmkf/seed_model.hpp"
+
+namespace cmkf {
+
+/// Coordinates of the Gauss-Newton step (both are applied in u = log theta with bounds).
+enum class MlStepSpace {
+  Linear,  ///< theta += R^-1 g, R the information in theta (see the file comment: less bias)
+  Log,     ///< u += (R^u)^-1 (theta o g), R^u the information in u = log theta
+};
+
+struct MlEstimatorOptions {
+  MlStepSpace step_space = MlStepSpace::Linear;
+  /// Prior information r0 on u = log theta (R^u_0 = r0 I; prior sd of u = 1 / sqrt(r0)). In
+  /// theta coordinates R_0 = r0 diag(1/theta0^2).
+  double prior_information = 1.0;
+  /// Bound on every |Delta u_i| per step (a trust region while R_k is small).
+  double max_step = 0.5;
+  /// u_i = log theta_i stays in [log theta0_i - log_bound, log theta0_i + log_bound].
+  double log_bound = 9.210340371976184;  // ln(1e4)
+  /// Forgetting of early information (Ljung & Soderstrom 1983, sect. 5.6 style schedule):
+  /// lambda_k = 1 - f_k, f_k = forgetting_initial * forgetting_rate^(k-1). 0 = none.
+  double forgetting_initial = 0.0;
+  double forgetting_rate = 0.99;
+  /// theta in force = theta_hat o exp(c sd(u)); 0 gives the ML estimate to the filter.
+  double conservative_sigmas = 0.0;
+  /// false: theta stays at theta0 (likelihood and score evaluation, tests).
+  bool adapt = true;
+  /// Accumulate the log-likelihood (L) (one log per step; off on the fast path).
+  bool track_log_likelihood = false;
+};
+
+namespace detail {
+/// Throws unless the options are finite and in range.
+void validate(const MlEstimatorOptions& o);
+}  // namespace detail
+
+/// Generic RPEM estimator of theta for any LtiModel<N, M, U> with p parameters.
+/// The internal filter starts from x_0 = G z_0 with covariance P0 (given, independent of theta).
+template <int N, int M, int U>
+class MlEstimator final : public NoiseEstimator<N, M, U> {
+ public:
+  using Model = LtiModel<N, M, U>;
+  using typename NoiseEstimator<N, M, U>::MeasurementVector;
+  using typename NoiseEstimator<N, M, U>::InputVector;
+  using StateVector = Vector<N>;
+  using StateCovariance = Covariance<N>;
+
+  /// @pre theta0 has model.parameters() positive finite entries; G is n x m and finite; P0
+  ///      symmetric PSD n x n; options valid. @throws cmkf::Error.
+  MlEstimator(const Model& model, const VectorX& theta0, Matrix<N, M> G, StateCovariance P0,
+              const MlEstimatorOptions& options = {})
+      : model_(model), opt_(options), G_(std::move(G)), P0_(std::move(P0)) {
+    detail::validate(options);
+    const int n = model.states(), p = model.parameters();
+    CMKF_ENSURE(theta0.size() == p, "initial theta has {} entries, the model has {} parameters",
+                theta0.size(), p);
+    CMKF_ENSURE(theta0.allFinite() && (theta0.array() > 0).all(),
+                "initial theta must be positive and finite");
+    CMKF_ENSURE(G_.rows() == n && G_.cols() == model.measurements() && G_.allFinite(),
+                "G must be {}x{} and finite, got {}x{}", n, model.measurements(), G_.rows(),
+                G_.cols());
+    CMKF_ENSURE(P0_.rows() == n && P0_.cols() == n, "P0 must be {}x{}", n, n);
+    detail::ensure_symmetric_psd(P0_, "P0", false);
+    theta_ = theta0;
+    lo_.resize(p);
+    hi_.resize(p);
+    for (int i = 0; i < p; ++i) {
+      lo_(i) = theta0(i) * det::exp(-opt_.log_bound);
+      hi_(i) = theta0(i) * det::exp(opt_.log_bound);
+    }
+    Ru_ = MatrixX::Identity(p, p) * opt_.prior_information;
+    forget_ = opt_.forgetting_initial;
+    step_lo_ = det::expm1(-opt_.max_step);
+    step_hi_ = det::expm1(opt_.max_step);
+    score_ = VectorX::Zero(p);
+    g_ = VectorX::Zero(p);
+    J_ = MatrixX::Zero(p, p);
+    x_ = StateVector::Zero(n);
+    P_ = P0_;
+    dx_.assign(static_cast<std::size_t>(p), StateVector::Zero(n));
+    dP_.assign(static_cast<std::size_t>(p), StateCovariance::Zero(n, n));
+    const int m = model.measurements();
+    dS_.assign(static_cast<std::size_t>(p), Covariance<M>::Zero(m, m));
+    SidS_ = dS_;
+    dnu_.assign(static_cast<std::size_t>(p), Vector<M>::Zero(m));
+    Sidnu_ = dnu_;
+    Q_ = model.Q0();
+    eye_ = MatrixX::Identity(p, p);
+    Rinv_ = eye_;
+    tg_ = r_ = VectorX::Zero(p);
+    ldlt_.compute(Ru_);
+    est_.theta_latest = theta_;
+    est_.theta_sd = VectorX::Constant(p, 1.0 / std::sqrt(opt_.prior_information));
+    publish();
+  }
+
+  std::string_view name() const override { return "ml"; }
+
+  void start(const MeasurementVector& z0) override {
+    CMKF_ENSURE(!started_, "start() called twice");
+    CMKF_ENSURE(z0.size() == model_.measurements() && z0.allFinite(),
+                "fix must have {} finite entries", model_.measurements());
+    restart(z0);
+    started_ = true;
+  }
+
+  void update(const InputVector& u_prev, const MeasurementVector& z) override {
+    CMKF_ENSURE(started_, "update() before start()");
+    CMKF_ENSURE(u_prev.size() == model_.inputs() && u_prev.allFinite(),
+                "input must have {} finite entries", model_.inputs());
+    CMKF_ENSURE(z.size() == model_.measurements() && z.allFinite(),
+                "fix must have {} finite entries", model_.measurements());
+    const int n = model_.states(), p = model_.parameters();
+    const auto& F = model_.F();
+    const auto& H = model_.H();
+    const auto pz = static_cast<std::size_t>(p);
+    // Prediction at the running estimate, and (S1).
+    x_ = F * x_ + model_.B() * u_prev;
+    Q_ = model_.Q0();
+    for (std::size_t i = 0; i < pz; ++i) Q_ += theta_(static_cast<int>(i)) * model_.Phi()[i];
+    P_ = F * P_ * F.transpose() + Q_;
+    P_ = 0.5 * (P_ + P_.transpose()).eval();
+    for (std::size_t i = 0; i < pz; ++i) {
+      dx_[i] = F * dx_[i];
+      dP_[i] = F * dP_[i] * F.transpose() + model_.Phi()[i];
+      dP_[i] = 0.5 * (dP_[i] + dP_[i].transpose()).eval();
+    }
+    // Innovation and (S2).
+    const Matrix<N, M> PHt = P_ * H.transpose();
+    const Covariance<M> S = H * PHt + model_.R();
+    const Eigen::LLT<Covariance<M>> llt(S);
+    CMKF_ENSURE(llt.info() == Eigen::Success, "innovation covariance S is not positive definite");
+    const Vector<M> nu = z - H * x_;
+    const Vector<M> a = llt.solve(nu);
+    auto& dS = dS_;
+    auto& SidS = SidS_;
+    auto& dnu = dnu_;
+    auto& Sidnu = Sidnu_;
+    for (std::size_t i = 0; i < pz; ++i) {
+      dS[i] = H * dP_[i] * H.transpose();
+      dnu[i] = -(H * dx_[i]);
+      SidS[i] = llt.solve(dS[i]);
+      Sidnu[i] = llt.solve(dnu[i]);
+    }
+    // (G) and (J).
+    for (std::size_t i = 0; i < pz; ++i) {
+      const auto ii = static_cast<int>(i);
+      g_(ii) = -0.5 * (SidS[i].trace() - a.dot(dS[i] * a)) - dnu[i].dot(a);
+      for (std::size_t j = 0; j <= i; ++j) {
+        const auto jj = static_cast<int>(j);
+        J_(ii, jj) = dnu[i].dot(Sidnu[j]) + 0.5 * (SidS[i] * SidS[j]).trace();
+        J_(jj, ii) = J_(ii, jj);
+      }
+    }
+    if (opt_.track_log_likelihood) {
+      const auto L = llt.matrixL();
+      double logdet = 0.0;
+      for (int r = 0; r < model_.measurements(); ++r) logdet += 2.0 * std::log(L(r, r));
+      loglik_ += -0.5 * (logdet + nu.dot(a));
+    }
+    // Measurement update of the filter and (S3)-(S5), still at theta_{k-1}.
+    const Gain<N, M> K = llt.solve(PHt.transpose()).transpose();
+    const StateCovariance IKH = StateCovariance::Identity(n, n) - K * H;
+    for (std::size_t i = 0; i < pz; ++i) {
+      const Matrix<N, M> dW = dP_[i] * H.transpose() - K * dS[i];
+      const Gain<N, M> dK = llt.solve(dW.transpose()).transpose();
+      dx_[i] += dK * nu + K * dnu[i];
+      dP_[i] = IKH * dP_[i] * IKH.transpose();
+      dP_[i] = 0.5 * (dP_[i] + dP_[i].transpose()).eval();
+    }
+    x_ += K * nu;
+    P_ = IKH * P_ * IKH.transpose() + K * model_.R() * K.transpose();
+    P_ = 0.5 * (P_ + P_.transpose()).eval();
+    ++samples_;
+    if (g_.allFinite() && J_.allFinite()) {
+      score_ += g_;
+      step();
+    } else {
+      ++refused_;
+    }
+    bool finite = x_.allFinite() && P_.allFinite();
+    for (std::size_t i = 0; i < pz; ++i)
+      finite = finite && dx_[i].allFinite() && dP_[i].allFinite();
+    if (!finite) {
+      restart(z);  // the internal filter overflowed (adversarial data): start it again
+      ++restarts_;
+    }
+    publish();
+  }
+
+  const NoiseEstimate& estimate() const override { return est_; }
+
+  /// ML point estimate theta_hat (the filter is given estimate().theta).
+  const VectorX& theta_hat() const { return theta_; }
+  /// sum_k g_k (G): with adapt = false, the gradient of (L) at theta0.
+  const VectorX& score() const { return score_; }
+  /// (L) at the running estimates (needs track_log_likelihood).
+  double log_likelihood() const { return loglik_; }
+  /// R^u_k, the accumulated information in u = log theta.
+  const MatrixX& information_log() const { return Ru_; }
+  /// The last step's score (G) and information increment (J), in theta.
+  const VectorX& last_score() const { return g_; }
+  const MatrixX& last_information() const { return J_; }
+  const StateVector& x() const { return x_; }
+  const StateCovariance& P() const { return P_; }
+  const std::vector<StateVector>& state_sensitivity() const { return dx_; }
+  const std::vector<StateCovariance>& covariance_sensitivity() const { return dP_; }
+  std::int64_t restarts() const { return restarts_; }
+
+ private:
+  void restart(const MeasurementVector& z) {
+    x_ = G_ * z;
+    P_ = P0_;
+    for (auto& d : dx_) d.setZero();
+    for (auto& d : dP_) d.setZero();
+  }
+
+  // (GN) with the trust region in u; Ru_ always accumulates the information in u.
+  void step() {
+    const int p = model_.parameters();
+    const double lambda = 1.0 - forget_;
+    forget_ *= opt_.forgetting_rate;
+    for (int i = 0; i < p; ++i)
+      for (int j = 0; j < p; ++j) Ru_(i, j) = lambda * Ru_(i, j) + theta_(i) * J_(i, j) * theta_(j);
+    ldlt_.compute(Ru_);
+    if (!opt_.adapt) return;
+    // Gauss-Newton increment of u = log theta: r = (R^u_k)^-1 (theta o g_k).
+    tg_ = theta_.cwiseProduct(g_);
+    r_ = ldlt_.solve(tg_);
+    const VectorX& r = r_;
+    for (int i = 0; i < p; ++i) {
+      if (opt_.step_space == MlStepSpace::Log) {
+        const double d = std::clamp(r(i), -opt_.max_step, opt_.max_step);
+        theta_(i) = std::clamp(theta_(i) * det::exp(d), lo_(i), hi_(i));
+      } else {
+        const double d = std::clamp(r(i), step_lo_, step_hi_);
+        theta_(i) = std::clamp(theta_(i) * (1.0 + d), lo_(i), hi_(i));
+      }
+    }
+  }
+
+  void publish() {
+    const int p = model_.parameters();
+    est_.theta_latest = theta_;
+    if (p == 1) {
+      est_.theta_sd(0) = 1.0 / std::sqrt(Ru_(0, 0));
+    } else {
+      if (samples_ == 0) ldlt_.compute(Ru_);
+      Rinv_ = ldlt_.solve(eye_);
+      est_.theta_sd = Rinv_.diagonal().cwiseSqrt();
+    }
+    est_.theta = theta_;
+    if (opt_.conservative_sigmas != 0.0)
+      for (int i = 0; i < p; ++i)
+        est_.theta(i) = theta_(i) * det::exp(opt_.conservative_sigmas * est_.theta_sd(i));
+    est_.samples = samples_;
+    est_.admissible = samples_ > 0;
+    est_.inadmissible_steps = refused_;
+  }
+
+  Model model_;
+  MlEstimatorOptions opt_;
+  Matrix<N, M> G_;
+  StateCovariance P0_;
+  bool started_ = false;
+  StateVector x_;
+  StateCovariance P_;
+  std::vector<StateVector> dx_;
+  std::vector<StateCovariance> dP_;
+  VectorX theta_, lo_, hi_, score_, g_;
+  MatrixX Ru_, J_, Rinv_, eye_;
+  Eigen::LDLT<MatrixX> ldlt_;
+  VectorX tg_, r_;
+  StateCovariance Q_;
+  std::vector<Covariance<M>> dS_, SidS_;
+  std::vector<Vector<M>> dnu_, Sidnu_;
+  double forget_ = 0.0, step_lo_ = 0.0, step_hi_ = 0.0;
+  double loglik_ = 0.0;
+  std::int64_t samples_ = 0, refused_ = 0, restarts_ = 0;
+  NoiseEstimate est_;
+};
+
+namespace seed {
+
+/// The generic estimator on the two-axis seed model, started like the filter
+/// (initial_state_from_fix: x_0 = [r v 0] per axis from z_0, P0 = diag(R, sigma_ss^2)).
+MlEstimator<kStates, kMeasurements, kInputs> make_ml_estimator(
+    const FilterParameters& p, const VectorX& theta0, const MlEstimatorOptions& options = {});
+
+/// The fast per-axis path: one axis of the seed model (3 states [r v b], fixes [r v], scalar
+/// theta = S_v), plain doubles, the same recursions as MlEstimator<3, 2, 1> ((S1)-(S5), (G),
+/// (J), (GN)) written out for H = [I_2 0]; F, B, Q0, Phi, R general. It agrees with the generic
+/// class to rounding (ml_estimator_test). The internal filter uses P = P- - K H P- (equal to the
+/// Joseph form at the optimal gain).
+class MlAxisEstimator {
+ public:
+  /// @pre model.H() == [I_2 0]; theta0 > 0 finite; P0 symmetric PSD; options valid.
+  MlAxisEstimator(const AxisModel& model, double theta0, const Covariance<3>& P0,
+                  const MlEstimatorOptions& options = {});
+  /// x_0 = [z_r, z_v, 0], P = P0, sensitivities zero.
+  void start(double z_r, double z_v);
+  /// One step with u_{k-1} (delta-v) and z_k = (z_r, z_v). @pre finite values, started.
+  void update(double u_prev, double z_r, double z_v);
+
+  double theta_hat() const { return theta_; }
+  /// Value in force: theta_hat exp(c sd(u)).
+  double theta() const { return theta_used_; }
+  /// sd(u) = 1 / sqrt(R^u_k).
+  double sd_log() const { return 1.0 / std::sqrt(Ru_); }
+  double information_log() const { return Ru_; }
+  double score() const { return score_; }
+  double log_likelihood() const { return loglik_; }
+  std::int64_t samples() const { return samples_; }
+  std::int64_t refused() const { return refused_; }
+  std::int64_t restarts() const { return restarts_; }
+  Vector<3> x() const { return Vector<3>(x_[0], x_[1], x_[2]); }
+  Covariance<3> P() const;
+  Vector<3> state_sensitivity() const { return Vector<3>(dx_[0], dx_[1], dx_[2]); }
+  Covariance<3> covariance_sensitivity() const;
+
+ private:
+  void restart(double z_r, double z_v);
+  // Model (F row-major, symmetric matrices as [00 01 02 11 12 22]).
+  double f_[9]{}, b_[3]{}, q0_[6]{}, phi_[6]{}, r00_ = 0, r01_ = 0, r11_ = 0, p0_[6]{};
+  MlEstimatorOptions opt_;
+  double lo_ = 0, hi_ = 0, step_lo_ = 0, step_hi_ = 0;
+  // State.
+  bool started_ = false;
+  double x_[3]{}, p_[6]{}, dx_[3]{}, dp_[6]{};
+  double theta_ = 0, theta_used_ = 0, Ru_ = 0, forget_ = 0;
+  double score_ = 0, loglik_ = 0;
+  std::int64_t samples_ = 0, refused_ = 0, restarts_ = 0;
+};
+
+/// The seed scenario's "ml" estimator on the fast path: two MlAxisEstimator (x, y), as a
+/// NoiseEstimator<6, 4, 2>. theta = (S_vx, S_vy); equal to make_ml_estimator to rounding.
+class SeedMlEstimator final : public NoiseEstimator<kStates, kMeasurements, kInputs> {
+ public:
+  /// @pre validate(p); theta0 has 2 positive finite entries. @throws cmkf::Error.
+  SeedMlEstimator(const FilterParameters& p, const VectorX& theta0,
+                  const MlEstimatorOptions& options = {});
+  std::string_view name() const override { return "ml"; }
+  void start(const Vector<4>& z0) override;
+  void update(const Vector<2>& u_prev, const Vector<4>& z) override;
+  const NoiseEstimate& estimate() const override { return est_; }
+  const MlAxisEstimator& axis(int a) const { return axes_[static_cast<std::size_t>(a)]; }
+
+ private:
+  void publish();
+  std::array<MlAxisEstimator, 2> axes_;
+  NoiseEstimate est_;
+};
+
+}  // namespace seed
+
+}  // namespace cmkf

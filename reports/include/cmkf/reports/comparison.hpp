@@ -1,0 +1,87 @@
+#pragma once
+/// @file comparison.hpp
+/// The paired estimator comparison (issue 7): several campaigns of the same scenario that differ
+/// only in the S_v estimator (`cmkf campaign --set 'filter.estimator=["seed","ml"]'` runs them
+/// on the same simulated data into OUT/<estimator>), compared against each other and against the
+/// Cramér-Rao bound. Writes, into the output directory,
+///   - comparison.json: per estimator its name, directory (relative to the output directory),
+///     verdict, failed requirements, the time from which NEES and NIS are consistent, and per
+///     checkpoint and axis the Monte Carlo mean of the raw S_v estimate, the relative bias
+///     (mean / truth − 1) with its standard error, the Monte Carlo relative standard deviation
+///     (with an interval), the CRB relative standard deviation, the efficiency (CRB variance /
+///     Monte Carlo variance, with an interval) and the estimator's own predicted standard
+///     deviation; plus the campaigns' common seed, runs, dt, duration, truth and checkpoints and
+///     the SHA-256 of every input file;
+///   - comparison.csv: the same numbers, one row per estimator × axis × checkpoint;
+///   - comparison.md / comparison.html: a summary table, a table per estimator and the figures
+///     (the HTML is self-contained like report.html: inline CSS and SVG, no scripts);
+///   - figures/compare_sv_spread.svg (relative spread of S_v against time, log-log, with the
+///     CRB funnel) and figures/compare_efficiency.svg (efficiency against time, line at 1).
+///
+/// The Monte Carlo mean and spread are recomputed from each campaign's runs.csv (columns
+/// Sv_raw_<axis>@<t>); the CRB, the estimator's own prediction and the consistency onset come
+/// from its evidence.json (`cmkf verify`). Same inputs give the same bytes: no clock, locale or
+/// host enters the output, and directories are recorded relative to the output directory.
+/// Nothing partial is left behind on failure (mc::OutputDir).
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace cmkf::reports {
+
+struct ComparisonOptions {
+  /// Two-sided confidence level of the intervals on the Monte Carlo spread and the efficiency
+  /// (chi-square intervals of a normal sample variance with N − 1 degrees of freedom) and on the
+  /// log-log slope of the spread. Must lie in (0, 1).
+  double confidence = 0.95;
+  /// Issue 7's targets, shown next to the measured values (they decide nothing): relative
+  /// standard deviation at the last checkpoint within this multiple of the CRB ...
+  double sd_ratio_target = 1.1;
+  /// ... |relative bias| at the last checkpoint below this ...
+  double bias_target = 0.02;
+  /// ... and NEES/NIS consistent from this time [s] on.
+  double consistent_by = 600.0;
+};
+
+struct ComparisonResult {
+  std::filesystem::path json;           ///< OUT/comparison.json
+  std::filesystem::path csv;            ///< OUT/comparison.csv
+  std::filesystem::path markdown;       ///< OUT/comparison.md
+  std::filesystem::path html;           ///< OUT/comparison.html
+  std::vector<std::string> figures;     ///< figure ids (figures/<id>.svg)
+  std::vector<std::string> estimators;  ///< labels, in the order of the campaign directories
+  /// Non-fatal issues an auditor should hear about: evidence.json's recorded mean or spread
+  /// disagreeing with runs.csv (stale evidence), campaigns whose CRB differ, missing optional
+  /// sections (consistency).
+  std::vector<std::string> warnings;
+  /// Drawing notes from the plotting module (points skipped, e.g. a zero spread on a log axis).
+  std::vector<std::string> render_warnings;
+  std::string message;  ///< one-line summary
+};
+
+/// Compares the campaigns in `campaign_dirs` (at least two, each with campaign.json, runs.csv,
+/// ensemble.csv and evidence.json) and writes the comparison into `out` (see the file comment).
+/// @throws cmkf::mc::InputError for bad input, located at FILE:LINE: a missing or malformed file,
+/// campaigns that are not paired (a different seed, runs, dt, duration, truth or checkpoints in
+/// campaign.json: located at the value in the differing file, naming the key), fewer than two
+/// directories or one given twice (`<command line>:0`). Nothing is written then.
+/// @throws std::invalid_argument for unusable options.
+ComparisonResult write_comparison(const std::filesystem::path& out,
+                                  const std::vector<std::filesystem::path>& campaign_dirs,
+                                  const ComparisonOptions& options = {});
+
+/// Options of the `cmkf compare --out OUT DIR...` subcommand.
+struct CompareCommandOptions {
+  std::string out;                ///< output directory
+  std::vector<std::string> dirs;  ///< the campaign directories, in table order
+  bool quiet = false;             ///< print nothing on success (errors are still printed)
+  ComparisonOptions compare{};
+};
+
+/// `cmkf compare`: writes the comparison, prints the path of comparison.html and the warnings
+/// (on stderr); returns the process exit code, 0.
+/// @throws cmkf::mc::InputError for bad input (the CLI prints `cmkf: error: FILE:LINE: msg` and
+/// exits with 2).
+int run_compare(const CompareCommandOptions& options);
+
+}  // namespace cmkf::reports

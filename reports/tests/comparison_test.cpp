@@ -1,0 +1,399 @@
+// The paired estimator comparison on real, small campaigns run in-process (the campaign engine
+// and `cmkf verify`, as `cmkf campaign --set 'filter.estimator=[...]'` runs them): the numbers in
+// comparison.json and comparison.csv against a recomputation from each campaign's runs.csv and
+// evidence.json, refusal of unpaired campaigns and of a campaign without evidence at FILE:LINE
+// with nothing written, byte reproducibility, and the self-contained documents.
+#include "cmkf/reports/comparison.hpp"
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "cmkf/montecarlo/campaign.hpp"
+#include "cmkf/montecarlo/csv.hpp"
+#include "cmkf/montecarlo/input_error.hpp"
+#include "cmkf/verification/evidence.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using cmkf::mc::InputError;
+using cmkf::reports::write_comparison;
+using nlohmann::json;
+
+const std::vector<double> kCheckpoints = {60.0, 300.0, 600.0, 1200.0};
+const std::vector<std::string> kOutputs = {"comparison.json",
+                                           "comparison.csv",
+                                           "comparison.md",
+                                           "comparison.html",
+                                           "figures/compare_sv_spread.svg",
+                                           "figures/compare_efficiency.svg"};
+
+std::string file_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// One small campaign (12 runs of 1200 s, so two 600 s consistency windows) and its evidence.
+void run_campaign(const fs::path& out, const std::string& estimator, std::uint64_t seed,
+                  std::vector<std::string> extra = {}) {
+  cmkf::mc::CampaignOptions o;
+  o.sets = {"duration=1200.0", "campaign.raw_runs=0",
+            "campaign.checkpoints=[60.0,300.0,600.0,1200.0]",
+            fmt::format("filter.estimator=\"{}\"", estimator)};
+  o.sets.insert(o.sets.end(), extra.begin(), extra.end());
+  o.runs = 12;
+  o.seed = seed;
+  o.threads = 2;
+  o.quiet = true;
+  o.out = out.string();
+  ASSERT_EQ(cmkf::mc::run_campaign(o), 0);
+  cmkf::verification::VerifyCommandOptions v;
+  v.dir = out.string();
+  v.quiet = true;
+  const int verdict = cmkf::verification::run_verify(v);
+  ASSERT_TRUE(verdict == 0 || verdict == 1) << verdict;
+}
+
+// Per test: seed, ml and fixed (at the true S_v) on seed 5, and ml on seed 6 (not paired).
+class ComparisonTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    root_ =
+        fs::temp_directory_path() /
+        fmt::format("cmkf_comparison_test_{}_{}",
+                    ::testing::UnitTest::GetInstance()->current_test_info()->name(), ::getpid());
+    fs::remove_all(root_);
+    run_campaign(root_ / "seed", "seed", 5);
+    run_campaign(root_ / "ml", "ml", 5);
+    run_campaign(root_ / "fixed", "fixed", 5, {"filter.S_v0=[1e-6,1e-6]"});
+    run_campaign(root_ / "ml_seed6", "ml", 6);
+  }
+  void TearDown() override {
+    const char* keep = std::getenv("CMKF_KEEP_REPORT_TEST_OUTPUT");
+    if (keep != nullptr && std::string(keep) == "1") {
+      std::printf("kept %s\n", root_.c_str());
+    } else {
+      std::error_code ec;
+      fs::remove_all(root_, ec);
+    }
+  }
+  std::vector<fs::path> paired() const { return {root_ / "seed", root_ / "ml", root_ / "fixed"}; }
+  // No comparison file (and no partial one) exists below `out`.
+  static void expect_nothing_written(const fs::path& out) {
+    if (!fs::exists(out)) return;
+    for (const auto& e : fs::recursive_directory_iterator(out)) {
+      const std::string name = e.path().filename().string();
+      EXPECT_EQ(name.find("comparison"), std::string::npos) << e.path();
+      EXPECT_EQ(name.find(".partial"), std::string::npos) << e.path();
+      EXPECT_NE(e.path().extension(), ".svg") << e.path();
+    }
+  }
+  fs::path root_;
+};
+
+double number(const json& j) {
+  return j.is_null() ? std::numeric_limits<double>::quiet_NaN() : j.get<double>();
+}
+
+void expect_close(double got, double want, const std::string& what) {
+  if (std::isnan(want)) {
+    EXPECT_TRUE(std::isnan(got)) << what << ": " << got;
+    return;
+  }
+  EXPECT_NEAR(got, want, 1e-12 * std::abs(want) + 1e-300) << what;
+}
+
+TEST_F(ComparisonTest, NumbersEqualRecomputationFromRunsAndEvidence) {
+  const fs::path out = root_;
+  const auto r = write_comparison(out, paired());
+  EXPECT_EQ(r.estimators, (std::vector<std::string>{"seed", "ml", "fixed"}));
+  const json cmp = json::parse(file_text(r.json));
+  EXPECT_EQ(cmp["format"], "cmkf-comparison-1");
+  EXPECT_EQ(cmp["seed"], 5);
+  EXPECT_TRUE(cmp["seed"].is_number_integer());  // as recorded, not through a double
+  EXPECT_EQ(cmp["runs"], 12);
+  EXPECT_EQ(cmp["checkpoints"].get<std::vector<double>>(), kCheckpoints);
+  ASSERT_EQ(cmp["estimators"].size(), 3U);
+
+  for (const auto& est : cmp["estimators"]) {
+    const std::string name = est["name"];
+    SCOPED_TRACE(name);
+    EXPECT_EQ(est["dir"], name);  // relative to the output directory
+    const fs::path dir = root_ / name;
+    const json campaign = json::parse(file_text(dir / "campaign.json"));
+    const json evidence = json::parse(file_text(dir / "evidence.json"));
+    EXPECT_EQ(campaign["seed"], 5);
+    EXPECT_EQ(est["verdict"], evidence["verdict"]);
+    EXPECT_EQ(est["failed_requirements"], evidence["failed_requirements"]);
+    EXPECT_EQ(est["consistent_from"], evidence["consistency"]["consistent_from"]);
+    EXPECT_EQ(est["consistency_window"], evidence["consistency"]["window_length"]);
+    const auto runs = cmkf::mc::read_csv_any((dir / "runs.csv").string());
+    ASSERT_EQ(runs.rows.size(), 12U);
+
+    ASSERT_EQ(est["axes"].size(), 2U);
+    for (std::size_t a = 0; a < 2; ++a) {
+      const json& ax = est["axes"][a];
+      const std::string axis = ax["axis"];
+      const json& ev_axis = evidence["convergence"]["axes"][a];
+      ASSERT_EQ(ev_axis["axis"], axis);
+      const double truth = campaign["config"]["truth"]["S_v"][a].get<double>();
+      EXPECT_EQ(number(ax["truth"]), truth);
+      for (std::size_t k = 0; k < kCheckpoints.size(); ++k) {
+        const json& p = ax["checkpoints"][k];
+        SCOPED_TRACE(fmt::format("axis {} t {}", axis, kCheckpoints[k]));
+        EXPECT_EQ(p["t"].get<double>(), kCheckpoints[k]);
+        // The runs' raw estimates at this checkpoint.
+        const std::size_t col = cmkf::mc::column(
+            runs, fmt::format("Sv_raw_{}@{}", axis, cmkf::mc::format_double(kCheckpoints[k])));
+        std::vector<double> v;
+        for (const auto& row : runs.rows) v.push_back(row[col]);
+        long double sum = 0.0L;
+        for (const double e : v) sum += e;
+        const double mean = static_cast<double>(sum / v.size());
+        long double ss = 0.0L;
+        for (const double e : v) ss += (e - static_cast<long double>(mean)) * (e - mean);
+        double sd = std::sqrt(static_cast<double>(ss / (v.size() - 1)));
+        const bool constant = std::all_of(v.begin(), v.end(), [&](double e) { return e == v[0]; });
+        if (constant) sd = 0.0;
+        EXPECT_EQ(constant, name == "fixed");
+        const double crb = number(ev_axis["crb_sd"][k]);
+        const double n = static_cast<double>(v.size());
+        expect_close(number(p["runs"]), n, "runs");
+        expect_close(number(p["mean"]), mean, "mean");
+        expect_close(number(p["sd"]), sd, "sd");
+        expect_close(number(p["rel_bias"]), mean / truth - 1.0, "rel_bias");
+        expect_close(number(p["rel_bias_se"]), sd / std::sqrt(n) / truth, "rel_bias_se");
+        expect_close(number(p["mc_rel_sd"]), sd / truth, "mc_rel_sd");
+        expect_close(number(p["crb_sd"]), crb, "crb_sd");
+        expect_close(number(p["crb_rel_sd"]), crb / truth, "crb_rel_sd");
+        expect_close(number(p["predicted_sd"]), number(ev_axis["predicted_sd"][k]), "predicted_sd");
+        expect_close(number(p["predicted_rel_sd"]), number(ev_axis["predicted_sd"][k]) / truth,
+                     "predicted_rel_sd");
+        if (constant) {
+          // The fixed estimator does not move: no efficiency and no ratio to the bound.
+          EXPECT_TRUE(p["efficiency"].is_null());
+          EXPECT_TRUE(p["sd_over_crb"].is_null());
+        } else {
+          ASSERT_GT(crb, 0.0);
+          expect_close(number(p["efficiency"]), crb * crb / (sd * sd), "efficiency");
+          expect_close(number(p["sd_over_crb"]), sd / crb, "sd_over_crb");
+          // cmkf verify recorded the same numbers.
+          EXPECT_NEAR(number(p["mean"]), number(ev_axis["mean"][k]), 1e-12 * mean);
+          EXPECT_NEAR(number(p["sd"]), number(ev_axis["mc_sd"][k]), 1e-9 * sd);
+          EXPECT_NEAR(number(p["efficiency"]), number(ev_axis["efficiency"][k]),
+                      1e-9 * number(p["efficiency"]));
+          // The intervals contain the estimates.
+          EXPECT_LT(number(p["mc_rel_sd_interval"][0]), sd / truth);
+          EXPECT_GT(number(p["mc_rel_sd_interval"][1]), sd / truth);
+          EXPECT_LT(number(p["efficiency_interval"][0]), number(p["efficiency"]));
+          EXPECT_GT(number(p["efficiency_interval"][1]), number(p["efficiency"]));
+        }
+      }
+    }
+  }
+  // Every input is listed with its hash, relative to the output directory.
+  std::set<std::string> inputs;
+  for (const auto& f : cmp["inputs"]) inputs.insert(f["file"].get<std::string>());
+  for (const char* name : {"seed", "ml", "fixed"})
+    for (const char* file : {"campaign.json", "runs.csv", "ensemble.csv", "evidence.json"})
+      EXPECT_TRUE(inputs.count(fmt::format("{}/{}", name, file))) << name << "/" << file;
+  EXPECT_TRUE(r.warnings.empty()) << r.warnings.front();
+}
+
+TEST_F(ComparisonTest, CsvHasOneRowPerEstimatorAxisAndCheckpointWithTheJsonNumbers) {
+  const auto r = write_comparison(root_ / "out", paired());
+  const json cmp = json::parse(file_text(r.json));
+  std::ifstream in(r.csv);
+  std::string line;
+  ASSERT_TRUE(std::getline(in, line));
+  const std::string header = line;
+  EXPECT_EQ(header.rfind("estimator,axis,t,runs,truth,mean,sd,rel_bias,rel_bias_se,mc_rel_sd,", 0),
+            0U);
+  std::vector<std::vector<std::string>> rows;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::size_t start = 0;
+    for (std::size_t pos; (pos = line.find(',', start)) != std::string::npos; start = pos + 1)
+      cells.push_back(line.substr(start, pos - start));
+    cells.push_back(line.substr(start));
+    rows.push_back(cells);
+  }
+  ASSERT_EQ(rows.size(), 3U * 2U * kCheckpoints.size());
+  std::size_t i = 0;
+  for (const auto& est : cmp["estimators"])
+    for (const auto& ax : est["axes"])
+      for (const auto& p : ax["checkpoints"]) {
+        const auto& row = rows[i++];
+        ASSERT_EQ(row.size(), 20U);
+        EXPECT_EQ(row[0], est["name"]);
+        EXPECT_EQ(row[1], ax["axis"]);
+        EXPECT_EQ(std::stod(row[2]), p["t"].get<double>());
+        EXPECT_EQ(std::stod(row[5]), p["mean"].get<double>());  // round-trip decimals
+        if (p["efficiency"].is_null())
+          EXPECT_EQ(row[15], "");  // undefined: an empty cell
+        else
+          EXPECT_EQ(std::stod(row[15]), p["efficiency"].get<double>());
+      }
+}
+
+TEST_F(ComparisonTest, UnpairedCampaignsAreRefusedAtTheDifferingFile) {
+  const fs::path out = root_ / "out";
+  try {
+    write_comparison(out, {root_ / "ml", root_ / "ml_seed6"});
+    FAIL() << "campaigns with different seeds were compared";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    const fs::path file = root_ / "ml_seed6" / "campaign.json";
+    EXPECT_EQ(e.file(), file.string()) << what;
+    EXPECT_EQ(what.find('\n'), std::string::npos) << what;  // one line
+    EXPECT_NE(what.find(": seed: 6 here but 5 in "), std::string::npos) << what;
+    EXPECT_NE(what.find("paired"), std::string::npos) << what;
+    // The line is that of the top-level seed in the differing file.
+    std::ifstream in(file);
+    std::string line;
+    long seed_line = 0;
+    for (long n = 1; std::getline(in, line); ++n)
+      if (line.rfind("  \"seed\": 6", 0) == 0) seed_line = n;
+    ASSERT_GT(seed_line, 0);
+    EXPECT_EQ(e.line(), seed_line) << what;
+  }
+  expect_nothing_written(out);
+
+  // A different truth, located at the differing value.
+  fs::copy(root_ / "ml", root_ / "ml_truth", fs::copy_options::recursive);
+  json c = json::parse(file_text(root_ / "ml_truth" / "campaign.json"));
+  c["config"]["truth"]["S_v"][1] = 2e-6;
+  std::ofstream(root_ / "ml_truth" / "campaign.json") << c.dump(2) << "\n";
+  try {
+    write_comparison(out, {root_ / "seed", root_ / "ml_truth"});
+    FAIL() << "campaigns with different truths were compared";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(e.file(), (root_ / "ml_truth" / "campaign.json").string()) << what;
+    EXPECT_NE(what.find(": config.truth.S_v[1]: 2e-06 here but 1e-06 in "), std::string::npos)
+        << what;
+    EXPECT_GT(e.line(), 0) << what;
+  }
+  expect_nothing_written(out);
+}
+
+TEST_F(ComparisonTest, MissingEvidenceIsRefusedAndNothingIsWritten) {
+  fs::copy(root_ / "ml", root_ / "ml_unverified", fs::copy_options::recursive);
+  fs::remove(root_ / "ml_unverified" / "evidence.json");
+  const fs::path out = root_ / "out";
+  try {
+    write_comparison(out, {root_ / "seed", root_ / "ml_unverified"});
+    FAIL() << "a campaign without evidence.json was compared";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), (root_ / "ml_unverified" / "evidence.json").string()) << e.what();
+    EXPECT_NE(std::string(e.what()).find("cannot open"), std::string::npos) << e.what();
+  }
+  expect_nothing_written(out);
+}
+
+TEST_F(ComparisonTest, EvidenceDisagreeingWithRunsCsvIsAWarning) {
+  // runs.csv is the primary data: an evidence.json that recorded another mean is reported.
+  fs::copy(root_ / "ml", root_ / "ml_stale", fs::copy_options::recursive);
+  json ev = json::parse(file_text(root_ / "ml_stale" / "evidence.json"));
+  ev["convergence"]["axes"][1]["mean"][2] = 3e-6;
+  std::ofstream(root_ / "ml_stale" / "evidence.json") << ev.dump(2) << "\n";
+  const auto r = write_comparison(root_ / "out", {root_ / "seed", root_ / "ml_stale"});
+  ASSERT_EQ(r.warnings.size(), 1U);
+  EXPECT_NE(r.warnings[0].find("convergence y at t = 600 s records mean 3e-06"), std::string::npos)
+      << r.warnings[0];
+  const json cmp = json::parse(file_text(r.json));
+  const double mean = cmp["estimators"][1]["axes"][1]["checkpoints"][2]["mean"];
+  EXPECT_NE(mean, 3e-6);
+}
+
+TEST_F(ComparisonTest, SameInputsGiveTheSameBytes) {
+  // Twice into one directory, and into another directory at the same depth: the campaigns are
+  // recorded relative to the output directory, so the bytes do not depend on where it is.
+  const auto first = write_comparison(root_ / "a", paired());
+  std::vector<std::string> bytes;
+  for (const auto& f : kOutputs) bytes.push_back(file_text(root_ / "a" / f));
+  write_comparison(root_ / "a", paired());
+  write_comparison(root_ / "b", paired());
+  for (std::size_t i = 0; i < kOutputs.size(); ++i) {
+    EXPECT_FALSE(bytes[i].empty()) << kOutputs[i];
+    EXPECT_EQ(file_text(root_ / "a" / kOutputs[i]), bytes[i]) << kOutputs[i];
+    EXPECT_EQ(file_text(root_ / "b" / kOutputs[i]), bytes[i]) << kOutputs[i];
+  }
+  EXPECT_EQ(first.figures, (std::vector<std::string>{"compare_sv_spread", "compare_efficiency"}));
+}
+
+TEST_F(ComparisonTest, DocumentsAreSelfContainedAndShowEveryEstimator) {
+  const auto r = write_comparison(root_, paired());
+  const std::string html = file_text(r.html);
+  const std::string md = file_text(r.markdown);
+  EXPECT_EQ(html.find("<script"), std::string::npos);
+  // The only URL is the SVG namespace.
+  for (std::size_t pos = html.find("http"); pos != std::string::npos;
+       pos = html.find("http", pos + 1))
+    EXPECT_EQ(html.compare(pos, 26, "http://www.w3.org/2000/svg"), 0) << html.substr(pos, 60);
+  for (const auto& id : r.figures) {
+    const std::string svg = file_text(root_ / "figures" / (id + ".svg"));
+    ASSERT_FALSE(svg.empty()) << id;
+    EXPECT_NE(html.find(svg), std::string::npos) << id;  // inline, same bytes
+    EXPECT_NE(md.find("](figures/" + id + ".svg)"), std::string::npos) << id;
+  }
+  for (const char* name : {"seed", "ml", "fixed"}) {
+    EXPECT_NE(html.find(fmt::format("<h2 id=\"est-{}\">Estimator {}</h2>", name, name)),
+              std::string::npos)
+        << name;
+    EXPECT_NE(md.find(fmt::format("## Estimator {}", name)), std::string::npos) << name;
+  }
+  EXPECT_NE(md.find("| Estimator | Verdict | Failed requirements | Relative bias | Relative sd | "
+                    "sd / CRB | Efficiency | NEES/NIS consistent from |"),
+            std::string::npos);
+  EXPECT_NE(md.find("seed 5, 12 runs"), std::string::npos);
+  // The fixed estimator's zero spread is said, not drawn on the log axes.
+  EXPECT_NE(md.find("fixed: no positive spread"), std::string::npos);
+  const std::string spread = file_text(root_ / "figures/compare_sv_spread.svg");
+  EXPECT_NE(spread.find("Cramér-Rao bound"), std::string::npos);
+  EXPECT_EQ(spread.find("fixed: Monte Carlo"), std::string::npos);
+}
+
+TEST_F(ComparisonTest, RunCompareWritesAndRefusesBadArguments) {
+  cmkf::reports::CompareCommandOptions o;
+  o.out = (root_ / "cli").string();
+  o.dirs = {(root_ / "seed").string(), (root_ / "ml").string()};
+  o.quiet = true;
+  EXPECT_EQ(cmkf::reports::run_compare(o), 0);
+  EXPECT_TRUE(fs::exists(root_ / "cli" / "comparison.html"));
+
+  o.dirs = {(root_ / "seed").string()};
+  EXPECT_THROW(
+      {
+        try {
+          cmkf::reports::run_compare(o);
+        } catch (const InputError& e) {
+          EXPECT_EQ(e.file(), "<command line>");
+          throw;
+        }
+      },
+      InputError);
+  o.dirs = {(root_ / "seed").string(), (root_ / "seed" / ".").string()};
+  EXPECT_THROW(cmkf::reports::run_compare(o), InputError);
+
+  cmkf::reports::ComparisonOptions bad;
+  bad.confidence = 1.5;
+  EXPECT_THROW(write_comparison(root_ / "cli", {root_ / "seed", root_ / "ml"}, bad),
+               std::invalid_argument);
+}
+
+}  // namespace
