@@ -10,9 +10,8 @@ option(CMKF_BUILD_TESTS "Build the tests" ${PROJECT_IS_TOP_LEVEL})
 option(CMKF_BUILD_BENCHMARKS "Build the Google Benchmark binaries" ${PROJECT_IS_TOP_LEVEL})
 option(CMKF_WARNINGS_AS_ERRORS "Treat compiler warnings as errors (on in CI)" OFF)
 option(CMKF_WITH_MPI "Build the MPI campaign driver (OpenMPI)" OFF)
-# The RapidCheck suite (issue 5) is not yet part of the pull-request profile: one property
-# (det::sincos within 2 ulp for |x| > 1e4) fails on a real accuracy defect still to be fixed.
-option(CMKF_BUILD_PROPERTY_TESTS "Build the RapidCheck property tests" OFF)
+# The RapidCheck suite (issue 5, ctest label `property`; property_tests/README.md).
+option(CMKF_BUILD_PROPERTY_TESTS "Build the RapidCheck property tests" ON)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

@@ -36,3 +36,17 @@ if(TARGET tomlplusplus::tomlplusplus)
     LABELS property)
   target_include_directories(property_tests_text PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 endif()
+
+# The montecarlo module: CSV and recorded-data readers, scenario TOML and --set overlays, the
+# `cmkf` binary on valid and invalid inputs (its path is compiled in), and shard merges of small
+# campaigns against the whole campaign.
+if(TARGET cmkf::montecarlo AND TARGET cmkf_cli)
+  cmkf_add_gtest(property_tests_montecarlo
+    SOURCES parser_properties.cpp campaign_properties.cpp default_params.cpp
+    LIBS cmkf::montecarlo tomlplusplus::tomlplusplus fmt::fmt rapidcheck rapidcheck_gtest
+    LABELS property)
+  target_include_directories(property_tests_montecarlo PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(property_tests_montecarlo
+    PRIVATE CMKF_CLI_PATH="$<TARGET_FILE:cmkf_cli>")
+  add_dependencies(property_tests_montecarlo cmkf_cli)
+endif()

@@ -7,8 +7,8 @@
 
 namespace {
 
-/// The CI profile: a pinned seed and the case count that fits the budget.
-constexpr const char* kDefaultParams = "seed=1729 max_success=500";
+/// The CI profile: the pinned seed and case count of ci/test (keep the two equal).
+constexpr const char* kDefaultParams = "seed=20261213 max_success=100 verbose_progress=0";
 
 const bool kDefaultParamsSet = [] {
   return ::setenv("RC_PARAMS", kDefaultParams, /*overwrite=*/0) == 0;

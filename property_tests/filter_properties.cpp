@@ -16,40 +16,6 @@ namespace {
 
 using Filter = KalmanFilter<Dynamic, Dynamic, Dynamic>;
 
-/// A filtering problem: an LTI case with positive definite Q(theta), an SPD prior and a record
-/// simulated from that prior (so the filter below is the exact conditional-mean filter).
-struct FilterCase {
-  LtiCase lti;
-  PsdMatrix P0;
-  VectorX x0;  ///< prior mean (the truth starts at x0 + N(0, P0))
-  int steps = 0;
-  std::uint64_t seed = 0;
-};
-
-void showValue(const FilterCase& c, std::ostream& os) {
-  os << "FilterCase{steps = " << c.steps << ", seed = " << c.seed << ",\n";
-  showValue(c.lti, os);
-  os << ",\n P0 = " << format_matrix(c.P0.M) << ",\n x0 = " << format_matrix(c.x0) << "}";
-}
-
-rc::Gen<FilterCase> filter_case(int max_states, int max_steps,
-                                double max_transform_condition = 100.0) {
-  return rc::gen::exec([=] {
-    FilterCase c;
-    SystemSpec spec;
-    spec.max_states = max_states;
-    spec.max_transform_condition = max_transform_condition;
-    NoiseSpec noise;
-    noise.definite_q = true;
-    c.lti = *lti_case(spec, noise);
-    c.P0 = *spd_matrix(c.lti.system.n, 1e4, 1e-2, 10.0);
-    c.x0 = *matrix_entries(c.lti.system.n, 1);
-    c.steps = *uniform_int(1, max_steps);
-    c.seed = *stream_seed();
-    return c;
-  });
-}
-
 Record simulate(const FilterCase& c, std::uint64_t seed) {
   const DynamicModel m = c.lti.model();
   return property::simulate(m.F(), m.B(), m.H(), c.lti.Q(), m.R(), c.x0, c.P0.M, c.steps, seed);

@@ -11,13 +11,21 @@
 ///  - systems: observable LTI pairs (F, H) with a chosen observability index, built in a chain
 ///    (observability-index canonical) form and hidden by a random similarity and output
 ///    transform; pairs unobservable by construction with a known number of unobservable
-///    directions; generic (F, H) pairs with no structure;
-///  - noise models: random Q parameter bases, identifiable and deliberately not;
+///    directions; generic (F, H) pairs with no structure; either constructed kind;
+///  - noise models: random Q parameter bases, identifiable and deliberately not; full LTI
+///    models; filtering problems (model, prior, record length, seed); least-squares designs of
+///    a constructed rank and condition number;
+///  - the seed model's parameters (dt, tau, noise levels, Q_a form) over their whole range;
+///  - floating-point inputs for the det:: accuracy checks (all binades, tiny, uniform, next to
+///    k pi/2) and data sets cut into shards for the streaming statistics;
 ///  - text: valid and invalid CSV and TOML inputs of the CLI formats (issue 2), each with the
-///    line a parser must name.
+///    line a parser must name, and invalid `--set` overlays;
+///  - small campaign configurations (--set overlays of the seed scenario).
 ///
-/// Every generated struct has a `showValue` overload, so a shrunk counterexample prints the
-/// matrices it involves at full precision.
+/// Every generated struct has a `showValue` overload, and Eigen matrices drawn directly print
+/// through the one below, so a shrunk counterexample prints the matrices it involves at full
+/// precision. A few reference numerics (SVD condition numbers, O_t) live here too, because
+/// generators state bounds with them; support.hpp has the assertion helpers.
 #include <rapidcheck.h>
 
 #include <Eigen/Core>
@@ -25,6 +33,7 @@
 #include <Eigen/QR>
 #include <Eigen/SVD>
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <iomanip>
@@ -35,13 +44,26 @@
 #include <utility>
 #include <vector>
 
+#include <fmt/format.h>
+
+#include "cmkf/covariance_matching.hpp"
+#include "cmkf/least_squares.hpp"
 #include "cmkf/lti_model.hpp"
 #include "cmkf/random.hpp"
+#include "cmkf/seed_model.hpp"
 
 namespace cmkf {
 /// Found by argument-dependent lookup (StreamKey lives in cmkf).
 inline void showValue(const StreamKey& k, std::ostream& os) {
   os << "StreamKey{seed = " << k.seed << ", run = " << k.run << ", stream = " << k.stream << "}";
+}
+inline void showValue(LeastSquaresBackend b, std::ostream& os) {
+  os << (b == LeastSquaresBackend::Dense      ? "Dense"
+         : b == LeastSquaresBackend::SparseQR ? "SparseQR"
+                                              : "Automatic");
+}
+inline void showValue(Admissibility a, std::ostream& os) {
+  os << (a == Admissibility::PositiveParameters ? "PositiveParameters" : "PsdCovariance");
 }
 }  // namespace cmkf
 
@@ -66,6 +88,20 @@ inline std::string format_matrix(const MatrixX& m) {
   os << "]";
   return os.str();
 }
+
+}  // namespace cmkf::property
+
+namespace Eigen {
+/// Matrices and vectors a property draws directly (`*matrix_entries(...)`, `*orthogonal(n)`)
+/// print in a counterexample at full precision, like the generated structs (found by
+/// argument-dependent lookup; without it RapidCheck would use Eigen's 6-digit operator<<).
+template <typename Scalar, int Rows, int Cols, int Options, int MaxRows, int MaxCols>
+void showValue(const Matrix<Scalar, Rows, Cols, Options, MaxRows, MaxCols>& m, std::ostream& os) {
+  os << cmkf::property::format_matrix(m.template cast<double>());
+}
+}  // namespace Eigen
+
+namespace cmkf::property {
 
 inline std::string format_ints(const std::vector<int>& v) {
   std::ostringstream os;
@@ -234,6 +270,44 @@ inline rc::Gen<PsdMatrix> psd_matrix(int n, int rank, double max_condition, doub
 inline rc::Gen<PsdMatrix> spd_matrix(int n, double max_condition, double scale_lo,
                                      double scale_hi) {
   return psd_matrix(n, n, max_condition, scale_lo, scale_hi);
+}
+
+// =============================================================================================
+// Reference numerics (the bounds some generators state, and the properties' references)
+// =============================================================================================
+
+inline constexpr double kEps = std::numeric_limits<double>::epsilon();
+inline constexpr double kInf = std::numeric_limits<double>::infinity();
+
+/// Singular values, largest first (JacobiSVD: the accurate reference).
+inline VectorX singular_values(const MatrixX& a) {
+  if (a.size() == 0) return VectorX();
+  return Eigen::JacobiSVD<MatrixX>(a).singularValues();
+}
+
+/// 2-norm.
+inline double norm2(const MatrixX& a) {
+  const VectorX s = singular_values(a);
+  return s.size() ? s(0) : 0.0;
+}
+
+/// sigma_max / sigma_min over min(rows, cols) singular values (inf if one is zero).
+inline double condition_number(const MatrixX& a) {
+  const VectorX s = singular_values(a);
+  if (s.size() == 0) return 1.0;
+  const double smin = s(s.size() - 1);
+  return smin > 0.0 ? s(0) / smin : kInf;
+}
+
+/// O_t = [H; HF; ...; HF^(t-1)] formed directly (the reference for the library's O).
+inline MatrixX observability_matrix(const MatrixX& F, const MatrixX& H, int t) {
+  MatrixX O(t * H.rows(), F.cols());
+  MatrixX blk = H;
+  for (int j = 0; j < t; ++j) {
+    O.middleRows(j * H.rows(), H.rows()) = blk;
+    blk = blk * F;
+  }
+  return O;
 }
 
 // =============================================================================================
@@ -424,6 +498,57 @@ inline rc::Gen<GenericPair> generic_pair(int max_states = 12) {
 }
 
 // =============================================================================================
+// Either kind of constructed pair (observability properties)
+// =============================================================================================
+
+/// Either kind of constructed pair, with what the construction guarantees.
+struct ConstructedPair {
+  MatrixX F, H;
+  bool observable = false;
+  int index = 0;         ///< constructed index (n when unobservable, as the report defines it)
+  int unobservable = 0;  ///< constructed number of unobservable directions
+  /// Upper bound on cond(O_l) for observable pairs: O_l = (I (x) S) O_l^0 T, so
+  /// cond(O_l) <= cond(S) cond(O_l^0) cond(T).
+  double condition_bound = kInf;
+  /// cond(T) of the similarity, for the rounding bounds of unobservable pairs.
+  double transform_condition = 1.0;
+};
+
+inline void showValue(const ConstructedPair& p, std::ostream& os) {
+  os << "ConstructedPair{observable = " << p.observable << ", index = " << p.index
+     << ", unobservable = " << p.unobservable << ", condition_bound = " << p.condition_bound
+     << ",\n F = " << format_matrix(p.F) << ",\n H = " << format_matrix(p.H) << "}";
+}
+
+inline ConstructedPair from(const ObservableSystem& s) {
+  ConstructedPair p;
+  p.F = s.F;
+  p.H = s.H;
+  p.observable = true;
+  p.index = s.index;
+  p.condition_bound =
+      s.S.condition * condition_number(observability_matrix(s.F0, s.H0, s.index)) * s.T.condition;
+  p.transform_condition = s.T.condition;
+  return p;
+}
+
+inline ConstructedPair from(const UnobservableSystem& s) {
+  ConstructedPair p;
+  p.F = s.F;
+  p.H = s.H;
+  p.index = s.n;
+  p.unobservable = s.unobservable;
+  p.transform_condition = s.T.condition;
+  return p;
+}
+
+inline rc::Gen<ConstructedPair> constructed_pair() {
+  return rc::gen::oneOf(
+      rc::gen::map(observable_system(), [](const ObservableSystem& s) { return from(s); }),
+      rc::gen::map(unobservable_system(), [](const UnobservableSystem& s) { return from(s); }));
+}
+
+// =============================================================================================
 // Noise models and parameter bases
 // =============================================================================================
 
@@ -563,6 +688,75 @@ inline rc::Gen<LtiCase> lti_case(const SystemSpec& system = {}, const NoiseSpec&
 }
 
 // =============================================================================================
+// Filtering problems and least-squares designs
+// =============================================================================================
+
+/// A filtering problem: an LTI case with positive definite Q(theta), an SPD prior and a record
+/// simulated from that prior (so the filter below is the exact conditional-mean filter).
+struct FilterCase {
+  LtiCase lti;
+  PsdMatrix P0;
+  VectorX x0;  ///< prior mean (the truth starts at x0 + N(0, P0))
+  int steps = 0;
+  std::uint64_t seed = 0;
+};
+
+inline void showValue(const FilterCase& c, std::ostream& os) {
+  os << "FilterCase{steps = " << c.steps << ", seed = " << c.seed << ",\n";
+  showValue(c.lti, os);
+  os << ",\n P0 = " << format_matrix(c.P0.M) << ",\n x0 = " << format_matrix(c.x0) << "}";
+}
+
+inline rc::Gen<FilterCase> filter_case(int max_states, int max_steps,
+                                       double max_transform_condition = 100.0) {
+  return rc::gen::exec([=] {
+    FilterCase c;
+    SystemSpec spec;
+    spec.max_states = max_states;
+    spec.max_transform_condition = max_transform_condition;
+    NoiseSpec noise;
+    noise.definite_q = true;
+    c.lti = *lti_case(spec, noise);
+    c.P0 = *spd_matrix(c.lti.system.n, 1e4, 1e-2, 10.0);
+    c.x0 = *matrix_entries(c.lti.system.n, 1);
+    c.steps = *uniform_int(1, max_steps);
+    c.seed = *stream_seed();
+    return c;
+  });
+}
+
+/// A dense rows x p matrix U diag(s) V^T with exactly `rank` >= 1 non-zero singular values in
+/// [1/cond, 1] (extremes attained).
+struct DesignCase {
+  MatrixX A;
+  int rank = 0;
+  double condition = 1.0;
+};
+
+inline void showValue(const DesignCase& d, std::ostream& os) {
+  os << "DesignCase{rank = " << d.rank << ", cond = " << d.condition
+     << ", A = " << format_matrix(d.A) << "}";
+}
+
+inline rc::Gen<DesignCase> design_case(bool full_rank) {
+  return rc::gen::exec([full_rank] {
+    const int p = *uniform_int(full_rank ? 1 : 2, 10);
+    const int rows = *uniform_int(p, 60);
+    DesignCase d;
+    d.rank = full_rank ? p : *uniform_int(1, p - 1);
+    d.condition = d.rank <= 1 ? 1.0 : *log_uniform(1.0, 1e6);
+    const MatrixX U = (*orthogonal(rows)).leftCols(p);
+    const MatrixX V = *orthogonal(p);
+    VectorX s = VectorX::Zero(p);
+    for (int i = 0; i < d.rank; ++i) s(i) = std::pow(d.condition, -*unit_double());
+    if (d.rank >= 1) s(0) = 1.0;
+    if (d.rank >= 2) s(d.rank - 1) = 1.0 / d.condition;
+    d.A = U * s.asDiagonal() * V.transpose();
+    return d;
+  });
+}
+
+// =============================================================================================
 // Seed-model parameters
 // =============================================================================================
 
@@ -584,6 +778,140 @@ inline rc::Gen<SeedTiming> seed_timing() {
     t.dt = *log_uniform(1e-4, 100.0);
     t.tau = std::max(*log_uniform(0.1, 1e6), t.dt / 700.0);
     return t;
+  });
+}
+
+/// Filter parameters of the seed model, every one drawn over a wide range.
+struct SeedCase {
+  seed::FilterParameters p;
+  VectorX theta;  ///< (S_vx, S_vy)
+};
+
+inline void showValue(const SeedCase& c, std::ostream& os) {
+  os << std::setprecision(17) << "SeedCase{dt = " << c.p.dt << ", tau = (" << c.p.tau[0] << ", "
+     << c.p.tau[1] << "), sigma_ss = (" << c.p.sigma_ss[0] << ", " << c.p.sigma_ss[1]
+     << "), R_diag = (" << c.p.R_diag[0] << ", " << c.p.R_diag[1] << ", " << c.p.R_diag[2] << ", "
+     << c.p.R_diag[3] << "), qa_form = " << (c.p.qa_form == seed::QaForm::Note ? "Note" : "Paper")
+     << ", theta = " << format_matrix(c.theta) << "}";
+}
+
+inline rc::Gen<SeedCase> seed_case() {
+  return rc::gen::exec([] {
+    SeedCase c;
+    const SeedTiming t0 = *seed_timing();
+    c.p.dt = t0.dt;
+    c.p.tau[0] = t0.tau;
+    c.p.tau[1] = std::max(*log_uniform(0.1, 1e6), t0.dt / 700.0);
+    for (auto& s : c.p.sigma_ss) s = *log_uniform(1e-5, 1e-1);
+    for (auto& r : c.p.R_diag) r = *log_uniform(1e-10, 1e-2);
+    c.p.qa_form = *rc::gen::element(seed::QaForm::Note, seed::QaForm::Paper);
+    c.theta = VectorX(2);
+    c.theta << *log_uniform(1e-9, 1e-3), *log_uniform(1e-9, 1e-3);
+    return c;
+  });
+}
+
+// =============================================================================================
+// Floating-point inputs (det:: accuracy) and data sets (streaming statistics)
+// =============================================================================================
+
+struct UlpBatch {
+  std::vector<double> x;
+};
+
+inline void showValue(const UlpBatch& b, std::ostream& os) {
+  os << "UlpBatch{" << std::setprecision(17);
+  for (double v : b.x)
+    os << " " << v << " (0x" << std::hex << std::bit_cast<std::uint64_t>(v) << std::dec << ")";
+  os << " }";
+}
+
+/// A batch of 1 to 1000 inputs (RapidCheck's container length scales with the size, here fixed
+/// at 1000; the element generators fix their own). A case costs ~0.1 ms, and violations that
+/// occur once in 10^4 or 10^5 inputs (a reduction error adding to the polynomial's) are then
+/// found within the CI's case count. The container shrinks, so a counterexample is one input.
+inline constexpr int kBatchSize = 1000;
+
+template <typename T>
+inline rc::Gen<std::vector<T>> batch_of(rc::Gen<T> g) {
+  return rc::gen::suchThat(rc::gen::resize(kBatchSize, rc::gen::container<std::vector<T>>(g)),
+                           [](const std::vector<T>& v) { return !v.empty(); });
+}
+
+/// Every positive finite double equally likely by bit pattern (all binades, subnormals
+/// included).
+inline rc::Gen<UlpBatch> positive_doubles() {
+  return rc::gen::map(batch_of(rc::gen::resize(
+                          kFullSize, rc::gen::inRange<std::uint64_t>(1, 0x7FF0000000000000ULL))),
+                      [](const std::vector<std::uint64_t>& bits) {
+                        UlpBatch b;
+                        for (auto w : bits) b.x.push_back(std::bit_cast<double>(w));
+                        return b;
+                      });
+}
+
+/// x = s 2^-k u with k in [0, 60], u in [0.5, 1]: magnitudes over 18 decades below
+/// `scale`, both signs.
+inline rc::Gen<UlpBatch> small_doubles(double scale) {
+  return rc::gen::map(
+      batch_of(rc::gen::pair(uniform_int(0, 60), signed_unit())),
+      [scale](const std::vector<std::pair<int, double>>& v) {
+        UlpBatch b;
+        for (const auto& [k, u] : v)
+          b.x.push_back(scale * std::ldexp(0.5 + 0.5 * std::abs(u), -k) * (u < 0 ? -1.0 : 1.0));
+        return b;
+      });
+}
+
+/// Uniform on [-a, a].
+inline rc::Gen<UlpBatch> uniform_doubles(double a) {
+  return rc::gen::map(batch_of(signed_unit()), [a](const std::vector<double>& v) {
+    UlpBatch b;
+    for (double u : v) b.x.push_back(a * u);
+    return b;
+  });
+}
+
+/// The doubles nearest to k pi/2 for integers |k| <= kmax, where a reduced argument x - k pi/2
+/// is tiny and an inexact range reduction shows at once.
+inline rc::Gen<UlpBatch> near_multiples_of_half_pi(int kmax) {
+  return rc::gen::map(batch_of(uniform_int(-kmax, kmax)), [](const std::vector<int>& ks) {
+    const long double half_pi = 1.5707963267948966192313216916397514L;
+    UlpBatch b;
+    for (int k : ks) b.x.push_back(static_cast<double>(static_cast<long double>(k) * half_pi));
+    return b;
+  });
+}
+
+/// A data set x_i = offset + spread u_i, u_i in [-1, 1], cut into consecutive shards (some
+/// possibly empty). The offset is up to 1e6 spreads away from zero: the regime where a naive
+/// sum of squares cancels catastrophically and Welford must not.
+struct ShardedData {
+  std::vector<double> x;
+  std::vector<std::size_t> cuts;  ///< shard boundaries, 0 = cuts.front() <= ... <= x.size()
+};
+
+inline void showValue(const ShardedData& d, std::ostream& os) {
+  os << "ShardedData{n = " << d.x.size() << ", cuts = (";
+  for (std::size_t i = 0; i < d.cuts.size(); ++i) os << (i ? ", " : "") << d.cuts[i];
+  os << "), x = [" << std::setprecision(17);
+  for (std::size_t i = 0; i < d.x.size(); ++i) os << (i ? ", " : "") << d.x[i];
+  os << "]}";
+}
+
+inline rc::Gen<ShardedData> sharded_data() {
+  return rc::gen::exec([] {
+    ShardedData d;
+    const int n = *uniform_int(1, 300);
+    const double spread = *log_uniform(1e-6, 1e6);
+    const double offset = spread * *signed_unit() * *log_uniform(1.0, 1e6);
+    for (int i = 0; i < n; ++i) d.x.push_back(offset + spread * *signed_unit());
+    const int shards = *uniform_int(1, 8);
+    d.cuts.push_back(0);
+    for (int s = 1; s < shards; ++s) d.cuts.push_back(static_cast<std::size_t>(*uniform_int(0, n)));
+    d.cuts.push_back(static_cast<std::size_t>(n));
+    std::sort(d.cuts.begin(), d.cuts.end());
+    return d;
   });
 }
 
@@ -649,6 +977,8 @@ inline const char* csv_name(CsvFile f) {
   return "?";
 }
 
+inline void showValue(CsvFile f, std::ostream& os) { os << csv_name(f); }
+
 /// A valid file: the header, then 1..40 rows with t = k dt (uniform) and finite values.
 inline rc::Gen<TextCase> valid_csv(CsvFile f) {
   return rc::gen::exec([f] {
@@ -677,10 +1007,10 @@ inline rc::Gen<TextCase> valid_csv(CsvFile f) {
   });
 }
 
-/// A file with exactly one defect, at a known line.
-inline rc::Gen<TextCase> invalid_csv(CsvFile f) {
-  return rc::gen::exec([f] {
-    TextCase c = *valid_csv(f);
+/// `valid` (a valid file of format f) with exactly one defect, at a known line.
+inline rc::Gen<TextCase> corrupt_csv(CsvFile f, TextCase valid) {
+  return rc::gen::exec([f, valid] {
+    TextCase c = valid;
     c.valid = false;
     c.rows.clear();
     std::vector<std::string> lines;
@@ -779,30 +1109,180 @@ inline rc::Gen<TextCase> invalid_csv(CsvFile f) {
   });
 }
 
-/// A scenario file with the keys of issue 2 (`dt`, `duration`, `[truth]`, `[truth.profile]`,
-/// `[filter]`), every key present or absent at random (absent keys take the built-in seed
-/// scenario's values), all values of the right type, length and sign.
+/// A file with exactly one defect, at a known line.
+inline rc::Gen<TextCase> invalid_csv(CsvFile f) {
+  return rc::gen::exec([f] { return *corrupt_csv(f, *valid_csv(f)); });
+}
+
+/// A recording as `cmkf estimate` reads it (README "File formats"): imu.csv with 2..40 rows and
+/// fixes.csv with as many rows or one more, at the shared times t0 + k dt (t0 a multiple of dt
+/// up to 1000 dt), every value finite and printed with 17 significant digits.
+struct Recording {
+  double dt = 0.0;
+  TextCase imu;    ///< rows t, dv_x, dv_y
+  TextCase fixes;  ///< rows t, r_x, v_x, r_y, v_y
+};
+
+inline void showValue(const Recording& r, std::ostream& os) {
+  os << "Recording{dt = " << format_double(r.dt) << ",\n imu = ";
+  showValue(r.imu, os);
+  os << ",\n fixes = ";
+  showValue(r.fixes, os);
+  os << "}";
+}
+
+inline rc::Gen<Recording> valid_recording() {
+  return rc::gen::exec([] {
+    Recording r;
+    r.dt = *rc::gen::element(0.01, 0.1, 0.5, 1.0);
+    const double t0 = r.dt * *uniform_int(0, 1000);
+    const int imu_rows = *uniform_int(2, 40);
+    const int fix_rows = imu_rows + *uniform_int(0, 1);
+    auto make = [&](CsvFile f, int rows) {
+      TextCase c;
+      c.file = csv_name(f);
+      const auto cols = csv_columns(f);
+      for (std::size_t j = 0; j < cols.size(); ++j) {
+        c.text += j ? "," : "";
+        c.text += cols[j];
+      }
+      c.text += "\n";
+      for (int k = 0; k < rows; ++k) {
+        std::vector<double> row{t0 + static_cast<double>(k) * r.dt};
+        for (std::size_t j = 1; j < cols.size(); ++j)
+          row.push_back(*signed_unit() * std::pow(10.0, *uniform_int(-8, 3)));
+        for (std::size_t j = 0; j < row.size(); ++j) {
+          c.text += j ? "," : "";
+          c.text += format_double(row[j]);
+        }
+        c.text += "\n";
+        c.rows.push_back(std::move(row));
+      }
+      return c;
+    };
+    r.imu = make(CsvFile::Imu, imu_rows);
+    r.fixes = make(CsvFile::Fixes, fix_rows);
+    return r;
+  });
+}
+
+/// A scenario file (README "Scenario keys", montecarlo/include/cmkf/montecarlo/scenario.hpp):
+/// `dt`, `duration`, `[truth]`, `[truth.profile]`, `[filter]` and `[campaign]`, every key present
+/// or absent at random (absent keys take the built-in seed scenario's values), all values of
+/// the right type, length and range. Two cross-key rules of the format hold by construction:
+/// duration >= 3 dt (at least 3 steps) and campaign.block >= dt (the default block, 60 s,
+/// bounds dt: dt <= 10 s here).
 struct TomlKey {
-  std::string table;  ///< "" (top level), "truth", "truth.profile" or "filter"
+  std::string table;  ///< "" (top level), "truth", "truth.profile", "filter" or "campaign"
   std::string key;
   int length = 0;  ///< 0 for a scalar, else the array length
   bool is_string = false;
+  std::vector<std::string> choices;  ///< the values a string key accepts
+  bool is_integer = false;
+  std::int64_t lo = 0, hi = 0;  ///< the integer's range
 };
 
+inline void showValue(const TomlKey& k, std::ostream& os) {
+  os << "TomlKey{" << (k.table.empty() ? k.key : k.table + "." + k.key);
+  if (k.is_string) {
+    os << ", one of";
+    for (const auto& c : k.choices) os << " \"" << c << "\"";
+  } else if (k.is_integer) {
+    os << ", integer in [" << k.lo << ", " << k.hi << "]";
+  } else {
+    os << (k.length ? ", array of " + std::to_string(k.length) + " numbers" : ", number");
+  }
+  os << "}";
+}
+
 inline std::vector<TomlKey> scenario_schema() {
-  return {{"", "dt", 0, false},
-          {"", "duration", 0, false},
-          {"truth", "S_v", 2, false},
-          {"truth", "sigma_ss", 2, false},
-          {"truth", "tau", 2, false},
-          {"truth", "R_diag", 4, false},
-          {"truth.profile", "radius", 0, false},
-          {"truth.profile", "period", 0, false},
-          {"filter", "S_v0", 2, false},
-          {"filter", "sigma_ss", 2, false},
-          {"filter", "tau", 2, false},
-          {"filter", "R_diag", 4, false},
-          {"filter", "estimator", 0, true}};
+  constexpr std::int64_t kMax = std::numeric_limits<std::int64_t>::max();
+  auto number = [](std::string table, std::string key, int length) {
+    TomlKey k;
+    k.table = std::move(table);
+    k.key = std::move(key);
+    k.length = length;
+    return k;
+  };
+  auto choice = [](std::string table, std::string key, std::vector<std::string> values) {
+    TomlKey k;
+    k.table = std::move(table);
+    k.key = std::move(key);
+    k.is_string = true;
+    k.choices = std::move(values);
+    return k;
+  };
+  auto integer = [](std::string table, std::string key, std::int64_t lo, std::int64_t hi) {
+    TomlKey k;
+    k.table = std::move(table);
+    k.key = std::move(key);
+    k.is_integer = true;
+    k.lo = lo;
+    k.hi = hi;
+    return k;
+  };
+  return {number("", "dt", 0),
+          number("", "duration", 0),
+          number("truth", "S_v", 2),
+          number("truth", "sigma_ss", 2),
+          number("truth", "tau", 2),
+          number("truth", "R_diag", 4),
+          choice("truth", "vrw_shape", {"gaussian", "student_t4"}),
+          integer("truth", "fix_delay", 0, 1000),
+          number("truth.profile", "radius", 0),
+          number("truth.profile", "period", 0),
+          number("filter", "S_v0", 2),
+          number("filter", "sigma_ss", 2),
+          number("filter", "tau", 2),
+          number("filter", "R_diag", 4),
+          choice("filter", "estimator", {"seed", "fixed"}),
+          choice("filter", "qa_form", {"note", "paper"}),
+          integer("campaign", "runs", 1, std::int64_t{1} << 40),
+          integer("campaign", "seed", 0, kMax),
+          integer("campaign", "record_every", 1, kMax),
+          integer("campaign", "raw_runs", 0, kMax),
+          integer("campaign", "raw_every", 1, kMax),
+          number("campaign", "block", 0),
+          integer("campaign", "chunk_runs", 1, std::int64_t{1} << 30)};
+}
+
+/// A valid value (TOML text) of key `k` on its own: a string among its choices, an integer in its
+/// range (small values mostly, the extremes sometimes), a positive number log-uniform on
+/// [1e-3, 1e3], an array of positive numbers log-uniform on [1e-9, 1e4]. (dt, duration and
+/// campaign.block are bound together; valid_toml draws them.)
+inline rc::Gen<std::string> toml_value(TomlKey k) {
+  return rc::gen::exec([k] {
+    if (k.is_string) return "\"" + *rc::gen::elementOf(k.choices) + "\"";
+    if (k.is_integer) {
+      const std::int64_t hi = std::min<std::int64_t>(k.hi, k.lo + 100000);
+      const std::int64_t v = *rc::gen::weightedOneOf<std::int64_t>(
+          {{8, rc::gen::resize(kFullSize, rc::gen::inRange<std::int64_t>(k.lo, hi + 1))},
+           {1, rc::gen::just(k.lo)},
+           {1, rc::gen::just(k.hi)}});
+      return std::to_string(v);
+    }
+    if (k.length == 0) return format_double(*log_uniform(1e-3, 1e3));
+    std::string value = "[";
+    for (int i = 0; i < k.length; ++i) {
+      if (i) value += ", ";
+      value += format_double(*log_uniform(1e-9, 1e4));
+    }
+    return value + "]";
+  });
+}
+
+/// The scenario keys whose every valid value (toml_value) is valid on its own: all but dt,
+/// duration and campaign.block, which the cross-key rules bind together.
+inline std::vector<TomlKey> independent_keys() {
+  std::vector<TomlKey> keys;
+  for (const auto& k : scenario_schema())
+    if (k.key != "dt" && k.key != "duration" && k.key != "block") keys.push_back(k);
+  return keys;
+}
+
+/// The dotted name of a key, as `--set` takes it.
+inline std::string dotted(const TomlKey& k) {
+  return k.table.empty() ? k.key : k.table + "." + k.key;
 }
 
 inline rc::Gen<TextCase> valid_toml() {
@@ -810,6 +1290,7 @@ inline rc::Gen<TextCase> valid_toml() {
     TextCase c;
     c.file = "scenario.toml";
     std::string current = "";
+    double dt = 0.1;  // the seed scenario's, when absent
     for (const auto& k : scenario_schema()) {
       if (!*rc::gen::arbitrary<bool>() && k.key != "dt") continue;
       if (k.table != current) {
@@ -817,17 +1298,15 @@ inline rc::Gen<TextCase> valid_toml() {
         current = k.table;
       }
       std::string value;
-      if (k.is_string) {
-        value = *rc::gen::element<std::string>("\"seed\"", "\"fixed\"");
-      } else if (k.length == 0) {
-        value = format_double(*log_uniform(1e-3, 1e3));
+      if (k.key == "dt") {
+        dt = *log_uniform(1e-3, 10.0);
+        value = format_double(dt);
+      } else if (k.key == "duration") {
+        value = format_double(dt * *log_uniform(3.0, 1e5));  // >= 3 steps
+      } else if (k.key == "block") {
+        value = format_double(dt * *log_uniform(1.0, 1e3));  // >= one step
       } else {
-        value = "[";
-        for (int i = 0; i < k.length; ++i) {
-          if (i) value += ", ";
-          value += format_double(*log_uniform(1e-9, 1e4));
-        }
-        value += "]";
+        value = *toml_value(k);
       }
       c.text += k.key + " = " + value + "\n";
     }
@@ -836,7 +1315,8 @@ inline rc::Gen<TextCase> valid_toml() {
 }
 
 /// A scenario with one defect at a known line: a TOML syntax error, or valid TOML that breaks
-/// the schema (unknown key, wrong type, wrong array length, non-positive value).
+/// the schema (unknown key, wrong type, wrong array length, non-positive value, a string
+/// outside its choices, an integer out of its range or not an integer).
 inline rc::Gen<TextCase> invalid_toml() {
   return rc::gen::exec([] {
     TextCase c = *valid_toml();
@@ -856,6 +1336,15 @@ inline rc::Gen<TextCase> invalid_toml() {
     const std::string value = line.substr(line.find(" = ") + 3);
     const bool is_array = !value.empty() && value.front() == '[';
     const bool is_string = !value.empty() && value.front() == '"';
+    std::string table;  // the table the line is in: the last "[...]" header above it
+    for (int i = 0; i < at; ++i) {
+      const std::string& l = lines[static_cast<std::size_t>(i)];
+      if (!l.empty() && l.front() == '[') table = l.substr(1, l.size() - 2);
+    }
+    TomlKey spec;
+    for (const auto& k : scenario_schema())
+      if (k.table == table && k.key == key) spec = k;
+    const bool is_integer = spec.is_integer && !is_array && !is_string;
     enum Defect {
       Unterminated,
       MissingEquals,
@@ -865,7 +1354,10 @@ inline rc::Gen<TextCase> invalid_toml() {
       UnknownKey,
       WrongType,
       WrongLength,
-      NonPositive
+      NonPositive,
+      NotAChoice,
+      OutOfRange,
+      NotAnInteger
     };
     std::vector<Defect> defects{Unterminated, MissingEquals, BareWord,
                                 Duplicate,    UnknownKey,    WrongType};
@@ -874,6 +1366,11 @@ inline rc::Gen<TextCase> invalid_toml() {
       defects.push_back(WrongLength);
     }
     if (!is_array && !is_string) defects.push_back(NonPositive);
+    if (is_string) defects.push_back(NotAChoice);
+    if (is_integer) {
+      defects.push_back(OutOfRange);
+      defects.push_back(NotAnInteger);
+    }
     const Defect d = *rc::gen::elementOf(defects);
     c.bad_line = at + 1;
     switch (d) {
@@ -921,15 +1418,92 @@ inline rc::Gen<TextCase> invalid_toml() {
       }
       case NonPositive:
         // The table radius may be zero (a sensor at the centre); every other scalar must be
-        // positive.
+        // positive (an integer key refuses these as not integers).
         line = key + " = " +
                (key == "radius" ? *rc::gen::element<std::string>("-1.0", "-1e-9")
                                 : *rc::gen::element<std::string>("0.0", "-1.0", "-1e-9"));
         c.defect = "value must be positive";
         break;
+      case NotAChoice:
+        line = key + " = " +
+               *rc::gen::element<std::string>("\"\"", "\"Seed\"", "\"other\"", "\"note \"");
+        c.defect = "string is not one of its choices";
+        break;
+      case OutOfRange: {
+        std::vector<std::int64_t> out{spec.lo - 1};
+        if (spec.hi < std::numeric_limits<std::int64_t>::max()) out.push_back(spec.hi + 1);
+        line = key + " = " + std::to_string(*rc::gen::elementOf(out));
+        c.defect = "integer out of range";
+        break;
+      }
+      case NotAnInteger:
+        line = key + " = " + *rc::gen::element<std::string>("1.5", "2.0", "1e3");
+        c.defect = "not an integer";
+        break;
     }
     c.text.clear();
     for (const auto& l : lines) c.text += l + "\n";
+    return c;
+  });
+}
+
+/// An invalid `--set KEY=VALUE` overlay of the seed scenario, each refused at `--set[i]:1`:
+/// no '=', an empty or malformed key, a value that is not TOML, an unknown key or table, a
+/// wrong type, array length or range, a string outside its choices.
+inline rc::Gen<std::string> invalid_overlay() {
+  return rc::gen::element<std::string>(
+      "truth.S_v=[1e-6]", "truth.sigma_ss=\"x\"", "filter.nosuch=1.0", "nosuch.key=1.0",
+      "truth.profile.radius=-1.0", "filter.estimator=\"kalman\"", "campaign.runs=0", "dt=[0.1,",
+      "no_equals_sign", "=1.0", "truth..S_v=[1e-6,1e-6]", "dt=fast", "truth.tau=[1.0, 0.0]",
+      "truth=1.0", "truth.profile.period.x=1.0");
+}
+
+// =============================================================================================
+// Campaign configurations
+// =============================================================================================
+
+/// A small campaign configuration: the seed scenario with these --set overlays.
+struct SmallCampaign {
+  std::int64_t runs = 1;
+  std::uint64_t seed = 0;
+  int chunks = 1;
+  std::vector<std::string> sets;
+};
+
+inline void showValue(const SmallCampaign& c, std::ostream& os) {
+  os << "SmallCampaign{runs = " << c.runs << ", seed = " << c.seed << ", chunks = " << c.chunks
+     << ", sets =";
+  for (const auto& s : c.sets) os << " '" << s << "'";
+  os << "}";
+}
+
+/// 1-8 runs, 3-50 steps of 0.1 s, any chunk size, any recording decimation, raw files for some
+/// runs, blocks shorter or longer than the run, checkpoints or none, either estimator, and the
+/// fault-injection keys, so that every output column is exercised.
+inline rc::Gen<SmallCampaign> small_campaign() {
+  return rc::gen::exec([] {
+    SmallCampaign c;
+    c.runs = *uniform_int(1, 8);
+    c.seed =
+        *rc::gen::resize(kFullSize, rc::gen::inRange<std::uint64_t>(0, std::uint64_t{1} << 62));
+    const int chunk_runs = *uniform_int(1, static_cast<int>(c.runs));
+    c.chunks = static_cast<int>((c.runs + chunk_runs - 1) / chunk_runs);
+    const int steps = *uniform_int(3, 50);
+    const double duration = 0.1 * steps;
+    c.sets = {
+        fmt::format("duration={}", format_double(duration)),
+        fmt::format("campaign.chunk_runs={}", chunk_runs),
+        fmt::format("campaign.record_every={}", *uniform_int(1, steps + 2)),
+        fmt::format("campaign.raw_runs={}", *uniform_int(0, static_cast<int>(c.runs))),
+        fmt::format("campaign.raw_every={}", *uniform_int(1, 5)),
+        fmt::format("campaign.block={}", *rc::gen::element(0.3, 1.0, 60.0)),
+        fmt::format("filter.estimator=\"{}\"", *rc::gen::element<std::string>("seed", "fixed")),
+        fmt::format("truth.vrw_shape=\"{}\"",
+                    *rc::gen::element<std::string>("gaussian", "student_t4")),
+        fmt::format("truth.fix_delay={}", *uniform_int(0, 2))};
+    if (*rc::gen::arbitrary<bool>())
+      c.sets.push_back(fmt::format("campaign.checkpoints=[{}, {}]", format_double(duration / 2),
+                                   format_double(duration)));
     return c;
   });
 }

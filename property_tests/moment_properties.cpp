@@ -260,9 +260,10 @@ RC_GTEST_PROP(CovarianceMatchingProperty, DenseAndSparseBackendsAgree, ()) {
 }
 
 // A basis with a dependent member (duplicated, proportional or a positive combination) is
-// refused by the estimator, by both backends, with a message naming the rank; the rank is at
-// most the number of independent members and equals the rank analyze() reports. (With more
-// members than the design's n^2 rows the documented row-count check refuses it first.)
+// refused by the estimator, by both backends, as not identifiable with a message naming the
+// rank; the rank is at most the number of independent members and equals the rank analyze()
+// reports. With more members than the design's n^2 rows (n = 1, two members) no rank is
+// computed: the refusal names the bound, rank at most n^2.
 RC_GTEST_PROP(CovarianceMatchingProperty, UnidentifiableBasisRefusedNamingRank, ()) {
   NoiseSpec noise;
   noise.identifiable = false;
@@ -271,14 +272,20 @@ RC_GTEST_PROP(CovarianceMatchingProperty, UnidentifiableBasisRefusedNamingRank, 
   const DynamicModel model = c.model();
   const int p = static_cast<int>(c.basis.Phi.size());
   const int n = c.system.n;
+  RC_CLASSIFY(p > n * n, "more members than n^2 rows");
   if (p > n * n) {
     // More unknowns than the n^2 rows of the design (n = 1 with two members): refused before
-    // any rank is computed, by the documented row-count check.
+    // any rank is computed, by the row-count check, in the words of the rank check.
+    const std::string expected = fmt::format("rank at most {} of {} unknowns", n * n, p);
     try {
       const Estimator est(model, c.theta);
       RC_FAIL("an estimator with more parameters than n^2 was accepted");
     } catch (const Error& e) {
-      RC_ASSERT(std::string(e.what()).find("fewer rows") != std::string::npos);
+      const std::string what = e.what();
+      RC_LOG() << what << "\n";
+      require(what.find("not identifiable") != std::string::npos &&
+                  what.find(expected) != std::string::npos,
+              "refusal does not say \"not identifiable ... " + expected + "\": " + what);
     }
     return;
   }
@@ -298,7 +305,9 @@ RC_GTEST_PROP(CovarianceMatchingProperty, UnidentifiableBasisRefusedNamingRank, 
     } catch (const Error& e) {
       const std::string what = e.what();
       RC_LOG() << what << "\n";
-      RC_ASSERT(what.find(expected) != std::string::npos);
+      require(what.find("not identifiable") != std::string::npos &&
+                  what.find(expected) != std::string::npos,
+              "refusal does not say \"not identifiable ... " + expected + "\": " + what);
     }
   }
 }
@@ -395,37 +404,6 @@ RC_GTEST_PROP(CovarianceMatchingProperty, OnlineStateConsistent, ()) {
 // ---------------------------------------------------------------------------------------------
 // Least squares
 // ---------------------------------------------------------------------------------------------
-
-/// A dense rows x p matrix U diag(s) V^T with exactly `rank` >= 1 non-zero singular values in
-/// [1/cond, 1] (extremes attained).
-struct DesignCase {
-  MatrixX A;
-  int rank = 0;
-  double condition = 1.0;
-};
-
-void showValue(const DesignCase& d, std::ostream& os) {
-  os << "DesignCase{rank = " << d.rank << ", cond = " << d.condition
-     << ", A = " << format_matrix(d.A) << "}";
-}
-
-rc::Gen<DesignCase> design_case(bool full_rank) {
-  return rc::gen::exec([full_rank] {
-    const int p = *uniform_int(full_rank ? 1 : 2, 10);
-    const int rows = *uniform_int(p, 60);
-    DesignCase d;
-    d.rank = full_rank ? p : *uniform_int(1, p - 1);
-    d.condition = d.rank <= 1 ? 1.0 : *log_uniform(1.0, 1e6);
-    const MatrixX U = (*orthogonal(rows)).leftCols(p);
-    const MatrixX V = *orthogonal(p);
-    VectorX s = VectorX::Zero(p);
-    for (int i = 0; i < d.rank; ++i) s(i) = std::pow(d.condition, -*unit_double());
-    if (d.rank >= 1) s(0) = 1.0;
-    if (d.rank >= 2) s(d.rank - 1) = 1.0 / d.condition;
-    d.A = U * s.asDiagonal() * V.transpose();
-    return d;
-  });
-}
 
 // Dense QR and SuiteSparseQR solve the same full-rank problem to within twice the LS forward
 // error bound, for consistent and inconsistent right-hand sides.

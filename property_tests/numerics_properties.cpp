@@ -38,17 +38,6 @@ double ulp_error(double got, long double ref) {
 
 constexpr double kReferenceSlack = 1.0 / 1024.0;
 
-struct UlpBatch {
-  std::vector<double> x;
-};
-
-void showValue(const UlpBatch& b, std::ostream& os) {
-  os << "UlpBatch{" << std::setprecision(17);
-  for (double v : b.x)
-    os << " " << v << " (0x" << std::hex << std::bit_cast<std::uint64_t>(v) << std::dec << ")";
-  os << " }";
-}
-
 /// Checks f against ref on every x of the batch; the failure names the worst input.
 template <typename F, typename Ref>
 void require_ulps(const char* name, const UlpBatch& b, double bound, F&& f, Ref&& ref) {
@@ -66,52 +55,6 @@ void require_ulps(const char* name, const UlpBatch& b, double bound, F&& f, Ref&
             " is " + format_double(worst) + " ulp from the reference " +
             format_double(static_cast<double>(ref(static_cast<long double>(worst_x)))) +
             " (bound " + format_double(bound) + " ulp)");
-}
-
-/// A batch of 1 to 1000 inputs (RapidCheck's container length scales with the size, here fixed
-/// at 1000; the element generators fix their own). A case costs ~0.1 ms, and violations that
-/// occur once in 10^4 or 10^5 inputs (a reduction error adding to the polynomial's) are then
-/// found within the CI's case count. The container shrinks, so a counterexample is one input.
-constexpr int kBatchSize = 1000;
-
-template <typename T>
-rc::Gen<std::vector<T>> batch_of(rc::Gen<T> g) {
-  return rc::gen::suchThat(rc::gen::resize(kBatchSize, rc::gen::container<std::vector<T>>(g)),
-                           [](const std::vector<T>& v) { return !v.empty(); });
-}
-
-/// Every positive finite double equally likely by bit pattern (all binades, subnormals
-/// included).
-rc::Gen<UlpBatch> positive_doubles() {
-  return rc::gen::map(batch_of(rc::gen::resize(
-                          kFullSize, rc::gen::inRange<std::uint64_t>(1, 0x7FF0000000000000ULL))),
-                      [](const std::vector<std::uint64_t>& bits) {
-                        UlpBatch b;
-                        for (auto w : bits) b.x.push_back(std::bit_cast<double>(w));
-                        return b;
-                      });
-}
-
-/// x = s 2^-k u with k in [0, 60], u in [0.5, 1]: magnitudes over 18 decades below
-/// `scale`, both signs.
-rc::Gen<UlpBatch> small_doubles(double scale) {
-  return rc::gen::map(
-      batch_of(rc::gen::pair(uniform_int(0, 60), signed_unit())),
-      [scale](const std::vector<std::pair<int, double>>& v) {
-        UlpBatch b;
-        for (const auto& [k, u] : v)
-          b.x.push_back(scale * std::ldexp(0.5 + 0.5 * std::abs(u), -k) * (u < 0 ? -1.0 : 1.0));
-        return b;
-      });
-}
-
-/// Uniform on [-a, a].
-rc::Gen<UlpBatch> uniform_doubles(double a) {
-  return rc::gen::map(batch_of(signed_unit()), [a](const std::vector<double>& v) {
-    UlpBatch b;
-    for (double u : v) b.x.push_back(a * u);
-    return b;
-  });
 }
 
 // det::log is within 2 ulp of the correctly rounded log over every positive finite double,
@@ -152,14 +95,8 @@ RC_GTEST_PROP(DetMathProperty, Expm1WithinDocumentedUlp, ()) {
 // inputs, and the doubles nearest to multiples k pi/2, where the reduced argument is tiny and
 // an inexact reduction shows at once.
 RC_GTEST_PROP(DetMathProperty, SinCosWithinTwoUlp, ()) {
-  const auto near_multiples =
-      rc::gen::map(batch_of(uniform_int(-636619, 636619)), [](const std::vector<int>& ks) {
-        const long double half_pi = 1.5707963267948966192313216916397514L;
-        UlpBatch b;
-        for (int k : ks) b.x.push_back(static_cast<double>(static_cast<long double>(k) * half_pi));
-        return b;
-      });
-  const auto b = *rc::gen::oneOf(uniform_doubles(1e6), small_doubles(1.0), near_multiples);
+  const auto b =
+      *rc::gen::oneOf(uniform_doubles(1e6), small_doubles(1.0), near_multiples_of_half_pi(636619));
   require_ulps(
       "det::sincos (sin)", b, 2.0,
       [](double x) {

@@ -15,53 +15,6 @@
 namespace cmkf::property {
 namespace {
 
-/// Either kind of constructed pair, with what the construction guarantees.
-struct ConstructedPair {
-  MatrixX F, H;
-  bool observable = false;
-  int index = 0;         ///< constructed index (n when unobservable, as the report defines it)
-  int unobservable = 0;  ///< constructed number of unobservable directions
-  /// Upper bound on cond(O_l) for observable pairs: O_l = (I (x) S) O_l^0 T, so
-  /// cond(O_l) <= cond(S) cond(O_l^0) cond(T).
-  double condition_bound = kInf;
-  /// cond(T) of the similarity, for the rounding bounds of unobservable pairs.
-  double transform_condition = 1.0;
-};
-
-void showValue(const ConstructedPair& p, std::ostream& os) {
-  os << "ConstructedPair{observable = " << p.observable << ", index = " << p.index
-     << ", unobservable = " << p.unobservable << ", condition_bound = " << p.condition_bound
-     << ",\n F = " << format_matrix(p.F) << ",\n H = " << format_matrix(p.H) << "}";
-}
-
-ConstructedPair from(const ObservableSystem& s) {
-  ConstructedPair p;
-  p.F = s.F;
-  p.H = s.H;
-  p.observable = true;
-  p.index = s.index;
-  p.condition_bound =
-      s.S.condition * condition_number(observability_matrix(s.F0, s.H0, s.index)) * s.T.condition;
-  p.transform_condition = s.T.condition;
-  return p;
-}
-
-ConstructedPair from(const UnobservableSystem& s) {
-  ConstructedPair p;
-  p.F = s.F;
-  p.H = s.H;
-  p.index = s.n;
-  p.unobservable = s.unobservable;
-  p.transform_condition = s.T.condition;
-  return p;
-}
-
-rc::Gen<ConstructedPair> constructed_pair() {
-  return rc::gen::oneOf(
-      rc::gen::map(observable_system(), [](const ObservableSystem& s) { return from(s); }),
-      rc::gen::map(unobservable_system(), [](const UnobservableSystem& s) { return from(s); }));
-}
-
 /// Singular values of O that are rounding noise for an exactly rank-deficient O formed by
 /// repeated products: each block H F^j carries a relative error of about (j + 1) n eps, and
 /// the similarity can amplify it by cond(T)^2 (once hiding the zero block, once in O T).

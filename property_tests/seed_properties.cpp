@@ -21,36 +21,6 @@
 namespace cmkf::property {
 namespace {
 
-/// Filter parameters of the seed model, every one drawn over a wide range.
-struct SeedCase {
-  seed::FilterParameters p;
-  VectorX theta;  ///< (S_vx, S_vy)
-};
-
-void showValue(const SeedCase& c, std::ostream& os) {
-  os << std::setprecision(17) << "SeedCase{dt = " << c.p.dt << ", tau = (" << c.p.tau[0] << ", "
-     << c.p.tau[1] << "), sigma_ss = (" << c.p.sigma_ss[0] << ", " << c.p.sigma_ss[1]
-     << "), R_diag = (" << c.p.R_diag[0] << ", " << c.p.R_diag[1] << ", " << c.p.R_diag[2] << ", "
-     << c.p.R_diag[3] << "), qa_form = " << (c.p.qa_form == seed::QaForm::Note ? "Note" : "Paper")
-     << ", theta = " << format_matrix(c.theta) << "}";
-}
-
-rc::Gen<SeedCase> seed_case() {
-  return rc::gen::exec([] {
-    SeedCase c;
-    const SeedTiming t0 = *seed_timing();
-    c.p.dt = t0.dt;
-    c.p.tau[0] = t0.tau;
-    c.p.tau[1] = std::max(*log_uniform(0.1, 1e6), t0.dt / 700.0);
-    for (auto& s : c.p.sigma_ss) s = *log_uniform(1e-5, 1e-1);
-    for (auto& r : c.p.R_diag) r = *log_uniform(1e-10, 1e-2);
-    c.p.qa_form = *rc::gen::element(seed::QaForm::Note, seed::QaForm::Paper);
-    c.theta = VectorX(2);
-    c.theta << *log_uniform(1e-9, 1e-3), *log_uniform(1e-9, 1e-3);
-    return c;
-  });
-}
-
 // M_o = O_2 of the seed model has full column rank 6 and the window is 2, for any dt > 0 and
 // tau > 0 (here dt in [1e-4, 100] s, tau in [0.1, 1e6] s, per axis) and any noise levels.
 RC_GTEST_PROP(SeedModelProperty, MoFullRankSixWindowTwo, ()) {

@@ -22,9 +22,6 @@
 
 namespace cmkf::property {
 
-inline constexpr double kEps = std::numeric_limits<double>::epsilon();
-inline constexpr double kInf = std::numeric_limits<double>::infinity();
-
 /// With CMKF_PROPERTY_MARGINS set, every tolerance check prints "margin NAME err/tol" on stderr,
 /// so that an audit can see how close the observed errors come to the derived tolerances.
 inline void report_margin(std::string_view what, double ratio) {
@@ -66,42 +63,11 @@ inline void require(bool condition, const std::string& message) {
   if (!condition) RC_FAIL(message);
 }
 
-/// Singular values, largest first (JacobiSVD: the accurate reference).
-inline VectorX singular_values(const MatrixX& a) {
-  if (a.size() == 0) return VectorX();
-  return Eigen::JacobiSVD<MatrixX>(a).singularValues();
-}
-
-/// 2-norm.
-inline double norm2(const MatrixX& a) {
-  const VectorX s = singular_values(a);
-  return s.size() ? s(0) : 0.0;
-}
-
-/// sigma_max / sigma_min over min(rows, cols) singular values (inf if one is zero).
-inline double condition_number(const MatrixX& a) {
-  const VectorX s = singular_values(a);
-  if (s.size() == 0) return 1.0;
-  const double smin = s(s.size() - 1);
-  return smin > 0.0 ? s(0) / smin : kInf;
-}
-
 /// Smallest eigenvalue of the symmetric part.
 inline double min_eigenvalue(const MatrixX& a) {
   const Eigen::SelfAdjointEigenSolver<MatrixX> eig(0.5 * (a + a.transpose()),
                                                    Eigen::EigenvaluesOnly);
   return eig.eigenvalues().minCoeff();
-}
-
-/// O_t = [H; HF; ...; HF^(t-1)] formed directly (the reference for the library's O).
-inline MatrixX observability_matrix(const MatrixX& F, const MatrixX& H, int t) {
-  MatrixX O(t * H.rows(), F.cols());
-  MatrixX blk = H;
-  for (int j = 0; j < t; ++j) {
-    O.middleRows(j * H.rows(), H.rows()) = blk;
-    blk = blk * F;
-  }
-  return O;
 }
 
 /// A model around a bare pair (B = 0, Q0 = 0, Phi = {I}, R = I), for the observability

@@ -1,15 +1,17 @@
-// Self-checks of the CSV and TOML text generators (generators.hpp), for the parser properties
-// of the CLI and campaign issues: the parsers do not exist yet (montecarlo/src is empty), so
-// these properties pin the generators against reference oracles instead, so that the later
-// properties "every invalid input is rejected with exit code 2 naming FILE:LINE" can trust
-// `bad_line`. The TOML oracle is toml++ itself (syntax) plus the schema of issue 2; the CSV
-// oracle is the small reader below. They are not counted among the library's properties.
+// Self-checks of the CSV and TOML text generators (generators.hpp) against reference oracles,
+// independent of the project's parsers: parser_properties.cpp trusts each invalid case's
+// `bad_line` when it requires the parsers (and the CLI) to name exactly that line, so the
+// generators are pinned here first. The TOML oracle is toml++ itself (syntax) plus the schema
+// of README "Scenario keys"; the CSV oracle is the small reader below. They are not counted
+// among the library's properties.
 #include <gtest/gtest.h>
 #include <rapidcheck/gtest.h>
 
 #include <toml++/toml.h>
+#include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <functional>
 #include <map>
 #include <sstream>
@@ -91,8 +93,9 @@ CsvResult read_csv(const std::string& text, const std::vector<std::string>& colu
   return r;
 }
 
-/// Schema check of a parsed scenario (issue 2 keys): unknown keys, wrong types, wrong array
-/// lengths and non-positive values; returns the first defective line (0 if none).
+/// Schema check of a parsed scenario (issue 2 keys and [campaign]): unknown keys, wrong types,
+/// wrong array lengths, non-positive values, strings outside their choices and integers outside
+/// their range; returns the first defective line (0 if none).
 int first_schema_defect(const toml::table& root) {
   std::map<std::string, TomlKey> schema;
   for (const auto& k : scenario_schema())
@@ -112,7 +115,8 @@ int first_schema_defect(const toml::table& root) {
           const std::string path =
               prefix.empty() ? std::string(key.str()) : prefix + "." + std::string(key.str());
           if (const auto* sub = node.as_table()) {
-            if (path == "truth" || path == "truth.profile" || path == "filter") {
+            if (path == "truth" || path == "truth.profile" || path == "filter" ||
+                path == "campaign") {
               walk(*sub, path);
             } else {
               flag(node);
@@ -126,7 +130,13 @@ int first_schema_defect(const toml::table& root) {
           }
           const TomlKey& k = it->second;
           if (k.is_string) {
-            if (!node.is_string()) flag(node);
+            const auto v = node.value<std::string>();
+            if (!node.is_string() || !v ||
+                std::find(k.choices.begin(), k.choices.end(), *v) == k.choices.end())
+              flag(node);
+          } else if (k.is_integer) {
+            const auto v = node.value<std::int64_t>();
+            if (!node.is_integer() || !v || *v < k.lo || *v > k.hi) flag(node);
           } else if (k.length == 0) {
             if (!node.is_number()) {
               flag(node);

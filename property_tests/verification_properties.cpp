@@ -8,6 +8,7 @@
 #include <bit>
 #include <boost/math/distributions/chi_squared.hpp>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -22,38 +23,6 @@ namespace {
 
 using verification::VectorMoments;
 using verification::Welford;
-
-/// A data set x_i = offset + spread u_i, u_i in [-1, 1], cut into consecutive shards (some
-/// possibly empty). The offset is up to 1e6 spreads away from zero: the regime where a naive
-/// sum of squares cancels catastrophically and Welford must not.
-struct ShardedData {
-  std::vector<double> x;
-  std::vector<std::size_t> cuts;  ///< shard boundaries, 0 = cuts.front() <= ... <= x.size()
-};
-
-void showValue(const ShardedData& d, std::ostream& os) {
-  os << "ShardedData{n = " << d.x.size() << ", cuts = (";
-  for (std::size_t i = 0; i < d.cuts.size(); ++i) os << (i ? ", " : "") << d.cuts[i];
-  os << "), x = [" << std::setprecision(17);
-  for (std::size_t i = 0; i < d.x.size(); ++i) os << (i ? ", " : "") << d.x[i];
-  os << "]}";
-}
-
-rc::Gen<ShardedData> sharded_data() {
-  return rc::gen::exec([] {
-    ShardedData d;
-    const int n = *uniform_int(1, 300);
-    const double spread = *log_uniform(1e-6, 1e6);
-    const double offset = spread * *signed_unit() * *log_uniform(1.0, 1e6);
-    for (int i = 0; i < n; ++i) d.x.push_back(offset + spread * *signed_unit());
-    const int shards = *uniform_int(1, 8);
-    d.cuts.push_back(0);
-    for (int s = 1; s < shards; ++s) d.cuts.push_back(static_cast<std::size_t>(*uniform_int(0, n)));
-    d.cuts.push_back(static_cast<std::size_t>(n));
-    std::sort(d.cuts.begin(), d.cuts.end());
-    return d;
-  });
-}
 
 /// Rounding bound for mean and M2 of n samples (any summation order of Welford updates and
 /// Chan-Golub-LeVeque merges): |d mean| <= 4 n eps max|x|, |d M2| <= 8 n eps kappa M2 with
@@ -83,18 +52,37 @@ MomentBounds moment_bounds(const std::vector<double>& x, const Welford& ref) {
   return b;
 }
 
-// Shard-wise Welford accumulators merged (sequentially and by merge_tree) equal the sequential
-// accumulator over the whole data: count exactly, mean and M2 to the rounding bound.
-RC_GTEST_PROP(StreamingProperty, WelfordMergeEqualsSequential, ()) {
-  const auto d = *sharded_data();
+/// The sequential accumulator over all of the data.
+Welford sequential(const ShardedData& d) {
   Welford whole;
   for (double v : d.x) whole.add(v);
+  return whole;
+}
+
+/// One accumulator per shard (empty shards give empty accumulators).
+std::vector<Welford> shard_accumulators(const ShardedData& d) {
   std::vector<Welford> parts;
   for (std::size_t s = 0; s + 1 < d.cuts.size(); ++s) {
     Welford w;
     for (std::size_t i = d.cuts[s]; i < d.cuts[s + 1]; ++i) w.add(d.x[i]);
     parts.push_back(w);
   }
+  return parts;
+}
+
+/// Same count and the same bits of mean and M2.
+bool same_bits(const Welford& a, const Welford& b) {
+  return a.count() == b.count() &&
+         std::bit_cast<std::uint64_t>(a.mean()) == std::bit_cast<std::uint64_t>(b.mean()) &&
+         std::bit_cast<std::uint64_t>(a.m2()) == std::bit_cast<std::uint64_t>(b.m2());
+}
+
+// Shard-wise Welford accumulators merged (sequentially and by merge_tree) equal the sequential
+// accumulator over the whole data: count exactly, mean and M2 to the rounding bound.
+RC_GTEST_PROP(StreamingProperty, WelfordMergeEqualsSequential, ()) {
+  const auto d = *sharded_data();
+  const Welford whole = sequential(d);
+  const std::vector<Welford> parts = shard_accumulators(d);
   Welford chained;
   for (const auto& p : parts) chained.merge(p);
   const Welford tree = verification::merge_tree(std::span<const Welford>(parts));
@@ -113,23 +101,49 @@ RC_GTEST_PROP(StreamingProperty, WelfordMergeEqualsSequential, ()) {
 // agrees to rounding.
 RC_GTEST_PROP(StreamingProperty, MergeTreeDeterministicAndOrderInsensitive, ()) {
   const auto d = *sharded_data();
-  std::vector<Welford> parts;
-  for (std::size_t s = 0; s + 1 < d.cuts.size(); ++s) {
-    Welford w;
-    for (std::size_t i = d.cuts[s]; i < d.cuts[s + 1]; ++i) w.add(d.x[i]);
-    parts.push_back(w);
-  }
+  const std::vector<Welford> parts = shard_accumulators(d);
   const Welford a = verification::merge_tree(std::span<const Welford>(parts));
   const Welford b = verification::merge_tree(std::span<const Welford>(parts));
-  RC_ASSERT(a.count() == b.count());
-  RC_ASSERT(std::bit_cast<std::uint64_t>(a.mean()) == std::bit_cast<std::uint64_t>(b.mean()));
-  RC_ASSERT(std::bit_cast<std::uint64_t>(a.m2()) == std::bit_cast<std::uint64_t>(b.m2()));
+  RC_ASSERT(same_bits(a, b));
   std::vector<Welford> reversed(parts.rbegin(), parts.rend());
   const Welford r = verification::merge_tree(std::span<const Welford>(reversed));
   const MomentBounds bound = moment_bounds(d.x, a);
   RC_ASSERT(r.count() == a.count());
   require_near("reversed merge_tree mean", a.mean(), r.mean(), 2 * bound.mean, "2 x the bound");
   require_near("reversed merge_tree M2", a.m2(), r.m2(), 2 * bound.m2, "2 x the bound");
+}
+
+// Merges in any order and any bracketing (a random binary merge tree over the shards, each
+// merge's operands in a random order, empty shards included) agree with the sequential
+// accumulator to the rounding bound of WelfordMergeEqualsSequential, which holds for any order
+// of updates and merges; and an empty accumulator is an exact identity on either side of a
+// merge (bit for bit), so empty shards (a shard with no runs) change nothing.
+RC_GTEST_PROP(StreamingProperty, AnyMergeOrderAgreesAndEmptyIsExactIdentity, ()) {
+  const auto d = *sharded_data();
+  const Welford whole = sequential(d);
+  std::vector<Welford> pool = shard_accumulators(d);
+  for (const Welford& w : pool) {
+    const Welford empty;
+    Welford left = w, right = empty;
+    left.merge(empty);
+    right.merge(w);
+    RC_ASSERT(same_bits(left, w));
+    RC_ASSERT(same_bits(right, w));
+  }
+  while (pool.size() > 1) {
+    const auto last = static_cast<int>(pool.size()) - 1;
+    const auto i = static_cast<std::size_t>(*uniform_int(0, last));
+    auto j = static_cast<std::size_t>(*uniform_int(0, last - 1));
+    if (j >= i) ++j;
+    pool[i].merge(pool[j]);
+    pool.erase(pool.begin() + static_cast<std::ptrdiff_t>(j));
+  }
+  const MomentBounds b = moment_bounds(d.x, whole);
+  RC_ASSERT(pool.front().count() == whole.count());
+  require_near("random merge order mean", whole.mean(), pool.front().mean(), b.mean,
+               "4 n eps max|x|");
+  require_near("random merge order M2", whole.m2(), pool.front().m2(), b.m2,
+               "8 n eps (kappa M2 + n range^2), kappa = sqrt(1 + n mean^2 / M2)");
 }
 
 // Vector accumulators: shard-wise VectorMoments merged by merge_tree equal the sequential one:

@@ -89,14 +89,43 @@ double exp(double x) {
   return std::ldexp(er, static_cast<int>(kd));
 }
 
+namespace {
+
+/// (a + b) = s + e exactly, s = fl(a + b) (Knuth's TwoSum: six operations, no condition on
+/// the magnitudes; needs round-to-nearest and no reassociation, which -ffp-contract=off and the
+/// absence of -ffast-math guarantee).
+inline void two_sum(double a, double b, double& s, double& e) {
+  s = a + b;
+  const double bv = s - a;
+  e = (a - (s - bv)) + (b - bv);
+}
+
+}  // namespace
+
 void sincos(double x, double& s, double& c) {
-  // Reduce by pi/2 with a three-part split of pi/2 (Cody-Waite); exact for |k| < 2^20.
+  // Cody-Waite reduction x = k pi/2 + r, |r| <= pi/4 (+ rounding of k), with pi/2 split in four
+  // parts (fdlibm's pio2_1, pio2_2, pio2_3 of 33 bits each and the 53-bit tail pio2_3t):
+  // k * pio2_i is exact for |k| < 2^20 (33 + 20 bits), x - k pio2_1 is exact (Sterbenz for
+  // k != 0), and the four parts give pi/2 to ~2^-152 relative. r is kept as an unevaluated sum
+  // r_hi + r_lo (|r_lo| <= ulp(r_hi) / 2): dropping r_lo, as the earlier three-part version did,
+  // adds up to 0.5 ulp(r) to the result and took the error to 2.4 ulp for |x| > 1e4.
   constexpr double kTwoOverPi = 6.36619772367581382433e-01;
-  constexpr double kPio2_1 = 1.57079632673412561417e+00;  // first 33 bits of pi/2
-  constexpr double kPio2_2 = 6.07710050630396597660e-11;  // next 33 bits
-  constexpr double kPio2_3 = 2.02226624879595063154e-21;  // the rest
+  constexpr double kPio2_1 = 1.57079632673412561417e+00;   // first 33 bits of pi/2
+  constexpr double kPio2_2 = 6.07710050630396597660e-11;   // next 33 bits
+  constexpr double kPio2_3 = 2.02226624871116645580e-21;   // next 33 bits
+  constexpr double kPio2_3t = 8.47842766036889956997e-32;  // pi/2 - (pio2_1 + pio2_2 + pio2_3)
   const double kd = std::nearbyint(x * kTwoOverPi);
-  const double r = ((x - kd * kPio2_1) - kd * kPio2_2) - kd * kPio2_3;
+  const double t = x - kd * kPio2_1;  // exact
+  // r = t - k pio2_2 - k pio2_3 - k pio2_3t: the first two subtractions with their exact
+  // errors; the rounding of k pio2_3t (|.| <= 2^-54 * 5.4e-26) and of the sum of the small
+  // terms stay far below ulp(r) even where r is tiny (x next to a multiple of pi/2, where the
+  // subtractions cancel exactly by Sterbenz and the errors are zero).
+  double s1 = 0.0, e1 = 0.0, s2 = 0.0, e2 = 0.0;
+  two_sum(t, -(kd * kPio2_2), s1, e1);
+  two_sum(s1, -(kd * kPio2_3), s2, e2);
+  const double tail = (e1 + e2) - kd * kPio2_3t;
+  const double r = s2 + tail;           // r_hi
+  const double r_lo = tail - (r - s2);  // exact (Fast2Sum, |s2| >= |tail|)
   const double r2 = r * r;
   // Taylor series on |r| <= pi/4, to r^21 (sin) and r^20 (cos): truncation below 1e-18.
   double ps = -1.0 / 51090942171709440000.0;  // -1/21!
@@ -112,14 +141,21 @@ void sincos(double x, double& s, double& c) {
   // sin r = r - r^3/6 + ...: accumulate p(r2) with alternating signs handled in coefficients.
   for (double k : sin_c) ps = ps * r2 + k;
   // ps now holds 1/6 - r2/120 + ... with the sign convention sin r = r - r^3 * ps.
-  const double sr = r - r * r2 * ps;
+  // sin(r_hi + r_lo) = sin r_hi + r_lo cos r_hi + O(r_lo^2), cos r_hi ~ 1 - r_hi^2/2 (the
+  // neglected r_lo r^4/24 is below 0.01 ulp); the large term r is added last.
+  const double sr = r - (r * r2 * ps - r_lo * (1.0 - 0.5 * r2));
   double pc = 1.0 / 2432902008176640000.0;  // 1/20!
   const double cos_c[] = {
       -1.0 / 6402373705728000.0, 1.0 / 20922789888000.0, -1.0 / 87178291200.0, 1.0 / 479001600.0,
       -1.0 / 3628800.0,          1.0 / 40320.0,          -1.0 / 720.0,         1.0 / 24.0};
   for (double k : cos_c) pc = pc * r2 + k;
-  // cos r = 1 - r^2/2 + r^4 * pc.
-  const double cr = 1.0 - (0.5 * r2 - r2 * r2 * pc);
+  // cos(r_hi + r_lo) = 1 - r^2/2 + r^4 pc - r_lo sin r_hi, sin r_hi ~ r_hi (the neglected
+  // r_lo r^3/6 is below 0.04 ulp). w = fl(1 - r^2/2) and its rounding error (1 - w) - r^2/2
+  // (exact: fdlibm's __kernel_cos) go into the small terms, so that only the last addition
+  // rounds at the scale of the result.
+  const double hz = 0.5 * r2;
+  const double w = 1.0 - hz;
+  const double cr = w + (((1.0 - w) - hz) + (r2 * r2 * pc - r * r_lo));
   const long q = static_cast<long>(kd) & 3L;
   switch (q) {
     case 0:

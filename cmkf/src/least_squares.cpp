@@ -21,8 +21,11 @@ void check_input(const MatrixX& A, const LeastSquaresOptions& o) {
   CMKF_ENSURE(A.rows() > 0 && A.cols() > 0, "least-squares design is empty ({}x{})", A.rows(),
               A.cols());
   CMKF_ENSURE(A.allFinite(), "least-squares design has a non-finite entry");
-  CMKF_ENSURE(A.rows() >= A.cols(), "least-squares design has fewer rows ({}) than unknowns ({})",
-              A.rows(), A.cols());
+  // Fewer rows than unknowns is rank deficiency too: say so in the words of the rank check.
+  CMKF_ENSURE(A.rows() >= A.cols(),
+              "the parameters are not identifiable: the design matrix has fewer rows ({}) than "
+              "unknowns ({}), rank at most {} of {} unknowns",
+              A.rows(), A.cols(), A.rows(), A.cols());
   CMKF_ENSURE(o.rank_tolerance > 0.0 && o.rank_tolerance < 1.0,
               "rank tolerance must be in (0, 1), got {}", o.rank_tolerance);
 }

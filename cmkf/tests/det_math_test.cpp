@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -72,6 +73,71 @@ TEST(DetMath, SinCosMatchLibm) {
     worst = std::max({worst, std::abs(s - std::sin(v)), std::abs(c - std::cos(v))});
   }
   EXPECT_LE(worst, 4.0 * 2.220446049250313e-16);
+}
+
+// Error of `got` in ulp of the exact value, estimated with the long-double libm (64-bit
+// significand: its own error is below 2^-10 double ulp). ulp(y) = 2^(floor(log2 |y|) - 52).
+double ulps_from(double got, long double ref) {
+  int e = 0;
+  std::frexp(static_cast<double>(ref), &e);
+  const long double ulp = std::ldexp(1.0L, std::max(e - 53, -1074));
+  return static_cast<double>(std::fabs(static_cast<long double>(got) - ref) / ulp);
+}
+
+// Regression (issue 5, found by DetMathProperty.SinCosWithinTwoUlp): the three-part Cody-Waite
+// reduction rounded r = x - k pi/2 to one double and dropped its tail, up to 0.5 ulp(r) more
+// error, which took sincos beyond its documented 2 ulp for |x| > ~1e4. At these arguments the
+// old code was 2.02 to 2.36 ulp off; the reduction with r = r_hi + r_lo carried into the
+// polynomials is within 0.81 ulp (2 x 10^7 arguments per range), so 1 ulp here catches a lost
+// tail.
+TEST(DetMath, SinCosRegressionAtArgumentsTheDroppedTailPushedBeyondTwoUlp) {
+  struct Case {
+    double x;
+    bool check_sin;  // the component that was beyond 2 ulp (old error in the comment)
+  };
+  const Case cases[] = {
+      {-905238.40603418648, false},  // cos: 2.157 ulp
+      {-129885.48935391009, true},   // sin: 2.022 ulp
+      {496613.79211850208, true},    // sin: 2.356 ulp
+      {9928.8784001209278, false},   // cos: 2.251 ulp
+      {65613.985217206646, false},   // cos: 2.222 ulp
+  };
+  for (const auto& k : cases) {
+    double s = 0.0, c = 0.0;
+    cmkf::det::sincos(k.x, s, c);
+    const long double xl = k.x;
+    const double err = k.check_sin ? ulps_from(s, std::sin(xl)) : ulps_from(c, std::cos(xl));
+    EXPECT_LE(err, 1.0) << (k.check_sin ? "sin(" : "cos(") << std::hexfloat << k.x << ")";
+    // Both components within the documented bound.
+    EXPECT_LE(ulps_from(s, std::sin(xl)), 2.0);
+    EXPECT_LE(ulps_from(c, std::cos(xl)), 2.0);
+  }
+}
+
+// The documented accuracy over the documented range |x| <= 1e6: uniform arguments at three
+// scales and the doubles next to multiples k pi/2 (tiny reduced arguments, where an inexact
+// reduction shows at once). Measured maximum of this scan: 0.76 ulp (0.5 next to k pi/2).
+TEST(DetMath, SinCosWithinTwoUlpOverDocumentedRange) {
+  std::mt19937_64 gen(2024);
+  double worst = 0.0;
+  auto check = [&](double v) {
+    double s = 0.0, c = 0.0;
+    cmkf::det::sincos(v, s, c);
+    const long double vl = v;
+    worst = std::max({worst, ulps_from(s, std::sin(vl)), ulps_from(c, std::cos(vl))});
+  };
+  for (double range : {2.0 * 3.14159265358979323846, 1e4, 1e6}) {
+    std::uniform_real_distribution<double> x(-range, range);
+    for (int i = 0; i < 100000; ++i) check(x(gen));
+  }
+  const long double half_pi = 1.5707963267948966192313216916397514L;
+  std::uniform_int_distribution<int> k(-636619, 636619);
+  for (int i = 0; i < 20000; ++i) {
+    const double v = static_cast<double>(static_cast<long double>(k(gen)) * half_pi);
+    check(v);
+    check(std::nextafter(v, 0.0));
+  }
+  EXPECT_LE(worst, 2.0);
 }
 
 }  // namespace

@@ -2,8 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstdio>
 #include <cstdint>
+#include <cstdio>
 #include <limits>
 #include <random>
 #include <vector>
@@ -122,10 +122,10 @@ std::vector<std::vector<double>> running_mean_errors(cmkf::RandomStream& rng, in
 const std::vector<double> kCheckpoints{600, 3000, 6000, 12000, 18000, 24000, 30000, 36000};
 
 TEST(LoglogSlopeBootstrap, FalseAlarmRateIsTheDesignedOneWhereOlsIsNot) {
-  // 200 campaigns of 200 runs under the null: the run bootstrap keeps its level, while the OLS
-  // t-test over the same (correlated) checkpoints rejects far more often than alpha. This is
+  // 1000 campaigns of 200 runs under the null: the run bootstrap keeps its level (measured 59,
+  // 5.9 %), while the OLS t-test over the same correlated checkpoints rejects 246 (24.6 %). This is
   // why sv_rate uses the bootstrap.
-  constexpr int kCampaigns = 1000;
+  constexpr int kCampaigns = 1000;  // ~1 s
   constexpr double kAlpha = 0.05;
   cmkf::RandomStream rng({99, 0, 0});
   int boot_rejections = 0, ols_rejections = 0;

@@ -31,7 +31,8 @@ struct LeastSquaresSummary {
 };
 
 /// Factorises A once; solve() is then cheap. @throws cmkf::Error if A is empty, non-finite,
-/// has fewer rows than columns, or is rank-deficient (the message names the rank).
+/// has fewer rows than columns, or is rank-deficient (the message names the rank, or its bound
+/// "rank at most ROWS of N unknowns" when there are fewer rows than unknowns).
 class LinearLeastSquares {
  public:
   explicit LinearLeastSquares(const MatrixX& A, const LeastSquaresOptions& options = {});
