@@ -376,10 +376,9 @@ nlohmann::ordered_json to_json(const Common& c, const std::vector<Entry>& entrie
       J ja;
       ja["axis"] = ax.axis;
       ja["truth"] = jnum(ax.points.empty() ? kNaN : ax.points.front().truth);
-      ja["spread_slope"] = ax.slope ? J{{"slope", jnum(ax.slope->slope)},
-                                        {"lower", jnum(ax.slope->lower)},
-                                        {"upper", jnum(ax.slope->upper)}}
-                                    : J();
+      // The point estimate only: an OLS interval over checkpoints that share the runs is too
+      // narrow; the valid test is each campaign's REQ-SV-04 (run bootstrap, evidence.json).
+      ja["spread_slope"] = ax.slope ? J{{"slope", jnum(ax.slope->slope)}} : J();
       ja["checkpoints"] = J::array();
       for (const auto& p : ax.points)
         ja["checkpoints"].push_back(
@@ -763,16 +762,16 @@ struct DocBuilder {
 
     std::vector<std::string> slopes;
     for (const auto& ax : e.axes)
-      if (ax.slope)
-        slopes.push_back(fmt::format("{} axis {:.3f} [{:.3f}, {:.3f}]", ax.axis, ax.slope->slope,
-                                     ax.slope->lower, ax.slope->upper));
+      if (ax.slope) slopes.push_back(fmt::format("{} axis {:.3f}", ax.axis, ax.slope->slope));
     note(slopes.empty()
              ? std::string("Log-log slope of the spread: not computed (fewer than three "
                            "checkpoints with a positive spread).")
              : fmt::format("Log-log slope of the spread against time over the checkpoints "
-                           "(−1/2 for an estimator whose error falls as 1/√t), with its {} "
-                           "t interval (approximate: the checkpoints share the runs): {}.",
-                           level(), fmt::join(slopes, "; ")));
+                           "(−1/2 for an estimator whose error falls as 1/√t): {}. Its test "
+                           "is the campaign's REQ-SV-04 (slope of the RMS error, with its "
+                           "spread from a bootstrap over whole runs, since the checkpoints "
+                           "share the runs).",
+                           fmt::join(slopes, "; ")));
 
     const Consistency& cs = e.consistency;
     if (!cs.recorded) {
