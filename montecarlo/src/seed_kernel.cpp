@@ -41,7 +41,6 @@ SeedKernel::SeedKernel(const Scenario& s) {
   } else {
     CMKF_ENSURE(false, "the campaign engine has no estimator \"{}\"", s.filter.estimator);
   }
-  fp_ = fp;
 
   // Truth: the constants of TruthSimulator's constructor, computed the same way.
   hTT_ = 0.5 * T_ * T_;
@@ -108,6 +107,11 @@ SeedKernel::SeedKernel(const Scenario& s) {
   R_v_ = pair_of(mx, my, [](const seed::AxisModel& m) { return m.R()(1, 1); });
   P0_bb_ = lanes(fp.sigma_ss[0] * fp.sigma_ss[0], fp.sigma_ss[1] * fp.sigma_ss[1]);
   theta0_ = lanes(s.filter.S_v0[0], s.filter.S_v0[1]);
+  if (estimator_ == KernelEstimator::Ml) {
+    VectorX th0(2);
+    th0 << s.filter.S_v0[0], s.filter.S_v0[1];
+    ml_prototype_.emplace(fp, th0);
+  }
 
   if (estimator_ != KernelEstimator::Seed) return;
   // Estimator: the per-axis CovarianceMatchingEstimator's constants.

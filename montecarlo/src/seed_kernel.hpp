@@ -104,7 +104,9 @@ class SeedKernel {
   std::int64_t K_ = 0;
   double T_ = 0.0;
   KernelEstimator estimator_ = KernelEstimator::Seed;
-  cmkf::seed::FilterParameters fp_;  ///< for the "ml" estimator (built per run from these)
+  /// "ml": the estimator as constructed (models and options validated once); each run starts
+  /// a copy of it.
+  std::optional<cmkf::seed::SeedMlEstimator> ml_prototype_;
   // Truth (TruthSimulator's constants; T and (0.5 T) T shared by both axes).
   double hTT_ = 0.0;
   d2 t_phi_{}, t_sd_w_{}, t_sd_nu_{}, t_sd_r_{}, t_sd_v_{}, t_sigma_{}, t_r0_{}, t_v0_{};
@@ -151,9 +153,7 @@ void SeedKernel::run_impl(std::uint64_t seed, std::uint64_t run, Sink& sink) con
   // "ml": one estimator per run, started from the first fix like the filter.
   std::optional<cmkf::seed::SeedMlEstimator> ml;
   if constexpr (kEstimator == KernelEstimator::Ml) {
-    VectorX th0(2);
-    th0 << theta0_[0], theta0_[1];
-    ml.emplace(fp_, th0);
+    ml.emplace(*ml_prototype_);
     ml->start(Vector<4>(zr[0], zv[0], zr[1], zv[1]));
   }
   d2 zr_prev = zr, zv_prev = zv, u_prev = splat(0.0);

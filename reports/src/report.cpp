@@ -18,6 +18,7 @@
 #include "document.hpp"
 #include "figures.hpp"
 #include "inputs.hpp"
+#include "outputs.hpp"
 
 namespace cmkf::reports {
 
@@ -934,16 +935,8 @@ ReportResult write_report(const fs::path& dir, const ReportOptions& options) {
     RenderOptions ro;
     ro.width = rf.width;
     ro.panel_height = rf.panel_height;
-    RenderResult rr = render(rf.figure, ro);
-    for (const auto& w : rr.warnings)
-      result.render_warnings.push_back(fmt::format("figure {}: {}", rf.figure.id(), w));
-    FigureBlock fb;
-    fb.id = rf.figure.id();
-    fb.number = static_cast<int>(i + 1);
-    fb.title = rf.title;
-    fb.svg = std::move(rr.svg);
-    fb.caption = rf.figure.caption();
-    fb.md_path = "figures/" + fb.id + ".svg";
+    FigureBlock fb = detail::render_block(rf.figure, static_cast<int>(i + 1), rf.title, ro,
+                                          result.render_warnings);
     numbers[fb.id] = fb.number;
     result.figures.push_back(fb.id);
     blocks.push_back(std::move(fb));
@@ -979,16 +972,8 @@ ReportResult write_report(const fs::path& dir, const ReportOptions& options) {
 
   // Write everything to partial files, then move into place: figures first, so that a report
   // never links a figure that is missing.
-  {
-    mc::OutputDir fig_dir(dir / "figures");
-    for (const auto& fb : blocks) fig_dir.open(fb.id + ".svg") << fb.svg;
-    mc::OutputDir out(dir);
-    out.open("report.html") << html;
-    out.open("report.md") << md;
-    out.open("manifest.sha256") << manifest_text;
-    fig_dir.commit();
-    out.commit();
-  }
+  detail::write_document_set(
+      dir, blocks, {{"report.html", html}, {"report.md", md}, {"manifest.sha256", manifest_text}});
   std::set<std::string> keep;
   for (const auto& fb : blocks) keep.insert(fb.id + ".svg");
   remove_stale_figures(dir / "figures", keep);

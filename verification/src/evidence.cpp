@@ -21,6 +21,7 @@
 #include "cmkf/montecarlo/output_dir.hpp"
 #include "cmkf/seed_model.hpp"
 #include "cmkf/verification/statistics.hpp"
+#include "sample_moments.hpp"
 
 namespace cmkf::verification {
 
@@ -659,12 +660,8 @@ Evidence verify_campaign(const std::filesystem::path& dir, const VerifyOptions& 
       conv.rms_error.push_back(std::sqrt(s / static_cast<double>(v.size())));
       conv.predicted_sd.push_back(adaptive ? predicted_sd(pred, t, c.dt, ax) : 0.0);
       {
-        double mean = 0.0;
-        for (double e : v) mean += e;
-        mean /= static_cast<double>(v.size());
-        double var = 0.0;
-        for (double e : v) var += (e - mean) * (e - mean);
-        var /= static_cast<double>(v.size() - 1);
+        const double mean = detail::sample_mean(v);
+        double var = detail::sample_variance(v, mean);
         // An estimate that is the same in every run ("fixed") has no spread: the rounding of
         // the two-pass sum would otherwise leave ~1e-21.
         if (std::all_of(v.begin(), v.end(), [&](double e) { return e == v.front(); })) var = 0.0;

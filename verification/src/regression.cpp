@@ -144,13 +144,24 @@ TestResult loglog_slope_bootstrap_test(std::span<const double> t,
   rms_of([](std::size_t i) { return i; });
   const SlopeResult point = fit(fn, t, rms, 1.0 - alpha);
   // Resample whole runs (independent), which keeps the correlation between times inside a run.
+  // The abscissae are the same in every resample (and validated by the fit above): the slope
+  // of a resample is sum (log t - mean) log rms / sxx.
+  std::vector<double> dx(C);
+  double mx = 0.0, sxx = 0.0;
+  for (std::size_t c = 0; c < C; ++c) mx += std::log(t[c]) / static_cast<double>(C);
+  for (std::size_t c = 0; c < C; ++c) {
+    dx[c] = std::log(t[c]) - mx;
+    sxx += dx[c] * dx[c];
+  }
   RandomStream rng(key);
   double sum = 0.0, sum2 = 0.0;
   for (int b = 0; b < resamples; ++b) {
     rms_of([&](std::size_t) {
       return std::min(N - 1, static_cast<std::size_t>(rng.uniform() * static_cast<double>(N)));
     });
-    const double s = fit(fn, t, rms, 0.5).slope;
+    double sxy = 0.0;
+    for (std::size_t c = 0; c < C; ++c) sxy += dx[c] * std::log(rms[c]);
+    const double s = sxy / sxx;
     sum += s;
     sum2 += s * s;
   }
