@@ -9,6 +9,7 @@
 
 #include "cmkf/adaptive_filter.hpp"
 #include "cmkf/covariance_matching.hpp"
+#include "cmkf/ml_estimator.hpp"
 #include "cmkf/montecarlo/csv.hpp"
 #include "cmkf/montecarlo/input_error.hpp"
 #include "cmkf/montecarlo/output_dir.hpp"
@@ -27,7 +28,14 @@ std::string time_text(double t) { return fmt::format("{:.12g}", t); }
 std::unique_ptr<SeedEstimator> make_estimator(const Scenario& s, const seed::Model& model) {
   VectorX theta0(2);
   theta0 << s.filter.S_v0[0], s.filter.S_v0[1];
+  if (s.filter.estimators.size() > 1)
+    throw InputError("<configuration>", 0,
+                     fmt::format("filter.estimator lists {} estimators; `cmkf estimate` runs one "
+                                 "(compare estimators with a campaign)",
+                                 s.filter.estimators.size()));
   if (s.filter.estimator == "fixed") return std::make_unique<FixedEstimator<6, 4, 2>>(theta0);
+  if (s.filter.estimator == "ml")
+    return std::make_unique<seed::SeedMlEstimator>(s.filter_parameters(), theta0);
   return std::make_unique<CovarianceMatchingEstimator<6, 4, 2>>(model, theta0);
 }
 

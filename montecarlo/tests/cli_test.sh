@@ -33,6 +33,9 @@ grep -q 'S_v = \[' "$work/est.out" && ok || bad "estimate prints S_v"
 "$CMKF" estimate --imu "$work/sim/imu.csv" --fixes "$work/sim/fixes.csv" --out "$work/estf" \
   --set 'filter.estimator="fixed"' --quiet || bad "estimate fixed"
 grep -q '"estimator": "fixed"' "$work/estf/estimate.json" && ok || bad "fixed estimator"
+"$CMKF" estimate --imu "$work/sim/imu.csv" --fixes "$work/sim/fixes.csv" --out "$work/estm" \
+  --set 'filter.estimator="ml"' --quiet || bad "estimate ml"
+grep -q '"estimator": "ml"' "$work/estm/estimate.json" && ok || bad "ml estimator"
 
 # --- bad input --------------------------------------------------------------------------
 mk() { mkdir -p "$work/in"; cp "$work/sim/imu.csv" "$work/sim/fixes.csv" "$work/in/"; }
@@ -68,6 +71,7 @@ mk; sed -i '10s/^[^,]*,/0.8123,/' "$work/in/fixes.csv"
 expect_error "non-uniform time" ".*/in/fixes.csv:10" est
 mk; sed -i '12s/,[^,]*$//' "$work/in/fixes.csv"
 expect_error "missing cell" ".*/in/fixes.csv:12" est
+mk; expect_error "estimator list" "<configuration>:0" est --set 'filter.estimator=["seed","ml"]'
 mk; sed -i '$d' "$work/in/fixes.csv"; sed -i '$d' "$work/in/fixes.csv"
 expect_error "too few fixes" ".*/in/fixes.csv:[0-9]+" est
 expect_error "missing file" ".*/nonexistent.csv:0" "$CMKF" estimate --imu "$work/nonexistent.csv" --fixes "$work/in/fixes.csv" --out "$work/out"
