@@ -13,6 +13,8 @@ add_library(cmkf_core
   src/lifting.cpp
   src/detectability.cpp
   src/multirate_filter.cpp
+  src/sized_kalman_filter.cpp src/sized_kalman_small.cpp src/sized_kalman_medium.cpp
+  src/sized_kalman_large.cpp
   src/simulator.cpp
   src/noise_basis.cpp src/gls_estimator.cpp src/als_estimator.cpp
   src/ml_estimator.cpp)

@@ -130,7 +130,11 @@ void MultirateAdaptiveFilter::start(const FilterContext& c) {
   } else {
     live_.emplace(*prototype_);
   }
-  kf_.emplace(model_, c.x0, c.P0, options_.kalman);
+  if (kf_.has_value()) {
+    kf_->reset(c.x0, c.P0);
+  } else {
+    kf_.emplace(model_, c.x0, c.P0, options_.kalman);
+  }
   lifted_input_.reset();
   shift_ = kEstimators[kind_].make == make_ml && !c.x0.isZero(0.0);
   xbar_ = c.x0;

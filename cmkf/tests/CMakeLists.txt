@@ -8,6 +8,7 @@ cmkf_add_gtest(cmkf_unit_tests
     moving_average_test.cpp
     covariance_matching_test.cpp
     kalman_filter_test.cpp
+    sized_kalman_filter_test.cpp
     seed_model_test.cpp
     simulator_test.cpp
     fisher_test.cpp

@@ -104,11 +104,13 @@ Plan make_plan(const Scenario& s, const UserFilterInfo* user) {
       prev = end;
     }
   }
-  // Whiteness window: after the first checkpoint at or beyond 600 s, else after half the run.
+  // Whiteness window (docs/math.md, "Whiteness"): after the first checkpoint at or beyond
+  // 600 s if that leaves at least a quarter of the run, else after half the run (a run that
+  // ends at its 600-s checkpoint would otherwise have no whiteness data at all).
   p.white_start = p.K / 2;
   for (std::size_t i = 0; i < c.checkpoints.size(); ++i) {
     if (c.checkpoints[i] >= 600.0) {
-      p.white_start = p.ck_steps[i];
+      if (4 * p.ck_steps[i] <= 3 * p.K) p.white_start = p.ck_steps[i];
       break;
     }
   }

@@ -14,6 +14,7 @@
 #include "cmkf/multirate_filter.hpp"
 #include "cmkf/random.hpp"
 #include "cmkf/simulator.hpp"
+#include "cmkf/sized_kalman_filter.hpp"
 
 namespace cmkf::mc::detail {
 
@@ -229,8 +230,6 @@ class ModelRecorder {
     num_.assign(lags * static_cast<std::size_t>(m_), 0.0);
     den_.assign(static_cast<std::size_t>(m_), 0.0);
     quad_.assign(static_cast<std::size_t>(m_), 0.0);
-    llt_P_ = Eigen::LLT<MatrixX>(n_);
-    llt_S_ = Eigen::LLT<MatrixX>(m_);
     pending_bias_.assign(kernel.extras_.size(), 0.0);
   }
 
@@ -274,12 +273,9 @@ class ModelRecorder {
                 x.size(), P.rows(), P.cols(), n_);
     if (raw_ != nullptr && pending_) finish_raw_row(truth);
     e_ = x - truth.x;
-    llt_P_.compute(P);
-    CMKF_ENSURE(llt_P_.info() == Eigen::Success,
+    CMKF_ENSURE(cmkf::sized_whiten(e_, P, y_),
                 "filter \"{}\": covariance not positive definite (run {}, step {})", f.name(), run_,
                 k);
-    y_ = e_;
-    llt_P_.matrixL().solveInPlace(y_);
     const double nees = y_.squaredNorm();
     for (int s = 0; s < n_; ++s) nc_(s) = e_(s) * e_(s) / P(s, s);
     double nis = kNaN;
@@ -290,12 +286,9 @@ class ModelRecorder {
                   "filter \"{}\": innovation {} and its covariance {}x{}, the model has {} "
                   "measurements",
                   f.name(), nu.size(), S.rows(), S.cols(), m_);
-      llt_S_.compute(S);
-      CMKF_ENSURE(llt_S_.info() == Eigen::Success,
+      CMKF_ENSURE(cmkf::sized_whiten(nu, S, w_),
                   "filter \"{}\": innovation covariance not positive definite (run {}, step {})",
                   f.name(), run_, k);
-      w_ = nu;
-      llt_S_.matrixL().solveInPlace(w_);
       nis = w_.squaredNorm();
     }
     const VectorX& theta = f.parameters();
@@ -485,7 +478,6 @@ class ModelRecorder {
   std::int64_t run_ = 0, slot_ = 0;
   // Per-step work vectors and factorisations (sized once).
   VectorX e_, y_, nc_, w_;
-  Eigen::LLT<MatrixX> llt_P_, llt_S_;
   // Run averages.
   double nees_sum_ = 0.0, nis_sum_ = 0.0;
   std::int64_t nis_n_ = 0;

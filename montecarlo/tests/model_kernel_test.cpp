@@ -21,6 +21,7 @@
 #include "cmkf/montecarlo/campaign.hpp"
 #include "cmkf/multirate_filter.hpp"
 #include "cmkf/random.hpp"
+#include "cmkf/sized_kalman_filter.hpp"
 #include "model_kernel.hpp"
 #include "model_spec_fixtures.hpp"
 
@@ -84,7 +85,9 @@ TEST(MultirateFilter, FixedIsTheKalmanFilterExactly) {
     const cmkf::FilterContext c = context(every, theta0);
     MultirateAdaptiveFilter f(m, every, "fixed", theta0, c.P0);
     f.start(c);
-    cmkf::KalmanFilter<cmkf::Dynamic, cmkf::Dynamic, cmkf::Dynamic> kf(m, c.x0, c.P0);
+    // The filter's Kalman part is SizedKalmanFilter (fixed-size arithmetic; it is checked
+    // against KalmanFilter<Dynamic> in cmkf's sized_kalman_filter_test): same bits.
+    cmkf::SizedKalmanFilter kf(m, c.x0, c.P0);
     const Data d = tracker_data(m, 300, 5);
     f.update(d.z[0]);
     kf.update(d.z[0]);
@@ -105,7 +108,7 @@ TEST(MultirateFilter, FixedIsTheKalmanFilterExactly) {
   }
 }
 
-TEST(MultirateFilter, SeedAtSingleRateIsTheAdaptiveKalmanFilterExactly) {
+TEST(MultirateFilter, SeedAtSingleRateIsTheAdaptiveKalmanFilter) {
   const DynamicModel m = tracker_model(0.1, 0.04);
   const VectorX theta0 = VectorX::Constant(1, 0.05);
   const cmkf::FilterContext c = context(1, theta0);
@@ -126,8 +129,10 @@ TEST(MultirateFilter, SeedAtSingleRateIsTheAdaptiveKalmanFilterExactly) {
     f.predict(d.u[k - 1]);
     f.update(d.z[k]);
     akf.step(d.u[k - 1], d.z[k]);
-    ASSERT_EQ(f.state(), akf.filter().x()) << "k " << k;
-    ASSERT_EQ(f.covariance(), akf.filter().P()) << "k " << k;
+    // The estimator sees the same data in the same order: the same theta bits. The Kalman
+    // part runs at fixed sizes here, dynamic in akf: the same to rounding.
+    ASSERT_TRUE(f.state().isApprox(akf.filter().x(), 1e-12)) << "k " << k;
+    ASSERT_TRUE(f.covariance().isApprox(akf.filter().P(), 1e-12)) << "k " << k;
     ASSERT_EQ(f.parameters(), akf.estimator().estimate().theta) << "k " << k;
     adapted += f.parameters()(0) != theta0(0) ? 1 : 0;
   }
@@ -317,6 +322,19 @@ TEST(ModelKernel, ByteIdenticalForOneAndTwoThreads) {
         EXPECT_EQ(one[c], two[c]) << est << " every " << every << " chunk " << c;
     }
   }
+}
+
+TEST(CampaignPlan, WhitenessWindowStartsAt600sOnlyIfDataRemains) {
+  // dt 0.1: 600 s is step 6000. A 1-h run uses the 600-s checkpoint; a run that ends at
+  // 600 s (or too soon after it) falls back to its second half.
+  const auto plan_for = [](double duration) {
+    return cmkf::mc::detail::make_plan(tracker_scenario(1, "fixed", 0.04, duration));
+  };
+  EXPECT_EQ(plan_for(3600.0).white_start, 6000);
+  EXPECT_EQ(plan_for(800.0).white_start, 6000);   // 2000 of 8000 steps remain
+  EXPECT_EQ(plan_for(700.0).white_start, 3500);   // 1000 of 7000: too few, second half
+  EXPECT_EQ(plan_for(600.0).white_start, 3000);
+  EXPECT_EQ(plan_for(60.0).white_start, 300);     // no checkpoint at 600 s
 }
 
 TEST(ModelKernel, MeasureEveryThreeHasPredictionOnlySteps) {

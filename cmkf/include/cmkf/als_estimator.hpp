@@ -42,6 +42,7 @@
 
 #include "cmkf/gls_estimator.hpp"
 #include "cmkf/noise_basis.hpp"
+#include "cmkf/noise_estimator.hpp"
 
 namespace cmkf {
 
@@ -131,8 +132,7 @@ class AlsEstimator final : public NoiseEstimator<N, M, U> {
 
   void start(const MeasurementVector& z0) override {
     CMKF_ENSURE(!started_, "start() called twice");
-    CMKF_ENSURE(z0.size() == model_.measurements() && z0.allFinite(),
-                "fix must have {} finite entries", model_.measurements());
+    detail::ensure_fix(z0, model_.measurements());
     // x+_0: the minimum-norm state reproducing z_0 (the fixed stable filter forgets it).
     x_ = model_.H().completeOrthogonalDecomposition().solve(z0);
     started_ = true;
@@ -140,10 +140,8 @@ class AlsEstimator final : public NoiseEstimator<N, M, U> {
 
   void update(const InputVector& u_prev, const MeasurementVector& z) override {
     CMKF_ENSURE(started_, "update() before start()");
-    CMKF_ENSURE(u_prev.size() == model_.inputs() && u_prev.allFinite(),
-                "input must have {} finite entries", model_.inputs());
-    CMKF_ENSURE(z.size() == model_.measurements() && z.allFinite(),
-                "fix must have {} finite entries", model_.measurements());
+    detail::ensure_input(u_prev, model_.inputs());
+    detail::ensure_fix(z, model_.measurements());
     Vector<N> xp = model_.F() * x_;
     xp.noalias() += model_.B() * u_prev;
     const Vector<M> y = z - model_.H() * xp;

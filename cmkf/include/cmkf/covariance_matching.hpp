@@ -123,27 +123,30 @@ class CovarianceMatchingEstimator final : public NoiseEstimator<N, M, U> {
     const int l = ma_.window;
     if (fixes_ < l) return;
     // xbar_{k-l+1} = sum_j P_j z_{k-l+1+j} - sum_i W_i u_{k-l+1+i}.
-    Vector<N> xbar = Vector<N>::Zero(model_.states());
-    for (int j = 0; j < l; ++j) xbar.noalias() += Pz_[static_cast<std::size_t>(j)] * fix(j);
+    // Members, not locals: no allocation per step for dynamic sizes. The products are small:
+    // coefficient-based (lazyProduct, what Eigen picks for small fixed sizes anyway) rather
+    // than a matrix-vector kernel call per product for dynamic sizes.
+    xbar_.setZero(model_.states());
+    for (int j = 0; j < l; ++j)
+      xbar_.noalias() += Pz_[static_cast<std::size_t>(j)].lazyProduct(fix(j));
     for (int i = 0; i + 1 < l; ++i)
-      xbar.noalias() -= Wu_[static_cast<std::size_t>(i)] * input(i + 1);
+      xbar_.noalias() -= Wu_[static_cast<std::size_t>(i)].lazyProduct(input(i + 1));
     if (fixes_ > l) {
       // Z_k = xbar_{k-l+1} - F xbar_{k-l} - B u_{k-l}; input(0) is u_{k-l}.
-      Vector<N> Z = xbar;
-      Z.noalias() -= model_.F() * xbar_prev_;
-      Z.noalias() -= model_.B() * input(0);
-      S_.noalias() += Z * Z.transpose();
-      Z_last_ = Z;
+      Z_last_ = xbar_;
+      Z_last_.noalias() -= model_.F().lazyProduct(xbar_prev_);
+      Z_last_.noalias() -= model_.B().lazyProduct(input(0));
+      S_.noalias() += Z_last_ * Z_last_.transpose();
       ++est_.samples;
       solve();
     }
-    xbar_prev_ = xbar;
+    xbar_prev_ = xbar_;
   }
 
   void solve() {
     // theta = G vec(S / k) - G vec(K0): O(p n^2), independent of k.
     const double inv_k = 1.0 / static_cast<double>(est_.samples);
-    est_.theta_latest.noalias() = pinv_ * S_.reshaped();
+    est_.theta_latest.noalias() = pinv_.lazyProduct(S_.reshaped());
     est_.theta_latest *= inv_k;
     est_.theta_latest -= offset_;
     est_.admissible = admissible(est_.theta_latest);
@@ -155,14 +158,12 @@ class CovarianceMatchingEstimator final : public NoiseEstimator<N, M, U> {
   }
   // Ring buffers: fix(j) is z_{k-l+1+j} for the newest k (j = 0 oldest); input(i) is u_{k-l+i}.
   void push_fix(const MeasurementVector& z) {
-    CMKF_ENSURE(z.size() == model_.measurements() && z.allFinite(),
-                "fix must have {} finite entries", model_.measurements());
+    detail::ensure_fix(z, model_.measurements());
     z_[static_cast<std::size_t>(fixes_ % ma_.window)] = z;
     ++fixes_;
   }
   void push_input(const InputVector& u) {
-    CMKF_ENSURE(u.size() == model_.inputs() && u.allFinite(), "input must have {} finite entries",
-                model_.inputs());
+    detail::ensure_input(u, model_.inputs());
     u_[static_cast<std::size_t>(inputs_ % ma_.window)] = u;
     ++inputs_;
   }
@@ -187,7 +188,7 @@ class CovarianceMatchingEstimator final : public NoiseEstimator<N, M, U> {
   std::int64_t fixes_ = 0;
   std::int64_t inputs_ = 0;
   Covariance<N> S_;
-  Vector<N> xbar_prev_;
+  Vector<N> xbar_, xbar_prev_;
   Vector<N> Z_last_;
   NoiseEstimate est_;
 };

@@ -33,6 +33,44 @@ double normalized_error_squared(const Vector<N>& e, const Covariance<N>& P) {
   return llt.matrixL().solve(e).squaredNorm();
 }
 
+namespace detail {
+
+/// B <- L^-1 B for the Cholesky factor L of `llt` (forward substitution, column by column);
+/// inv_diag holds 1 / L(i,i).
+template <typename Llt, typename Diag, typename Rhs>
+void forward_substitute(const Llt& llt, const Diag& inv_diag, Rhs& B) {
+  const auto& L = llt.matrixLLT();  // the lower triangle holds L
+  const Eigen::Index m = L.rows();
+  for (Eigen::Index c = 0; c < B.cols(); ++c)
+    for (Eigen::Index i = 0; i < m; ++i) {
+      double s = B(i, c);
+      for (Eigen::Index k = 0; k < i; ++k) s -= L(i, k) * B(k, c);
+      B(i, c) = s * inv_diag(i);
+    }
+}
+
+/// B <- S^-1 B = L^-T L^-1 B for S = L L^T. Plain loops with the m reciprocals of L's
+/// diagonal formed once: for the small fixed measurement counts of a Kalman update this is
+/// several times faster than Eigen's blocked triangular solver (which packs its operands and
+/// divides per entry); the same substitutions, no inverse matrix formed.
+template <typename Llt, typename Diag, typename Rhs>
+void cholesky_solve_small(const Llt& llt, const Diag& inv_diag, Rhs& B) {
+  // Row operations on all right-hand sides at once (they vectorise); per entry the same
+  // sequence of operations as column-by-column substitution.
+  const auto& L = llt.matrixLLT();
+  const Eigen::Index m = L.rows();
+  for (Eigen::Index i = 0; i < m; ++i) {
+    for (Eigen::Index k = 0; k < i; ++k) B.row(i) -= L(i, k) * B.row(k);
+    B.row(i) *= inv_diag(i);
+  }
+  for (Eigen::Index i = m - 1; i >= 0; --i) {
+    for (Eigen::Index k = i + 1; k < m; ++k) B.row(i) -= L(k, i) * B.row(k);
+    B.row(i) *= inv_diag(i);
+  }
+}
+
+}  // namespace detail
+
 template <int N, int M, int U>
 class KalmanFilter {
  public:
@@ -53,31 +91,57 @@ class KalmanFilter {
 
   /// x^- = F x + B u, P^- = F P F^T + Q. @note Seed eqs. (17), (23).
   void predict(const Vector<U>& u, const StateCovariance& Q) {
-    x_ = model_.F() * x_ + model_.B() * u;
-    P_ = model_.F() * P_ * model_.F().transpose() + Q;
-    P_ = 0.5 * (P_ + P_.transpose()).eval();
+    xt_.noalias() = model_.F() * x_;
+    if constexpr (U == Dynamic) {
+      xt_.noalias() += model_.B().lazyProduct(u);  // few inputs: no gemv kernel call
+    } else {
+      xt_.noalias() += model_.B() * u;
+    }
+    x_.swap(xt_);
+    FP_.noalias() = model_.F() * P_;
+    Pt_.noalias() = FP_ * model_.F().transpose();
+    Pt_ += Q;
+    P_ = 0.5 * (Pt_ + Pt_.transpose());
   }
 
   /// Measurement update with z; returns the innovation, S and NIS. @note Seed eqs. (24)-(27).
   /// @throws cmkf::Error if S is not positive definite.
   const Innovation<M>& update(const Vector<M>& z) {
     const auto& H = model_.H();
-    const Matrix<M, N> HP = H * P_;
-    last_.S = HP * H.transpose() + model_.R();
-    const Eigen::LLT<Covariance<M>> llt(last_.S);
-    CMKF_ENSURE(llt.info() == Eigen::Success, "innovation covariance S is not positive definite");
-    last_.nu = z - H * x_;
+    HP_.noalias() = H * P_;
+    last_.S.noalias() = HP_ * H.transpose();
+    last_.S += model_.R();
+    llt_.compute(last_.S);
+    CMKF_ENSURE(llt_.info() == Eigen::Success, "innovation covariance S is not positive definite");
+    last_.nu = z;
+    last_.nu.noalias() -= H * x_;
     // K^T = S^-1 H P (S and P symmetric): a solve, not an inverse.
-    const Gain<N, M> K = llt.solve(HP).transpose();
-    x_ += K * last_.nu;
-    const StateCovariance IKH = StateCovariance::Identity(model_.states(), model_.states()) - K * H;
-    if (options_.update_form == UpdateForm::Joseph) {
-      P_ = IKH * P_ * IKH.transpose() + K * model_.R() * K.transpose();
+    Kt_ = HP_;
+    if constexpr (M != Dynamic) {
+      inv_diag_ = llt_.matrixLLT().diagonal().cwiseInverse();
+      detail::cholesky_solve_small(llt_, inv_diag_, Kt_);
     } else {
-      P_ = IKH * P_;
+      llt_.solveInPlace(Kt_);
     }
-    P_ = 0.5 * (P_ + P_.transpose()).eval();
-    last_.nis = llt.matrixL().solve(last_.nu).squaredNorm();
+    x_.noalias() += Kt_.transpose() * last_.nu;
+    IKH_.setIdentity(model_.states(), model_.states());
+    IKH_.noalias() -= Kt_.transpose() * H;
+    if (options_.update_form == UpdateForm::Joseph) {
+      FP_.noalias() = IKH_ * P_;
+      Pt_.noalias() = FP_ * IKH_.transpose();
+      KR_.noalias() = Kt_.transpose() * model_.R();
+      Pt_.noalias() += KR_ * Kt_;
+    } else {
+      Pt_.noalias() = IKH_ * P_;
+    }
+    P_ = 0.5 * (Pt_ + Pt_.transpose());
+    w_ = last_.nu;
+    if constexpr (M != Dynamic) {
+      detail::forward_substitute(llt_, inv_diag_, w_);
+    } else {
+      llt_.matrixL().solveInPlace(w_);
+    }
+    last_.nis = w_.squaredNorm();
     return last_;
   }
 
@@ -97,6 +161,13 @@ class KalmanFilter {
   StateVector x_;
   StateCovariance P_;
   Innovation<M> last_;
+  // Workspace (sized on first use; no allocation per step for dynamic sizes).
+  StateVector xt_;
+  StateCovariance Pt_, FP_, IKH_;
+  Matrix<M, N> HP_, Kt_;
+  Gain<N, M> KR_;
+  Vector<M> w_, inv_diag_;
+  Eigen::LLT<Covariance<M>> llt_;
 };
 
 }  // namespace cmkf

@@ -30,10 +30,10 @@
 
 #include "cmkf/covariance_matching.hpp"
 #include "cmkf/filter_under_test.hpp"
-#include "cmkf/kalman_filter.hpp"
 #include "cmkf/lifting.hpp"
 #include "cmkf/ml_estimator.hpp"
 #include "cmkf/noise_estimator.hpp"
+#include "cmkf/sized_kalman_filter.hpp"
 
 namespace cmkf {
 
@@ -99,7 +99,7 @@ class MultirateAdaptiveFilter final : public FilterUnderTest {
   VectorX theta0_;
   MatrixX P0_;
   std::optional<Estimators> prototype_, live_;
-  std::optional<KalmanFilter<Dynamic, Dynamic, Dynamic>> kf_;
+  std::optional<SizedKalmanFilter> kf_;  ///< fixed-size arithmetic for small models
   LiftedInput lifted_input_;
   MatrixX Q_;  ///< Q(theta in force), rebuilt when theta changes
   VectorX q_theta_;

@@ -25,6 +25,23 @@ struct NoiseEstimate {
   VectorX theta_sd;
 };
 
+namespace detail {
+
+/// Every estimator's data precondition: a fix z with `measurements` finite entries.
+template <typename V>
+void ensure_fix(const V& z, Eigen::Index measurements) {
+  CMKF_ENSURE(z.size() == measurements && z.allFinite(), "fix must have {} finite entries",
+              measurements);
+}
+
+/// Every estimator's data precondition: an input u with `inputs` finite entries.
+template <typename V>
+void ensure_input(const V& u, Eigen::Index inputs) {
+  CMKF_ENSURE(u.size() == inputs && u.allFinite(), "input must have {} finite entries", inputs);
+}
+
+}  // namespace detail
+
 template <int N, int M, int U>
 class NoiseEstimator {
  public:

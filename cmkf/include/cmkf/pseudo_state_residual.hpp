@@ -13,6 +13,7 @@
 
 #include "cmkf/lti_model.hpp"
 #include "cmkf/moving_average.hpp"
+#include "cmkf/noise_estimator.hpp"
 
 namespace cmkf {
 
@@ -44,8 +45,7 @@ class PseudoStateResidual {
   /// u_{k-1}, z_k. Returns whether a new Z_k was formed (then residual() is it).
   bool update(const Vector<U>& u_prev, const Vector<M>& z) {
     CMKF_ENSURE(fixes_ > 0, "update() before start()");
-    CMKF_ENSURE(u_prev.size() == u_dim_ && u_prev.allFinite(), "input must have {} finite entries",
-                u_dim_);
+    detail::ensure_input(u_prev, u_dim_);
     u_[static_cast<std::size_t>(inputs_ % window_)] = u_prev;
     ++inputs_;
     push_fix(z);
@@ -55,7 +55,7 @@ class PseudoStateResidual {
 
  private:
   void push_fix(const Vector<M>& z) {
-    CMKF_ENSURE(z.size() == m_ && z.allFinite(), "fix must have {} finite entries", m_);
+    detail::ensure_fix(z, m_);
     z_[static_cast<std::size_t>(fixes_ % window_)] = z;
     ++fixes_;
   }

@@ -24,6 +24,7 @@
 #include <limits>
 
 #include "cmkf/noise_basis.hpp"
+#include "cmkf/noise_estimator.hpp"
 
 namespace cmkf {
 
@@ -70,18 +71,15 @@ class SageHusaEstimator final : public NoiseEstimator<N, M, U> {
 
   void start(const MeasurementVector& z0) override {
     CMKF_ENSURE(!started_, "start() called twice");
-    CMKF_ENSURE(z0.size() == model_.measurements() && z0.allFinite(),
-                "fix must have {} finite entries", model_.measurements());
+    detail::ensure_fix(z0, model_.measurements());
     x_ = G_ * z0;
     started_ = true;
   }
 
   void update(const InputVector& u_prev, const MeasurementVector& z) override {
     CMKF_ENSURE(started_, "update() before start()");
-    CMKF_ENSURE(u_prev.size() == model_.inputs() && u_prev.allFinite(),
-                "input must have {} finite entries", model_.inputs());
-    CMKF_ENSURE(z.size() == model_.measurements() && z.allFinite(),
-                "fix must have {} finite entries", model_.measurements());
+    detail::ensure_input(u_prev, model_.inputs());
+    detail::ensure_fix(z, model_.measurements());
     const auto& F = model_.F();
     const auto& H = model_.H();
     ++steps_;
