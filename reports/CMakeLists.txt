@@ -8,7 +8,6 @@ add_library(cmkf_reports
   src/svg_legend.cpp
   src/svg_figure.cpp
   src/svg_render.cpp
-  src/sha256.cpp
   src/json_doc.cpp
   src/inputs.cpp
   src/figure_helpers.cpp
@@ -53,7 +52,7 @@ cmkf_target_fp_strict(cmkf_reports)
 
 if(CMKF_BUILD_TESTS)
   cmkf_add_gtest(reports_tests
-    SOURCES tests/svg_plot_test.cpp tests/sha256_test.cpp tests/report_test.cpp
+    SOURCES tests/svg_plot_test.cpp tests/report_test.cpp
             tests/comparison_synthetic_test.cpp tests/synthetic_campaign.cpp
     LIBS cmkf::reports fmt::fmt nlohmann_json::nlohmann_json
     LABELS unit)

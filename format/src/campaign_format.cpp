@@ -1,5 +1,9 @@
 #include "cmkf/format/campaign_format.hpp"
 
+#include <filesystem>
+
+#include "cmkf/format/file_records.hpp"
+
 #include <fmt/format.h>
 
 #include <cmath>
@@ -322,7 +326,11 @@ CampaignInfo campaign_info_from_json(const nlohmann::json& j, const std::string&
 }
 
 CampaignInfo read_campaign_info(const std::string& path) {
-  return campaign_info_from_json(read_json_file(path), path);
+  const nlohmann::json j = read_json_file(path);
+  CampaignInfo c = campaign_info_from_json(j, path);
+  // Before any data file is read: every one the campaign wrote, as it wrote it.
+  check_file_records(std::filesystem::path(path).parent_path(), j, path);
+  return c;
 }
 
 }  // namespace cmkf::io

@@ -20,6 +20,7 @@
 #include "campaign_engine.hpp"
 #include "cmkf/error.hpp"
 #include "cmkf/format/campaign_format.hpp"
+#include "cmkf/format/file_records.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/montecarlo/model_spec.hpp"
 #include "model_kernel.hpp"
@@ -221,7 +222,11 @@ void finalize(const Plan& plan, const std::vector<fs::path>& files, const fs::pa
   out.commit();
   meta["runs_in_outputs"] = totals.runs();
   meta["provenance"]["end_time"] = detail::utc_now();
-  meta["files"] = names;
+  // Integrity records of what is now on disk (docs/architecture.md, "Integrity").
+  std::vector<io::FileRecord> records;
+  records.reserve(names.size());
+  for (const std::string& n : names) records.push_back(io::record_file(dir, n));
+  meta["files"] = io::file_records_json(records);
   io::OutputDir json(dir);
   json.open(std::string(io::files::kCampaignJson)) << meta.dump(2) << '\n';
   json.commit();
@@ -289,6 +294,8 @@ Prepared prepare_dir(const Plan& plan, const CampaignOptions& o, const Shard* sh
       throw io::InputError((dir / io::files::kCampaignJson).string(), 0,
                        fmt::format("--resume with shard {} but the campaign was run with {}",
                                    shard_json(shard).dump(), have["shard"].dump()));
+    // "Already complete" only if its data files are the ones it recorded.
+    io::check_file_records(dir, have, (dir / io::files::kCampaignJson).string());
     if (shard == nullptr) fs::remove_all(chunks, ec);  // left over from an interrupted cleanup
     p.state = DirState::Complete;
     return p;

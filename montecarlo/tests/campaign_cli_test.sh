@@ -37,7 +37,24 @@ grep -q 'run-steps/s' "$work/summary" && ok || bad "no throughput summary: $(cat
 [ "$(wc -l < "$work/t1/raw/run_0001.csv")" -eq 602 ] && ok || bad "raw rows"
 [ ! -e "$work/t1/raw/run_0002.csv" ] && ok || bad "raw file beyond raw_runs"
 [ ! -e "$work/t1/.chunks" ] && ok || bad "checkpoints left in a whole campaign"
-grep -q '"format": "cmkf-campaign-2"' "$work/t1/campaign.json" && ok || bad "campaign.json format"
+grep -q '"format": "cmkf-campaign-3"' "$work/t1/campaign.json" && ok || bad "campaign.json format"
+# Integrity records: sha256sum agrees with campaign.json; an altered data file is refused by
+# verify, report and --resume (exit 2, located), and verify writes no evidence from it.
+rec=$(grep -A1 '"name": "runs.csv"' "$work/t1/campaign.json" | grep -o '[0-9a-f]\{64\}')
+[ "$rec" = "$(sha256sum "$work/t1/runs.csv" | cut -c1-64)" ] && ok || bad "runs.csv record vs sha256sum"
+cp -r "$work/t1" "$work/alt"
+rm -f "$work/alt/evidence.json"
+awk 'NR == 3 { for (i = 1; i <= length($0); i++) { c = substr($0, i, 1)
+  if (c ~ /[1-8]/) { $0 = substr($0, 1, i - 1) (c + 1) substr($0, i + 1); break } } } { print }' \
+  "$work/t1/ensemble.csv" > "$work/alt/ensemble.csv"  # one digit changed, same size
+for cmd in verify report; do
+  "$CMKF" "$cmd" "$work/alt" > /dev/null 2> "$work/alt.err"; rc=$?
+  [ "$rc" -eq 2 ] && grep -q "^cmkf: error: .*alt/ensemble.csv:0: .*does not match campaign.json" "$work/alt.err" \
+    && ok || bad "$cmd on an altered ensemble.csv: rc $rc $(cat "$work/alt.err")"
+done
+[ ! -e "$work/alt/evidence.json" ] && ok || bad "verify wrote evidence from altered data"
+"$CMKF" campaign "${small[@]}" --resume --quiet --out "$work/alt" 2> "$work/alt.err"; rc=$?
+[ "$rc" -eq 2 ] && ok || bad "--resume called an altered campaign complete: rc $rc"
 for k in 0 1 2; do
   "$CMKF" campaign "${small[@]}" --shard "$k/3" --quiet --out "$work/s$k" || bad "shard $k/3"
 done

@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "cmkf/montecarlo/campaign.hpp"
+#include "cmkf/format/sha256.hpp"
 #include "cmkf/format/campaign_format.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/seed_model.hpp"
@@ -402,7 +403,12 @@ TEST(Campaign, CampaignJsonRecordsConfigurationAndProvenance) {
   for (const char* key : {"git_commit", "git_dirty", "compiler", "flags", "build_type",
                           "dependencies", "host", "start_time", "end_time", "command"})
     EXPECT_TRUE(j["provenance"].contains(key)) << key;
-  EXPECT_EQ(j["files"].size(), 6u);
+  ASSERT_EQ(j["files"].size(), 6u);
+  for (const auto& f : j["files"]) {  // integrity records of what is on disk
+    const fs::path file = d / "c" / f["name"].get<std::string>();
+    EXPECT_EQ(f["sha256"], cmkf::io::sha256_file_hex(file)) << file;
+    EXPECT_EQ(f["bytes"].get<std::uintmax_t>(), fs::file_size(file)) << file;
+  }
 
   // The model description every reader takes its names and sizes from.
   const cmkf::io::CampaignInfo info = cmkf::io::campaign_info_from_json(j, "campaign.json");

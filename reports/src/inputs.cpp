@@ -9,7 +9,8 @@
 #include <sstream>
 
 #include "cmkf/format/input_error.hpp"
-#include "cmkf/reports/sha256.hpp"
+#include "cmkf/format/file_records.hpp"
+#include "cmkf/format/sha256.hpp"
 
 namespace cmkf::reports::detail {
 
@@ -55,7 +56,7 @@ struct Reader {
     ss << in.rdbuf();
     if (in.bad()) throw InputError(p.string(), 0, "read error");
     std::string text = ss.str();
-    files->push_back({std::string(rel), sha256_hex(text), text.size()});
+    files->push_back({std::string(rel), io::sha256_hex(text), text.size()});
     return text;
   }
   Table csv(std::string_view rel) const {
@@ -80,6 +81,8 @@ Campaign read_campaign(const Reader& r) {
   Campaign c;
   c.doc = r.json(io::files::kCampaignJson);
   c.info = io::campaign_info_from_json(c.doc->root, c.doc->file);
+  // Before any data file is read: every one the campaign wrote, as it wrote it.
+  io::check_file_records(r.dir, c.doc->root, c.doc->file);
   if (c.is_seed()) {
     // The seed filter's Q_a entry (seed Fig. 6 and the configuration table only).
     const JsonView root = JsonView::root(c.doc);

@@ -9,7 +9,7 @@
 #include <set>
 #include <stdexcept>
 
-#include "cmkf/reports/sha256.hpp"
+#include "cmkf/format/sha256.hpp"
 #include "outputs.hpp"
 #include "report_builder.hpp"
 
@@ -95,9 +95,9 @@ ReportResult write_report(const fs::path& dir, const ReportOptions& options) {
     manifest[f.relative] = f.sha256;
     result.inputs.push_back(f.relative);
   }
-  for (const auto& fb : blocks) manifest[fb.md_path] = sha256_hex(fb.svg);
-  manifest["report.html"] = sha256_hex(html);
-  manifest["report.md"] = sha256_hex(md);
+  for (const auto& fb : blocks) manifest[fb.md_path] = io::sha256_hex(fb.svg);
+  manifest["report.html"] = io::sha256_hex(html);
+  manifest["report.md"] = io::sha256_hex(md);
   std::string manifest_text;
   for (const auto& [path, hash] : manifest) manifest_text += hash + "  " + path + "\n";
 

@@ -23,7 +23,8 @@
 #include <vector>
 
 #include "cmkf/format/input_error.hpp"
-#include "cmkf/reports/sha256.hpp"
+#include "cmkf/format/file_records.hpp"
+#include "cmkf/format/sha256.hpp"
 #include "cmkf/reports/svg_plot.hpp"
 #include "figures.hpp"
 #include "synthetic_campaign.hpp"
@@ -268,7 +269,7 @@ TEST_F(ReportTest, ManifestHashesVerify) {
     const std::string path = line.substr(66);
     EXPECT_LT(previous, path) << "sorted, no duplicates";
     previous = path;
-    EXPECT_EQ(cmkf::reports::sha256_file_hex(dir_ / path), hash) << path;
+    EXPECT_EQ(cmkf::io::sha256_file_hex(dir_ / path), hash) << path;
     listed.insert(path);
   }
   for (const char* p :
@@ -278,7 +279,7 @@ TEST_F(ReportTest, ManifestHashesVerify) {
   for (const auto& id : r.figures) EXPECT_TRUE(listed.count("figures/" + id + ".svg")) << id;
   EXPECT_FALSE(listed.count("manifest.sha256"));
   // The report itself shows the input hashes.
-  EXPECT_NE(read(r.html).find(cmkf::reports::sha256_file_hex(dir_ / "evidence.json")),
+  EXPECT_NE(read(r.html).find(cmkf::io::sha256_file_hex(dir_ / "evidence.json")),
             std::string::npos);
 }
 
@@ -393,6 +394,10 @@ void patch(const fs::path& dir, const std::string& file, const std::string& from
   ASSERT_NE(pos, std::string::npos) << from;
   text.replace(pos, from.size(), to);
   write(dir / file, text);
+  // A data file is resealed, so that the check behind the integrity records is reached.
+  if (file.rfind("campaign.json", 0) != 0 && file.rfind("evidence", 0) != 0 &&
+      file.rfind("power", 0) != 0)
+    cmkf::io::seal_campaign_files(dir);
 }
 
 // Line (1-based) of the first occurrence of `needle` in DIR/file.
@@ -417,6 +422,10 @@ TEST_F(ReportTest, BadInputIsRejectedAtFileAndLine) {
   fresh();
   expect_rejected(dir_ / "nonexistent", "nonexistent", 0, "not a directory");
 
+  fresh();  // a raw file the campaign recorded is gone: no silent "Figs. 2-6 omitted"
+  fs::remove(d / "raw" / "run_0001.csv");
+  expect_rejected(d, "run_0001.csv", 0, "missing: campaign.json records this data file");
+
   fresh();  // a non-numeric cell on data line 3 of ensemble.csv
   {
     std::string text = read(d / "ensemble.csv");
@@ -426,6 +435,8 @@ TEST_F(ReportTest, BadInputIsRejectedAtFileAndLine) {
     text.replace(pos, comma - pos, "x7");
     write(d / "ensemble.csv", text);
   }
+  expect_rejected(d, "ensemble.csv", 0, "after the campaign wrote it");
+  cmkf::io::seal_campaign_files(d);
   expect_rejected(d, "ensemble.csv", 4, "is not a number");
 
   fresh();
@@ -443,7 +454,7 @@ TEST_F(ReportTest, BadInputIsRejectedAtFileAndLine) {
   // campaign.json and evidence.json are validated by the format module (campaign_format.hpp,
   // evidence_format.hpp), which locates its errors at the file (line 0) and names the key.
   fresh();
-  patch(d, "campaign.json", "cmkf-campaign-2", "cmkf-campaign-9");
+  patch(d, "campaign.json", std::string(cmkf::io::kCampaignFormat), "cmkf-campaign-9");
   expect_rejected(d, "campaign.json", 0, "cmkf-campaign-9");
 
   fresh();

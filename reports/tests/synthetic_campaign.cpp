@@ -11,6 +11,7 @@
 #include <random>
 #include <sstream>
 
+#include "cmkf/format/file_records.hpp"
 #include "cmkf/format/csv.hpp"
 
 namespace cmkf::reports::testing {
@@ -407,6 +408,7 @@ void write_campaign(const fs::path& dir, const SyntheticCampaign& s) {
   e.consistency.note = "consistent from the first window";
   e.consistency.windows = {{0.0, 300.0, n, 0.5, m, 0.6, true},
                            {300.0, 600.0, n, 0.4, m, 0.7, true}};
+  io::seal_campaign_files(dir);  // the data files' records, as `cmkf campaign` writes them
   write_file(dir / io::files::kEvidenceJson, e.to_json().dump(2) + "\n");
 
   if (s.power) {

@@ -8,9 +8,11 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 
 #include "cmkf/covariance_matching.hpp"
 #include "cmkf/fisher.hpp"
+#include "cmkf/format/file_records.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/lifting.hpp"
 #include "cmkf/seed_model.hpp"
@@ -275,13 +277,16 @@ TEST(VerifyIntegrity, BadInputIsLocated) {
   s.info.runs = 20;
   const auto dir = write_campaign(s, "bad");
   fs::remove(dir / "blocks.csv");
-  expect_input_error(dir, "blocks.csv:0: cannot open file");
+  expect_input_error(dir, "blocks.csv:0: missing: campaign.json records this data file");
   std::ofstream(dir / "blocks.csv") << "run,block,t_start,t_end\n0,0,0,60\n";
+  expect_input_error(dir, "blocks.csv:0: 33 bytes, campaign.json records");
+  // Resealed (as a tool writing its own folder would): the parser's own check is reached.
+  cmkf::io::seal_campaign_files(dir);
   expect_input_error(dir, "blocks.csv:1: missing column");
   std::ofstream(dir / "campaign.json") << "{\"runs\": 20,";
   expect_input_error(dir, "campaign.json:1: malformed JSON");
   std::ofstream(dir / "campaign.json") << R"({"format": "cmkf-campaign-1", "runs": 20})";
-  expect_input_error(dir, "campaign.json:0: not a campaign of format cmkf-campaign-2");
+  expect_input_error(dir, "campaign.json:0: not a campaign of format cmkf-campaign-3");
   fs::remove_all(dir);
 }
 
@@ -291,6 +296,8 @@ TEST(VerifyIntegrity, TruncatedEnsembleIsAnInputError) {
   const auto dir = write_campaign(s, "trunc");
   // Header plus rows t = 0 .. 1200 s: the checkpoints 1800 .. 3600 s have no row.
   truncate_lines(dir / "ensemble.csv", 1 + 21);
+  expect_input_error(dir, "bytes, campaign.json records");  // cut after the campaign wrote it
+  cmkf::io::seal_campaign_files(dir);  // a folder sealed short: the parser still refuses it
   expect_input_error(dir, "ensemble.csv:0: no row at the checkpoint t = 1800 s");
   fs::remove_all(dir);
 }
@@ -313,6 +320,7 @@ TEST(VerifyIntegrity, RunWithoutBlocksInAWindowIsAnInputError) {
   const auto dir = write_campaign(s, "blocks");
   // Drops the last run's blocks (60 per run).
   truncate_lines(dir / "blocks.csv", 1 + 19 * 60);
+  cmkf::io::seal_campaign_files(dir);
   expect_input_error(dir, "blocks.csv:0: run 19 has no block inside [600, 1800] s");
   fs::remove_all(dir);
 }
@@ -322,12 +330,36 @@ TEST(VerifyIntegrity, TooFewRunsOrRowsAreInputErrors) {
   s.info.runs = 20;
   const auto dir = write_campaign(s, "rows");
   truncate_lines(dir / "runs.csv", 1 + 19);
+  cmkf::io::seal_campaign_files(dir);
   expect_input_error(dir, "runs.csv:0: 19 rows, campaign.json says 20 runs");
   fs::remove_all(dir);
   s.info.runs = 1;
   const auto one = write_campaign(s, "one");
   expect_input_error(one, "campaign.json:0: need at least 2 runs, got 1");
   fs::remove_all(one);
+}
+
+TEST(VerifyIntegrity, AlteredOrMissingDataFileIsRefused) {
+  Synthetic s = seed_campaign();
+  s.info.runs = 20;
+  const auto dir = write_campaign(s, "altered");
+  ASSERT_NO_THROW((void)verify_campaign(dir));
+  // One digit of ensemble.csv changed, same size: only the SHA-256 tells.
+  std::string text;
+  {
+    std::ifstream in(dir / "ensemble.csv", std::ios::binary);
+    text.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const auto pos = text.find_first_of("123456789", text.find('\n') + 1);
+  ASSERT_NE(pos, std::string::npos);
+  text[pos] = text[pos] == '9' ? '8' : static_cast<char>(text[pos] + 1);
+  std::ofstream(dir / "ensemble.csv", std::ios::binary) << text;
+  expect_input_error(dir, "ensemble.csv:0: SHA-256");
+  expect_input_error(dir, "does not match campaign.json");
+  cmkf::io::seal_campaign_files(dir);
+  fs::remove(dir / "runs.csv");
+  expect_input_error(dir, "runs.csv:0: missing: campaign.json records this data file");
+  fs::remove_all(dir);
 }
 
 // ---- a model of other sizes: 3 states, 2 measurements, 2 parameters, k = 2 -----------------

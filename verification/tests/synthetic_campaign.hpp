@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "cmkf/format/file_records.hpp"
 #include "cmkf/format/campaign_format.hpp"
 #include "cmkf/format/csv.hpp"
 
@@ -61,6 +62,7 @@ inline void write_campaign_json(const io::CampaignInfo& c, const std::filesystem
                             {"config", nlohmann::json::object()},
                             {"model", c.model_json()}};
   std::ofstream(dir / io::files::kCampaignJson) << j.dump(2);
+  io::seal_campaign_files(dir);  // the records of the data files already there
 }
 
 inline std::filesystem::path write_campaign(const Synthetic& s, const std::string& name) {
@@ -146,6 +148,7 @@ inline std::filesystem::path write_campaign(const Synthetic& s, const std::strin
       write_row(f, cols, v);
     }
   }
+  io::seal_campaign_files(dir);
   return dir;
 }
 

@@ -27,7 +27,7 @@
 namespace cmkf::io {
 
 /// Format tag of campaign.json (2: generic model description and theta_* columns).
-inline constexpr std::string_view kCampaignFormat = "cmkf-campaign-2";
+inline constexpr std::string_view kCampaignFormat = "cmkf-campaign-3";
 
 /// Innovation autocorrelation lags 1..kWhitenessLags kept per run (runs.csv rho_j_L).
 inline constexpr int kWhitenessLags = 5;

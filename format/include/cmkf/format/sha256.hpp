@@ -1,9 +1,10 @@
 #pragma once
 /// @file sha256.hpp
 /// SHA-256 (FIPS 180-4, "Secure Hash Standard", NIST 2015, sections 4.1.2, 4.2.2, 5.1.1, 6.2)
-/// for the report's manifest: a small self-contained implementation, so that the manifest needs
-/// no crypto library. It is a checksum of the files, not a signature: it shows an auditor that
-/// the files they hold are the ones the report was made from (`sha256sum -c manifest.sha256`).
+/// for the campaign's file records (file_records.hpp) and the report's manifest: a small
+/// self-contained implementation, so that neither needs a crypto library. It is a checksum of
+/// the files, not a signature: it shows that the files are the ones the campaign wrote and the
+/// report was made from (`sha256sum -c manifest.sha256`).
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -11,7 +12,7 @@
 #include <string>
 #include <string_view>
 
-namespace cmkf::reports {
+namespace cmkf::io {
 
 /// Incremental SHA-256. update() any number of times, then digest() once.
 class Sha256 {
@@ -41,4 +42,4 @@ std::string sha256_hex(std::string_view bytes);
 /// @throws std::runtime_error naming the file if it cannot be read.
 std::string sha256_file_hex(const std::filesystem::path& path);
 
-}  // namespace cmkf::reports
+}  // namespace cmkf::io

@@ -1,10 +1,10 @@
-#include "cmkf/reports/sha256.hpp"
+#include "cmkf/format/sha256.hpp"
 
 #include <algorithm>
 #include <fstream>
 #include <stdexcept>
 
-namespace cmkf::reports {
+namespace cmkf::io {
 
 namespace {
 
@@ -141,4 +141,4 @@ std::string sha256_file_hex(const std::filesystem::path& path) {
   return h.hex_digest();
 }
 
-}  // namespace cmkf::reports
+}  // namespace cmkf::io

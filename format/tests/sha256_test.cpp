@@ -1,7 +1,7 @@
 // SHA-256 against the FIPS 180-4 example vectors (NIST CSRC "Examples with intermediate
 // values", SHA256.pdf and SHA2_Additional.pdf) and against padding-boundary lengths checked
 // with an independent implementation (Python hashlib).
-#include "cmkf/reports/sha256.hpp"
+#include "cmkf/format/sha256.hpp"
 
 #include <gtest/gtest.h>
 
@@ -12,8 +12,8 @@
 
 namespace {
 
-using cmkf::reports::Sha256;
-using cmkf::reports::sha256_hex;
+using cmkf::io::Sha256;
+using cmkf::io::sha256_hex;
 
 TEST(Sha256, Fips180ExampleVectors) {
   EXPECT_EQ(sha256_hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
@@ -72,10 +72,10 @@ TEST(Sha256, FileHashMatchesBytes) {
     std::ofstream out(path, std::ios::binary);
     out << "abc";
   }
-  EXPECT_EQ(cmkf::reports::sha256_file_hex(path),
+  EXPECT_EQ(cmkf::io::sha256_file_hex(path),
             "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
   std::filesystem::remove(path);
-  EXPECT_THROW((void)cmkf::reports::sha256_file_hex(path), std::runtime_error);
+  EXPECT_THROW((void)cmkf::io::sha256_file_hex(path), std::runtime_error);
 }
 
 }  // namespace

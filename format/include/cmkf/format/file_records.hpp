@@ -1,0 +1,49 @@
+#pragma once
+/// @file file_records.hpp
+/// Integrity records of a campaign directory's data files (`campaign.json` "files"): for each
+/// file its path relative to the directory, its size in bytes, its number of lines and its
+/// SHA-256. The campaign writer records them once the files are in place; every reader checks
+/// them before it reads a byte of data, so that a missing, cut or altered file is a located
+/// input error and never data a verdict could rest on (docs/architecture.md, "Integrity").
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace cmkf::io {
+
+struct FileRecord {
+  std::string name;          ///< relative to the campaign directory, '/'-separated
+  std::uintmax_t bytes = 0;  ///< size
+  std::uintmax_t lines = 0;  ///< number of '\n'
+  std::string sha256;        ///< 64 lowercase hex digits
+};
+
+/// The record of DIR/name as it is on disk now.
+/// @throws InputError located at DIR/name if the file cannot be read.
+FileRecord record_file(const std::filesystem::path& dir, const std::string& name);
+
+/// {"name", "bytes", "lines", "sha256"} per file, in the given order.
+nlohmann::json file_records_json(const std::vector<FileRecord>& records);
+
+/// The records of a campaign.json document (its "files" array), validated in shape.
+/// @throws InputError located at `where` (campaign.json's display name) if "files" is missing,
+///         not an array of records, or names a path outside the directory.
+std::vector<FileRecord> file_records_from_json(const nlohmann::json& campaign,
+                                               const std::string& where);
+
+/// Checks every file record of `campaign` (the parsed campaign.json of DIR) against the files
+/// in DIR: each must exist with the recorded size and SHA-256.
+/// @throws InputError located at DIR/NAME (line 0) naming what differs.
+void check_file_records(const std::filesystem::path& dir, const nlohmann::json& campaign,
+                        const std::string& where);
+
+/// Rewrites DIR/campaign.json with the records of the data files now in DIR: ensemble.csv,
+/// runs.csv and blocks.csv where present, then raw/*.csv in name order. For tools that build
+/// a campaign folder other than through `cmkf campaign` (tests, converters); the campaign
+/// writer records its own list. @throws InputError if campaign.json cannot be read or parsed.
+void seal_campaign_files(const std::filesystem::path& dir);
+
+}  // namespace cmkf::io

@@ -1,0 +1,137 @@
+#include "cmkf/format/file_records.hpp"
+
+#include <algorithm>
+#include <array>
+#include <fstream>
+#include <system_error>
+
+#include "cmkf/format/campaign_format.hpp"
+#include "cmkf/format/input_error.hpp"
+#include "cmkf/format/json_file.hpp"
+#include "cmkf/format/sha256.hpp"
+
+namespace cmkf::io {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string display(const fs::path& dir, const std::string& name) {
+  return (dir / fs::path(name)).generic_string();
+}
+
+// A recorded name must stay inside the directory: relative, no "..", not empty.
+bool safe_name(const std::string& name) {
+  if (name.empty() || name.front() == '/' || name.find('\\') != std::string::npos) return false;
+  for (const auto& part : fs::path(name)) {
+    if (part == ".." || part == "." || part.empty()) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+FileRecord record_file(const fs::path& dir, const std::string& name) {
+  const fs::path path = dir / fs::path(name);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(display(dir, name), 0, "cannot read the file");
+  FileRecord r;
+  r.name = name;
+  Sha256 hash;
+  std::array<char, 1 << 16> buf{};
+  while (in) {
+    in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
+    const auto got = static_cast<std::size_t>(in.gcount());
+    if (got == 0) break;
+    const std::string_view chunk(buf.data(), got);
+    hash.update(chunk);
+    r.bytes += got;
+    r.lines += static_cast<std::uintmax_t>(std::count(chunk.begin(), chunk.end(), '\n'));
+  }
+  if (in.bad()) throw InputError(display(dir, name), 0, "read error");
+  r.sha256 = hash.hex_digest();
+  return r;
+}
+
+nlohmann::json file_records_json(const std::vector<FileRecord>& records) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const auto& r : records)
+    a.push_back({{"name", r.name}, {"bytes", r.bytes}, {"lines", r.lines}, {"sha256", r.sha256}});
+  return a;
+}
+
+std::vector<FileRecord> file_records_from_json(const nlohmann::json& campaign,
+                                               const std::string& where) {
+  if (!campaign.is_object() || !campaign.contains("files"))
+    throw InputError(where, 0, "no \"files\" records: the data files cannot be checked");
+  const nlohmann::json& files = campaign.at("files");
+  if (!files.is_array() || files.empty())
+    throw InputError(where, 0, "\"files\" must be a non-empty array of file records");
+  std::vector<FileRecord> out;
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    const nlohmann::json& f = files[i];
+    const auto bad = [&](const std::string& what) {
+      return InputError(where, 0, fmt::format("files[{}]: {}", i, what));
+    };
+    if (!f.is_object() || f.size() != 4) throw bad("must be {name, bytes, lines, sha256}");
+    for (const char* key : {"name", "bytes", "lines", "sha256"})
+      if (!f.contains(key)) throw bad(fmt::format("\"{}\" is missing", key));
+    if (!f["name"].is_string() || !safe_name(f["name"].get<std::string>()))
+      throw bad("\"name\" must be a path inside the campaign directory");
+    if (!f["bytes"].is_number_unsigned() || !f["lines"].is_number_unsigned())
+      throw bad("\"bytes\" and \"lines\" must be non-negative integers");
+    const auto& h = f["sha256"];
+    if (!h.is_string() || h.get<std::string>().size() != 64 ||
+        h.get<std::string>().find_first_not_of("0123456789abcdef") != std::string::npos)
+      throw bad("\"sha256\" must be 64 lowercase hex digits");
+    out.push_back({f["name"].get<std::string>(), f["bytes"].get<std::uintmax_t>(),
+                   f["lines"].get<std::uintmax_t>(), h.get<std::string>()});
+  }
+  return out;
+}
+
+void check_file_records(const fs::path& dir, const nlohmann::json& campaign,
+                        const std::string& where) {
+  for (const FileRecord& want : file_records_from_json(campaign, where)) {
+    const fs::path path = dir / fs::path(want.name);
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec))
+      throw InputError(display(dir, want.name), 0,
+                       "missing: campaign.json records this data file (bytes " +
+                           std::to_string(want.bytes) + ")");
+    const std::uintmax_t size = fs::file_size(path, ec);
+    if (ec || size != want.bytes)
+      throw InputError(display(dir, want.name), 0,
+                       fmt::format("{} bytes, campaign.json records {}: the file was cut or "
+                                   "altered after the campaign wrote it",
+                                   ec ? 0 : size, want.bytes));
+    const FileRecord got = record_file(dir, want.name);
+    if (got.sha256 != want.sha256 || got.lines != want.lines)
+      throw InputError(display(dir, want.name), 0,
+                       fmt::format("SHA-256 {} does not match campaign.json's {}: the file was "
+                                   "altered after the campaign wrote it",
+                                   got.sha256, want.sha256));
+  }
+}
+
+void seal_campaign_files(const fs::path& dir) {
+  const fs::path json_path = dir / files::kCampaignJson;
+  nlohmann::json j = read_json_file(json_path.string());
+  std::vector<FileRecord> records;
+  std::error_code ec;
+  for (const auto name : {files::kEnsembleCsv, files::kRunsCsv, files::kBlocksCsv})
+    if (fs::is_regular_file(dir / name, ec)) records.push_back(record_file(dir, std::string(name)));
+  std::vector<std::string> raw;
+  if (fs::is_directory(dir / files::kRawDir, ec))
+    for (const auto& e : fs::directory_iterator(dir / files::kRawDir))
+      if (e.is_regular_file() && e.path().extension() == ".csv")
+        raw.push_back(std::string(files::kRawDir) + "/" + e.path().filename().string());
+  std::sort(raw.begin(), raw.end());
+  for (const auto& r : raw) records.push_back(record_file(dir, r));
+  j["files"] = file_records_json(records);
+  std::ofstream out(json_path, std::ios::binary | std::ios::trunc);
+  out << j.dump(2) << '\n';
+  if (!out) throw InputError(json_path.string(), 0, "cannot write the file");
+}
+
+}  // namespace cmkf::io
