@@ -95,7 +95,10 @@ Plan make_plan(const Scenario& s, const UserFilterInfo* user) {
   std::int64_t prev = 0;
   const double t_end = static_cast<double>(p.K) * p.dt;
   for (std::int64_t b = 0; prev < p.K; ++b) {
-    const std::int64_t end = std::min(p.K, step_at(static_cast<double>(b + 1) * c.block, p.dt));
+    // A block boundary at or past the run's end is the end (and step_at is never asked for a
+    // step beyond K: a block of 1e300 s is one block, not an overflow or an endless loop).
+    const double t_b = static_cast<double>(b + 1) * c.block;
+    const std::int64_t end = t_b >= t_end ? p.K : std::min(p.K, step_at(t_b, p.dt));
     if (end > prev) {
       p.block_index.push_back(b);
       p.block_end.push_back(end);

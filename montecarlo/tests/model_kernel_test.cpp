@@ -337,6 +337,17 @@ TEST(CampaignPlan, WhitenessWindowStartsAt600sOnlyIfDataRemains) {
   EXPECT_EQ(plan_for(60.0).white_start, 300);     // no checkpoint at 600 s
 }
 
+TEST(CampaignPlan, HugeBlockIsOneBlockNotAnEndlessLoop) {
+  for (double block : {1e18, 1e300}) {
+    Scenario s = tracker_scenario(1, "fixed");
+    s.campaign.block = block;
+    const Plan plan = cmkf::mc::detail::make_plan(s);
+    ASSERT_EQ(plan.block_end.size(), 1u) << block;
+    EXPECT_EQ(plan.block_end.front(), plan.K);
+    EXPECT_EQ(plan.block_t1.front(), static_cast<double>(plan.K) * plan.dt);
+  }
+}
+
 TEST(ModelKernel, MeasureEveryThreeHasPredictionOnlySteps) {
   const int every = 3;
   const Plan plan = cmkf::mc::detail::make_plan(tracker_scenario(every, "seed"));
