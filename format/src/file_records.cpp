@@ -92,7 +92,13 @@ std::vector<FileRecord> file_records_from_json(const nlohmann::json& campaign,
 
 void check_file_records(const fs::path& dir, const nlohmann::json& campaign,
                         const std::string& where) {
-  for (const FileRecord& want : file_records_from_json(campaign, where)) {
+  const std::vector<FileRecord> records = file_records_from_json(campaign, where);
+  for (const std::string& name : data_files_present(dir))
+    if (std::none_of(records.begin(), records.end(),
+                     [&](const FileRecord& r) { return r.name == name; }))
+      throw InputError(display(dir, name), 0,
+                       "not recorded in campaign.json: the campaign did not write this data file");
+  for (const FileRecord& want : records) {
     const fs::path path = dir / fs::path(want.name);
     std::error_code ec;
     if (!fs::is_regular_file(path, ec))
@@ -114,20 +120,26 @@ void check_file_records(const fs::path& dir, const nlohmann::json& campaign,
   }
 }
 
+std::vector<std::string> data_files_present(const fs::path& dir) {
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const auto name : {files::kEnsembleCsv, files::kRunsCsv, files::kBlocksCsv})
+    if (fs::is_regular_file(dir / name, ec)) names.emplace_back(name);
+  std::vector<std::string> raw;
+  if (fs::is_directory(dir / files::kRawDir, ec))
+    for (const auto& e : fs::directory_iterator(dir / files::kRawDir, ec))
+      if (e.path().extension() == ".csv")
+        raw.push_back(std::string(files::kRawDir) + "/" + e.path().filename().string());
+  std::sort(raw.begin(), raw.end());
+  names.insert(names.end(), raw.begin(), raw.end());
+  return names;
+}
+
 void seal_campaign_files(const fs::path& dir) {
   const fs::path json_path = dir / files::kCampaignJson;
   nlohmann::json j = read_json_file(json_path.string());
   std::vector<FileRecord> records;
-  std::error_code ec;
-  for (const auto name : {files::kEnsembleCsv, files::kRunsCsv, files::kBlocksCsv})
-    if (fs::is_regular_file(dir / name, ec)) records.push_back(record_file(dir, std::string(name)));
-  std::vector<std::string> raw;
-  if (fs::is_directory(dir / files::kRawDir, ec))
-    for (const auto& e : fs::directory_iterator(dir / files::kRawDir))
-      if (e.is_regular_file() && e.path().extension() == ".csv")
-        raw.push_back(std::string(files::kRawDir) + "/" + e.path().filename().string());
-  std::sort(raw.begin(), raw.end());
-  for (const auto& r : raw) records.push_back(record_file(dir, r));
+  for (const std::string& name : data_files_present(dir)) records.push_back(record_file(dir, name));
   j["files"] = file_records_json(records);
   std::ofstream out(json_path, std::ios::binary | std::ios::trunc);
   out << j.dump(2) << '\n';

@@ -73,6 +73,16 @@ TEST_F(FileRecords, MatchingFolderPassesAndEveryDifferenceIsLocated) {
   fs::remove(dir_ / "raw" / "run_0000.csv");
   e = error_of([&] { cmkf::io::check_file_records(dir_, c, "campaign.json"); });
   EXPECT_NE(e.find("run_0000.csv:0: missing"), std::string::npos) << e;
+  write("raw/run_0000.csv", "abc");
+  // A data file the campaign did not write (here: dropped into raw/, or a record removed).
+  write("raw/run_0007.csv", "t\n");
+  e = error_of([&] { cmkf::io::check_file_records(dir_, c, "campaign.json"); });
+  EXPECT_NE(e.find("run_0007.csv:0: not recorded in campaign.json"), std::string::npos) << e;
+  fs::remove(dir_ / "raw" / "run_0007.csv");
+  json fewer = c;
+  fewer["files"].erase(fewer["files"].begin());
+  e = error_of([&] { cmkf::io::check_file_records(dir_, fewer, "campaign.json"); });
+  EXPECT_NE(e.find("ensemble.csv:0: not recorded in campaign.json"), std::string::npos) << e;
 }
 
 TEST_F(FileRecords, MalformedRecordsAreRefusedAtCampaignJson) {

@@ -34,14 +34,19 @@ nlohmann::json file_records_json(const std::vector<FileRecord>& records);
 std::vector<FileRecord> file_records_from_json(const nlohmann::json& campaign,
                                                const std::string& where);
 
+/// The data files now in DIR, as names relative to it: ensemble.csv, runs.csv and blocks.csv
+/// where present, then raw/*.csv in name order.
+std::vector<std::string> data_files_present(const std::filesystem::path& dir);
+
 /// Checks every file record of `campaign` (the parsed campaign.json of DIR) against the files
-/// in DIR: each must exist with the recorded size and SHA-256.
+/// in DIR: each must exist with the recorded size and SHA-256, and every data file present
+/// (data_files_present) must be recorded, so that no reader can pick up a file the campaign
+/// did not write.
 /// @throws InputError located at DIR/NAME (line 0) naming what differs.
 void check_file_records(const std::filesystem::path& dir, const nlohmann::json& campaign,
                         const std::string& where);
 
-/// Rewrites DIR/campaign.json with the records of the data files now in DIR: ensemble.csv,
-/// runs.csv and blocks.csv where present, then raw/*.csv in name order. For tools that build
+/// Rewrites DIR/campaign.json with the records of data_files_present(DIR). For tools that build
 /// a campaign folder other than through `cmkf campaign` (tests, converters); the campaign
 /// writer records its own list. @throws InputError if campaign.json cannot be read or parsed.
 void seal_campaign_files(const std::filesystem::path& dir);
