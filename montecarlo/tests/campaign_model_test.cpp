@@ -16,6 +16,7 @@
 #include <sstream>
 #include <thread>
 
+#include "campaign_test_support.hpp"
 #include "cmkf/filter_under_test.hpp"
 #include "cmkf/format/campaign_format.hpp"
 #include "cmkf/format/input_error.hpp"
@@ -24,6 +25,9 @@
 namespace {
 
 namespace fs = std::filesystem;
+using cmkf::mc::testing::expect_same_outputs;
+using cmkf::mc::testing::slurp;
+using cmkf::mc::testing::TempDir;
 using cmkf::io::InputError;
 using cmkf::mc::CampaignOptions;
 
@@ -68,28 +72,12 @@ checkpoints = [10.0, 30.0, 60.0]
 chunk_runs = 4
 )";
 
-class TempDir {
- public:
-  explicit TempDir(const std::string& name)
-      : path_(fs::temp_directory_path() /
-              ("cmkf_campaign_model_" + name + "_" + std::to_string(::getpid()))) {
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-    std::ofstream(path_ / "tracker.toml") << kModel;
+// A scratch directory holding the model file as tracker.toml.
+struct ModelDir : TempDir {
+  explicit ModelDir(const std::string& name) : TempDir("cmkf_campaign_model_", name) {
+    std::ofstream(*this / "tracker.toml") << kModel;
   }
-  ~TempDir() { fs::remove_all(path_); }
-  fs::path operator/(const std::string& s) const { return path_ / s; }
-
- private:
-  fs::path path_;
 };
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 CampaignOptions options(const TempDir& d, const std::string& out, std::vector<std::string> sets) {
   CampaignOptions o;
@@ -101,17 +89,6 @@ CampaignOptions options(const TempDir& d, const std::string& out, std::vector<st
   return o;
 }
 
-const char* const kCompared[] = {"ensemble.csv", "runs.csv", "blocks.csv", "raw/run_0000.csv",
-                                 "raw/run_0001.csv"};
-
-void expect_same_outputs(const fs::path& a, const fs::path& b) {
-  for (const char* f : kCompared) {
-    ASSERT_TRUE(fs::exists(a / f)) << a / f;
-    ASSERT_TRUE(fs::exists(b / f)) << b / f;
-    EXPECT_TRUE(slurp(a / f) == slurp(b / f)) << f << " differs between " << a << " and " << b;
-  }
-  EXPECT_FALSE(fs::exists(a / "raw" / "run_0002.csv"));
-}
 
 std::string first_line(const fs::path& f) {
   std::ifstream in(f);
@@ -128,12 +105,12 @@ std::vector<std::string> lines(const fs::path& f) {
 }
 
 TEST(CampaignModel, ThreadsShardsAndResumeGiveIdenticalBytes) {
-  TempDir d("exact");
+  ModelDir d("exact");
   ASSERT_EQ(cmkf::mc::run_campaign(options(d, "one", {})), 0);
   CampaignOptions two = options(d, "two", {});
   two.threads = 2;
   ASSERT_EQ(cmkf::mc::run_campaign(two), 0);
-  expect_same_outputs(d / "one", d / "two");
+  expect_same_outputs(d / "one", d / "two", 2);
 
   cmkf::mc::MergeOptions m;
   for (int k = 0; k < 3; ++k) {
@@ -145,7 +122,7 @@ TEST(CampaignModel, ThreadsShardsAndResumeGiveIdenticalBytes) {
   m.out = (d / "merged").string();
   m.quiet = true;
   ASSERT_EQ(cmkf::mc::run_merge(m), 0);
-  expect_same_outputs(d / "one", d / "merged");
+  expect_same_outputs(d / "one", d / "merged", 2);
 
   // Stopped before the first run, then resumed.
   std::atomic<bool> stop{true};
@@ -155,11 +132,11 @@ TEST(CampaignModel, ThreadsShardsAndResumeGiveIdenticalBytes) {
   a.stop = nullptr;
   a.resume = true;
   ASSERT_EQ(cmkf::mc::run_campaign(a), 0);
-  expect_same_outputs(d / "one", d / "resumed");
+  expect_same_outputs(d / "one", d / "resumed", 2);
 }
 
 TEST(CampaignModel, WritesTheSharedFormatWithTheModelsNames) {
-  TempDir d("format");
+  ModelDir d("format");
   ASSERT_EQ(cmkf::mc::run_campaign(options(d, "c", {})), 0);
   const cmkf::io::CampaignInfo info =
       cmkf::io::read_campaign_info((d / "c" / "campaign.json").string());
@@ -194,7 +171,7 @@ TEST(CampaignModel, WritesTheSharedFormatWithTheModelsNames) {
 }
 
 TEST(CampaignModel, RecordingOffTheMeasurementCadenceIsRefused) {
-  TempDir d("cadence");
+  ModelDir d("cadence");
   for (const char* set : {"campaign.record_every=3", "campaign.block=10.5"}) {
     try {
       cmkf::mc::run_campaign(options(d, "c", {set}));
@@ -248,7 +225,7 @@ class UserKf final : public cmkf::FilterUnderTest {
 };
 
 TEST(CampaignModel, UserFilterRunsThroughTheFactoryAndMergesWithoutIt) {
-  TempDir d("user");
+  ModelDir d("user");
   const auto with_user = [&](const std::string& out, const std::string& shard) {
     CampaignOptions o = options(d, out, {});
     o.filter_factory = [] { return std::make_unique<UserKf>(); };
@@ -271,7 +248,7 @@ TEST(CampaignModel, UserFilterRunsThroughTheFactoryAndMergesWithoutIt) {
   m.out = (d / "merged").string();
   m.quiet = true;
   ASSERT_EQ(cmkf::mc::run_merge(m), 0);
-  expect_same_outputs(d / "one", d / "merged");
+  expect_same_outputs(d / "one", d / "merged", 2);
 
   // The built-in filter's shards are another configuration.
   CampaignOptions builtin = options(d, "b1", {});

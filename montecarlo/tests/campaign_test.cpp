@@ -15,12 +15,17 @@
 #include <thread>
 
 #include "cmkf/montecarlo/campaign.hpp"
+#include "campaign_test_support.hpp"
 #include "cmkf/format/sha256.hpp"
 #include "cmkf/format/campaign_format.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/seed_model.hpp"
 
 namespace {
+
+using cmkf::mc::testing::expect_same_outputs;
+using cmkf::mc::testing::slurp;
+using cmkf::mc::testing::TempDir;
 
 namespace fs = std::filesystem;
 using cmkf::mc::CampaignOptions;
@@ -30,28 +35,6 @@ using cmkf::io::InputError;
 const std::vector<std::string> kSets{
     "duration=120.0",      "campaign.runs=40",    "campaign.seed=7",
     "campaign.raw_runs=3", "campaign.block=30.0", "campaign.checkpoints=[0.25,10.0,60.0,119.95]"};
-
-class TempDir {
- public:
-  explicit TempDir(const std::string& name)
-      : path_(fs::temp_directory_path() /
-              ("cmkf_campaign_" + name + "_" + std::to_string(::getpid()))) {
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  fs::path operator/(const std::string& s) const { return path_ / s; }
-
- private:
-  fs::path path_;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 int campaign(const fs::path& out, std::vector<std::string> extra = {}, int threads = 1,
              const std::string& shard = "", bool resume = false,
@@ -69,18 +52,6 @@ int campaign(const fs::path& out, std::vector<std::string> extra = {}, int threa
   return cmkf::mc::run_campaign(o);
 }
 
-const std::vector<std::string> kCompared{"ensemble.csv",     "runs.csv",
-                                         "blocks.csv",       "raw/run_0000.csv",
-                                         "raw/run_0001.csv", "raw/run_0002.csv"};
-
-void expect_same_outputs(const fs::path& a, const fs::path& b) {
-  for (const auto& f : kCompared) {
-    ASSERT_TRUE(fs::exists(a / f)) << a / f;
-    ASSERT_TRUE(fs::exists(b / f)) << b / f;
-    EXPECT_TRUE(slurp(a / f) == slurp(b / f)) << f << " differs between " << a << " and " << b;
-  }
-  EXPECT_FALSE(fs::exists(a / "raw" / "run_0003.csv"));
-}
 
 // A CSV table whose empty cells read as NaN.
 struct Table {
@@ -131,16 +102,16 @@ Table load(const fs::path& p) {
 }
 
 TEST(Campaign, ThreadsOneAndTwoGiveIdenticalBytes) {
-  TempDir d("threads");
+  TempDir d("cmkf_campaign_", "threads");
   ASSERT_EQ(campaign(d / "t1", {}, 1), 0);
   ASSERT_EQ(campaign(d / "t2", {}, 2), 0);
-  expect_same_outputs(d / "t1", d / "t2");
+  expect_same_outputs(d / "t1", d / "t2", 3);
   EXPECT_TRUE(fs::exists(d / "t1" / "campaign.json"));
   EXPECT_FALSE(fs::exists(d / "t1" / ".chunks")) << "a whole campaign keeps no checkpoints";
 }
 
 TEST(Campaign, ShardsMergedGiveIdenticalBytes) {
-  TempDir d("shards");
+  TempDir d("cmkf_campaign_", "shards");
   ASSERT_EQ(campaign(d / "one", {}, 2), 0);
   for (int k = 0; k < 3; ++k)
     ASSERT_EQ(campaign(d / fmt::format("s{}", k), {}, 1, fmt::format("{}/3", k)), 0);
@@ -150,7 +121,7 @@ TEST(Campaign, ShardsMergedGiveIdenticalBytes) {
   m.out = (d / "merged").string();
   m.quiet = true;
   ASSERT_EQ(cmkf::mc::run_merge(m), 0);
-  expect_same_outputs(d / "one", d / "merged");
+  expect_same_outputs(d / "one", d / "merged", 3);
   // A shard's own outputs cover its runs only.
   const Table r1 = load(d / "s1" / "runs.csv");
   ASSERT_FALSE(r1.rows.empty());
@@ -158,7 +129,7 @@ TEST(Campaign, ShardsMergedGiveIdenticalBytes) {
 }
 
 TEST(Campaign, MergeRefusesOverlapsGapsAndForeignShards) {
-  TempDir d("merge_errors");
+  TempDir d("cmkf_campaign_", "merge_errors");
   ASSERT_EQ(campaign(d / "a0", {}, 1, "0/2"), 0);
   ASSERT_EQ(campaign(d / "a0bis", {}, 1, "0/2"), 0);
   ASSERT_EQ(campaign(d / "b1", {"filter.S_v0=[3e-6,3e-6]"}, 1, "1/2"), 0);
@@ -181,7 +152,7 @@ TEST(Campaign, MergeRefusesOverlapsGapsAndForeignShards) {
 }
 
 TEST(Campaign, InterruptedThenResumedGivesIdenticalBytes) {
-  TempDir d("resume");
+  TempDir d("cmkf_campaign_", "resume");
   ASSERT_EQ(campaign(d / "ref", {}, 1), 0);
   // Stopped before any chunk: nothing but checkpoints, then --resume completes it.
   std::atomic<bool> stop{true};
@@ -190,7 +161,7 @@ TEST(Campaign, InterruptedThenResumedGivesIdenticalBytes) {
   EXPECT_FALSE(fs::exists(d / "a" / "campaign.json"));
   EXPECT_TRUE(fs::exists(d / "a" / ".chunks" / "config.json"));
   EXPECT_EQ(campaign(d / "a", {}, 1, "", true), 0);
-  expect_same_outputs(d / "ref", d / "a");
+  expect_same_outputs(d / "ref", d / "a", 3);
   // Stopped part-way at several moments (wherever the stop lands, the result is the same).
   for (int delay_ms : {5, 20, 60}) {
     const fs::path out = d / fmt::format("b{}", delay_ms);
@@ -205,15 +176,15 @@ TEST(Campaign, InterruptedThenResumedGivesIdenticalBytes) {
     if (rc != 0) {
       EXPECT_EQ(campaign(out, {}, 2, "", true), 0);
     }
-    expect_same_outputs(d / "ref", out);
+    expect_same_outputs(d / "ref", out, 3);
   }
   // Resuming a complete campaign is a no-op.
   EXPECT_EQ(campaign(d / "a", {}, 1, "", true), 0);
-  expect_same_outputs(d / "ref", d / "a");
+  expect_same_outputs(d / "ref", d / "a", 3);
 }
 
 TEST(Campaign, ConfigurationMismatchesAreErrors) {
-  TempDir d("mismatch");
+  TempDir d("cmkf_campaign_", "mismatch");
   std::atomic<bool> stop{true};
   EXPECT_EQ(campaign(d / "a", {}, 1, "", false, &stop), cmkf::mc::kExitInterrupted);
   const auto expect_error = [&](const std::function<void()>& f, const std::string& where,
@@ -242,7 +213,7 @@ TEST(Campaign, ConfigurationMismatchesAreErrors) {
 
 // Direct computation from the traced runs (the same kernel, one run at a time).
 TEST(Campaign, OutputsAgreeWithDirectComputation) {
-  TempDir d("direct");
+  TempDir d("cmkf_campaign_", "direct");
   ASSERT_EQ(campaign(d / "c", {}, 2), 0);
   const auto s = cmkf::mc::load_scenario("seed", kSets);
   const std::int64_t K = s.steps();
@@ -391,7 +362,7 @@ TEST(Campaign, OutputsAgreeWithDirectComputation) {
 }
 
 TEST(Campaign, CampaignJsonRecordsConfigurationAndProvenance) {
-  TempDir d("json");
+  TempDir d("cmkf_campaign_", "json");
   ASSERT_EQ(campaign(d / "c", {}, 1), 0);
   const auto j = nlohmann::json::parse(slurp(d / "c" / "campaign.json"));
   EXPECT_EQ(j["format"], std::string(cmkf::io::kCampaignFormat));
@@ -455,7 +426,7 @@ TEST(Campaign, CampaignJsonRecordsConfigurationAndProvenance) {
 }
 
 TEST(Campaign, UserFilterNeedsAModelFile) {
-  TempDir d("userfilter");
+  TempDir d("cmkf_campaign_", "userfilter");
   CampaignOptions o;
   o.sets = kSets;
   o.quiet = true;
