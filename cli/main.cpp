@@ -1,6 +1,7 @@
 // cmkf: command-line front end. Bad input of any kind ends with one line
 // `cmkf: error: FILE:LINE: what is wrong` on stderr and exit code 2.
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <CLI/CLI.hpp>
 
 #include <signal.h>
@@ -9,16 +10,18 @@
 
 #include <algorithm>
 #include <atomic>
+#include <charconv>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <vector>
 
 #include "cmkf/error.hpp"
+#include "cmkf/format/input_error.hpp"
 #include "cmkf/montecarlo/campaign.hpp"
 #include "cmkf/montecarlo/commands.hpp"
-#include "cmkf/format/input_error.hpp"
 #include "cmkf/montecarlo/scenario.hpp"
 #include "cmkf/reports/comparison.hpp"
 #include "cmkf/reports/report.hpp"
@@ -31,8 +34,8 @@
 
 namespace {
 
-// Set by SIGINT. The one piece of global state: a signal handler can reach nothing else. The
-// campaign polls it between runs and stops with its checkpoints intact.
+// Set by SIGINT or SIGTERM. The one piece of global state: a signal handler can reach nothing
+// else. The campaign polls it between runs and stops with its checkpoints intact.
 std::atomic<bool> g_interrupted{false};
 static_assert(std::atomic<bool>::is_always_lock_free, "the SIGINT flag must be lock-free");
 
@@ -44,12 +47,48 @@ void install_sigint_handler() {
   sigemptyset(&sa.sa_mask);
   sa.sa_flags = SA_RESETHAND;  // a second Ctrl-C ends the process at once
   sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);  // `kill`, a batch system's time limit: the same clean stop
 }
 
 int g_rank = 0;  // MPI rank: only rank 0 reports errors
 
+// An unsigned decimal integer in [lo, hi]: digits only, no sign, no overflow. (CLI11's own
+// conversion wraps "-1" to 2^64 - 1 and saturates a number too large for the type.)
+CLI::Validator whole_number_in(std::uint64_t lo, std::uint64_t hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& v) -> std::string {
+        std::uint64_t x = 0;
+        const char* end = v.data() + v.size();
+        const auto [ptr, ec] = std::from_chars(v.data(), end, x);
+        if (v.empty() || ec == std::errc::invalid_argument || ptr != end)
+          return fmt::format("\"{}\" is not a whole number (digits only)", v);
+        if (ec == std::errc::result_out_of_range || x < lo || x > hi)
+          return fmt::format("{} is not in [{}, {}]", v, lo, hi);
+        return {};
+      },
+      fmt::format("INT in [{}, {}]", lo, hi));
+}
+
+constexpr auto kMaxSeed = static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
+
+// The message as one printable line: a NUL, newline or other control byte from the input
+// (a key, a file name, a --set value) is written as \xNN, so nothing is cut or split.
+std::string one_line(const std::string& text) {
+  std::string out;
+  out.reserve(text.size());
+  for (const char ch : text) {
+    const auto b = static_cast<unsigned char>(ch);
+    if (b < 0x20 || b == 0x7f) {
+      out += fmt::format("\\x{:02x}", b);
+    } else {
+      out.push_back(ch);
+    }
+  }
+  return out;
+}
+
 int report(const std::string& located) {
-  if (g_rank == 0) std::fprintf(stderr, "cmkf: error: %s\n", located.c_str());
+  if (g_rank == 0) std::fprintf(stderr, "cmkf: error: %s\n", one_line(located).c_str());
   return cmkf::io::kExitInputError;
 }
 
@@ -87,8 +126,12 @@ int main(int argc, char** argv) {
   s->add_option("--set", sim.sets,
                 "Override a key: KEY=VALUE with a TOML value, e.g. "
                 "--set truth.S_v=[2e-6,1e-6]");
-  s->add_option("--seed", sim.seed, "Random seed (recorded in the outputs)")->required();
-  s->add_option("--run", sim.run, "Run index within the seed's campaign")->capture_default_str();
+  s->add_option("--seed", sim.seed, "Random seed (recorded in the outputs)")
+      ->required()
+      ->check(whole_number_in(0, kMaxSeed));
+  s->add_option("--run", sim.run, "Run index within the seed's campaign")
+      ->capture_default_str()
+      ->check(whole_number_in(0, cmkf::mc::kMaxCampaignRuns - 1));
   s->add_option("--duration", sim.duration, "Duration in s (overrides the scenario's duration)");
   s->add_option("--out", sim.out,
                 "Output directory (imu.csv, fixes.csv, truth.csv, "
@@ -117,8 +160,11 @@ int main(int argc, char** argv) {
   c->add_option("--scenario", camp.scenario, "\"seed\" (built-in) or a scenario TOML file")
       ->capture_default_str();
   c->add_option("--set", camp.sets, "Override a key: KEY=VALUE with a TOML value");
-  auto* c_runs = c->add_option("--runs", camp_runs, "Number of runs (campaign.runs)");
-  auto* c_seed = c->add_option("--seed", camp_seed, "Campaign seed (campaign.seed)");
+  auto* c_runs =
+      c->add_option("--runs", camp_runs, "Number of runs (campaign.runs)")
+          ->check(whole_number_in(cmkf::mc::kMinCampaignRuns, cmkf::mc::kMaxCampaignRuns));
+  auto* c_seed = c->add_option("--seed", camp_seed, "Campaign seed (campaign.seed)")
+                     ->check(whole_number_in(0, kMaxSeed));
   c->add_option("--threads", camp.threads, "Worker threads (results do not depend on it)")
       ->capture_default_str();
   c->add_option("--shard", camp.shard,
@@ -180,6 +226,24 @@ int main(int argc, char** argv) {
   r->add_flag("--pdf", rep.pdf, "Also print report.pdf with headless Chromium");
   r->add_flag("--quiet", rep.quiet, "Print nothing on success");
 
+  // An empty value (`--out ''`, `--duration ''`) is refused for every option that takes one:
+  // CLI11 would pass the empty string on, or keep the default without a word.
+  const CLI::Validator non_empty(
+      [](std::string& value) {
+        return value.empty() ? std::string("an empty value") : std::string();
+      },
+      "NON-EMPTY");
+  for (CLI::App* sub : app.get_subcommands({}))
+    for (CLI::Option* opt : sub->get_options())
+      if (opt->get_type_size() != 0) opt->check(non_empty);
+  // CLI11 reads an unknown first word as a missing subcommand: name it and the known ones.
+  if (argc > 1 && argv[1][0] != '-') {
+    std::vector<std::string> known;
+    for (const CLI::App* sub : app.get_subcommands({})) known.push_back(sub->get_name());
+    if (std::find(known.begin(), known.end(), argv[1]) == known.end())
+      return report(fmt::format("<command line>:0: unknown command \"{}\" (the commands: {})",
+                                argv[1], fmt::join(known, ", ")));
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& h) {

@@ -1,7 +1,10 @@
 # Per-target build settings: warnings are opt-in per target (no directory-scoped flags).
+# -Wno-psabi: NormalStream (cmkf/normal_stream.hpp, included through simulator.hpp) has
+# multi-versioned code whose local lambdas return GCC vector types; GCC's note that such a
+# return would pass differently under AVX concerns interfaces, which these are not.
 function(cmkf_target_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
-    -Wno-sign-conversion -Wnon-virtual-dtor -Wold-style-cast -Woverloaded-virtual)
+    -Wno-sign-conversion -Wnon-virtual-dtor -Wold-style-cast -Woverloaded-virtual -Wno-psabi)
   if(CMKF_WARNINGS_AS_ERRORS)
     target_compile_options(${target} PRIVATE -Werror)
   endif()

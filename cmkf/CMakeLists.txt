@@ -30,6 +30,9 @@ target_link_libraries(cmkf_core
 set_target_properties(cmkf_core PROPERTIES OUTPUT_NAME cmkf POSITION_INDEPENDENT_CODE ON)
 cmkf_target_warnings(cmkf_core)
 cmkf_target_fp_strict(cmkf_core)
+# The polar method's square roots vectorise (NormalStream, normal_stream.hpp); std::sqrt is
+# correctly rounded either way, only errno is not set.
+target_compile_options(cmkf_core PRIVATE -fno-math-errno)
 
 
 # Installation and the exported CMake package: cmake/CmkfPackaging.cmake (all modules).

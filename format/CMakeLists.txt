@@ -8,7 +8,8 @@ add_library(cmkf_format
   src/json_file.cpp
   src/evidence_format.cpp
   src/sha256.cpp
-  src/file_records.cpp)
+  src/file_records.cpp
+  src/text_file.cpp)
 add_library(cmkf::format ALIAS cmkf_format)
 set_target_properties(cmkf_format PROPERTIES EXPORT_NAME format)
 target_include_directories(cmkf_format PUBLIC
@@ -22,7 +23,7 @@ cmkf_target_fp_strict(cmkf_format)
 if(CMKF_BUILD_TESTS)
   cmkf_add_gtest(format_tests
     SOURCES tests/csv_test.cpp tests/campaign_format_test.cpp tests/evidence_format_test.cpp tests/sha256_test.cpp
-          tests/file_records_test.cpp
+          tests/file_records_test.cpp tests/output_dir_test.cpp
     LIBS cmkf::format
     LABELS unit)
 endif()

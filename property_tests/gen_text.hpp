@@ -287,6 +287,13 @@ inline void showValue(const TomlKey& k, std::ostream& os) {
   os << "}";
 }
 
+/// The ranges of campaign.runs and campaign.chunk_runs (the montecarlo module's
+/// kMinCampaignRuns, kMaxCampaignRuns, kMaxChunkRuns: this header does not depend on that
+/// module; parser_properties.cpp asserts that they agree).
+inline constexpr std::int64_t kSchemaRunsLo = 2;
+inline constexpr std::int64_t kSchemaRunsHi = std::int64_t{1} << 40;
+inline constexpr std::int64_t kSchemaChunkRunsHi = std::int64_t{1} << 16;
+
 inline std::vector<TomlKey> scenario_schema() {
   constexpr std::int64_t kMax = std::numeric_limits<std::int64_t>::max();
   auto number = [](std::string table, std::string key, int length) {
@@ -329,13 +336,13 @@ inline std::vector<TomlKey> scenario_schema() {
           number("filter", "R_diag", 4),
           choice("filter", "estimator", {"seed", "fixed"}),
           choice("filter", "qa_form", {"note", "paper"}),
-          integer("campaign", "runs", 1, std::int64_t{1} << 40),
+          integer("campaign", "runs", kSchemaRunsLo, kSchemaRunsHi),
           integer("campaign", "seed", 0, kMax),
           integer("campaign", "record_every", 1, kMax),
           integer("campaign", "raw_runs", 0, kMax),
           integer("campaign", "raw_every", 1, kMax),
           number("campaign", "block", 0),
-          integer("campaign", "chunk_runs", 1, std::int64_t{1} << 30)};
+          integer("campaign", "chunk_runs", 1, kSchemaChunkRunsHi)};
 }
 
 /// A valid value (TOML text) of key `k` on its own: a string among its choices, an integer in its
@@ -569,13 +576,13 @@ inline void showValue(const SmallCampaign& c, std::ostream& os) {
   os << "}";
 }
 
-/// 1-8 runs, 3-50 steps of 0.1 s, any chunk size, any recording decimation, raw files for some
+/// 2-8 runs, 3-50 steps of 0.1 s, any chunk size, any recording decimation, raw files for some
 /// runs, blocks shorter or longer than the run, checkpoints or none, either estimator, and the
 /// fault-injection keys, so that every output column is exercised.
 inline rc::Gen<SmallCampaign> small_campaign() {
   return rc::gen::exec([] {
     SmallCampaign c;
-    c.runs = *uniform_int(1, 8);
+    c.runs = *uniform_int(2, 8);
     c.seed =
         *rc::gen::resize(kFullSize, rc::gen::inRange<std::uint64_t>(0, std::uint64_t{1} << 62));
     const int chunk_runs = *uniform_int(1, static_cast<int>(c.runs));

@@ -276,9 +276,14 @@ std::string to_toml(const nlohmann::json& j) {
   return out;
 }
 
+static_assert(kSchemaRunsLo == mc::kMinCampaignRuns && kSchemaRunsHi == mc::kMaxCampaignRuns &&
+                  kSchemaChunkRunsHi == mc::kMaxChunkRuns,
+              "the generators' campaign ranges are the scenario reader's");
+
 // A valid scenario file is read exactly: every key it holds has its value in the resolved
 // scenario (numbers bit for bit), every key it omits has the built-in seed scenario's value
-// (campaign.chunk_runs: clamp(ceil(runs / 256), 4, 256) of the resolved runs), and the resolved
+// (campaign.chunk_runs: clamp(ceil(runs / 256), 4, 256) of the resolved runs; given or not, at
+// most the resolved runs: a chunk larger than the campaign is the campaign), and the resolved
 // scenario written back as TOML reads back to the same resolved scenario.
 RC_GTEST_PROP(ScenarioParserProperty, ValidScenariosReadBackExactly, ()) {
   const auto valid = *valid_toml();
@@ -291,18 +296,21 @@ RC_GTEST_PROP(ScenarioParserProperty, ValidScenariosReadBackExactly, ()) {
   const nlohmann::json j = resolved(s);
   const nlohmann::json defaults = resolved(mc::parse_scenario("", "defaults"));
   const toml::table t = toml::parse(valid.text, valid.file);
+  const auto runs = at_path(j, "campaign.runs").get<std::int64_t>();
   for (const auto& k : scenario_schema()) {
     const std::string path = k.table.empty() ? k.key : k.table + "." + k.key;
     const auto view = t.at_path(path);
-    if (const toml::node* n = view.node(); n != nullptr) {
+    if (path == "campaign.chunk_runs") {
+      const toml::node* n = view.node();
+      const std::int64_t given = n != nullptr
+                                     ? *n->value<std::int64_t>()
+                                     : std::clamp<std::int64_t>((runs + 255) / 256, 4, 256);
+      RC_ASSERT(at_path(j, path).get<std::int64_t>() == std::min(given, runs));
+    } else if (const toml::node* n = view.node(); n != nullptr) {
       std::ostringstream file_value;
       file_value << view;
       require(same_value(*n, at_path(j, path)),
               path + " reads as " + at_path(j, path).dump() + ", the file has " + file_value.str());
-    } else if (path == "campaign.chunk_runs") {
-      const auto runs = at_path(j, "campaign.runs").get<std::int64_t>();
-      RC_ASSERT(at_path(j, path).get<std::int64_t>() ==
-                std::clamp<std::int64_t>((runs + 255) / 256, 4, 256));
     } else {
       require(at_path(j, path) == at_path(defaults, path),
               path + " absent from the file reads as " + at_path(j, path).dump() +

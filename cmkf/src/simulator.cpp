@@ -27,7 +27,7 @@ void validate(const TruthParameters& p) {
 }
 
 TruthSimulator::TruthSimulator(const TruthParameters& p, std::uint64_t seed, std::uint64_t run)
-    : p_(p), rng_{RandomStream({seed, run, 0}), RandomStream({seed, run, 1})} {
+    : p_(p), rng_{NormalStream({seed, run, 0}), NormalStream({seed, run, 1})} {
   validate(p);
   omega_ = 2.0 * std::numbers::pi / p.profile.period;
   for (std::size_t a = 0; a < 2; ++a) {
@@ -64,7 +64,7 @@ void TruthSimulator::draw_fix() {
 }
 
 double TruthSimulator::vrw_sample(std::size_t axis) {
-  RandomStream& r = rng_[axis];
+  NormalStream& r = rng_[axis];
   if (p_.vrw_shape == NoiseShape::Gaussian) return r.normal();
   // Student-t, 4 dof: g / sqrt(V / 4) with V ~ chi2(4); variance 4 / (4 - 2) = 2.
   const double g = r.normal();

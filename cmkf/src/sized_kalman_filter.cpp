@@ -10,11 +10,10 @@ namespace {
 
 template <int N>
 bool whiten_at(const VectorX& e, const MatrixX& P, VectorX& y) {
-  const Eigen::LLT<Covariance<N>> llt(Eigen::Map<const Covariance<N>>(P.data()));
-  if (llt.info() != Eigen::Success) return false;
+  detail::SmallCholesky<N> llt;
+  if (!llt.compute(Eigen::Map<const Covariance<N>>(P.data()))) return false;
   Vector<N> w = e;
-  const Vector<N> inv_diag = llt.matrixLLT().diagonal().cwiseInverse();
-  detail::forward_substitute(llt, inv_diag, w);
+  detail::forward_substitute(llt.L(), llt.inv_diag(), w);
   y = w;
   return true;
 }
@@ -53,6 +52,7 @@ bool sized_whiten(const VectorX& e, const MatrixX& P, VectorX& y) {
               e.size(), e.size(), P.rows(), P.cols());
   const auto n = e.size();
   if (n >= 1 && n <= kSizedMaxWhiten) return kWhiten[static_cast<std::size_t>(n - 1)](e, P, y);
+  if (!P.allFinite()) return false;  // as SmallCholesky: a NaN matrix is not positive definite
   const Eigen::LLT<MatrixX> llt(P);
   if (llt.info() != Eigen::Success) return false;
   y = llt.matrixL().solve(e);

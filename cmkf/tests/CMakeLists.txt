@@ -32,6 +32,13 @@ cmkf_add_gtest(cmkf_ml_estimator_tests
   LABELS unit statistical)
 target_include_directories(cmkf_ml_estimator_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
+# Long runs (nightly: label `long`, which the pull-request profile excludes): 1e7 steps per
+# estimator keep P symmetric positive definite and every estimate finite.
+cmkf_add_gtest(cmkf_long_tests
+  SOURCES long_run_test.cpp
+  LIBS cmkf::core
+  LABELS long)
+
 if(PROJECT_NAME STREQUAL "cmkf")
 # Consumer test of the installed package (find_package(cmkf) from a separate project).
 add_test(NAME cmkf.find_package_consumer

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "cmkf/format/input_error.hpp"
+#include "cmkf/format/text_file.hpp"
 
 namespace cmkf::io {
 
@@ -111,15 +112,13 @@ CsvTable parse(const std::string& text, const std::string& source,
     t.lines.push_back(lineno);
   }
   if (!have_header) throw InputError(source, 1, "empty file, expected a header line");
+  // Every line ends with a line break: a file that stops inside its last line was cut short
+  // (a number cut in the middle still reads as a number).
+  if (text.back() != '\n')
+    throw InputError(source, lineno,
+                     "the last line does not end with a line break: the file was cut short "
+                     "(a complete file ends with a newline)");
   return t;
-}
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, 0, "cannot open file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
 }
 
 }  // namespace
@@ -134,10 +133,10 @@ CsvTable parse_csv_any(const std::string& text, const std::string& source) {
 }
 
 CsvTable read_csv(const std::string& path, const std::vector<std::string>& expected_header) {
-  return parse_csv(slurp(path), path, expected_header);
+  return parse_csv(read_text_file(path), path, expected_header);
 }
 
-CsvTable read_csv_any(const std::string& path) { return parse_csv_any(slurp(path), path); }
+CsvTable read_csv_any(const std::string& path) { return parse_csv_any(read_text_file(path), path); }
 
 std::size_t column(const CsvTable& t, const std::string& name) {
   for (std::size_t i = 0; i < t.header.size(); ++i)

@@ -135,15 +135,31 @@ std::vector<std::string> data_files_present(const fs::path& dir) {
   return names;
 }
 
+namespace {
+
+void write_whole(const fs::path& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << text;
+  if (!out) throw InputError(path.string(), 0, "cannot write the file");
+}
+
+}  // namespace
+
 void seal_campaign_files(const fs::path& dir) {
   const fs::path json_path = dir / files::kCampaignJson;
   nlohmann::json j = read_json_file(json_path.string());
   std::vector<FileRecord> records;
   for (const std::string& name : data_files_present(dir)) records.push_back(record_file(dir, name));
   j["files"] = file_records_json(records);
-  std::ofstream out(json_path, std::ios::binary | std::ios::trunc);
-  out << j.dump(2) << '\n';
-  if (!out) throw InputError(json_path.string(), 0, "cannot write the file");
+  const std::string text = j.dump(2) + "\n";
+  write_whole(json_path, text);
+  const fs::path run_path = dir / files::kRunJson;
+  if (fs::exists(run_path)) {
+    nlohmann::json run = read_json_file(run_path.string());
+    if (!run.is_object()) throw InputError(run_path.string(), 0, "expected a JSON object");
+    run["campaign_json_sha256"] = sha256_hex(text);
+    write_whole(run_path, run.dump(2) + "\n");
+  }
 }
 
 }  // namespace cmkf::io

@@ -5,15 +5,12 @@
 #include <sstream>
 
 #include "cmkf/format/input_error.hpp"
+#include "cmkf/format/text_file.hpp"
 
 namespace cmkf::io {
 
 nlohmann::json read_json_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, 0, "cannot open file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
+  const std::string text = read_text_file(path);
   try {
     return nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {

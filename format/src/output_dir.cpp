@@ -7,7 +7,13 @@
 namespace cmkf::io {
 
 OutputDir::OutputDir(std::filesystem::path dir) : dir_(std::move(dir)) {
+  if (dir_.empty()) throw InputError("<command line>", 0, "the output directory name is empty");
   std::error_code ec;
+  for (auto p = std::filesystem::absolute(dir_, ec);
+       !ec && !p.empty() && !std::filesystem::exists(p, ec); p = p.parent_path()) {
+    created_.push_back(p);
+    if (p == p.parent_path()) break;
+  }
   std::filesystem::create_directories(dir_, ec);
   if (ec || !std::filesystem::is_directory(dir_))
     throw InputError(
@@ -21,6 +27,11 @@ OutputDir::~OutputDir() {
     f.stream.reset();
     std::error_code ec;
     std::filesystem::remove(f.partial, ec);
+  }
+  // Only empty ones: remove() refuses a directory that still holds anything.
+  for (const auto& d : created_) {
+    std::error_code ec;
+    if (!std::filesystem::remove(d, ec)) break;
   }
 }
 

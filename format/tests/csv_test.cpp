@@ -42,6 +42,10 @@ TEST(Csv, RejectsBadInputAtItsLine) {
   expect_error("t,a,b\n0,1,\n", "f.csv:2", "is not a number");
   expect_error("t,a,b\n0,1,2e\n", "f.csv:2", "is not a number");
   expect_error("t,a,b\n0,1,2\n\n1,2,3\n", "f.csv:3", "empty line inside data");
+  // Cut in the middle of its last line: "2.5" may be the start of "2.5013", so the missing
+  // line break is what tells (exit 2 instead of a verdict from a shortened recording).
+  expect_error("t,a,b\n0,1,2\n0.1,1,2.5", "f.csv:3", "cut short");
+  expect_error("t,a,b", "f.csv:1", "cut short");
 }
 
 TEST(Csv, AnyHeaderFormReadsEmptyCellsAsNaN) {

@@ -84,7 +84,7 @@ BENCHMARK_CAPTURE(BM_KernelOnly, seed, "seed")->Unit(benchmark::kMillisecond)->U
 BENCHMARK_CAPTURE(BM_KernelOnly, ml, "ml")->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_Normals(benchmark::State& state) {
-  detail::NormalBatchStream x({1, 0, 0}), y({1, 0, 1});
+  cmkf::NormalStream x({1, 0, 0}), y({1, 0, 1});
   double acc = 0.0;
   constexpr int kSteps = 6000;
   for (auto _ : state) {

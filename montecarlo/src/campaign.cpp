@@ -22,9 +22,10 @@
 #include "cmkf/format/campaign_format.hpp"
 #include "cmkf/format/file_records.hpp"
 #include "cmkf/format/input_error.hpp"
+#include "cmkf/format/output_dir.hpp"
+#include "cmkf/format/sha256.hpp"
 #include "cmkf/montecarlo/model_spec.hpp"
 #include "model_kernel.hpp"
-#include "cmkf/format/output_dir.hpp"
 #include "provenance.hpp"
 
 namespace cmkf::mc {
@@ -41,6 +42,7 @@ using detail::list_chunks;
 using detail::Plan;
 using detail::read_file;
 using detail::read_json;
+using detail::required_text;
 using detail::write_atomic;
 
 Shard parse_shard(const std::string& text) {
@@ -187,9 +189,10 @@ bool compute_chunks(const Plan& plan, const detail::RunKernel& kernel,
   return !stopped.load();
 }
 
-// Folds chunk files (in chunk order) into the outputs in `dir`; campaign.json last.
+// Folds chunk files (in chunk order) into the outputs in `dir`; campaign.json and run.json
+// last. `meta` is campaign.json's deterministic content, `execution` this run's record.
 void finalize(const Plan& plan, const std::vector<fs::path>& files, const fs::path& dir,
-              nlohmann::json meta) {
+              nlohmann::json meta, nlohmann::json execution) {
   detail::Totals totals(plan);
   io::OutputDir out(dir);
   auto& runs = out.open(std::string(io::files::kRunsCsv));
@@ -221,36 +224,47 @@ void finalize(const Plan& plan, const std::vector<fs::path>& files, const fs::pa
   if (raw) raw->commit();
   out.commit();
   meta["runs_in_outputs"] = totals.runs();
-  meta["provenance"]["end_time"] = detail::utc_now();
   // Integrity records of what is now on disk (docs/architecture.md, "Integrity").
   std::vector<io::FileRecord> records;
   records.reserve(names.size());
   for (const std::string& n : names) records.push_back(io::record_file(dir, n));
   meta["files"] = io::file_records_json(records);
+  const std::string campaign_text = meta.dump(2) + "\n";
+  execution["end_time"] = detail::utc_now();
+  execution["campaign_json_sha256"] = io::sha256_hex(campaign_text);
   io::OutputDir json(dir);
-  json.open(std::string(io::files::kCampaignJson)) << meta.dump(2) << '\n';
+  json.open(std::string(io::files::kCampaignJson)) << campaign_text;
+  json.open(std::string(io::files::kRunJson)) << execution.dump(2) << '\n';
   json.commit();
 }
 
-nlohmann::json campaign_meta(const Plan& plan, const Shard* shard,
-                             const std::vector<std::string>& command, const std::string& start) {
+// campaign.json: what the outputs depend on (configuration, model, build, seed, sizes), the
+// same bytes whenever the same build runs the same configuration.
+nlohmann::json campaign_meta(const Plan& plan, const Shard* shard) {
   nlohmann::json m;
   m["format"] = io::kCampaignFormat;
   m["model"] = plan.model;
   m["config"] = plan.config;
   m["fingerprint"] = plan.fingerprint;
-  nlohmann::json prov = detail::build_provenance();
-  prov["host"] = detail::host_name();
-  prov["start_time"] = start;
-  prov["end_time"] = nullptr;
-  prov["command"] = detail::shell_join(command);
-  m["provenance"] = prov;
+  m["provenance"] = detail::build_provenance();
   m["seed"] = plan.seed;
   m["runs"] = plan.runs;
   m["steps"] = plan.K;
   m["chunks"] = {{"count", plan.chunks}, {"runs_per_chunk", plan.chunk_runs}};
   m["shard"] = shard_json(shard);
   return m;
+}
+
+// run.json: this execution (where, when, the command); finalize adds the end time and ties it
+// to the campaign.json it accompanies.
+nlohmann::json run_record(const std::vector<std::string>& command, const std::string& start) {
+  nlohmann::json r;
+  r["format"] = io::kRunFormat;
+  r["host"] = detail::host_name();
+  r["start_time"] = start;
+  r["end_time"] = nullptr;
+  r["command"] = detail::shell_join(command);
+  return r;
 }
 
 struct Owned {
@@ -284,7 +298,7 @@ Prepared prepare_dir(const Plan& plan, const CampaignOptions& o, const Shard* sh
   if (!o.resume) check_no_campaign(dir);
   if (o.resume && fs::exists(dir / io::files::kCampaignJson, ec)) {
     const nlohmann::json have = read_json(dir / io::files::kCampaignJson);
-    if (have.value("fingerprint", std::string()) != plan.fingerprint)
+    if (required_text(have, "fingerprint", dir / io::files::kCampaignJson) != plan.fingerprint)
       throw io::InputError(
           (dir / io::files::kCampaignJson).string(), 0,
           fmt::format("--resume with a different configuration than the campaign "
@@ -309,7 +323,7 @@ Prepared prepare_dir(const Plan& plan, const CampaignOptions& o, const Shard* sh
   const fs::path cfg = chunks / "config.json";
   if (fs::exists(cfg, ec)) {
     const nlohmann::json have = read_json(cfg);
-    if (have.value("fingerprint", std::string()) != plan.fingerprint)
+    if (required_text(have, "fingerprint", cfg) != plan.fingerprint)
       throw io::InputError(
           cfg.string(), 0,
           fmt::format("--resume with a different configuration than the campaign "
@@ -400,8 +414,10 @@ int run_campaign(const CampaignOptions& o) {
                        fmt::format("--threads must be in [1, 4096], got {}", o.threads));
     std::vector<std::string> sets = o.sets;
     if (o.runs) {
-      if (*o.runs < 1)
-        throw io::InputError("<command line>", 0, fmt::format("--runs must be >= 1, got {}", *o.runs));
+      if (*o.runs < kMinCampaignRuns || *o.runs > kMaxCampaignRuns)
+        throw io::InputError("<command line>", 0,
+                             fmt::format("--runs must be in [{}, {}], got {}", kMinCampaignRuns,
+                                         kMaxCampaignRuns, *o.runs));
       sets.push_back(fmt::format("campaign.runs={}", *o.runs));
     }
     if (o.seed) {
@@ -545,15 +561,15 @@ int run_campaign(const CampaignOptions& o) {
   // 4. Fold the chunks in chunk order into the outputs.
   std::vector<fs::path> files;
   for (std::int64_t i = owned.lo; i < owned.hi; ++i) files.push_back(chunks_dir / chunk_name(i));
-  nlohmann::json meta = campaign_meta(plan, shard, o.command, start_time);
+  nlohmann::json run = run_record(o.command, start_time);
   const double run_steps = static_cast<double>(computed_runs) * static_cast<double>(plan.K);
-  meta["throughput"] = {{"runs_computed", computed_runs},
-                        {"run_steps_computed", run_steps},
-                        {"seconds", seconds},
-                        {"run_steps_per_second", seconds > 0 ? run_steps / seconds : 0.0},
-                        {"threads", o.threads},
-                        {"processes", ranks}};
-  finalize(plan, files, dir, meta);
+  run["throughput"] = {{"runs_computed", computed_runs},
+                       {"run_steps_computed", run_steps},
+                       {"seconds", seconds},
+                       {"run_steps_per_second", seconds > 0 ? run_steps / seconds : 0.0},
+                       {"threads", o.threads},
+                       {"processes", ranks}};
+  finalize(plan, files, dir, campaign_meta(plan, shard), std::move(run));
   std::error_code ec;
   if (shard == nullptr) fs::remove_all(chunks_dir, ec);  // shards keep them for `cmkf merge`
   if (!o.quiet) {
@@ -585,9 +601,12 @@ int run_merge(const MergeOptions& o) {
                        "with --shard keep them for merging");
     configs.push_back(read_json(cfg));
   }
-  const std::string fp = configs[0].value("fingerprint", std::string());
+  const auto config_path = [&](std::size_t i) {
+    return fs::path(o.inputs[i]) / kChunksDir / "config.json";
+  };
+  const std::string fp = required_text(configs[0], "fingerprint", config_path(0));
   for (std::size_t i = 1; i < configs.size(); ++i) {
-    if (configs[i].value("fingerprint", std::string()) != fp)
+    if (required_text(configs[i], "fingerprint", config_path(i)) != fp)
       throw io::InputError(
           (fs::path(o.inputs[i]) / kChunksDir / "config.json").string(), 0,
           fmt::format("configuration differs from that of {} ({}): shards of different "
@@ -627,24 +646,27 @@ int run_merge(const MergeOptions& o) {
                        fmt::format("no input holds chunk {} ({}): a shard is missing or "
                                    "incomplete (resume it with --resume)",
                                    c, detail::run_range(plan, c)));
+    // The chunk's own header must say it is chunk c of this configuration: a checkpoint
+    // copied under another chunk's name would otherwise be merged as that chunk.
+    check_chunk_header(it->second.second, plan, c);
     files.push_back(it->second.second);
   }
   check_no_campaign(out);
-  nlohmann::json meta = campaign_meta(plan, nullptr, o.command, start_time);
+  nlohmann::json run = run_record(o.command, start_time);
   nlohmann::json from = nlohmann::json::array();
   for (const auto& in : o.inputs) {
     nlohmann::json e{{"dir", in}};
-    const fs::path cj = fs::path(in) / io::files::kCampaignJson;
-    if (fs::exists(cj, ec)) {
-      const nlohmann::json j = read_json(cj);
-      e["shard"] = j.value("shard", nlohmann::json());
-      e["provenance"] = j.value("provenance", nlohmann::json());
-      e["throughput"] = j.value("throughput", nlohmann::json());
+    if (const fs::path cj = fs::path(in) / io::files::kCampaignJson; fs::exists(cj, ec))
+      e["shard"] = read_json(cj).value("shard", nlohmann::json());
+    if (const fs::path rj = fs::path(in) / io::files::kRunJson; fs::exists(rj, ec)) {
+      const nlohmann::json j = read_json(rj);
+      for (const char* key : {"host", "start_time", "end_time", "command", "throughput"})
+        e[key] = j.value(key, nlohmann::json());
     }
     from.push_back(e);
   }
-  meta["merged_from"] = from;
-  finalize(plan, files, out, meta);
+  run["merged_from"] = from;
+  finalize(plan, files, out, campaign_meta(plan, nullptr), std::move(run));
   if (!o.quiet)
     fmt::print("merge: {} chunks ({} runs) from {} director{} into {}\n", plan.chunks, plan.runs,
                o.inputs.size(), o.inputs.size() == 1 ? "y" : "ies", o.out);

@@ -12,6 +12,7 @@
 
 #include "cmkf/format/campaign_format.hpp"
 #include "cmkf/format/input_error.hpp"
+#include "cmkf/format/text_file.hpp"
 
 namespace cmkf::mc::detail {
 
@@ -19,22 +20,28 @@ namespace fs = std::filesystem;
 
 std::string chunk_name(std::int64_t i) { return fmt::format("chunk_{:06d}.bin", i); }
 
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary | std::ios::ate);
-  if (!in) throw io::InputError(p.string(), 0, "cannot open file");
-  std::string s(static_cast<std::size_t>(in.tellg()), '\0');
-  in.seekg(0);
-  in.read(s.data(), static_cast<std::streamsize>(s.size()));
-  if (!in) throw io::InputError(p.string(), 0, "read failed");
-  return s;
-}
+std::string read_file(const fs::path& p) { return io::read_text_file(p.string()); }
 
 nlohmann::json read_json(const fs::path& p) {
+  nlohmann::json j;
   try {
-    return nlohmann::json::parse(read_file(p));
+    j = nlohmann::json::parse(read_file(p));
   } catch (const nlohmann::json::exception& e) {
     throw io::InputError(p.string(), 0, fmt::format("not valid JSON: {}", e.what()));
   }
+  if (!j.is_object())
+    throw io::InputError(p.string(), 0,
+                         fmt::format("expected a JSON object, got {}", j.type_name()));
+  return j;
+}
+
+std::string required_text(const nlohmann::json& j, const char* key, const fs::path& p) {
+  const auto it = j.find(key);
+  if (it == j.end()) throw io::InputError(p.string(), 0, fmt::format("\"{}\" is missing", key));
+  if (!it->is_string())
+    throw io::InputError(p.string(), 0,
+                         fmt::format("\"{}\" must be a string, got {}", key, it->type_name()));
+  return it->get<std::string>();
 }
 
 // Writes `data` to `target` atomically: a temporary name in the same directory, then rename.
@@ -65,12 +72,23 @@ void write_atomic(const fs::path& target, const std::string& data) {
 // The first place where two configurations differ, as "key: A vs B".
 std::string first_difference(const nlohmann::json& a, const nlohmann::json& b) {
   const nlohmann::json patch = nlohmann::json::diff(a, b);
-  if (patch.empty()) return "identical";
-  const std::string path = patch[0].value("path", std::string());
-  const nlohmann::json::json_pointer ptr(path);
-  const std::string va = a.contains(ptr) ? a[ptr].dump() : "(absent)";
-  const std::string vb = b.contains(ptr) ? b[ptr].dump() : "(absent)";
-  std::string key = path;
+  // Called where two fingerprints differ: with the same configuration recorded, what differs
+  // is the version of cmkf that wrote them.
+  if (patch.empty()) return "the same configuration, written by another version of cmkf";
+  nlohmann::json::json_pointer ptr(patch[0].value("path", std::string()));
+  // An element appended to an array has the path ".../-", present in neither document:
+  // compare the arrays themselves.
+  if (!a.contains(ptr) && !b.contains(ptr) && !ptr.empty()) ptr = ptr.parent_pointer();
+  const auto shown = [&](const nlohmann::json& j) {
+    if (!j.contains(ptr)) return std::string("(absent)");
+    std::string d = j[ptr].dump();
+    constexpr std::size_t kMax = 160;  // one readable line
+    if (d.size() > kMax) d = d.substr(0, kMax) + "...";
+    return d;
+  };
+  const std::string va = shown(a);
+  const std::string vb = shown(b);
+  std::string key = ptr.to_string();
   for (auto& ch : key)
     if (ch == '/') ch = '.';
   if (!key.empty() && key[0] == '.') key.erase(0, 1);

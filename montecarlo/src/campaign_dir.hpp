@@ -19,12 +19,17 @@ std::string chunk_name(std::int64_t i);
 
 /// @throws io::InputError naming the file if it cannot be read (or is not JSON).
 std::string read_file(const std::filesystem::path& p);
+/// A campaign folder's JSON file (campaign.json, .chunks/config.json): an object, or an
+/// io::InputError naming the file.
 nlohmann::json read_json(const std::filesystem::path& p);
+/// j[key], a string. @throws io::InputError naming p if it is absent or not a string.
+std::string required_text(const nlohmann::json& j, const char* key, const std::filesystem::path& p);
 
 /// Writes `data` to `target` atomically: a temporary name in the same directory, then rename.
 void write_atomic(const std::filesystem::path& target, const std::string& data);
 
-/// The first place where two configurations differ, as "key: A vs B".
+/// The first place where two configurations differ, as "key: A vs B" (for two fingerprints
+/// that differ: with equal configurations, it says that another version wrote them).
 std::string first_difference(const nlohmann::json& a, const nlohmann::json& b);
 
 /// Exclusive lock on DIR/.chunks/lock for the process's lifetime (released by the kernel even

@@ -46,6 +46,30 @@ void check_cadence(const Scenario& s, int every) {
                     c.block, steps, s.dt, every));
 }
 
+// A chunk is held whole in memory by each worker (ChunkData: per recorded step its sums, and
+// per recorded step and parameter a histogram bin per run). Refused up front when that would
+// not fit, instead of failing to allocate in the middle of the campaign.
+constexpr double kGiB = 1024.0 * 1024.0 * 1024.0;
+constexpr double kChunkMemoryBudget = 1.0 * kGiB;  // bytes per chunk
+
+void check_chunk_memory(const Plan& p, const CampaignConfig& c) {
+  const double recorded =
+      std::floor(static_cast<double>(p.K) / static_cast<double>(c.record_every)) + 2.0;
+  const double params = static_cast<double>(p.layout.p());
+  const double per_step = 8.0 * static_cast<double>(sums_per_step(p.layout.n())) + 48.0 * params;
+  const double bins = 4.0 * params * static_cast<double>(p.chunk_runs);
+  const double bytes = recorded * (per_step + bins);
+  if (bytes > kChunkMemoryBudget)
+    throw io::InputError(
+        "<configuration>", 0,
+        fmt::format("a chunk of campaign.chunk_runs = {} runs with {:.0f} recorded steps "
+                    "(campaign.record_every = {}) needs {:.1f} GiB of memory per worker, more "
+                    "than the {:.0f} GiB allowed: lower campaign.chunk_runs or raise "
+                    "campaign.record_every",
+                    p.chunk_runs, recorded, c.record_every, bytes / kGiB,
+                    kChunkMemoryBudget / kGiB));
+}
+
 }  // namespace
 
 Plan make_plan(const Scenario& s, const UserFilterInfo* user) {
@@ -88,6 +112,7 @@ Plan make_plan(const Scenario& s, const UserFilterInfo* user) {
     p.adaptive = s.filter.estimator != "fixed";
     CMKF_ENSURE(user == nullptr, "the seed scenario runs its own filter");
   }
+  check_chunk_memory(p, c);
   for (std::int64_t k = 0; k <= p.K; k += c.record_every) p.rec_steps.push_back(k);
   if (p.rec_steps.back() != p.K) p.rec_steps.push_back(p.K);
   for (double t : c.checkpoints) p.ck_steps.push_back(std::min(p.K, step_at(t, p.dt)));

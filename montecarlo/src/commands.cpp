@@ -52,14 +52,22 @@ std::unique_ptr<SeedEstimator> make_estimator(const Scenario& s, const seed::Mod
 }  // namespace
 
 int run_simulate(const SimulateOptions& o) {
-  std::vector<std::string> sets = o.sets;
+  // The user's own keys are validated as given (a bad --set is refused even where --duration
+  // replaces it); --duration is then applied, and what it breaks is reported at --duration.
+  Scenario s = load_scenario(o.scenario, o.sets);
   if (o.duration) {
     if (!(*o.duration > 0.0) || !std::isfinite(*o.duration))
       throw io::InputError("<command line>", 0,
                        fmt::format("--duration must be positive, got {}", *o.duration));
+    std::vector<std::string> sets = o.sets;
     sets.push_back(fmt::format("duration={}", io::format_double(*o.duration)));
+    try {
+      s = load_scenario(o.scenario, sets);
+    } catch (const io::InputError& e) {
+      if (e.file() != override_source(sets.size())) throw;
+      throw io::InputError("<command line>", 0, "--duration: " + e.reason());
+    }
   }
-  const Scenario s = load_scenario(o.scenario, sets);
   refuse_model_file(s, o.scenario, "cmkf simulate");
   seed::TruthSimulator sim(s.truth, o.seed, o.run);
   io::OutputDir out(o.out);

@@ -77,10 +77,20 @@ std::vector<std::string> read_names(TableReader& r, const toml::node& table, con
 
 // ---- numbers, vectors, matrices ----------------------------------------------------------
 
+// Every number of a model file (matrix and vector entries, theta, input amplitudes) is at
+// most this in magnitude: squares, products and sums over the longest run (2^40 steps) stay
+// finite. A theta or an input amplitude of 1e300 used to pass validation and overflow in the
+// middle of the campaign.
+constexpr double kMaxModelNumber = 1e100;
+
 double read_number(const toml::node& n, const std::string& name, const std::string& src) {
   if (!n.is_number()) fail_at(n, src, fmt::format("{} must be a number", name));
   const double v = *n.value<double>();
   if (!std::isfinite(v)) fail_at(n, src, fmt::format("{} must be finite, got {}", name, v));
+  if (std::abs(v) > kMaxModelNumber)
+    fail_at(n, src,
+            fmt::format("{} = {} is beyond +-1e100, the bound that keeps the arithmetic finite",
+                        name, v));
   return v;
 }
 

@@ -12,7 +12,7 @@
 #include "cmkf/error.hpp"
 #include "cmkf/montecarlo/model_spec.hpp"
 #include "cmkf/multirate_filter.hpp"
-#include "cmkf/random.hpp"
+#include "cmkf/normal_stream.hpp"
 #include "cmkf/simulator.hpp"
 #include "cmkf/sized_kalman_filter.hpp"
 
@@ -90,7 +90,7 @@ class Truth {
   // Per-run state, reused run after run (no allocation per step).
   struct Run {
     std::optional<seed::TruthSimulator> sim;
-    std::optional<RandomStream> process, measurement;
+    std::optional<NormalStream> process, measurement;
     VectorX x, x_next, z, u, noise_q, noise_r;
     Vector<2> acc_prev = Vector<2>::Zero();  ///< SeedPlanar: a_{k-1}, held over the last step
     std::int64_t k = 0;
@@ -106,7 +106,7 @@ class Truth {
       r.z = r.sim->fix();
       return;
     }
-    RandomStream initial({seed, run, kStreamInitial});
+    NormalStream initial({seed, run, kStreamInitial});
     r.process.emplace(StreamKey{seed, run, kStreamProcess});
     r.measurement.emplace(StreamKey{seed, run, kStreamMeasurement});
     r.noise_q.resize(AQ_.cols());

@@ -193,7 +193,11 @@ void check_estimators(const Context& c) {
     try {
       return lift_model(spec.filter_model(), spec.measure_every);
     } catch (const cmkf::Error& e) {
-      fail_at(c.model_table, c.src, fmt::format("the filter's model: {}", error_text(e)));
+      // The lifted matrices are powers and sums of F: located at the filter's F.
+      fail_at_node(c.pm.filter.F, c.model_table, c.src,
+                   fmt::format("the filter's model over the measure_every = {} steps between "
+                               "measurements (F^k and the summed noise): {}",
+                               spec.measure_every, error_text(e)));
     }
   }();
   const DetectabilityReport det = [&] {

@@ -32,11 +32,38 @@ double check_times(const io::CsvTable& t) {
   return dt;
 }
 
+// Magnitude bounds of the recorded columns (README, "What is validated"): far beyond any
+// accelerometer or fix receiver of the seed's kind, and small enough that the filter's squares
+// and covariances stay finite. A delta-v of 1e300 used to give states near 1e298 and a null
+// S_v estimate with exit 0.
+struct ColumnBound {
+  std::size_t column;
+  double bound;
+  const char* unit;
+};
+constexpr double kMaxTime = 1e12;  // s
+constexpr ColumnBound kImuBounds[] = {{0, kMaxTime, "s"}, {1, 1e6, "m/s"}, {2, 1e6, "m/s"}};
+constexpr ColumnBound kFixBounds[] = {
+    {0, kMaxTime, "s"}, {1, 1e12, "m"}, {2, 1e8, "m/s"}, {3, 1e12, "m"}, {4, 1e8, "m/s"}};
+
+template <std::size_t K>
+void check_bounds(const io::CsvTable& t, const ColumnBound (&bounds)[K]) {
+  for (std::size_t i = 0; i < t.rows.size(); ++i)
+    for (const ColumnBound& b : bounds)
+      if (std::abs(t.rows[i][b.column]) > b.bound)
+        throw io::InputError(t.path, t.lines[i],
+                             fmt::format("column '{}': {} is beyond +-{:g} {}, the bound that "
+                                         "keeps the filter's arithmetic finite",
+                                         t.header[b.column], t.rows[i][b.column], b.bound, b.unit));
+}
+
 }  // namespace
 
 RecordedData read_recorded_data(const std::string& imu_path, const std::string& fixes_path) {
   const io::CsvTable imu = io::read_csv(imu_path, {"t", "dv_x", "dv_y"});
   const io::CsvTable fix = io::read_csv(fixes_path, {"t", "r_x", "v_x", "r_y", "v_y"});
+  check_bounds(imu, kImuBounds);
+  check_bounds(fix, kFixBounds);
   const double dt_imu = check_times(imu);
   const double dt_fix = check_times(fix);
   if (std::abs(dt_imu - dt_fix) > kTimeTolerance * dt_fix)

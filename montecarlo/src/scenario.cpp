@@ -8,6 +8,7 @@
 #include <limits>
 #include <sstream>
 
+#include "cmkf/format/text_file.hpp"
 #include "cmkf/montecarlo/model_spec.hpp"
 #include "model_file.hpp"
 #include "scenario_tables.hpp"
@@ -15,10 +16,29 @@
 
 namespace cmkf::mc {
 
+namespace {
+
+// Upper bounds of the seed scenario's physical keys (README, "What is validated"): far beyond
+// any accelerometer or position fix, and small enough that the simulated quantities, their
+// squares and the filter's covariance stay finite over the longest run (2^40 steps). A value
+// like 1e300 would overflow them in the middle of a campaign.
+constexpr double kMaxPsd = 1e6;        // S_v, S_v0: (m/s)^2 / s
+constexpr double kMaxSigma = 1e6;      // sigma_ss: m/s^2
+constexpr double kMaxVariance = 1e12;  // R_diag: m^2 and (m/s)^2
+constexpr double kMaxTime = 1e12;      // tau, profile.period, dt: s
+constexpr double kMaxRadius = 1e9;     // profile.radius: m
+constexpr double kMinPeriod = 1e-3;    // profile.period: s (the profile's acceleration r w^2)
+
+}  // namespace
+
 namespace detail {
 
 void apply_override(toml::table& root, const std::string& assignment, int index) {
-  const std::string src = fmt::format("--set[{}]", index);
+  const std::string src = override_source(static_cast<std::size_t>(index));
+  // One option is one key: a line break would let TOML read further keys from the value.
+  if (assignment.find_first_of("\n\r") != std::string::npos)
+    throw io::InputError(src, 1,
+                         "a --set option must be one line (KEY=VALUE), it holds a line break");
   const auto eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0)
     throw io::InputError(src, 1, fmt::format("expected KEY=VALUE, got '{}'", assignment));
@@ -87,10 +107,10 @@ void read_estimators(TableReader& r, const toml::table& t, FilterConfig& f) {
 void read_seed_truth(const toml::table& t, const std::string& prefix, const std::string& source,
                      seed::TruthParameters& p) {
   TableReader r(t, prefix, source);
-  r.numbers("S_v", p.S_v, 0.0, false);
-  r.numbers("sigma_ss", p.sigma_ss, 0.0, true);
-  r.numbers("tau", p.tau, 0.0, true);
-  r.numbers("R_diag", p.R_diag, 0.0, true);
+  r.numbers("S_v", p.S_v, 0.0, false, kMaxPsd);
+  r.numbers("sigma_ss", p.sigma_ss, 0.0, true, kMaxSigma);
+  r.numbers("tau", p.tau, 0.0, true, kMaxTime);
+  r.numbers("R_diag", p.R_diag, 0.0, true, kMaxVariance);
   std::string shape;
   if (r.string("vrw_shape", shape)) {
     if (shape == "gaussian") {
@@ -107,8 +127,8 @@ void read_seed_truth(const toml::table& t, const std::string& prefix, const std:
   if (r.integer("fix_delay", delay, 0, 1000)) p.fix_delay = static_cast<int>(delay);
   if (const toml::table* pt = r.table("profile")) {
     TableReader pr(*pt, prefix + "profile.", source);
-    pr.number("radius", p.profile.radius, 0.0, false);
-    pr.number("period", p.profile.period, 0.0, true);
+    pr.number("radius", p.profile.radius, 0.0, false, kMaxRadius);
+    pr.number("period", p.profile.period, kMinPeriod, false, kMaxTime);
     pr.finish();
   }
   r.finish();
@@ -136,10 +156,10 @@ void read_filter(TableReader& top, Scenario& s) {
   const toml::table* t = top.table("filter");
   if (!t) return;
   TableReader r(*t, "filter.", top.source());
-  r.numbers("S_v0", s.filter.S_v0, 0.0, true);
-  r.numbers("sigma_ss", s.filter.sigma_ss, 0.0, true);
-  r.numbers("tau", s.filter.tau, 0.0, true);
-  r.numbers("R_diag", s.filter.R_diag, 0.0, true);
+  r.numbers("S_v0", s.filter.S_v0, 0.0, true, kMaxPsd);
+  r.numbers("sigma_ss", s.filter.sigma_ss, 0.0, true, kMaxSigma);
+  r.numbers("tau", s.filter.tau, 0.0, true, kMaxTime);
+  r.numbers("R_diag", s.filter.R_diag, 0.0, true, kMaxVariance);
   detail::read_estimators(r, *t, s.filter);
   std::string qa;
   if (r.string("qa_form", qa))
@@ -194,7 +214,7 @@ void read_campaign(TableReader& top, Scenario& s) {
   if (!t) return;
   TableReader r(*t, "campaign.", top.source());
   constexpr std::int64_t kMax = std::numeric_limits<std::int64_t>::max();
-  r.integer("runs", s.campaign.runs, 1, std::int64_t{1} << 40);
+  r.integer("runs", s.campaign.runs, kMinCampaignRuns, kMaxCampaignRuns);
   std::int64_t seed = 0;
   if (r.integer("seed", seed, 0, kMax)) s.campaign.seed = static_cast<std::uint64_t>(seed);
   r.integer("record_every", s.campaign.record_every, 1, kMax);
@@ -202,7 +222,7 @@ void read_campaign(TableReader& top, Scenario& s) {
   r.integer("raw_runs", s.campaign.raw_runs, 0, kMax);
   r.integer("raw_every", s.campaign.raw_every, 1, kMax);
   r.number("block", s.campaign.block, 0.0, true);
-  s.campaign.chunk_runs_given = r.integer("chunk_runs", s.campaign.chunk_runs, 1, 1 << 30);
+  s.campaign.chunk_runs_given = r.integer("chunk_runs", s.campaign.chunk_runs, 1, kMaxChunkRuns);
   r.finish();
 }
 
@@ -213,11 +233,18 @@ void resolve_campaign(const toml::table& root, Scenario& s) {
   const std::string& src = s.source;
   if (c.checkpoints_given) {
     for (std::size_t i = 0; i < c.checkpoints.size(); ++i) {
-      if (i > 0 && !(c.checkpoints[i] > c.checkpoints[i - 1]))
+      // Each checkpoint is its own step (a relative tolerance for decimal multiples of dt).
+      const double step = s.dt * (1.0 - 1e-9);
+      if (i > 0 && !(c.checkpoints[i] - c.checkpoints[i - 1] >= step))
         throw error_at(root, "campaign", "checkpoints", src,
-                       fmt::format("campaign.checkpoints must be strictly increasing, but [{}] = "
-                                   "{} follows [{}] = {}",
-                                   i, c.checkpoints[i], i - 1, c.checkpoints[i - 1]));
+                       fmt::format("campaign.checkpoints must be increasing by one step (dt = {} "
+                                   "s) at least, but [{}] = {} follows [{}] = {}",
+                                   s.dt, i, c.checkpoints[i], i - 1, c.checkpoints[i - 1]));
+      if (i == 0 && !(c.checkpoints[0] >= step))
+        throw error_at(root, "campaign", "checkpoints", src,
+                       fmt::format("campaign.checkpoints[0] = {} s is before the first step (dt "
+                                   "= {} s)",
+                                   c.checkpoints[0], s.dt));
       // A relative tolerance admits a checkpoint printed as the duration's decimal value.
       if (c.checkpoints[i] > s.duration * (1.0 + 1e-12))
         throw error_at(root, "campaign", "checkpoints", src,
@@ -239,6 +266,8 @@ void resolve_campaign(const toml::table& root, Scenario& s) {
     // runs.csv and blocks.csv text) that stays bounded however many runs there are.
     c.chunk_runs = std::clamp<std::int64_t>((c.runs + 255) / 256, 4, 256);
   }
+  // A chunk larger than the campaign is the campaign (and would only hold unused memory).
+  c.chunk_runs = std::min(c.chunk_runs, c.runs);
 }
 
 }  // namespace
@@ -305,6 +334,8 @@ seed::FilterParameters Scenario::filter_parameters() const {
   return p;
 }
 
+std::string override_source(std::size_t index) { return fmt::format("--set[{}]", index); }
+
 std::int64_t Scenario::steps() const { return std::llround(duration / dt); }
 
 Scenario parse_scenario(const std::string& toml_text, const std::string& source,
@@ -323,20 +354,25 @@ Scenario parse_scenario(const std::string& toml_text, const std::string& source,
   s.source = source;
   s.overrides = sets;
   TableReader top(root, "", source);
-  top.number("dt", s.dt, 0.0, true);
+  top.number("dt", s.dt, 0.0, true, kMaxTime);
   top.number("duration", s.duration, 0.0, true);
   read_campaign(top, s);
   const auto validate = scenario_form(root).read(top, root, s);
   top.finish();
   s.truth.dt = s.dt;
-  if (s.steps() < 3) {
+  const auto duration_error = [&](const std::string& what) {
     const toml::node* n = root.get("duration");
-    throw io::InputError(
-        n ? detail::source_name(n->source(), source) : source,
-        n ? static_cast<long>(n->source().begin.line) : 0,
+    return io::InputError(n ? detail::source_name(n->source(), source) : source,
+                          n ? static_cast<long>(n->source().begin.line) : 0, what);
+  };
+  if (!(s.duration / s.dt <= static_cast<double>(kMaxSteps)))
+    throw duration_error(
+        fmt::format("duration {} s at dt {} s is {:.3g} steps; at most 2^40 = {} are allowed",
+                    s.duration, s.dt, s.duration / s.dt, kMaxSteps));
+  if (s.steps() < 3)
+    throw duration_error(
         fmt::format("duration {} s at dt {} s gives {} steps; at least 3 are needed", s.duration,
                     s.dt, s.steps()));
-  }
   resolve_campaign(root, s);
   // Checks that need every key (observability, identifiability, input files) come last: an
   // unknown or mistyped key is reported before any of that work.
@@ -364,11 +400,7 @@ void require_seed_form(const Scenario& s, const std::string& what) {
 
 Scenario load_scenario(const std::string& name, const std::vector<std::string>& sets) {
   if (name == "seed") return parse_scenario(seed_scenario_toml(), "seed", sets);
-  std::ifstream in(name, std::ios::binary);
-  if (!in) throw io::InputError(name, 0, "cannot open scenario file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parse_scenario(ss.str(), name, sets);
+  return parse_scenario(io::read_text_file(name), name, sets);
 }
 
 nlohmann::json campaign_to_json(const CampaignConfig& c) {

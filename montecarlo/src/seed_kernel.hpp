@@ -12,7 +12,7 @@
 // against cmkf::AdaptiveKalmanFilter<6, 4, 2> to rounding.
 //
 // The truth is cmkf::seed::TruthSimulator's, bit for bit (same streams, same operations in the
-// same order; the normals come from NormalBatchStream): `cmkf simulate --seed S --run r`
+// same order; the normals come from NormalStream): `cmkf simulate --seed S --run r`
 // reproduces run r of a campaign with seed S. The filter reads only the fixes and the IMU.
 #include <algorithm>
 #include <cmath>
@@ -28,7 +28,7 @@
 #include "cmkf/format/campaign_format.hpp"
 #include "cmkf/ml_estimator.hpp"
 #include "cmkf/montecarlo/scenario.hpp"
-#include "normal_batch.hpp"
+#include "cmkf/normal_stream.hpp"
 
 namespace cmkf::mc::detail {
 
@@ -138,14 +138,14 @@ class SeedKernel {
 
 template <KernelEstimator kEstimator, class Sink>
 void SeedKernel::run_impl(std::uint64_t seed, std::uint64_t run, Sink& sink) const {
-  NormalBatchStream nx({seed, run, 0}), ny({seed, run, 1});
+  NormalStream nx({seed, run, 0}), ny({seed, run, 1});
   const d2 T = splat(T_);
   const d2 hTT = splat(hTT_);
   // Truth at k = 0 (TruthSimulator's constructor: b_0, then the fix noise r, v per axis).
-  d2 b = t_sigma_ * lanes(nx.next(), ny.next());
+  d2 b = t_sigma_ * lanes(nx.normal(), ny.normal());
   d2 r = t_r0_, v = t_v0_;
-  d2 zr = r + t_sd_r_ * lanes(nx.next(), ny.next());
-  d2 zv = v + t_sd_v_ * lanes(nx.next(), ny.next());
+  d2 zr = r + t_sd_r_ * lanes(nx.normal(), ny.normal());
+  d2 zv = v + t_sd_v_ * lanes(nx.normal(), ny.normal());
   // Fault injection, as TruthSimulator::draw_fix: a delay line of the drawn fixes.
   const auto delay_len = static_cast<std::size_t>(fix_delay_) + 1;
   std::vector<d2> line_r, line_v;

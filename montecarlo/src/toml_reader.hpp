@@ -41,7 +41,8 @@ class TableReader {
   }
 
   template <std::size_t K>
-  bool numbers(const std::string& key, std::array<double, K>& out, double lo, bool lo_open) {
+  bool numbers(const std::string& key, std::array<double, K>& out, double lo, bool lo_open,
+               double hi = 1e300) {
     const toml::node* n = find(key);
     if (!n) return false;
     const toml::array* a = n->as_array();
@@ -51,7 +52,7 @@ class TableReader {
       const toml::node& e = *a->get(i);
       const std::string name = fmt::format("{}{}[{}]", prefix_, key, i);
       out[i] = as_number(e, name);
-      check_range(e, name, out[i], lo, lo_open, 1e300);
+      check_range(e, name, out[i], lo, lo_open, hi);
     }
     return true;
   }

@@ -37,6 +37,12 @@ add_test(NAME cli.campaign
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/campaign_cli_test.sh $<TARGET_FILE:cmkf_cli>)
 set_tests_properties(cli.campaign PROPERTIES LABELS "cli" TIMEOUT 600)
 
+# Robustness corpus (robustness/corpus.tsv): each hostile input exits 2, one located line, no output.
+add_test(NAME cli.robustness_corpus
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robustness/robustness_test.sh $<TARGET_FILE:cmkf_cli>
+          ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.robustness_corpus PROPERTIES LABELS "cli" TIMEOUT 600)
+
 if(CMKF_WITH_MPI)
   # mpirun -np 2 gives the same bytes as one process.
   find_program(CMKF_MPIEXEC NAMES mpirun mpiexec REQUIRED)

@@ -19,7 +19,7 @@ RANDOM=20240613  # the kill delays are random but reproducible from run to run
 small=(--runs 24 --seed 5 --set duration=60.0 --set campaign.raw_runs=2 --set campaign.block=20.0)
 same_outputs() {  # dirA dirB label
   local f
-  for f in ensemble.csv runs.csv blocks.csv raw/run_0000.csv raw/run_0001.csv; do
+  for f in campaign.json ensemble.csv runs.csv blocks.csv raw/run_0000.csv raw/run_0001.csv; do
     cmp -s "$1/$f" "$2/$f" || { bad "$3: $f differs"; return; }
   done
   ok
@@ -37,7 +37,9 @@ grep -q 'run-steps/s' "$work/summary" && ok || bad "no throughput summary: $(cat
 [ "$(wc -l < "$work/t1/raw/run_0001.csv")" -eq 602 ] && ok || bad "raw rows"
 [ ! -e "$work/t1/raw/run_0002.csv" ] && ok || bad "raw file beyond raw_runs"
 [ ! -e "$work/t1/.chunks" ] && ok || bad "checkpoints left in a whole campaign"
-grep -q '"format": "cmkf-campaign-3"' "$work/t1/campaign.json" && ok || bad "campaign.json format"
+grep -q '"format": "cmkf-campaign-4"' "$work/t1/campaign.json" && ok || bad "campaign.json format"
+grep -q '"format": "cmkf-run-1"' "$work/t1/run.json" && ok || bad "run.json format"
+grep -q '"threads": 2' "$work/t2/run.json" && ok || bad "run.json throughput threads"
 # Integrity records: sha256sum agrees with campaign.json; an altered data file is refused by
 # verify, report and --resume (exit 2, located), and verify writes no evidence from it.
 rec=$(grep -A1 '"name": "runs.csv"' "$work/t1/campaign.json" | grep -o '[0-9a-f]\{64\}')
@@ -158,22 +160,26 @@ for trial in 1 2 3 4; do
 done
 [ $killed -gt 0 ] && ok || bad "no kill -9 landed before the campaign ended: the test tested nothing"
 echo "kill -9 interrupted $killed of 4 campaigns"
-out="$work/int"
-"$CMKF" campaign "${long[@]}" --out "$out" > /dev/null 2> "$work/int.err" &
-pid=$!
-sleep 0.15
-kill -INT "$pid"
-wait "$pid"
-rc=$?
-if [ $rc -eq 130 ]; then
-  grep -q -- '--resume' "$work/int.err" && ok || bad "SIGINT message: $(cat "$work/int.err")"
-  [ ! -e "$out/ensemble.csv" ] && ok || bad "outputs after SIGINT"
-  ls "$out/.chunks"/chunk_*.bin > /dev/null 2>&1 && ok || bad "no checkpoints after SIGINT"
-  "$CMKF" campaign "${long[@]}" --quiet --resume --out "$out" || bad "resume after SIGINT"
-else
-  [ $rc -eq 0 ] && ok || bad "SIGINT: exit code $rc, expected 130"
-fi
-same_outputs "$work/ref" "$out" "SIGINT then --resume"
+# SIGINT (Ctrl-C) and SIGTERM (kill, a batch system's limit) stop the same clean way.
+for sig in INT TERM; do
+  out="$work/int$sig"
+  "$CMKF" campaign "${long[@]}" --out "$out" > /dev/null 2> "$work/int.err" &
+  pid=$!
+  sleep 0.15
+  kill -$sig "$pid"
+  wait "$pid"
+  rc=$?
+  if [ $rc -eq 130 ]; then
+    grep -q -- '--resume' "$work/int.err" && ok || bad "SIG$sig message: $(cat "$work/int.err")"
+    [ "$(wc -l < "$work/int.err")" -eq 1 ] && ok || bad "SIG$sig message not one line: $(cat "$work/int.err")"
+    [ ! -e "$out/ensemble.csv" ] && ok || bad "outputs after SIG$sig"
+    ls "$out/.chunks"/chunk_*.bin > /dev/null 2>&1 && ok || bad "no checkpoints after SIG$sig"
+    "$CMKF" campaign "${long[@]}" --quiet --resume --out "$out" || bad "resume after SIG$sig"
+  else
+    [ $rc -eq 0 ] && ok || bad "SIG$sig: exit code $rc, expected 130"
+  fi
+  same_outputs "$work/ref" "$out" "SIG$sig then --resume"
+done
 "$CMKF" campaign "${long[@]}" --resume --out "$out" | grep -q 'already complete' && ok \
   || bad "resume of a complete campaign"
 
@@ -255,6 +261,27 @@ if [ -d "$work/part/.chunks" ] && [ ! -e "$work/part/campaign.json" ]; then
     "$CMKF" campaign "${long[@]}" --shard 0/2 --resume --out "$work/part"
   [ ! -e "$work/part/ensemble.csv" ] && ok || bad "outputs after a refused resume"
 fi
+
+# Ranges checked before any run (nothing is written, not even .chunks/).
+expect_error "runs 1 (not verifiable)" "<command line>:0" camp --runs 1
+expect_error "runs beyond 2^64" "<command line>:0" camp --runs 99999999999999999999
+expect_error "runs beyond 2^40" "<command line>:0" camp --runs 2199023255552
+expect_error "seed -1" "<command line>:0" camp --seed -1
+expect_error "chunk_runs 2^30" "--set\[2\]:1" camp --runs 10 --set campaign.chunk_runs=1073741824
+expect_error "checkpoint 1e-300" "--set\[2\]:1" camp --set 'campaign.checkpoints=[1e-300]'
+expect_error "duration 1e18" "--set\[1\]:1" "$CMKF" campaign --set duration=1e18 --quiet --out "$work/out"
+expect_error "S_v 1e300" "--set\[2\]:1" camp --set 'truth.S_v=[1e300,1e300]'
+expect_error "unknown command" "<command line>:0" "$CMKF" frobnicate
+# Campaign-folder JSON that parses but has the wrong shape: located, exit 2 (was exit 3).
+for shape in '[1,2]' '{"fingerprint": 5}'; do
+  rm -rf "$work/sx"; cp -r "$work/s0" "$work/sx"
+  printf '%s\n' "$shape" > "$work/sx/.chunks/config.json"
+  expect_error "merge with config.json $shape" ".*/sx/\.chunks/config\.json:0" \
+    "$CMKF" merge "$work/sx" "$work/s1" "$work/s2" --out "$work/out"
+done
+rm -rf "$work/tj"; cp -r "$work/t1" "$work/tj"; echo '[]' > "$work/tj/campaign.json"
+expect_error "resume with campaign.json []" ".*/tj/campaign\.json:0" \
+  "$CMKF" campaign "${small[@]}" --resume --out "$work/tj"
 
 echo "$pass passed, $fails failed"
 [ "$fails" -eq 0 ]

@@ -50,13 +50,13 @@ TEST(CampaignConfig, KeysAreRead) {
 }
 
 TEST(CampaignConfig, ErrorsAreLocated) {
-  expect_input_error("[campaign]\nruns = 0\n", {}, "case.toml:2", "campaign.runs must be in [1");
+  expect_input_error("[campaign]\nruns = 0\n", {}, "case.toml:2", "campaign.runs must be in [2");
   expect_input_error("[campaign]\nruns = 1.5\n", {}, "case.toml:2",
                      "campaign.runs must be an integer");
   expect_input_error("[campaign]\nrecord_every = -1\n", {}, "case.toml:2", "campaign.record_every");
   expect_input_error("[campaign]\nseed = -3\n", {}, "case.toml:2", "campaign.seed");
   expect_input_error("duration = 100.0\n[campaign]\ncheckpoints = [10.0, 5.0]\n", {}, "case.toml:3",
-                     "strictly increasing");
+                     "increasing by one step");
   expect_input_error("duration = 100.0\n[campaign]\ncheckpoints = [10.0, 200.0]\n", {},
                      "case.toml:3", "beyond the duration");
   expect_input_error("[campaign]\ncheckpoints = [0.0]\n", {}, "case.toml:2", "must be > 0");
@@ -68,7 +68,51 @@ TEST(CampaignConfig, ErrorsAreLocated) {
   // A duration shortened by --set makes the file's checkpoints too late: located at the key.
   expect_input_error("[campaign]\ncheckpoints = [60.0, 3000.0]\n", {"duration=100.0"},
                      "case.toml:2", "beyond the duration");
-  expect_input_error("", {"campaign.checkpoints=[1.0,1.0]"}, "--set[1]:1", "strictly increasing");
+  expect_input_error("", {"campaign.checkpoints=[1.0,1.0]"}, "--set[1]:1",
+                     "increasing by one step");
+}
+
+// Bounds that keep the arithmetic finite and the campaign verifiable, refused before any run.
+TEST(CampaignConfig, RangesAreCheckedUpFront) {
+  // One run cannot be verified (the ensemble statistics need two).
+  expect_input_error("[campaign]\nruns = 1\n", {}, "case.toml:2", "campaign.runs must be in [2");
+  expect_input_error("", {"campaign.runs=1099511627777"}, "--set[1]:1", "campaign.runs");
+  // Checkpoints are distinct steps from the first step on (1e-300 s was step 0).
+  expect_input_error("[campaign]\ncheckpoints = [1e-300]\n", {}, "case.toml:2",
+                     "before the first step");
+  expect_input_error("[campaign]\ncheckpoints = [1.0, 1.05]\n", {}, "case.toml:2",
+                     "increasing by one step");
+  // A chunk far larger than any use (2^30 runs was a failed allocation mid-campaign).
+  expect_input_error("[campaign]\nchunk_runs = 1073741824\n", {}, "case.toml:2",
+                     "campaign.chunk_runs must be in [1, 65536]");
+  // A run of more than 2^40 steps (1e300 s overflowed the step count to -2^63).
+  expect_input_error("duration = 1e300\n", {}, "case.toml:1", "at most 2^40");
+  expect_input_error("", {"duration=1e18"}, "--set[1]:1", "at most 2^40");
+  // Physical keys whose overflow would only show mid-campaign.
+  expect_input_error("[truth]\nS_v = [1e300, 1e300]\n", {}, "case.toml:2", "truth.S_v[0]");
+  expect_input_error("", {"truth.profile.period=1e-300"}, "--set[1]:1", "truth.profile.period");
+  expect_input_error("", {"filter.R_diag=[1e13,1,1,1]"}, "--set[1]:1", "filter.R_diag[0]");
+  expect_input_error("", {"dt=1e300"}, "--set[1]:1", "dt");
+}
+
+TEST(CampaignConfig, ChunkLargerThanTheCampaignIsTheCampaign) {
+  const auto s = parse_scenario("[campaign]\nruns = 10\nchunk_runs = 65536\n", "case.toml");
+  EXPECT_EQ(s.campaign.chunk_runs, 10);
+  EXPECT_EQ(parse_scenario("[campaign]\nruns = 3\n", "case.toml").campaign.chunk_runs, 3);
+}
+
+TEST(CampaignConfig, SetIsOneLine) {
+  // TOML would read `bogus = 1` from the value as a second key, silently ignored.
+  expect_input_error("", {"dt=0.1\nbogus=1"}, "--set[1]:1", "one line");
+}
+
+TEST(CampaignConfig, DirectoryIsNotAScenarioFile) {
+  try {
+    (void)cmkf::mc::load_scenario("/tmp");
+    FAIL() << "a directory was read as a scenario";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), "/tmp:0: is a directory, not a file");
+  }
 }
 
 TEST(CampaignConfig, FaultInjectionKeys) {

@@ -15,18 +15,18 @@ args=(--runs 30 --seed 11 --set duration=90.0 --set campaign.raw_runs=3 --set ca
 "$MPIRUN" --allow-run-as-root --oversubscribe -np 3 "$CMKF" campaign "${args[@]}" --threads 2 --quiet \
   --out "$work/mpi3" > "$work/mpi3.out" 2>&1 || bad "mpirun -np 3 --threads 2: $(cat "$work/mpi3.out")"
 for d in mpi2 mpi3; do
-  for f in ensemble.csv runs.csv blocks.csv raw/run_0000.csv raw/run_0002.csv; do
+  for f in campaign.json ensemble.csv runs.csv blocks.csv raw/run_0000.csv raw/run_0002.csv; do
     cmp -s "$work/one/$f" "$work/$d/$f" || bad "$d: $f differs from the single process"
   done
 done
-grep -q '"processes": 2' "$work/mpi2/campaign.json" || bad "campaign.json does not record 2 processes"
+grep -q '"processes": 2' "$work/mpi2/run.json" || bad "run.json does not record 2 processes"
 grep -c 'campaign:' "$work/mpi2.out" | grep -qx 1 || bad "summary not printed exactly once: $(cat "$work/mpi2.out")"
 # Bad input under mpirun: exit code 2 and one message (from rank 0).
 "$MPIRUN" --allow-run-as-root --oversubscribe -np 2 "$CMKF" campaign --runs 0 --out "$work/bad" \
   > "$work/bad.out" 2>&1
 rc=$?
 [ $rc -ne 0 ] || bad "mpirun with --runs 0 succeeded"
-[ "$(grep -c 'cmkf: error: <command line>:0: --runs must be >= 1' "$work/bad.out")" -eq 1 ] \
+[ "$(grep -c 'cmkf: error: <command line>:0: --runs: 0 is not in \[2, ' "$work/bad.out")" -eq 1 ] \
   || bad "error not reported once: $(cat "$work/bad.out")"
 [ "$fails" -eq 0 ] && echo "MPI campaign OK"
 [ "$fails" -eq 0 ]

@@ -14,11 +14,12 @@
 #include <sstream>
 #include <thread>
 
-#include "cmkf/montecarlo/campaign.hpp"
+#include "campaign_dir.hpp"
 #include "campaign_test_support.hpp"
-#include "cmkf/format/sha256.hpp"
 #include "cmkf/format/campaign_format.hpp"
 #include "cmkf/format/input_error.hpp"
+#include "cmkf/format/sha256.hpp"
+#include "cmkf/montecarlo/campaign.hpp"
 #include "cmkf/seed_model.hpp"
 
 namespace {
@@ -361,6 +362,19 @@ TEST(Campaign, OutputsAgreeWithDirectComputation) {
   EXPECT_TRUE(std::isnan(raw.at(static_cast<std::size_t>(K), "acc_err_x")));
 }
 
+// The message of a configuration mismatch names the key and both values, also for an element
+// appended to a list (its patch path ".../-" is in neither document).
+TEST(CampaignDir, FirstDifferenceNamesTheKeyAndBothValues) {
+  using cmkf::mc::detail::first_difference;
+  const auto a = nlohmann::json::parse(R"({"overrides": ["x=1"], "dt": 0.1})");
+  const auto b = nlohmann::json::parse(R"({"overrides": ["x=1", "y=2"], "dt": 0.1})");
+  EXPECT_EQ(first_difference(a, b), R"(overrides: ["x=1"] vs ["x=1","y=2"])");
+  EXPECT_EQ(first_difference(b, a), R"(overrides.1: "y=2" vs (absent))");
+  EXPECT_EQ(first_difference(a, nlohmann::json::parse(R"({"overrides": ["x=1"], "dt": 0.2})")),
+            "dt: 0.1 vs 0.2");
+  EXPECT_EQ(first_difference(a, a), "the same configuration, written by another version of cmkf");
+}
+
 TEST(Campaign, CampaignJsonRecordsConfigurationAndProvenance) {
   TempDir d("cmkf_campaign_", "json");
   ASSERT_EQ(campaign(d / "c", {}, 1), 0);
@@ -371,9 +385,19 @@ TEST(Campaign, CampaignJsonRecordsConfigurationAndProvenance) {
   EXPECT_EQ(j["config"]["duration"], 120.0);
   EXPECT_EQ(j["seed"], 7);
   EXPECT_TRUE(j["shard"].is_null());
-  for (const char* key : {"git_commit", "git_dirty", "compiler", "flags", "build_type",
-                          "dependencies", "host", "start_time", "end_time", "command"})
+  for (const char* key :
+       {"git_commit", "git_dirty", "compiler", "flags", "build_type", "dependencies"})
     EXPECT_TRUE(j["provenance"].contains(key)) << key;
+  // What differs from one execution to the next is in run.json, tied to these bytes.
+  for (const char* key : {"host", "start_time", "end_time", "command", "throughput"}) {
+    EXPECT_FALSE(j.contains(key)) << key;
+    EXPECT_FALSE(j["provenance"].contains(key)) << key;
+  }
+  const auto run = nlohmann::json::parse(slurp(d / "c" / "run.json"));
+  EXPECT_EQ(run["format"], std::string(cmkf::io::kRunFormat));
+  for (const char* key : {"host", "start_time", "end_time", "command", "throughput"})
+    EXPECT_TRUE(run.contains(key)) << key;
+  EXPECT_EQ(run["campaign_json_sha256"], cmkf::io::sha256_file_hex(d / "c" / "campaign.json"));
   ASSERT_EQ(j["files"].size(), 6u);
   for (const auto& f : j["files"]) {  // integrity records of what is on disk
     const fs::path file = d / "c" / f["name"].get<std::string>();

@@ -46,6 +46,11 @@ inline void expect_same_outputs(const std::filesystem::path& a, const std::files
   ASSERT_EQ(files.size(), 3 + raw_runs) << a;
   for (const auto& f : files)
     EXPECT_TRUE(slurp(a / f) == slurp(b / f)) << f << " differs between " << a << " and " << b;
+  // campaign.json is deterministic too (what differs per execution is in run.json): the same
+  // configuration gives the same bytes whatever the threads, shards, merge or resume.
+  EXPECT_EQ(slurp(a / "campaign.json"), slurp(b / "campaign.json"))
+      << "campaign.json differs between " << a << " and " << b;
+  EXPECT_NE(slurp(a / "run.json"), "") << a;
 }
 
 }  // namespace cmkf::mc::testing

@@ -94,6 +94,22 @@ expect_error "negative duration" "<command line>:0" "$CMKF" simulate --seed 1 --
 expect_error "non-numeric seed" "<command line>:0" "$CMKF" simulate --seed abc --out "$work/out"
 expect_error "scenario unknown key" "--set\[1\]:1" "$CMKF" simulate --seed 1 --set truth.S_vx=1 --out "$work/out"
 expect_error "missing scenario" ".*/none.toml:0" "$CMKF" simulate --seed 1 --scenario "$work/none.toml" --out "$work/out"
+# Options and keys that used to be accepted (or crash, or be located wrongly).
+expect_error "seed -1" "<command line>:0" "$CMKF" simulate --seed -1 --out "$work/out"
+expect_error "run -1" "<command line>:0" "$CMKF" simulate --seed 1 --run -1 --out "$work/out"
+expect_error "seed beyond 2^63" "<command line>:0" "$CMKF" simulate --seed 9223372036854775808 --out "$work/out"
+expect_error "bad --set replaced by --duration" "--set\[1\]:1" \
+  "$CMKF" simulate --seed 1 --duration 60 --set duration=-5 --out "$work/out"
+expect_error "--duration too short" "<command line>:0" "$CMKF" simulate --seed 1 --duration 0.1 --out "$work/out"
+expect_error "--set with a line break" "--set\[1\]:1" "$CMKF" simulate --seed 1 --set $'dt=0.1\nbogus=1' --out "$work/out"
+expect_error "profile period 1e-300" "--set\[1\]:1" "$CMKF" simulate --seed 1 --set truth.profile.period=1e-300 --out "$work/out"
+mkdir -p "$work/dirscenario"
+expect_error "directory as scenario" ".*/dirscenario:0" "$CMKF" simulate --seed 1 --scenario "$work/dirscenario" --out "$work/out"
+mk; expect_error "directory as config" ".*/dirscenario:0" est --config "$work/dirscenario"
+expect_error "unknown command" "<command line>:0" "$CMKF" frobnicate
+# A control byte in the input is printed escaped: the message stays one whole line.
+expect_error "control byte in a key" "--set\[1\]:1" "$CMKF" simulate --seed 1 --set $'truth.S_v\x01x=1' --out "$work/out"
+grep -q 'x01' "$work/stderr" && ok || bad "control byte not escaped: $(cat "$work/stderr")"
 
 # --- the reference recording --------------------------------------------------------------
 "$CMKF" estimate --imu "$REF/imu.csv" --fixes "$REF/fixes.csv" --set 'filter.estimator="seed"' \

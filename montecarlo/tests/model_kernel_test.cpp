@@ -16,6 +16,7 @@
 #include "campaign_engine.hpp"
 #include "cmkf/adaptive_filter.hpp"
 #include "cmkf/covariance_matching.hpp"
+#include "cmkf/format/input_error.hpp"
 #include "cmkf/kalman_filter.hpp"
 #include "cmkf/lifting.hpp"
 #include "cmkf/montecarlo/campaign.hpp"
@@ -346,6 +347,23 @@ TEST(CampaignPlan, HugeBlockIsOneBlockNotAnEndlessLoop) {
     EXPECT_EQ(plan.block_end.front(), plan.K);
     EXPECT_EQ(plan.block_t1.front(), static_cast<double>(plan.K) * plan.dt);
   }
+}
+
+TEST(CampaignPlan, ChunkThatCannotFitInMemoryIsRefusedBeforeAnyRun) {
+  Scenario s = tracker_scenario(1, "fixed");
+  s.campaign.runs = 65536;
+  s.campaign.chunk_runs = 65536;
+  s.campaign.record_every = 1;
+  s.duration = 36000.0 * s.dt;  // 36001 recorded steps x 65536 runs: ~18 GiB of bins
+  try {
+    (void)cmkf::mc::detail::make_plan(s);
+    FAIL() << "a chunk of ~18 GiB was planned";
+  } catch (const cmkf::io::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("GiB of memory per worker"), std::string::npos)
+        << e.what();
+  }
+  s.campaign.chunk_runs = 16;  // the same campaign in small chunks is fine
+  EXPECT_NO_THROW((void)cmkf::mc::detail::make_plan(s));
 }
 
 TEST(ModelKernel, MeasureEveryThreeHasPredictionOnlySteps) {

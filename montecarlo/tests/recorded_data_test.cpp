@@ -73,4 +73,16 @@ TEST(RecordedData, RejectsBadTiming) {
   expect_error(f, imu(5), shifted, "imu.csv:2", "has no fix at the same time");
 }
 
+// Values whose squares would overflow the filter (a delta-v of 1e300 used to exit 0 with
+// states near 1e298), located at their row.
+TEST(RecordedData, RejectsValuesBeyondTheirBounds) {
+  Files f;
+  std::string huge_dv = imu(5);
+  huge_dv.replace(huge_dv.find("0.001", huge_dv.find("0.300000")), 5, "1e300");
+  expect_error(f, huge_dv, fixes(6), "imu.csv:5", "column 'dv_x': 1e+300 is beyond");
+  std::string huge_r = fixes(6);
+  huge_r.replace(huge_r.find(",0.5,", huge_r.find("0.100000")), 5, ",1e13,");
+  expect_error(f, imu(5), huge_r, "fixes.csv:3", "column 'r_x'");
+}
+
 }  // namespace

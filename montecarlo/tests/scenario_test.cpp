@@ -74,7 +74,7 @@ TEST(Scenario, FileErrorsAreLocated) {
   expect_input_error("[filter]\nqa_form = \"cubic\"\n", {}, "case.toml:2", "qa_form");
   expect_input_error("dt = 0.1\n[truth\n", {}, "case.toml:2", "");
   expect_input_error("truth = 3\n", {}, "case.toml:1", "truth must be a table");
-  expect_input_error("[truth.profile]\nperiod = 0\n", {}, "case.toml:2", "period must be > 0");
+  expect_input_error("[truth.profile]\nperiod = 0\n", {}, "case.toml:2", "period must be >= 0.001");
   expect_input_error("[truth]\nS_v = [1e-6, -1e-6]\n", {}, "case.toml:2",
                      "truth.S_v[1] must be >= 0");
   expect_input_error("duration = 0.2\n", {}, "case.toml:1", "at least 3");

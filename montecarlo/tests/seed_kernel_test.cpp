@@ -9,9 +9,9 @@
 
 #include "cmkf/det_math.hpp"
 #include "cmkf/montecarlo/campaign.hpp"
+#include "cmkf/normal_stream.hpp"
 #include "cmkf/random.hpp"
 #include "cmkf/simulator.hpp"
-#include "normal_batch.hpp"
 
 namespace {
 
@@ -20,16 +20,16 @@ using cmkf::mc::RunStep;
 
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
-TEST(NormalBatchStream, ReproducesRandomStreamBitForBit) {
+TEST(NormalStream, ReproducesRandomStreamBitForBit) {
   // Mixed single draws and blocks of four, as the kernel consumes them, over several keys.
   std::mt19937_64 pattern(20240613);
   for (std::uint64_t run = 0; run < 20; ++run) {
     const cmkf::StreamKey key{run * 7919 + 3, run, run % 3};
     cmkf::RandomStream ref(key);
-    cmkf::mc::detail::NormalBatchStream fast(key);
+    cmkf::NormalStream fast(key);
     for (int i = 0; i < 50000; ++i) {
       if (pattern() % 5 == 0) {
-        const double got = fast.next();
+        const double got = fast.normal();
         const double want = ref.normal();
         ASSERT_TRUE(same_bits(got, want))
             << "run " << run << " draw " << i << ": " << got << " vs " << want;
@@ -45,7 +45,7 @@ TEST(NormalBatchStream, ReproducesRandomStreamBitForBit) {
   }
 }
 
-TEST(NormalBatchStream, PolarLogIsDetLogBitForBit) {
+TEST(NormalStream, PolarLogIsDetLogBitForBit) {
   std::mt19937_64 rng(42);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::vector<double> xs{std::ldexp(1.0, -106),
@@ -59,7 +59,7 @@ TEST(NormalBatchStream, PolarLogIsDetLogBitForBit) {
                          std::nextafter(1.0, 0.0)};
   for (int i = 0; i < 200000; ++i) xs.push_back(u(rng));
   for (double x : xs) {
-    const double got = cmkf::mc::detail::polar_log(x);
+    const double got = cmkf::detail::polar_log(x);
     const double want = cmkf::det::log(x);
     ASSERT_TRUE(same_bits(got, want)) << "x = " << x << ": " << got << " vs " << want;
   }

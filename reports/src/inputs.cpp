@@ -8,9 +8,10 @@
 #include <fstream>
 #include <sstream>
 
-#include "cmkf/format/input_error.hpp"
 #include "cmkf/format/file_records.hpp"
+#include "cmkf/format/input_error.hpp"
 #include "cmkf/format/sha256.hpp"
+#include "cmkf/format/text_file.hpp"
 
 namespace cmkf::reports::detail {
 
@@ -50,12 +51,7 @@ struct Reader {
   // Reads and hashes one file; the text is what gets parsed.
   std::string read(std::string_view rel) const {
     const fs::path p = dir / fs::path(rel);
-    std::ifstream in(p, std::ios::binary);
-    if (!in) throw InputError(p.string(), 0, "cannot open file (missing?)");
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    if (in.bad()) throw InputError(p.string(), 0, "read error");
-    std::string text = ss.str();
+    std::string text = io::read_text_file(p.string());
     files->push_back({std::string(rel), io::sha256_hex(text), text.size()});
     return text;
   }
@@ -80,7 +76,21 @@ std::string opt_text(const JsonView& v, const std::string& key) {
 Campaign read_campaign(const Reader& r) {
   Campaign c;
   c.doc = r.json(io::files::kCampaignJson);
+  const std::string campaign_sha256 = r.files->back().sha256;
   c.info = io::campaign_info_from_json(c.doc->root, c.doc->file);
+  c.run = r.json(io::files::kRunJson);
+  {
+    const JsonView run = JsonView::root(c.run);
+    if (!run.is_object()) run.fail("expected a JSON object");
+    if (run.at("format").string() != io::kRunFormat)
+      run.at("format").fail(fmt::format("format is not \"{}\"", io::kRunFormat));
+    const JsonView tie = run.at("campaign_json_sha256");
+    if (tie.string() != campaign_sha256)
+      tie.fail(
+          fmt::format("this run.json belongs to another campaign.json (it records SHA-256 "
+                      "{}, campaign.json has {})",
+                      tie.string(), campaign_sha256));
+  }
   // Before any data file is read: every one the campaign wrote, as it wrote it.
   io::check_file_records(r.dir, c.doc->root, c.doc->file);
   if (c.is_seed()) {

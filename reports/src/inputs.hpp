@@ -76,7 +76,10 @@ struct RawRun {
 };
 
 struct Campaign {
-  std::shared_ptr<const JsonDoc> doc;  ///< campaign.json as written (config, provenance)
+  std::shared_ptr<const JsonDoc> doc;  ///< campaign.json as written (config, build provenance)
+  /// run.json: the execution that wrote it (host, start and end times, command, throughput),
+  /// checked to belong to this campaign.json.
+  std::shared_ptr<const JsonDoc> run;
   io::CampaignInfo info;               ///< names, sizes, matrices
   /// The seed scenario's Q_a form ("note": T^3/4, "paper": T^3/3) from config.filter.qa_form;
   /// read only for kind "seed", empty when not recorded.

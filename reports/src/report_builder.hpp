@@ -34,6 +34,7 @@ struct Builder {
 
   const std::string& anchor(const std::string& prefix, const std::string& id);
   [[nodiscard]] JsonView campaign_root() const { return JsonView::root(in.campaign.doc); }
+  [[nodiscard]] JsonView run_root() const { return JsonView::root(in.campaign.run); }
   [[nodiscard]] Inline figure_link(const std::string& id) const;
   [[nodiscard]] std::size_t failed_count() const;
   [[nodiscard]] std::string campaign_size() const;

@@ -286,6 +286,12 @@ void Builder::provenance() {
         Paragraph{{text("Provenance: not recorded in campaign.json.")}, "note"});
     return;
   }
+  // The build from campaign.json; the execution (host, times, command) from run.json.
+  const JsonView run = run_root();
+  const std::set<std::string> run_keys{"host", "start_time", "end_time", "command"};
+  const auto find = [&](const std::string& k) {
+    return run_keys.count(k) ? run.find(k) : prov->find(k);
+  };
   TableBlock pt{{"Item", "Value"}, {}, {}};
   const std::vector<std::pair<const char*, const char*>> known = {
       {"git_commit", "git commit"}, {"git_dirty", "uncommitted changes (dirty tree)"},
@@ -295,7 +301,7 @@ void Builder::provenance() {
   std::set<std::string> shown{"dependencies", "command"};
   for (const auto& [k, label] : known) {
     shown.insert(k);
-    const auto v = prov->find(k);
+    const auto v = find(k);
     if (std::string_view(k) == "git_dirty" && v && v->json().is_boolean()) {
       const bool dirty = v->boolean();
       add_row(pt, label,
@@ -326,7 +332,7 @@ void Builder::provenance() {
       Paragraph{{text("The exact command that reproduces this campaign (run from the "
                       "repository at the commit above):")},
                 {}});
-  const auto cmd = prov->find("command");
+  const auto cmd = find("command");
   if (!cmd) {
     doc.blocks.emplace_back(Paragraph{{text("Command: not recorded.")}, "note"});
   } else if (cmd->is_array()) {

@@ -26,6 +26,7 @@
 #include "cmkf/format/csv.hpp"
 #include "cmkf/format/evidence_format.hpp"
 #include "cmkf/format/input_error.hpp"
+#include "cmkf/format/sha256.hpp"
 #include "cmkf/montecarlo/campaign.hpp"
 #include "cmkf/verification/evidence.hpp"
 
@@ -289,6 +290,11 @@ TEST_F(ComparisonTest, UnpairedCampaignsAreRefusedAtTheDifferingFile) {
   json c = json::parse(file_text(root_ / "ml_truth" / "campaign.json"));
   c["model"]["truth"]["theta"][1] = 2e-6;
   std::ofstream(root_ / "ml_truth" / "campaign.json") << c.dump(2) << "\n";
+  {  // run.json tied to the edited bytes, as a campaign with that truth would have written it
+    json run = json::parse(file_text(root_ / "ml_truth" / "run.json"));
+    run["campaign_json_sha256"] = cmkf::io::sha256_hex(c.dump(2) + "\n");
+    std::ofstream(root_ / "ml_truth" / "run.json") << run.dump(2) << "\n";
+  }
   try {
     write_comparison(out, {root_ / "seed", root_ / "ml_truth"});
     FAIL() << "campaigns with different truths were compared";

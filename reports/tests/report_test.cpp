@@ -273,7 +273,7 @@ TEST_F(ReportTest, ManifestHashesVerify) {
     listed.insert(path);
   }
   for (const char* p :
-       {"campaign.json", "ensemble.csv", "runs.csv", "blocks.csv", "evidence.json",
+       {"campaign.json", "run.json", "ensemble.csv", "runs.csv", "blocks.csv", "evidence.json",
         "power/power.json", "raw/run_0000.csv", "raw/run_0002.csv", "report.html", "report.md"})
     EXPECT_TRUE(listed.count(p)) << p;
   for (const auto& id : r.figures) EXPECT_TRUE(listed.count("figures/" + id + ".svg")) << id;
@@ -460,6 +460,16 @@ TEST_F(ReportTest, BadInputIsRejectedAtFileAndLine) {
   fresh();
   patch(d, "campaign.json", "\"measure_every\": 1", "\"measure_every\": 0");
   expect_rejected(d, "campaign.json", 0, "measure_every");
+
+  // run.json (the execution's record) belongs to its campaign.json: missing, or tied to other
+  // bytes (campaign.json edited after the campaign wrote it), it is refused.
+  fresh();
+  fs::remove(d / "run.json");
+  expect_rejected(d, "run.json", 0, "cannot open file");
+  fresh();
+  patch(d, "campaign.json", "\"seed\": 7", "\"seed\":  7");
+  expect_rejected(d, "run.json", line_of(d, "run.json", "campaign_json_sha256"),
+                  "belongs to another campaign.json");
 
   fresh();
   patch(d, "evidence.json", "\"passed\": true", "\"passed\": \"yes\"");

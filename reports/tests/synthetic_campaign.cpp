@@ -11,8 +11,9 @@
 #include <random>
 #include <sstream>
 
-#include "cmkf/format/file_records.hpp"
 #include "cmkf/format/csv.hpp"
+#include "cmkf/format/file_records.hpp"
+#include "cmkf/format/sha256.hpp"
 
 namespace cmkf::reports::testing {
 
@@ -172,14 +173,18 @@ void write_campaign(const fs::path& dir, const SyntheticCampaign& s) {
                      {"flags", "-O2"},
                      {"build_type", "Release"},
                      {"dependencies", {{"eigen", "3.4.0"}, {"fmt", "9.1.0"}}},
-                     {"host", "ci-runner"},
-                     {"start_time", "2026-01-02T03:04:05Z"},
-                     {"end_time", "2026-01-02T03:14:05Z"},
-                     {"command", json::array({"cmkf", "campaign", "--scenario", s.name, "--seed",
-                                              "7", "--runs", "20", "--out", "out dir"})},
                      {"future_key", "kept"}}},
                    {"shard", nullptr}};
-  write_file(dir / io::files::kCampaignJson, campaign.dump(2) + "\n");
+  const std::string campaign_text = campaign.dump(2) + "\n";
+  write_file(dir / io::files::kCampaignJson, campaign_text);
+  const json run = {{"format", io::kRunFormat},
+                    {"host", "ci-runner"},
+                    {"start_time", "2026-01-02T03:04:05Z"},
+                    {"end_time", "2026-01-02T03:14:05Z"},
+                    {"command", json::array({"cmkf", "campaign", "--scenario", s.name, "--seed",
+                                             "7", "--runs", "20", "--out", "out dir"})},
+                    {"campaign_json_sha256", io::sha256_hex(campaign_text)}};
+  write_file(dir / io::files::kRunJson, run.dump(2) + "\n");
 
   // ensemble.csv
   const std::string eh = io::ensemble_header(l);

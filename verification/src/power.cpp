@@ -1,6 +1,7 @@
 #include "cmkf/verification/power.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <cmath>
 #include <fstream>
@@ -11,6 +12,7 @@
 #include "cmkf/format/csv.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/format/output_dir.hpp"
+#include "cmkf/format/text_file.hpp"
 #include "cmkf/verification/statistics.hpp"
 
 namespace cmkf::verification {
@@ -20,8 +22,7 @@ using io::InputError;
 std::vector<PowerRecord> read_power_results(const std::string& path) {
   // Text columns (class, label) keep this off the numeric CSV reader; the format is simple and
   // fixed, so parse it here with the same strictness.
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw io::InputError(path, 0, "cannot open file");
+  std::istringstream in(io::read_text_file(path));
   std::string line;
   long lineno = 0;
   std::vector<PowerRecord> out;
@@ -41,9 +42,20 @@ std::vector<PowerRecord> read_power_results(const std::string& path) {
     while (std::getline(ss, cell, ',')) c.push_back(cell);
     if (c.size() != 7)
       throw io::InputError(path, lineno, fmt::format("expected 7 cells, got {}", c.size()));
+    // The numeric cells through the strict CSV reader, under their own names.
+    const std::vector<std::string> names{"magnitude", "seed", "runs", "duration", "failed"};
     const std::string num = fmt::format("{},{},{},{},{}", c[1], c[3], c[4], c[5], c[6]);
-    const auto t = io::parse_csv("m,s,r,d,f\n" + num + "\n", path, {"m", "s", "r", "d", "f"});
+    const auto t = io::parse_csv(fmt::format("{}\n{}\n", fmt::join(names, ","), num), path, names);
     const auto& v = t.rows.at(0);
+    // Whole numbers in range before any conversion (a cast of 1e300 to int is undefined).
+    const auto whole_in = [&](double x, double lo, double hi, const char* what) {
+      if (!(x >= lo && x <= hi && x == std::floor(x)))
+        throw io::InputError(
+            path, lineno,
+            fmt::format("{} must be a whole number in [{:g}, {:g}], got {}", what, lo, hi, x));
+    };
+    whole_in(v[1], 0.0, 9007199254740992.0, "seed");  // 2^53: exact in the double it was read as
+    whole_in(v[2], 2.0, 2147483647.0, "runs");
     PowerRecord r;
     r.fault_class = c[0];
     r.label = c[2];
@@ -58,6 +70,8 @@ std::vector<PowerRecord> read_power_results(const std::string& path) {
     out.push_back(std::move(r));
   }
   if (lineno == 0) throw io::InputError(path, 1, "empty file, expected a header line");
+  if (out.empty())
+    throw io::InputError(path, lineno, "no results: the file has its header but no campaign");
   return out;
 }
 

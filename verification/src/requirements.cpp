@@ -9,6 +9,7 @@
 
 #include "checks.hpp"
 #include "cmkf/format/input_error.hpp"
+#include "cmkf/format/text_file.hpp"
 #include "cmkf/verification/evidence.hpp"
 
 namespace cmkf::verification {
@@ -90,20 +91,12 @@ RequirementSet parse_requirements(const std::string& text, const std::string& sr
   return set;
 }
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw io::InputError(path, 0, "cannot open file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 }  // namespace
 
 RequirementSet load_requirements(const std::string& name) {
   if (name == "builtin")
     return parse_requirements(builtin_requirements_toml(), "requirements.toml");
-  return parse_requirements(slurp(name), name);
+  return parse_requirements(io::read_text_file(name), name);
 }
 
 }  // namespace cmkf::verification

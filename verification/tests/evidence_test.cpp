@@ -12,6 +12,7 @@
 
 #include "cmkf/covariance_matching.hpp"
 #include "cmkf/fisher.hpp"
+#include "cmkf/format/campaign_format.hpp"
 #include "cmkf/format/file_records.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/lifting.hpp"
@@ -286,7 +287,8 @@ TEST(VerifyIntegrity, BadInputIsLocated) {
   std::ofstream(dir / "campaign.json") << "{\"runs\": 20,";
   expect_input_error(dir, "campaign.json:1: malformed JSON");
   std::ofstream(dir / "campaign.json") << R"({"format": "cmkf-campaign-1", "runs": 20})";
-  expect_input_error(dir, "campaign.json:0: not a campaign of format cmkf-campaign-3");
+  expect_input_error(dir, std::string("campaign.json:0: not a campaign of format ") +
+                              std::string(cmkf::io::kCampaignFormat));
   fs::remove_all(dir);
 }
 

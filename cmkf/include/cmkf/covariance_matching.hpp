@@ -59,6 +59,7 @@ class CovarianceMatchingEstimator final : public NoiseEstimator<N, M, U> {
     const LinearLeastSquares ls(moments_.design, options.least_squares);
     ls_summary_ = ls.summary();
     pinv_ = ls.pseudo_inverse();
+    pinv_t_ = pinv_.transpose();
     offset_ = pinv_ * moments_.K0.reshaped();
     const int l = ma_.window, m = model.measurements(), u = model.inputs(), n = model.states();
     for (int j = 0; j < l; ++j) Pz_.emplace_back(ma_.pseudo_inverse.middleCols(j * m, m));
@@ -144,9 +145,14 @@ class CovarianceMatchingEstimator final : public NoiseEstimator<N, M, U> {
   }
 
   void solve() {
-    // theta = G vec(S / k) - G vec(K0): O(p n^2), independent of k.
+    // theta = G vec(S / k) - G vec(K0): O(p n^2), independent of k. One dot product per
+    // parameter (rows of G as columns of G^T) over contiguous memory: a vectorised reduction
+    // with several partial sums, where the matrix-vector form is one serial chain of n^2
+    // additions.
     const double inv_k = 1.0 / static_cast<double>(est_.samples);
-    est_.theta_latest.noalias() = pinv_.lazyProduct(S_.reshaped());
+    const Eigen::Map<const VectorX> vec_s(S_.data(), S_.size());
+    for (Eigen::Index i = 0; i < est_.theta_latest.size(); ++i)
+      est_.theta_latest(i) = pinv_t_.col(i).dot(vec_s);
     est_.theta_latest *= inv_k;
     est_.theta_latest -= offset_;
     est_.admissible = admissible(est_.theta_latest);
@@ -156,23 +162,26 @@ class CovarianceMatchingEstimator final : public NoiseEstimator<N, M, U> {
       ++est_.inadmissible_steps;
     }
   }
-  // Ring buffers: fix(j) is z_{k-l+1+j} for the newest k (j = 0 oldest); input(i) is u_{k-l+i}.
+  // Ring buffers of length l: fix(j) is z_{k-l+1+j} for the newest k (j = 0 oldest); input(i)
+  // is u_{k-l+i}. The heads are the counts modulo l, kept by wrapping (no division per step).
   void push_fix(const MeasurementVector& z) {
     detail::ensure_fix(z, model_.measurements());
-    z_[static_cast<std::size_t>(fixes_ % ma_.window)] = z;
+    z_[static_cast<std::size_t>(z_head_)] = z;
+    z_head_ = wrap(z_head_ + 1);
     ++fixes_;
   }
   void push_input(const InputVector& u) {
     detail::ensure_input(u, model_.inputs());
-    u_[static_cast<std::size_t>(inputs_ % ma_.window)] = u;
+    u_[static_cast<std::size_t>(u_head_)] = u;
+    u_head_ = wrap(u_head_ + 1);
     ++inputs_;
   }
+  // Valid once l fixes (inputs) are in: the oldest of the last l sits at the head.
   const MeasurementVector& fix(int j) const {
-    return z_[static_cast<std::size_t>((fixes_ - ma_.window + j) % ma_.window)];
+    return z_[static_cast<std::size_t>(wrap(z_head_ + j))];
   }
-  const InputVector& input(int i) const {
-    return u_[static_cast<std::size_t>((inputs_ - ma_.window + i) % ma_.window)];
-  }
+  const InputVector& input(int i) const { return u_[static_cast<std::size_t>(wrap(u_head_ + i))]; }
+  int wrap(int slot) const { return slot >= ma_.window ? slot - ma_.window : slot; }
 
   Model model_;
   CovarianceMatchingOptions options_;
@@ -180,6 +189,7 @@ class CovarianceMatchingEstimator final : public NoiseEstimator<N, M, U> {
   MomentModel moments_;
   LeastSquaresSummary ls_summary_;
   Matrix<Dynamic, kVecSize> pinv_;
+  Matrix<kVecSize, Dynamic> pinv_t_;  ///< pinv_^T: its columns are the rows used per step
   VectorX offset_;
   std::vector<Matrix<N, M>> Pz_;
   std::vector<Matrix<N, U>> Wu_;
@@ -187,6 +197,7 @@ class CovarianceMatchingEstimator final : public NoiseEstimator<N, M, U> {
   std::vector<InputVector> u_;
   std::int64_t fixes_ = 0;
   std::int64_t inputs_ = 0;
+  int z_head_ = 0, u_head_ = 0;  ///< fixes_ and inputs_ modulo l
   Covariance<N> S_;
   Vector<N> xbar_, xbar_prev_;
   Vector<N> Z_last_;

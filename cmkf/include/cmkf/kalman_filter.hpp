@@ -3,6 +3,8 @@
 /// Linear Kalman filter with Joseph-form update and Cholesky solves (no explicit inverse).
 /// @note Propagation: seed eqs. (17) and (23). Update: seed eqs. (24), (25), (27).
 #include <Eigen/Cholesky>
+#include <cmath>
+#include <limits>
 
 #include "cmkf/lti_model.hpp"
 
@@ -35,11 +37,51 @@ double normalized_error_squared(const Vector<N>& e, const Covariance<N>& P) {
 
 namespace detail {
 
-/// B <- L^-1 B for the Cholesky factor L of `llt` (forward substitution, column by column);
-/// inv_diag holds 1 / L(i,i).
-template <typename Llt, typename Diag, typename Rhs>
-void forward_substitute(const Llt& llt, const Diag& inv_diag, Rhs& B) {
-  const auto& L = llt.matrixLLT();  // the lower triangle holds L
+/// Cholesky factor A = L L^T of a small fixed-size symmetric matrix (lower triangle read),
+/// with the reciprocals of L's diagonal. Plain loops over compile-time bounds: for the 1-9
+/// states and 1-4 measurements of the generic path this is about twice as fast as
+/// Eigen::LLT, whose unblocked kernel works on run-time-sized blocks and which also forms
+/// the matrix's L1 norm (docs/architecture.md, "Speed of the generic path").
+/// compute() fails (returns false) unless every pivot is positive and finite, so a NaN
+/// matrix is refused rather than passed on.
+template <int N>
+class SmallCholesky {
+  static_assert(N > 0, "SmallCholesky needs a fixed size");
+
+ public:
+  template <typename Derived>
+  bool compute(const Eigen::MatrixBase<Derived>& A) {
+    static_assert(Derived::RowsAtCompileTime == N && Derived::ColsAtCompileTime == N);
+    for (int j = 0; j < N; ++j) {
+      double d = A(j, j);
+      for (int k = 0; k < j; ++k) d -= L_(j, k) * L_(j, k);
+      if (!(d > 0.0) || !(d < kInf)) return false;
+      const double l = std::sqrt(d);
+      L_(j, j) = l;
+      const double inv = 1.0 / l;
+      inv_diag_(j) = inv;
+      for (int i = j + 1; i < N; ++i) {
+        double s = A(i, j);
+        for (int k = 0; k < j; ++k) s -= L_(i, k) * L_(j, k);
+        L_(i, j) = s * inv;
+      }
+    }
+    return true;
+  }
+  /// L in the lower triangle (the strict upper triangle is not set).
+  const Covariance<N>& L() const { return L_; }
+  const Vector<N>& inv_diag() const { return inv_diag_; }
+
+ private:
+  static constexpr double kInf = std::numeric_limits<double>::infinity();
+  Covariance<N> L_ = Covariance<N>::Zero();
+  Vector<N> inv_diag_ = Vector<N>::Zero();
+};
+
+/// B <- L^-1 B for a lower-triangular L (only its lower triangle is read; forward
+/// substitution, column by column); inv_diag holds 1 / L(i,i).
+template <typename Lower, typename Diag, typename Rhs>
+void forward_substitute(const Lower& L, const Diag& inv_diag, Rhs& B) {
   const Eigen::Index m = L.rows();
   for (Eigen::Index c = 0; c < B.cols(); ++c)
     for (Eigen::Index i = 0; i < m; ++i) {
@@ -53,11 +95,10 @@ void forward_substitute(const Llt& llt, const Diag& inv_diag, Rhs& B) {
 /// diagonal formed once: for the small fixed measurement counts of a Kalman update this is
 /// several times faster than Eigen's blocked triangular solver (which packs its operands and
 /// divides per entry); the same substitutions, no inverse matrix formed.
-template <typename Llt, typename Diag, typename Rhs>
-void cholesky_solve_small(const Llt& llt, const Diag& inv_diag, Rhs& B) {
+template <typename Lower, typename Diag, typename Rhs>
+void cholesky_solve_small(const Lower& L, const Diag& inv_diag, Rhs& B) {
   // Row operations on all right-hand sides at once (they vectorise); per entry the same
   // sequence of operations as column-by-column substitution.
-  const auto& L = llt.matrixLLT();
   const Eigen::Index m = L.rows();
   for (Eigen::Index i = 0; i < m; ++i) {
     for (Eigen::Index k = 0; k < i; ++k) B.row(i) -= L(i, k) * B.row(k);
@@ -68,6 +109,55 @@ void cholesky_solve_small(const Llt& llt, const Diag& inv_diag, Rhs& B) {
     B.row(i) *= inv_diag(i);
   }
 }
+
+/// out = (A + A^T) / 2 over the pairs of the lower triangle: the same numbers as the
+/// expression (IEEE addition commutes, (a + a) / 2 = a) at half the work and with no
+/// transposed traversal.
+template <typename Square>
+void symmetrize_into(const Square& A, Square& out) {
+  const Eigen::Index n = A.rows();
+  out.resize(n, n);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    out(j, j) = A(j, j);
+    for (Eigen::Index i = j + 1; i < n; ++i) {
+      const double v = 0.5 * (A(i, j) + A(j, i));
+      out(i, j) = v;
+      out(j, i) = v;
+    }
+  }
+}
+
+/// The Cholesky factorisation KalmanFilter uses for S: SmallCholesky for a fixed
+/// measurement count, Eigen::LLT for a run-time one.
+template <int M>
+struct InnovationFactor {
+  SmallCholesky<M> llt;
+  bool compute(const Covariance<M>& S) { return llt.compute(S); }
+  template <typename Rhs>
+  void solve_in_place(Rhs& B) const {
+    cholesky_solve_small(llt.L(), llt.inv_diag(), B);
+  }
+  template <typename Rhs>
+  void whiten_in_place(Rhs& b) const {
+    forward_substitute(llt.L(), llt.inv_diag(), b);
+  }
+};
+template <>
+struct InnovationFactor<Dynamic> {
+  Eigen::LLT<MatrixX> llt;
+  bool compute(const MatrixX& S) {
+    llt.compute(S);
+    return llt.info() == Eigen::Success;
+  }
+  template <typename Rhs>
+  void solve_in_place(Rhs& B) const {
+    llt.solveInPlace(B);
+  }
+  template <typename Rhs>
+  void whiten_in_place(Rhs& b) const {
+    llt.matrixL().solveInPlace(b);
+  }
+};
 
 }  // namespace detail
 
@@ -101,7 +191,7 @@ class KalmanFilter {
     FP_.noalias() = model_.F() * P_;
     Pt_.noalias() = FP_ * model_.F().transpose();
     Pt_ += Q;
-    P_ = 0.5 * (Pt_ + Pt_.transpose());
+    detail::symmetrize_into(Pt_, P_);
   }
 
   /// Measurement update with z; returns the innovation, S and NIS. @note Seed eqs. (24)-(27).
@@ -111,18 +201,12 @@ class KalmanFilter {
     HP_.noalias() = H * P_;
     last_.S.noalias() = HP_ * H.transpose();
     last_.S += model_.R();
-    llt_.compute(last_.S);
-    CMKF_ENSURE(llt_.info() == Eigen::Success, "innovation covariance S is not positive definite");
+    CMKF_ENSURE(factor_.compute(last_.S), "innovation covariance S is not positive definite");
     last_.nu = z;
     last_.nu.noalias() -= H * x_;
     // K^T = S^-1 H P (S and P symmetric): a solve, not an inverse.
     Kt_ = HP_;
-    if constexpr (M != Dynamic) {
-      inv_diag_ = llt_.matrixLLT().diagonal().cwiseInverse();
-      detail::cholesky_solve_small(llt_, inv_diag_, Kt_);
-    } else {
-      llt_.solveInPlace(Kt_);
-    }
+    factor_.solve_in_place(Kt_);
     x_.noalias() += Kt_.transpose() * last_.nu;
     IKH_.setIdentity(model_.states(), model_.states());
     IKH_.noalias() -= Kt_.transpose() * H;
@@ -134,13 +218,9 @@ class KalmanFilter {
     } else {
       Pt_.noalias() = IKH_ * P_;
     }
-    P_ = 0.5 * (Pt_ + Pt_.transpose());
+    detail::symmetrize_into(Pt_, P_);
     w_ = last_.nu;
-    if constexpr (M != Dynamic) {
-      detail::forward_substitute(llt_, inv_diag_, w_);
-    } else {
-      llt_.matrixL().solveInPlace(w_);
-    }
+    factor_.whiten_in_place(w_);
     last_.nis = w_.squaredNorm();
     return last_;
   }
@@ -166,8 +246,8 @@ class KalmanFilter {
   StateCovariance Pt_, FP_, IKH_;
   Matrix<M, N> HP_, Kt_;
   Gain<N, M> KR_;
-  Vector<M> w_, inv_diag_;
-  Eigen::LLT<Covariance<M>> llt_;
+  Vector<M> w_;
+  detail::InnovationFactor<M> factor_;
 };
 
 }  // namespace cmkf

@@ -16,10 +16,12 @@
 /// Randomness: axis a draws from stream (seed, run, a), in the order b_0, eta_0 (r, v), then per
 /// step nu_k, w_k, eta_{k+1} (r, v). Each axis is reproducible on its own. A Student-t VRW
 /// sample uses five normals (t = g / sqrt(chi2_4 / 4), scaled by 1/sqrt(2) to unit variance).
+/// The normals are RandomStream::normal()'s, drawn in batches (NormalStream, the same bits).
 #include <array>
 #include <cstdint>
 #include <vector>
 
+#include "cmkf/normal_stream.hpp"
 #include "cmkf/random.hpp"
 #include "cmkf/types.hpp"
 
@@ -69,7 +71,7 @@ class TruthSimulator {
 
  private:
   TruthParameters p_;
-  std::array<RandomStream, 2> rng_;
+  std::array<NormalStream, 2> rng_;
   std::array<double, 2> phi_{};
   std::array<double, 2> sd_w_{}, sd_nu_{}, sd_r_{}, sd_v_{};
   double omega_ = 0.0;

@@ -26,14 +26,20 @@
 
 namespace cmkf::io {
 
-/// Format tag of campaign.json (2: generic model description and theta_* columns).
-inline constexpr std::string_view kCampaignFormat = "cmkf-campaign-3";
+/// Format tag of campaign.json (2: generic model description and theta_* columns; 3: integrity
+/// records of the data files; 4: deterministic, the same bytes for the same configuration and
+/// build, with what differs from one execution to the next in run.json).
+inline constexpr std::string_view kCampaignFormat = "cmkf-campaign-4";
+/// Format tag of run.json: one execution's record (host, start and end times, command,
+/// throughput, the shards merged), tied to its campaign.json by that file's SHA-256.
+inline constexpr std::string_view kRunFormat = "cmkf-run-1";
 
 /// Innovation autocorrelation lags 1..kWhitenessLags kept per run (runs.csv rho_j_L).
 inline constexpr int kWhitenessLags = 5;
 
 namespace files {
 inline constexpr std::string_view kCampaignJson = "campaign.json";
+inline constexpr std::string_view kRunJson = "run.json";
 inline constexpr std::string_view kEnsembleCsv = "ensemble.csv";
 inline constexpr std::string_view kRunsCsv = "runs.csv";
 inline constexpr std::string_view kBlocksCsv = "blocks.csv";

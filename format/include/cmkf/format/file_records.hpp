@@ -46,9 +46,10 @@ std::vector<std::string> data_files_present(const std::filesystem::path& dir);
 void check_file_records(const std::filesystem::path& dir, const nlohmann::json& campaign,
                         const std::string& where);
 
-/// Rewrites DIR/campaign.json with the records of data_files_present(DIR). For tools that build
-/// a campaign folder other than through `cmkf campaign` (tests, converters); the campaign
-/// writer records its own list. @throws InputError if campaign.json cannot be read or parsed.
+/// Rewrites DIR/campaign.json with the records of data_files_present(DIR), and ties DIR/run.json
+/// (when present) to the new bytes. For tools that build a campaign folder other than through
+/// `cmkf campaign` (tests, converters); the campaign writer records its own list.
+/// @throws InputError if campaign.json (or run.json) cannot be read or parsed.
 void seal_campaign_files(const std::filesystem::path& dir);
 
 }  // namespace cmkf::io

@@ -16,13 +16,17 @@ class InputError : public std::runtime_error {
   InputError(std::string file, long line, const std::string& what)
       : std::runtime_error(fmt::format("{}:{}: {}", file, line, what)),
         file_(std::move(file)),
-        line_(line) {}
+        line_(line),
+        reason_(what) {}
   const std::string& file() const { return file_; }
   long line() const { return line_; }
+  /// What is wrong, without the location.
+  const std::string& reason() const { return reason_; }
 
  private:
   std::string file_;
   long line_;
+  std::string reason_;
 };
 
 /// Exit code for bad input (usage errors included).

@@ -43,13 +43,24 @@ struct FilterConfig {
   seed::QaForm qa_form = seed::QaForm::Note;
 };
 
+/// Bounds of campaign.runs (and --runs): the ensemble statistics of verification need two
+/// runs at least; 2^40 keeps every run index and count exact in a double.
+inline constexpr std::int64_t kMinCampaignRuns = 2;
+inline constexpr std::int64_t kMaxCampaignRuns = std::int64_t{1} << 40;
+/// Bound of a run's step count duration / dt: step indices and times stay exact.
+inline constexpr std::int64_t kMaxSteps = std::int64_t{1} << 40;
+/// Bound of campaign.chunk_runs: a chunk is held in memory whole (per recorded step and
+/// parameter, one histogram bin per run), and there is no use in a chunk larger than this.
+inline constexpr std::int64_t kMaxChunkRuns = std::int64_t{1} << 16;
+
 /// The `[campaign]` table: what a Monte Carlo campaign runs and records (see campaign.hpp).
 struct CampaignConfig {
-  std::int64_t runs = 100;         ///< number of runs, >= 1
+  std::int64_t runs = 100;         ///< number of runs, in [kMinCampaignRuns, kMaxCampaignRuns]
   std::uint64_t seed = 1;          ///< campaign seed; run r uses the streams (seed, r, axis)
   std::int64_t record_every = 10;  ///< ensemble.csv rows at k = 0, e, 2e, ... and K
-  /// Times (s) at which each run's S_v is kept in runs.csv: strictly increasing, in (0,
-  /// duration]. Default: 60, 300, 600, 1200, ..., 3600 clipped to the duration.
+  /// Times (s) at which each run's S_v is kept in runs.csv: in [dt, duration], at least one
+  /// step apart (each is a distinct step). Default: 60, 300, 600, 1200, ..., 3600 clipped to the
+  /// duration.
   std::vector<double> checkpoints;
   bool checkpoints_given = false;  ///< whether the list came from the configuration
   std::int64_t raw_runs = 20;      ///< runs 0 .. raw_runs-1 also write raw/run_NNNN.csv
@@ -90,6 +101,9 @@ const std::vector<std::string>& known_estimators();
 
 /// The built-in seed scenario as TOML text (documented defaults; also what README shows).
 const std::string& seed_scenario_toml();
+
+/// The source name of the index-th (1-based) --set option in error locations: `--set[index]`.
+std::string override_source(std::size_t index);
 
 /// Loads `name` ("seed" or a TOML path) and applies the --set overlays in order.
 /// @throws io::InputError with file and line of the problem.

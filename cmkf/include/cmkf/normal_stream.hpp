@@ -1,10 +1,13 @@
 #pragma once
-// Batched, bit-exact replica of cmkf::RandomStream::normal() (random.hpp): the same Philox4x64-10
-// words, the same Marsaglia polar pairs and the same deterministic log, produced a few hundred at
-// a time so that the work vectorises and pipelines instead of running one dependent chain per
-// draw. Any sequence of next() calls returns exactly the values that the same sequence of
-// RandomStream::normal() calls returns (tested in seed_kernel_test for millions of draws); the
-// campaign's speed depends on it (the one-at-a-time stream costs ~37 ns per normal, 8 per step).
+/// @file normal_stream.hpp
+/// NormalStream: a batched, bit-exact replica of cmkf::RandomStream::normal() (random.hpp): the
+/// same Philox4x64-10 words, the same Marsaglia polar pairs and the same deterministic log,
+/// produced a few hundred at a time so that the work vectorises and pipelines instead of
+/// running one dependent chain per draw. Any sequence of normal() calls returns exactly the
+/// values that the same sequence of RandomStream::normal() calls returns (tested for millions
+/// of draws); the simulators' speed depends on it (the one-at-a-time stream costs ~37 ns per
+/// normal). For streams that only ever give normals (the truth simulators); a stream that
+/// mixes uniform() and normal() stays a RandomStream.
 #include <Random123/philox.h>
 
 #include <array>
@@ -15,7 +18,9 @@
 
 #include "cmkf/random.hpp"
 
-namespace cmkf::mc::detail {
+namespace cmkf {
+
+namespace detail {
 
 /// Bit casts (std::bit_cast is C++20 but kept explicit for older standard libraries).
 inline double as_double(std::uint64_t b) {
@@ -88,19 +93,21 @@ struct PolarCandidates {
 };
 
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
-#define CMKF_MC_MULTIVERSION __attribute__((target_clones("avx512f", "avx2", "default")))
+#define CMKF_MULTIVERSION __attribute__((target_clones("avx512f", "avx2", "default")))
 #else
-#define CMKF_MC_MULTIVERSION
+#define CMKF_MULTIVERSION
 #endif
 
-class NormalBatchStream {
+}  // namespace detail
+
+class NormalStream {
  public:
   /// Blocks of four words generated per refill: 64 blocks give 128 candidate pairs, about 100
   /// accepted, about 200 normals.
   static constexpr int kBlocks = 64;
   static constexpr int kCapacity = 2 * 2 * kBlocks + 8;  // a refill adds <= 4 kBlocks
 
-  explicit NormalBatchStream(const StreamKey& key) {
+  explicit NormalStream(const StreamKey& key) {
     key_[0] = key.seed;
     key_[1] = key.run;
     ctr_[0] = key.stream;
@@ -109,7 +116,8 @@ class NormalBatchStream {
     ctr_[3] = 0;
   }
 
-  double next() {
+  /// The next normal: what RandomStream::normal() gives at the same position of the stream.
+  double normal() {
     if (pos_ == len_) refill();
     return buf_[static_cast<std::size_t>(pos_++)];
   }
@@ -155,8 +163,11 @@ class NormalBatchStream {
     len_ += 2 * n;
   }
 
-  CMKF_MC_MULTIVERSION static void polar_candidates(const std::uint64_t* words,
-                                                    PolarCandidates<2 * kBlocks>& out) {
+  // The lambdas below return 32-byte GCC vectors; compiled for the baseline, GCC notes that
+  // such a return passes differently under AVX (-Wpsabi, off in the project's targets: see
+  // cmake/CmkfTargets.cmake). They are local and inlined, never an interface.
+  CMKF_MULTIVERSION static void polar_candidates(const std::uint64_t* words,
+                                                 detail::PolarCandidates<2 * kBlocks>& out) {
     // The scalar steps of top53_to_double and polar_log, written with GCC/Clang vector types so
     // that they vectorise for certain (four lanes; two SSE2 operations each on the baseline).
     using v4d = double __attribute__((vector_size(32)));
@@ -227,7 +238,7 @@ class NormalBatchStream {
     for (auto& g : out.g) g = std::sqrt(g);
   }
 
-  PolarCandidates<2 * kBlocks> cand_{};
+  detail::PolarCandidates<2 * kBlocks> cand_{};
   r123::Philox4x64::key_type key_{};
   r123::Philox4x64::ctr_type ctr_{};
   std::array<double, kCapacity> buf_{};
@@ -235,4 +246,4 @@ class NormalBatchStream {
   int len_ = 0;
 };
 
-}  // namespace cmkf::mc::detail
+}  // namespace cmkf
