@@ -590,9 +590,13 @@ int run_merge(const MergeOptions& o) {
   std::error_code ec;
   const fs::path out = o.out;
   const fs::path out_abs = fs::weakly_canonical(fs::absolute(out), ec);
+  const auto config_path = [&](std::size_t i) {
+    return fs::path(o.inputs[i]) / kChunksDir / "config.json";
+  };
   std::vector<nlohmann::json> configs;
-  for (const auto& in : o.inputs) {
-    const fs::path cfg = fs::path(in) / kChunksDir / "config.json";
+  for (std::size_t i = 0; i < o.inputs.size(); ++i) {
+    const std::string& in = o.inputs[i];
+    const fs::path cfg = config_path(i);
     if (fs::weakly_canonical(fs::absolute(in), ec) == out_abs)
       throw io::InputError("<command line>", 0, fmt::format("--out {} is one of the inputs", o.out));
     if (!fs::exists(cfg, ec))
@@ -601,14 +605,11 @@ int run_merge(const MergeOptions& o) {
                        "with --shard keep them for merging");
     configs.push_back(read_json(cfg));
   }
-  const auto config_path = [&](std::size_t i) {
-    return fs::path(o.inputs[i]) / kChunksDir / "config.json";
-  };
   const std::string fp = required_text(configs[0], "fingerprint", config_path(0));
   for (std::size_t i = 1; i < configs.size(); ++i) {
     if (required_text(configs[i], "fingerprint", config_path(i)) != fp)
       throw io::InputError(
-          (fs::path(o.inputs[i]) / kChunksDir / "config.json").string(), 0,
+          config_path(i).string(), 0,
           fmt::format("configuration differs from that of {} ({}): shards of different "
                       "campaigns cannot be merged",
                       o.inputs[0],
@@ -616,7 +617,7 @@ int run_merge(const MergeOptions& o) {
                                        configs[i].value("config", nlohmann::json()))));
   }
   Plan plan;
-  const std::string cfg0 = (fs::path(o.inputs[0]) / kChunksDir / "config.json").string();
+  const std::string cfg0 = config_path(0).string();
   try {
     const nlohmann::json& config = configs[0].at("config");
     plan = detail::plan_from_config(config, cfg0);
@@ -624,8 +625,7 @@ int run_merge(const MergeOptions& o) {
     throw io::InputError(cfg0, 0, fmt::format("unreadable configuration: {}", e.what()));
   }
   if (plan.fingerprint != fp)
-    throw io::InputError((fs::path(o.inputs[0]) / kChunksDir / "config.json").string(), 0,
-                     "checkpoints written by another version of cmkf");
+    throw io::InputError(cfg0, 0, "checkpoints written by another version of cmkf");
   std::map<std::int64_t, std::pair<std::size_t, fs::path>> all;
   for (std::size_t i = 0; i < o.inputs.size(); ++i) {
     for (const auto& [c, path] : list_chunks(fs::path(o.inputs[i]) / kChunksDir)) {

@@ -4,6 +4,7 @@
 
 #include "cmkf/format/csv.hpp"
 #include "cmkf/format/input_error.hpp"
+#include "input_bounds.hpp"
 
 namespace cmkf::mc {
 
@@ -41,7 +42,7 @@ struct ColumnBound {
   double bound;
   const char* unit;
 };
-constexpr double kMaxTime = 1e12;  // s
+using detail::kMaxTime;  // s (input_bounds.hpp)
 constexpr ColumnBound kImuBounds[] = {{0, kMaxTime, "s"}, {1, 1e6, "m/s"}, {2, 1e6, "m/s"}};
 constexpr ColumnBound kFixBounds[] = {
     {0, kMaxTime, "s"}, {1, 1e12, "m"}, {2, 1e8, "m/s"}, {3, 1e12, "m"}, {4, 1e8, "m/s"}};

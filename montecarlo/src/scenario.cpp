@@ -10,6 +10,7 @@
 
 #include "cmkf/format/text_file.hpp"
 #include "cmkf/montecarlo/model_spec.hpp"
+#include "input_bounds.hpp"
 #include "model_file.hpp"
 #include "scenario_tables.hpp"
 #include "toml_reader.hpp"
@@ -25,7 +26,7 @@ namespace {
 constexpr double kMaxPsd = 1e6;        // S_v, S_v0: (m/s)^2 / s
 constexpr double kMaxSigma = 1e6;      // sigma_ss: m/s^2
 constexpr double kMaxVariance = 1e12;  // R_diag: m^2 and (m/s)^2
-constexpr double kMaxTime = 1e12;      // tau, profile.period, dt: s
+using detail::kMaxTime;                // tau, profile.period, dt: s (input_bounds.hpp)
 constexpr double kMaxRadius = 1e9;     // profile.radius: m
 constexpr double kMinPeriod = 1e-3;    // profile.period: s (the profile's acceleration r w^2)
 

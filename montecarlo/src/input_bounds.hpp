@@ -1,0 +1,9 @@
+#pragma once
+// Bounds shared by the readers of user input (scenario TOML, recordings): one value each
+// (README, "What is validated").
+namespace cmkf::mc::detail {
+
+/// Times and time constants (s): dt, tau, profile.period, a recording's t.
+inline constexpr double kMaxTime = 1e12;
+
+}  // namespace cmkf::mc::detail
