@@ -12,6 +12,9 @@ option(CMKF_WARNINGS_AS_ERRORS "Treat compiler warnings as errors (on in CI)" OF
 option(CMKF_WITH_MPI "Build the MPI campaign driver (OpenMPI)" OFF)
 # The RapidCheck suite (ctest label `property`; property_tests/README.md).
 option(CMKF_BUILD_PROPERTY_TESTS "Build the RapidCheck property tests" ON)
+# libFuzzer harnesses of every parser (clang; ci/fuzz). Off: the same harnesses are built with
+# a replay driver and run over their seeds and regressions as ctest fuzz_replay.* tests.
+option(CMKF_BUILD_FUZZERS "Build the libFuzzer harnesses (needs clang)" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -20,6 +23,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
 include(CmkfTargets)
+include(CmkfFuzz)
 include(GNUInstallDirs)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -34,6 +38,9 @@ add_library(cmkf_random123 INTERFACE)
 target_include_directories(cmkf_random123 SYSTEM INTERFACE "${RANDOM123_INCLUDE_DIR}")
 add_library(Random123::Random123 ALIAS cmkf_random123)
 
+if(CMKF_BUILD_FUZZERS)
+  enable_testing()
+endif()
 if(CMKF_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)

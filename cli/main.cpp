@@ -16,10 +16,12 @@
 #include <filesystem>
 #include <limits>
 #include <memory>
+#include <thread>
 #include <vector>
 
 #include "cmkf/error.hpp"
 #include "cmkf/format/input_error.hpp"
+#include "cmkf/format/output_dir.hpp"
 #include "cmkf/montecarlo/campaign.hpp"
 #include "cmkf/montecarlo/commands.hpp"
 #include "cmkf/montecarlo/scenario.hpp"
@@ -48,6 +50,27 @@ void install_sigint_handler() {
   sa.sa_flags = SA_RESETHAND;  // a second Ctrl-C ends the process at once
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);  // `kill`, a batch system's time limit: the same clean stop
+}
+
+// Every command but `campaign` (whose workers stop at a chunk boundary): SIGINT and SIGTERM
+// are taken by a thread of their own, blocked in every other thread (the mask is set before
+// any other thread starts and is inherited), which ends the command with one line, exit code
+// 130 and no output that is not complete: a commit in progress finishes, partial files go
+// (io::abandon_outputs_and_exit; docs/robustness.md, "Signals").
+void stop_cleanly_on_signal() {
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &set, nullptr);
+  std::thread([set] {
+    int sig = 0;
+    sigwait(&set, &sig);
+    cmkf::io::abandon_outputs_and_exit(
+        sig == SIGTERM ? "cmkf: terminated: outputs not yet complete were removed"
+                       : "cmkf: interrupted: outputs not yet complete were removed",
+        130);
+  }).detach();
 }
 
 int g_rank = 0;  // MPI rank: only rank 0 reports errors
@@ -256,6 +279,12 @@ int main(int argc, char** argv) {
     return report(fmt::format("<command line>:0: {}", p.what()));
   }
   try {
+#ifdef CMKF_HAVE_MPI
+    const bool under_mpi = mpi != nullptr;
+#else
+    const bool under_mpi = false;
+#endif
+    if (!c->parsed() && !under_mpi) stop_cleanly_on_signal();
     if (s->parsed()) return cmkf::mc::run_simulate(sim);
     if (e->parsed()) return cmkf::mc::run_estimate(est);
     if (show->parsed()) {

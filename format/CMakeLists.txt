@@ -23,7 +23,10 @@ cmkf_target_fp_strict(cmkf_format)
 if(CMKF_BUILD_TESTS)
   cmkf_add_gtest(format_tests
     SOURCES tests/csv_test.cpp tests/campaign_format_test.cpp tests/evidence_format_test.cpp tests/sha256_test.cpp
-          tests/file_records_test.cpp tests/output_dir_test.cpp
+          tests/file_records_test.cpp tests/output_dir_test.cpp tests/text_file_test.cpp
     LIBS cmkf::format
     LABELS unit)
 endif()
+
+# Fuzz harnesses of the CSV and JSON readers (cmake/CmkfFuzz.cmake, docs/robustness.md).
+add_subdirectory(fuzz)

@@ -87,3 +87,5 @@ endif()
 if(CMKF_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
+# Fuzz harnesses (cmake/CmkfFuzz.cmake; the libFuzzer build is ci/fuzz).
+add_subdirectory(fuzz)

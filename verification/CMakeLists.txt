@@ -71,3 +71,6 @@ if(CMKF_BUILD_TESTS)
     LIBS cmkf::verify cmkf::core Boost::headers
     LABELS unit)
 endif()
+
+# Fuzz harness of the requirements reader (cmake/CmkfFuzz.cmake).
+add_subdirectory(fuzz)

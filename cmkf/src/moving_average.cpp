@@ -37,7 +37,8 @@ MovingAverageForm moving_average_form(const DynamicModel& model,
   for (int j = 0; j < l; ++j) {
     for (int i = 0; i < j; ++i) {
       const MatrixX& hf = HFp[static_cast<std::size_t>(j - 1 - i)];
-      ma.input_map.block(j * m, i * u, m, u) = hf * B;
+      // No block of a model without inputs: Eigen would offset the empty map's null data.
+      if (u > 0) ma.input_map.block(j * m, i * u, m, u) = hf * B;
       Gxi.block(j * m, i * n, m, n) = hf;
     }
   }

@@ -1,10 +1,31 @@
 #include "cmkf/format/output_dir.hpp"
 
 #include <fmt/format.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <mutex>
+#include <vector>
 
 #include "cmkf/format/input_error.hpp"
 
 namespace cmkf::io {
+
+namespace {
+
+// The OutputDirs alive in this process, for abandon_outputs_and_exit. The lock is also held
+// by commit() for its renames, which is what makes a stop wait for a commit in progress.
+struct LiveOutputs {
+  std::mutex lock;
+  std::vector<OutputDir*> dirs;
+};
+LiveOutputs& live_outputs() {
+  static LiveOutputs l;
+  return l;
+}
+
+}  // namespace
 
 OutputDir::OutputDir(std::filesystem::path dir) : dir_(std::move(dir)) {
   if (dir_.empty()) throw InputError("<command line>", 0, "the output directory name is empty");
@@ -19,12 +40,26 @@ OutputDir::OutputDir(std::filesystem::path dir) : dir_(std::move(dir)) {
     throw InputError(
         dir_.string(), 0,
         fmt::format("cannot create output directory: {}", ec ? ec.message() : "not a directory"));
+  const std::lock_guard<std::mutex> guard(live_outputs().lock);
+  live_outputs().dirs.push_back(this);
 }
 
 OutputDir::~OutputDir() {
-  if (committed_) return;
+  {
+    const std::lock_guard<std::mutex> guard(live_outputs().lock);
+    auto& dirs = live_outputs().dirs;
+    dirs.erase(std::remove(dirs.begin(), dirs.end(), this), dirs.end());
+  }
+  if (!committed_) {
+    for (auto& f : files_) f.stream.reset();
+    discard();
+  }
+}
+
+// Paths only: abandon_outputs_and_exit calls it while the owning thread may still be writing
+// (removing an open file is harmless; closing its stream under the writer would not be).
+void OutputDir::discard() noexcept {
   for (auto& f : files_) {
-    f.stream.reset();
     std::error_code ec;
     std::filesystem::remove(f.partial, ec);
   }
@@ -41,6 +76,7 @@ std::ofstream& OutputDir::open(const std::string& name) {
   f.partial = dir_ / ("." + name + ".partial");
   f.stream = std::make_unique<std::ofstream>(f.partial, std::ios::binary | std::ios::trunc);
   if (!*f.stream) throw InputError(f.partial.string(), 0, "cannot open file for writing");
+  const std::lock_guard<std::mutex> guard(live_outputs().lock);
   files_.push_back(std::move(f));
   return *files_.back().stream;
 }
@@ -51,6 +87,7 @@ void OutputDir::commit() {
     if (!*f.stream) throw InputError(f.partial.string(), 0, "write failed");
     f.stream->close();
   }
+  const std::lock_guard<std::mutex> guard(live_outputs().lock);
   for (auto& f : files_) {
     std::error_code ec;
     std::filesystem::rename(f.partial, dir_ / f.name, ec);
@@ -58,6 +95,16 @@ void OutputDir::commit() {
       throw InputError((dir_ / f.name).string(), 0, "cannot move file into place: " + ec.message());
   }
   committed_ = true;
+}
+
+void abandon_outputs_and_exit(const char* message, int code) {
+  // Never released: the process ends holding it, so no commit can begin in between.
+  live_outputs().lock.lock();
+  for (OutputDir* d : live_outputs().dirs)
+    if (!d->committed_) d->discard();
+  std::fprintf(stderr, "%s\n", message);
+  std::fflush(stderr);
+  ::_exit(code);
 }
 
 }  // namespace cmkf::io

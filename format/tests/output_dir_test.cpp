@@ -65,4 +65,25 @@ TEST(OutputDir, EmptyNameIsACommandLineError) {
   }
 }
 
+// A stop (SIGINT/SIGTERM taken by the CLI's stop thread) leaves what a failure leaves: the
+// folders that were committed, complete, and nothing of the others.
+TEST(OutputDirDeathTest, AbandonRemovesWhatIsNotCommittedAndKeepsWhatIs) {
+  Scratch s;
+  fs::create_directories(s.dir);
+  EXPECT_EXIT(
+      {
+        cmkf::io::OutputDir done(s.dir / "done");
+        done.open("evidence.json") << "{}\n";
+        done.commit();
+        cmkf::io::OutputDir pending(s.dir / "report" / "figures");
+        pending.open("fig2.svg") << "<svg/>";
+        cmkf::io::abandon_outputs_and_exit("cmkf: interrupted: test", 130);
+      },
+      ::testing::ExitedWithCode(130), "cmkf: interrupted: test");
+  std::string listing;
+  for (const auto& e : fs::recursive_directory_iterator(s.dir)) listing += e.path().string() + " ";
+  EXPECT_TRUE(fs::exists(s.dir / "done" / "evidence.json")) << "left: " << listing;
+  EXPECT_FALSE(fs::exists(s.dir / "report")) << "left: " << listing;
+}
+
 }  // namespace

@@ -616,16 +616,7 @@ int run_merge(const MergeOptions& o) {
                       first_difference(configs[0].value("config", nlohmann::json()),
                                        configs[i].value("config", nlohmann::json()))));
   }
-  Plan plan;
-  const std::string cfg0 = config_path(0).string();
-  try {
-    const nlohmann::json& config = configs[0].at("config");
-    plan = detail::plan_from_config(config, cfg0);
-  } catch (const nlohmann::json::exception& e) {
-    throw io::InputError(cfg0, 0, fmt::format("unreadable configuration: {}", e.what()));
-  }
-  if (plan.fingerprint != fp)
-    throw io::InputError(cfg0, 0, "checkpoints written by another version of cmkf");
+  const Plan plan = detail::plan_from_checkpoint_config(configs[0], config_path(0).string());
   std::map<std::int64_t, std::pair<std::size_t, fs::path>> all;
   for (std::size_t i = 0; i < o.inputs.size(); ++i) {
     for (const auto& [c, path] : list_chunks(fs::path(o.inputs[i]) / kChunksDir)) {

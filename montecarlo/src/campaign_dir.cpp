@@ -12,6 +12,7 @@
 
 #include "cmkf/format/campaign_format.hpp"
 #include "cmkf/format/input_error.hpp"
+#include "cmkf/format/json_file.hpp"
 #include "cmkf/format/text_file.hpp"
 
 namespace cmkf::mc::detail {
@@ -23,12 +24,7 @@ std::string chunk_name(std::int64_t i) { return fmt::format("chunk_{:06d}.bin", 
 std::string read_file(const fs::path& p) { return io::read_text_file(p.string()); }
 
 nlohmann::json read_json(const fs::path& p) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(read_file(p));
-  } catch (const nlohmann::json::exception& e) {
-    throw io::InputError(p.string(), 0, fmt::format("not valid JSON: {}", e.what()));
-  }
+  const nlohmann::json j = io::parse_json_text(read_file(p), p.string());
   if (!j.is_object())
     throw io::InputError(p.string(), 0,
                          fmt::format("expected a JSON object, got {}", j.type_name()));

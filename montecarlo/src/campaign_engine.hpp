@@ -92,11 +92,22 @@ struct UserFilterInfo {
 /// @throws io::InputError / cmkf::Error for configurations the engine cannot run.
 Plan make_plan(const Scenario& s, const UserFilterInfo* user = nullptr);
 
-/// The plan a checkpointed campaign was made from, rebuilt from its recorded configuration
-/// (.chunks/config.json "config": to_json(scenario), "campaign", "user_filter"; a model file's
-/// model from ModelSpec::to_json) for merge.
-/// @throws io::InputError naming `file`, or nlohmann::json::exception on a malformed record.
-Plan plan_from_config(const nlohmann::json& config, const std::string& file);
+/// What the numbers of scenario `s` run by `user` depend on, as text (Plan::fingerprint):
+/// format version, engine, resolved scenario and [campaign] table, without where it was read.
+std::string plan_fingerprint(const Scenario& s, const UserFilterInfo* user);
+
+/// The scenario recorded as .chunks/config.json's "config" (values as recorded, not yet held
+/// to any range: plan_from_checkpoint_config does that). @throws nlohmann::json::exception on a
+/// missing key or a wrong type, io::InputError naming `file` for a malformed model record.
+Scenario scenario_from_config(const nlohmann::json& config, const std::string& file);
+
+/// The plan a checkpointed campaign was made from, rebuilt from its .chunks/config.json
+/// document `doc` (parsed): "config" (to_json(scenario), "campaign", "user_filter"; a model
+/// file's model from ModelSpec::to_json) must give "fingerprint" (plan_fingerprint) before any
+/// of its values is used.
+/// @throws io::InputError located at `file` (line 0) for any malformed, altered or unusable
+///         record.
+Plan plan_from_checkpoint_config(const nlohmann::json& doc, const std::string& file);
 
 /// A user filter (CampaignOptions::filter_factory) checked before any work: it needs a name
 /// and a model file; one filter, started as run 0 starts, tells whether it reports the model's

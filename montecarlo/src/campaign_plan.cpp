@@ -70,9 +70,47 @@ void check_chunk_memory(const Plan& p, const CampaignConfig& c) {
                     kChunkMemoryBudget / kGiB));
 }
 
+// The ranges make_plan's arithmetic needs (steps, chunk and block counts). The scenario
+// parser refuses values outside them at their key; these hold the same for a configuration
+// rebuilt from a checkpoint folder's record (plan_from_checkpoint_config).
+void ensure_plannable(const Scenario& s) {
+  const CampaignConfig& c = s.campaign;
+  CMKF_ENSURE(std::isfinite(s.dt) && s.dt > 0.0, "dt = {} s must be positive and finite", s.dt);
+  CMKF_ENSURE(std::isfinite(s.duration) && s.duration / s.dt >= 1.0 &&
+                  s.duration / s.dt <= static_cast<double>(kMaxSteps),
+              "duration = {} s must hold 1 to {} steps of dt = {} s", s.duration, kMaxSteps, s.dt);
+  CMKF_ENSURE(c.runs >= kMinCampaignRuns && c.runs <= kMaxCampaignRuns,
+              "campaign.runs = {} must be in [{}, {}]", c.runs, kMinCampaignRuns, kMaxCampaignRuns);
+  CMKF_ENSURE(c.chunk_runs >= 1 && c.chunk_runs <= kMaxChunkRuns,
+              "campaign.chunk_runs = {} must be in [1, {}]", c.chunk_runs, kMaxChunkRuns);
+  CMKF_ENSURE(c.record_every >= 1 && c.raw_every >= 1 && c.raw_runs >= 0,
+              "campaign.record_every = {} and raw_every = {} must be at least 1, raw_runs = {} "
+              "at least 0",
+              c.record_every, c.raw_every, c.raw_runs);
+  CMKF_ENSURE(std::isfinite(c.block) && c.block > 0.0, "campaign.block = {} s must be positive",
+              c.block);
+  for (double t : c.checkpoints)
+    CMKF_ENSURE(std::isfinite(t) && t > 0.0, "campaign.checkpoints holds {} s", t);
+}
+
 }  // namespace
 
+std::string plan_fingerprint(const Scenario& s, const UserFilterInfo* user) {
+  nlohmann::json f;
+  f["format"] = kChunkFormatVersion;
+  f["engine"] = s.model ? "model-kernel" : "seed-kernel-lanes";
+  f["scenario"] = to_json(s);
+  f["scenario"].erase("source");
+  f["scenario"].erase("overrides");
+  f["campaign"] = campaign_to_json(s.campaign);
+  // Where the model file was read from does not change the numbers.
+  if (f["scenario"].contains("model")) f["scenario"]["model"].erase("source");
+  if (user) f["user_filter"] = {{"name", user->name}, {"adaptive", user->adaptive}};
+  return f.dump();
+}
+
 Plan make_plan(const Scenario& s, const UserFilterInfo* user) {
+  ensure_plannable(s);
   const std::string filter_name = user ? user->name : std::string();
   Plan p;
   p.scenario = s;
@@ -160,17 +198,7 @@ Plan make_plan(const Scenario& s, const UserFilterInfo* user) {
   p.config = to_json(s);
   p.config["campaign"] = campaign_to_json(c);
   if (user) p.config["user_filter"] = {{"name", user->name}, {"adaptive", user->adaptive}};
-  nlohmann::json f;
-  f["format"] = kChunkFormatVersion;
-  f["engine"] = s.model ? "model-kernel" : "seed-kernel-lanes";
-  f["scenario"] = to_json(s);
-  f["scenario"].erase("source");
-  f["scenario"].erase("overrides");
-  f["campaign"] = campaign_to_json(c);
-  // Where the model file was read from does not change the numbers.
-  if (f["scenario"].contains("model")) f["scenario"]["model"].erase("source");
-  if (user) f["user_filter"] = p.config["user_filter"];
-  p.fingerprint = f.dump();
+  p.fingerprint = plan_fingerprint(s, user);
   p.fingerprint_hash = fnv1a(p.fingerprint.data(), p.fingerprint.size());
   return p;
 }
@@ -272,12 +300,34 @@ UserFilterInfo probe_user_filter(const Scenario& s, const CampaignOptions& o) {
   return {o.filter_name, reported != 0};
 }
 
-Plan plan_from_config(const nlohmann::json& config, const std::string& file) {
-  std::optional<UserFilterInfo> user;
-  if (config.contains("user_filter"))
-    user = UserFilterInfo{config["user_filter"].at("name").get<std::string>(),
-                          config["user_filter"].at("adaptive").get<bool>()};
-  return make_plan(scenario_from_config(config, file), user ? &*user : nullptr);
+Plan plan_from_checkpoint_config(const nlohmann::json& doc, const std::string& file) {
+  if (!doc.is_object())
+    throw io::InputError(file, 0, fmt::format("expected a JSON object, got {}", doc.type_name()));
+  const auto fp = doc.find("fingerprint");
+  if (fp == doc.end() || !fp->is_string())
+    throw io::InputError(file, 0, "\"fingerprint\" is missing or not a string");
+  try {
+    const nlohmann::json& config = doc.at("config");
+    std::optional<UserFilterInfo> user;
+    if (config.contains("user_filter"))
+      user = UserFilterInfo{config.at("user_filter").at("name").get<std::string>(),
+                            config.at("user_filter").at("adaptive").get<bool>()};
+    const Scenario s = scenario_from_config(config, file);
+    // The record must give its own fingerprint before any of its values is used: an altered
+    // configuration (a checksum, not a signature: docs/robustness.md) is refused here.
+    if (plan_fingerprint(s, user ? &*user : nullptr) != fp->get<std::string>())
+      throw io::InputError(file, 0,
+                           "checkpoints written by another version of cmkf, or altered: the "
+                           "recorded configuration does not give the recorded fingerprint");
+    return make_plan(s, user ? &*user : nullptr);
+  } catch (const io::InputError& e) {
+    if (e.file() == file) throw;
+    throw io::InputError(file, 0, e.reason());
+  } catch (const nlohmann::json::exception& e) {
+    throw io::InputError(file, 0, fmt::format("unreadable configuration: {}", e.what()));
+  } catch (const cmkf::Error& e) {
+    throw io::InputError(file, 0, fmt::format("unusable configuration: {}", e.what()));
+  }
 }
 
 std::string run_range(const Plan& plan, std::int64_t chunk) {

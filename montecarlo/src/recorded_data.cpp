@@ -4,6 +4,7 @@
 
 #include "cmkf/format/csv.hpp"
 #include "cmkf/format/input_error.hpp"
+#include "cmkf/format/text_file.hpp"
 #include "input_bounds.hpp"
 
 namespace cmkf::mc {
@@ -61,8 +62,14 @@ void check_bounds(const io::CsvTable& t, const ColumnBound (&bounds)[K]) {
 }  // namespace
 
 RecordedData read_recorded_data(const std::string& imu_path, const std::string& fixes_path) {
-  const io::CsvTable imu = io::read_csv(imu_path, {"t", "dv_x", "dv_y"});
-  const io::CsvTable fix = io::read_csv(fixes_path, {"t", "r_x", "v_x", "r_y", "v_y"});
+  const std::string imu_text = io::read_text_file(imu_path);
+  return parse_recorded_data(imu_text, imu_path, io::read_text_file(fixes_path), fixes_path);
+}
+
+RecordedData parse_recorded_data(const std::string& imu_text, const std::string& imu_path,
+                                 const std::string& fixes_text, const std::string& fixes_path) {
+  const io::CsvTable imu = io::parse_csv(imu_text, imu_path, {"t", "dv_x", "dv_y"});
+  const io::CsvTable fix = io::parse_csv(fixes_text, fixes_path, {"t", "r_x", "v_x", "r_y", "v_y"});
   check_bounds(imu, kImuBounds);
   check_bounds(fix, kFixBounds);
   const double dt_imu = check_times(imu);

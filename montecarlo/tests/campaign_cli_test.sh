@@ -3,7 +3,8 @@
 #   - byte-identical ensemble/runs/blocks/raw files for --threads 1 and 2, and for shards merged;
 #   - `cmkf simulate --seed S --run r` reproduces campaign run r's truth (raw file, as text);
 #   - kill -9 at random moments, then --resume, gives the bytes of an uninterrupted campaign;
-#   - SIGINT stops with exit code 130 and a message naming --resume;
+#   - SIGINT stops with exit code 130 and a message naming --resume; during report or verify
+#     it leaves the campaign folder as it was;
 #   - every bad input exits 2 with one stderr line `cmkf: error: FILE:LINE: ...` and leaves no
 #     output that looks complete.
 set -u
@@ -182,6 +183,44 @@ for sig in INT TERM; do
 done
 "$CMKF" campaign "${long[@]}" --resume --out "$out" | grep -q 'already complete' && ok \
   || bad "resume of a complete campaign"
+
+# SIGINT and SIGTERM during `cmkf report` and `cmkf verify` (which have no checkpoints): one
+# line, exit 130, and the campaign folder exactly as it was (no partial file, no figures/ left);
+# or, if the command finished first, exit 0/1 with its outputs complete.
+"$CMKF" campaign "${long[@]}" --no-verify --no-report --quiet --set campaign.raw_runs=20 \
+  --out "$work/rep" || bad "campaign for the report signals"
+folder_state() { (cd "$1" && find . -printf '%y %p\n' | LC_ALL=C sort && find . -type f -print0 \
+  | LC_ALL=C sort -z | xargs -0 -r sha256sum); }
+stopped=0
+for trial in 1 2 3 4 5 6; do
+  sig=INT; [ $((trial % 2)) -eq 0 ] && sig=TERM
+  cmd=report; out_file=report.html; [ $trial -gt 4 ] && { cmd=verify; out_file=evidence.json; }
+  rm -rf "$work/rep/figures" "$work/rep/report.html" "$work/rep/report.md" \
+    "$work/rep/manifest.sha256" "$work/rep/evidence.json"
+  [ $cmd = report ] && { "$CMKF" verify "$work/rep" --quiet; [ $? -le 1 ] || bad "verify for report"; }
+  before=$(folder_state "$work/rep")
+  delay=$(printf '0.%02d' $((1 + RANDOM % 30)))
+  "$CMKF" $cmd "$work/rep" --quiet > /dev/null 2> "$work/sig.err" &
+  pid=$!
+  sleep "$delay"
+  kill -$sig "$pid" 2>/dev/null
+  wait "$pid"
+  rc=$?
+  if [ $rc -eq 130 ]; then
+    stopped=$((stopped + 1))
+    [ "$(wc -l < "$work/sig.err")" -eq 1 ] && grep -q '^cmkf: \(interrupted\|terminated\)' "$work/sig.err" \
+      && ok || bad "$cmd SIG$sig message: $(cat "$work/sig.err")"
+    [ "$(folder_state "$work/rep")" = "$before" ] && ok \
+      || bad "$cmd SIG$sig after ${delay}s left the folder changed: $(cd "$work/rep" && ls -A)"
+  else
+    [ $rc -le 1 ] && [ -s "$work/rep/$out_file" ] && ok || bad "$cmd SIG$sig: exit code $rc"
+    if [ $cmd = report ]; then
+      (cd "$work/rep" && sha256sum --quiet -c manifest.sha256) && ok || bad "report manifest after SIG$sig"
+    fi
+  fi
+done
+[ $stopped -gt 0 ] && ok || bad "no signal landed during report or verify: the test tested nothing"
+echo "signals stopped $stopped of 6 report/verify commands"
 
 # --- bad input ------------------------------------------------------------------------------
 expect_error() {  # name, expected FILE:LINE prefix regex, command...

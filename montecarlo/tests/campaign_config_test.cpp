@@ -1,6 +1,7 @@
 // The [campaign] table: defaults, resolution against the duration, and located errors.
 #include <gtest/gtest.h>
 
+#include "campaign_engine.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/montecarlo/scenario.hpp"
 #include "scenario_test_helpers.hpp"
@@ -123,6 +124,49 @@ TEST(CampaignConfig, FaultInjectionKeys) {
   EXPECT_EQ(cmkf::mc::to_json(s)["truth"]["vrw_shape"], "student_t4");
   expect_input_error("[truth]\nvrw_shape = \"cauchy\"\n", {}, "case.toml:2", "truth.vrw_shape");
   expect_input_error("[truth]\nfix_delay = 1001\n", {}, "case.toml:2", "truth.fix_delay");
+}
+
+// `cmkf merge` rebuilds the plan from a shard's .chunks/config.json: a record whose
+// configuration does not give its fingerprint is refused before any value is used, and one
+// made consistent by hand (a checksum is not a signature) still meets make_plan's ranges.
+TEST(CheckpointConfig, AlteredAndForgedRecordsAreRefusedBeforeUse) {
+  namespace d = cmkf::mc::detail;
+  const auto s = cmkf::mc::load_scenario("seed", {"duration=60.0", "campaign.runs=4"});
+  const d::Plan plan = d::make_plan(s);
+  const nlohmann::json doc = {{"fingerprint", plan.fingerprint}, {"config", plan.config}};
+  EXPECT_EQ(d::plan_from_checkpoint_config(doc, "c.json").fingerprint, plan.fingerprint);
+  const auto refused = [](const nlohmann::json& j, const std::string& fragment) {
+    try {
+      (void)d::plan_from_checkpoint_config(j, "c.json");
+      ADD_FAILURE() << "accepted; expected '" << fragment << "'";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.file(), "c.json");
+      EXPECT_EQ(e.line(), 0);
+      EXPECT_NE(e.reason().find(fragment), std::string::npos) << e.what();
+    }
+  };
+  nlohmann::json altered = doc;
+  altered["config"]["campaign"]["chunk_runs"] = 0;
+  refused(altered, "does not give the recorded fingerprint");
+  auto zero = s;
+  zero.campaign.chunk_runs = 0;
+  nlohmann::json forged = altered;
+  forged["fingerprint"] = d::plan_fingerprint(zero, nullptr);
+  refused(forged, "campaign.chunk_runs = 0 must be in [1, 65536]");
+  zero = s;
+  zero.campaign.record_every = 0;
+  forged = doc;
+  forged["config"]["campaign"]["record_every"] = 0;
+  forged["fingerprint"] = d::plan_fingerprint(zero, nullptr);
+  refused(forged, "campaign.record_every = 0");
+  refused(nlohmann::json::array({1, 2}), "expected a JSON object");
+  refused(nlohmann::json{{"config", plan.config}}, "\"fingerprint\" is missing");
+  nlohmann::json no_dt = doc;
+  no_dt["config"].erase("dt");
+  refused(no_dt, "unreadable configuration");
+  nlohmann::json wrong_type = doc;
+  wrong_type["config"]["campaign"]["runs"] = "four";
+  refused(wrong_type, "unreadable configuration");
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 // `cmkf report DIR [--pdf]` and PDF printing through headless Chromium.
 #include <fcntl.h>
 #include <fmt/format.h>
+#include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -110,7 +111,12 @@ std::string print_pdf(const std::string& chromium, const fs::path& html, const f
   posix_spawnattr_init(&attr);
   // Own process group, so that Chromium's helper processes can be ended together (and only
   // they) on a timeout.
-  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);
+  // With no signal blocked: `cmkf` blocks SIGINT and SIGTERM in its own threads (they go to
+  // its stop thread), and a spawned process would inherit that mask.
+  sigset_t none;
+  sigemptyset(&none);
+  posix_spawnattr_setsigmask(&attr, &none);
+  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP | POSIX_SPAWN_SETSIGMASK);
   posix_spawnattr_setpgroup(&attr, 0);
   pid_t pid = 0;
   const int rc = posix_spawn(&pid, chromium.c_str(), &actions, &attr, argv.data(), environ);

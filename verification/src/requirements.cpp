@@ -29,6 +29,8 @@ std::string read_string(const toml::table& t, const char* key, const std::string
   return *n->value<std::string>();
 }
 
+}  // namespace
+
 RequirementSet parse_requirements(const std::string& text, const std::string& src) {
   toml::table root;
   try {
@@ -90,8 +92,6 @@ RequirementSet parse_requirements(const std::string& text, const std::string& sr
   }
   return set;
 }
-
-}  // namespace
 
 RequirementSet load_requirements(const std::string& name) {
   if (name == "builtin")

@@ -64,8 +64,10 @@ class CovarianceMatchingEstimator final : public NoiseEstimator<N, M, U> {
     const int l = ma_.window, m = model.measurements(), u = model.inputs(), n = model.states();
     for (int j = 0; j < l; ++j) Pz_.emplace_back(ma_.pseudo_inverse.middleCols(j * m, m));
     // W_i = sum_j P_j Gu_(j,i): the input correction of the pseudo-state, per past input.
+    // (A model without inputs has an empty input map: no column block of its null data.)
     for (int i = 0; i + 1 < l; ++i)
-      Wu_.emplace_back(ma_.pseudo_inverse * ma_.input_map.middleCols(i * u, u));
+      Wu_.emplace_back(u > 0 ? Matrix<N, U>(ma_.pseudo_inverse * ma_.input_map.middleCols(i * u, u))
+                             : Matrix<N, U>(Matrix<N, U>::Zero(n, u)));
     z_.assign(static_cast<std::size_t>(l), MeasurementVector::Zero(m));
     u_.assign(static_cast<std::size_t>(l), InputVector::Zero(u));
     S_ = Covariance<N>::Zero(n, n);

@@ -12,6 +12,13 @@
 
 namespace cmkf::io {
 
+/// A command stopped by a signal (SIGINT, SIGTERM), called from an ordinary thread that waits
+/// for it, never from a signal handler: waits for a commit() in progress, so that each
+/// folder's outputs are all in place or none is; removes the partial files and created
+/// directories of every OutputDir of the process not yet committed; prints `message` and a
+/// line break to stderr and ends the process with `code` (no commit starts after it).
+[[noreturn]] void abandon_outputs_and_exit(const char* message, int code);
+
 class OutputDir {
  public:
   /// Creates DIR if needed. @throws InputError (`DIR:0: ...`) if it cannot be created, or
@@ -24,10 +31,16 @@ class OutputDir {
   /// Opens DIR/.name.partial for writing; the stream stays valid until commit().
   std::ofstream& open(const std::string& name);
   /// Flushes, checks and renames every file into place. @throws InputError on an I/O failure.
+  /// Atomic with respect to abandon_outputs_and_exit: a stop waits for it to finish.
   void commit();
   const std::filesystem::path& path() const { return dir_; }
 
  private:
+  friend void abandon_outputs_and_exit(const char* message, int code);
+  /// Removes the partial files and the (empty) directories made here (by path; the streams
+  /// are left to their owner).
+  void discard() noexcept;
+
   struct File {
     std::string name;
     std::filesystem::path partial;

@@ -3,12 +3,18 @@
 /// The one way a user-given file is read whole (scenarios, model files, requirements, CSV,
 /// JSON, campaign folders): a missing, unreadable or directory path is refused, located at
 /// the path with line 0, before any of its content is interpreted.
+#include <cstddef>
 #include <string>
 
 namespace cmkf::io {
 
+/// The largest file read whole (1 GiB): a path such as /dev/zero, or a runaway file, is refused
+/// once this many bytes have been read instead of exhausting memory.
+inline constexpr std::size_t kMaxTextFileBytes = std::size_t{1} << 30;
+
 /// The file's bytes. @throws io::InputError `PATH:0: ...` if PATH is a directory (a stream
-/// opened on one reads as empty, which would pass for an empty file) or cannot be opened.
-std::string read_text_file(const std::string& path);
+/// opened on one reads as empty, which would pass for an empty file), cannot be opened, or
+/// holds more than `max_bytes`.
+std::string read_text_file(const std::string& path, std::size_t max_bytes = kMaxTextFileBytes);
 
 }  // namespace cmkf::io

@@ -26,5 +26,8 @@ struct RecordedData {
 
 /// @throws io::InputError at the offending file and line.
 RecordedData read_recorded_data(const std::string& imu_path, const std::string& fixes_path);
+/// The same from the files' text (the paths name them in messages).
+RecordedData parse_recorded_data(const std::string& imu_text, const std::string& imu_path,
+                                 const std::string& fixes_text, const std::string& fixes_path);
 
 }  // namespace cmkf::mc

@@ -24,6 +24,8 @@ const std::string& builtin_requirements_toml();
 /// Loads "builtin" or a TOML file; every check must be a row of the check table.
 /// @throws cmkf::io::InputError at the offending line.
 RequirementSet load_requirements(const std::string& name);
+/// The same from a requirements file's text (`source` names it in messages).
+RequirementSet parse_requirements(const std::string& text, const std::string& source);
 
 struct VerifyOptions {
   std::string requirements = "builtin";
