@@ -190,7 +190,11 @@ RC_GTEST_PROP(RecordedDataProperty, InvalidFileRefusedAtItsLine, ()) {
   target = *corrupt_csv(in_imu ? CsvFile::Imu : CsvFile::Fixes, target);
   RC_TAG(std::string(in_imu ? "imu: " : "fixes: ") + target.defect);
   ScratchDir dir;
-  const auto [ip, fp] = write_recording(dir, rec.imu.text, rec.fixes.text);
+  // Named, not a structured binding: clang 14 (ci/sanitize) cannot capture a binding in a lambda.
+  const std::pair<std::string, std::string> files =
+      write_recording(dir, rec.imu.text, rec.fixes.text);
+  const std::string& ip = files.first;
+  const std::string& fp = files.second;
   require_refused([&] { mc::read_recorded_data(ip, fp); }, in_imu ? ip : fp, target.bad_line, false,
                   target.defect);
 }
