@@ -37,8 +37,10 @@ void check_cadence(const Scenario& s, int every) {
                     c.record_every, every));
   const double steps = c.block / s.dt;
   const double whole = std::round(steps);
+  // fmod, not an integer cast: a block of 1e300 s is 1e301 steps, beyond any integer type
+  // (the cast was undefined behaviour, found by UBSan); fmod of a whole double is exact.
   if (!(std::abs(steps - whole) <= 1e-9 * std::max(1.0, whole)) ||
-      static_cast<std::int64_t>(whole) % every != 0)
+      std::fmod(whole, static_cast<double>(every)) != 0.0)
     throw io::InputError(
         "<configuration>", 0,
         fmt::format("campaign.block = {} s is {} base steps of dt = {} s; it must be a whole "
