@@ -57,12 +57,28 @@ void install_sigint_handler() {
 // any other thread starts and is inherited), which ends the command with one line, exit code
 // 130 and no output that is not complete: a commit in progress finishes, partial files go
 // (io::abandon_outputs_and_exit; docs/robustness.md, "Signals").
-void stop_cleanly_on_signal() {
+sigset_t stop_signals() {
   sigset_t set;
   sigemptyset(&set);
   sigaddset(&set, SIGINT);
   sigaddset(&set, SIGTERM);
+  return set;
+}
+
+// Blocked from the first line of main, so that a signal sent while the command starts is held
+// (not the default action, which would end the process without a word) until the command
+// decides who takes it: the stop thread, or the campaign's handler (then unblocked).
+void hold_stop_signals() {
+  const sigset_t set = stop_signals();
   pthread_sigmask(SIG_BLOCK, &set, nullptr);
+}
+void release_stop_signals() {
+  const sigset_t set = stop_signals();
+  pthread_sigmask(SIG_UNBLOCK, &set, nullptr);
+}
+
+void stop_cleanly_on_signal() {
+  const sigset_t set = stop_signals();
   std::thread([set] {
     int sig = 0;
     sigwait(&set, &sig);
@@ -118,6 +134,7 @@ int report(const std::string& located) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  hold_stop_signals();
 #ifdef CMKF_HAVE_MPI
   std::unique_ptr<cmkf::mc::MpiSession> mpi;
   if (cmkf::mc::launched_by_mpi()) {
@@ -284,7 +301,10 @@ int main(int argc, char** argv) {
 #else
     const bool under_mpi = false;
 #endif
-    if (!c->parsed() && !under_mpi) stop_cleanly_on_signal();
+    if (!c->parsed() && !under_mpi)
+      stop_cleanly_on_signal();
+    else if (!c->parsed())
+      release_stop_signals();
     if (s->parsed()) return cmkf::mc::run_simulate(sim);
     if (e->parsed()) return cmkf::mc::run_estimate(est);
     if (show->parsed()) {
@@ -303,6 +323,7 @@ int main(int argc, char** argv) {
         install_sigint_handler();
         camp.stop = &g_interrupted;
       }
+      release_stop_signals();  // one held since start reaches the handler now
       // One campaign, then (unless told otherwise) its verdict and report.
       const auto one = [&](const cmkf::mc::CampaignOptions& o) {
         const int rc = cmkf::mc::run_campaign(o);
