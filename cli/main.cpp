@@ -36,8 +36,8 @@
 
 namespace {
 
-// Set by SIGINT or SIGTERM. The one piece of global state: a signal handler can reach nothing
-// else. The campaign polls it between runs and stops with its checkpoints intact.
+// Set by SIGINT or SIGTERM during a campaign. The CLI's one piece of global state: a signal
+// handler can reach nothing else. The campaign polls it between runs and stops with its checkpoints intact.
 std::atomic<bool> g_interrupted{false};
 static_assert(std::atomic<bool>::is_always_lock_free, "the SIGINT flag must be lock-free");
 
@@ -52,11 +52,6 @@ void install_sigint_handler() {
   sigaction(SIGTERM, &sa, nullptr);  // `kill`, a batch system's time limit: the same clean stop
 }
 
-// Every command but `campaign` (whose workers stop at a chunk boundary): SIGINT and SIGTERM
-// are taken by a thread of their own, blocked in every other thread (the mask is set before
-// any other thread starts and is inherited), which ends the command with one line, exit code
-// 130 and no output that is not complete: a commit in progress finishes, partial files go
-// (io::abandon_outputs_and_exit; docs/robustness.md, "Signals").
 sigset_t stop_signals() {
   sigset_t set;
   sigemptyset(&set);
@@ -77,6 +72,11 @@ void release_stop_signals() {
   pthread_sigmask(SIG_UNBLOCK, &set, nullptr);
 }
 
+// Every command but `campaign` (whose workers stop at a chunk boundary): SIGINT and SIGTERM
+// are taken by a thread of their own, blocked in every other thread (the mask is set before
+// any other thread starts and is inherited), which ends the command with one line, exit code
+// 130 and no output that is not complete: a commit in progress finishes, partial files go
+// (io::abandon_outputs_and_exit; docs/robustness.md, "Signals").
 void stop_cleanly_on_signal() {
   const sigset_t set = stop_signals();
   std::thread([set] {
