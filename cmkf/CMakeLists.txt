@@ -16,7 +16,7 @@ add_library(cmkf_core
   src/sized_kalman_filter.cpp src/sized_kalman_small.cpp src/sized_kalman_medium.cpp
   src/sized_kalman_large.cpp
   src/simulator.cpp
-  src/noise_basis.cpp src/gls_estimator.cpp src/als_estimator.cpp
+  src/noise_basis.cpp src/gls_estimator.cpp src/als_estimator.cpp src/vb_estimator.cpp
   src/ml_estimator.cpp)
 add_library(cmkf::core ALIAS cmkf_core)
 target_include_directories(cmkf_core PUBLIC

@@ -10,6 +10,7 @@ cmkf_add_gtest(property_tests
   SOURCES
     observability_properties.cpp
     moment_properties.cpp
+    baseline_properties.cpp
     filter_properties.cpp
     seed_properties.cpp
     numerics_properties.cpp

@@ -7,7 +7,8 @@ namespace cmkf {
 
 namespace detail {
 void validate(const GlsOptions& o) {
-  CMKF_ENSURE(o.lags >= 0 && o.lags <= 64, "gls lags must be in [0, 64], got {}", o.lags);
+  CMKF_ENSURE(o.lags >= 0 && o.lags <= kMaxGlsLags, "gls lags must be in [0, {}], got {}",
+              kMaxGlsLags, o.lags);
   CMKF_ENSURE(o.reweight_first >= 1, "gls reweight_first must be >= 1, got {}", o.reweight_first);
   CMKF_ENSURE(o.reweight_every >= 1, "gls reweight_every must be >= 1, got {}", o.reweight_every);
   CMKF_ENSURE(std::isfinite(o.ridge) && o.ridge >= 0.0 && o.ridge < 1.0,
@@ -33,8 +34,7 @@ VectorX lag_moments(const MovingAverageForm& ma, int lags, const MatrixX& Q, con
   return m;
 }
 
-LagMomentModel lag_moment_model(const MovingAverageForm& ma, const DynamicModel& model,
-                                int lags) {
+LagMomentModel lag_moment_model(const MovingAverageForm& ma, const DynamicModel& model, int lags) {
   CMKF_ENSURE(lags >= 0, "lags must be >= 0, got {}", lags);
   LagMomentModel mm;
   mm.lags = lags;
@@ -102,8 +102,7 @@ GlsWeights gls_weights(const MovingAverageForm& ma, const LagMomentModel& mm, co
   for (Eigen::Index i = 0; i < rows; ++i) {
     const LagMoment& mo = list[static_cast<std::size_t>(i)];
     for (int d = 0; d < n; ++d)
-      for (int c = 0; c < n; ++c)
-        map(i, mo.lag * n * n + c + n * d) = W(mo.row, c) * W(mo.col, d);
+      for (int c = 0; c < n; ++c) map(i, mo.lag * n * n + c + n * d) = W(mo.row, c) * W(mo.col, d);
   }
   const MatrixX omega = lag_moment_covariance(gw, list);
   VectorX s = omega.diagonal().cwiseMax(0.0).cwiseSqrt();
@@ -111,15 +110,31 @@ GlsWeights gls_weights(const MovingAverageForm& ma, const LagMomentModel& mm, co
     if (!(s(i) > 0.0)) s(i) = 1.0;
   const VectorX inv_s = s.cwiseInverse();
   MatrixX on = inv_s.asDiagonal() * omega * inv_s.asDiagonal();
-  on.diagonal().array() += options.ridge;
-  const Eigen::LDLT<MatrixX> ldlt(on);
-  CMKF_ENSURE(ldlt.info() == Eigen::Success && ldlt.isPositive(),
-              "the moment covariance Omega is not positive semidefinite");
   GlsWeights w;
   w.whitened_dimension = r;
   w.whitened_design = inv_s.asDiagonal() * (map * mm.design);
   w.least_squares = LinearLeastSquares(w.whitened_design, options.least_squares).summary();
-  const MatrixX x = ldlt.solve(w.whitened_design);  // Omega_n^-1 D_n
+  // Omega_n^-1 D_n. Omega is PSD in exact arithmetic but can have exactly dependent rows
+  // (rounding then leaves eigenvalues of either sign near zero): LDLT with the diagonal
+  // loading first; where its pivots are not all positive, the spectral form with every
+  // eigenvalue floored at the same loading (the loading's effect on a PSD matrix, applied to
+  // the rounding that made it indefinite).
+  on.diagonal().array() += options.ridge;
+  MatrixX x;
+  const Eigen::LDLT<MatrixX> ldlt(on);
+  if (ldlt.info() == Eigen::Success && ldlt.isPositive() && (ldlt.vectorD().array() > 0.0).all()) {
+    x = ldlt.solve(w.whitened_design);
+    w.omega_condition = ldlt.vectorD().maxCoeff() / ldlt.vectorD().minCoeff();
+  } else {
+    w.omega_condition = std::numeric_limits<double>::infinity();
+    const Eigen::SelfAdjointEigenSolver<MatrixX> eo(0.5 * (on + on.transpose()));
+    CMKF_ENSURE(eo.info() == Eigen::Success,
+                "the moment covariance Omega has no eigen-decomposition");
+    const double floor = std::max(options.ridge, std::numeric_limits<double>::min());
+    const VectorX inv_lam = eo.eigenvalues().cwiseMax(floor).cwiseInverse();
+    x = eo.eigenvectors() *
+        (inv_lam.asDiagonal() * (eo.eigenvectors().transpose() * w.whitened_design));
+  }
   w.information = w.whitened_design.transpose() * x;
   w.information = 0.5 * (w.information + w.information.transpose()).eval();
   const Eigen::LDLT<MatrixX> normal(w.information);

@@ -16,41 +16,83 @@ struct EstimatorSetup {
   const MultirateFilterOptions& options;
 };
 
-// "ml": its internal filter starts at the prior (mean zero after the shift, see the header)
-// updated with z_0: x = K_0 z_0, P = the Joseph posterior, K_0 = P0 H^T S^-1 by a solve.
-Dyn make_ml(const EstimatorSetup& s) {
+// The filter's prior updated with z_0: x = K_0 z_0 (mean zero after the shift, see the
+// header), P = the Joseph posterior, K_0 = P0 H^T S^-1 by a solve. "ml" and "sage_husa" start
+// their internal filters there, and "vb" too.
+struct PriorUpdate {
+  MatrixX gain, covariance;
+};
+PriorUpdate prior_update(const EstimatorSetup& s) {
   const MatrixX& H = s.lifted.H();
   const MatrixX& R = s.lifted.R();
   const MatrixX HP = H * s.P0;
   const MatrixX S = HP * H.transpose() + R;
   const Eigen::LLT<MatrixX> llt(S);
   CMKF_ENSURE(llt.info() == Eigen::Success, "H P0 H^T + R is not positive definite");
-  const MatrixX K = llt.solve(HP).transpose();
+  PriorUpdate out;
+  out.gain = llt.solve(HP).transpose();
   const auto n = s.lifted.states();
-  const MatrixX IKH = MatrixX::Identity(n, n) - K * H;
-  MatrixX P = IKH * s.P0 * IKH.transpose() + K * R * K.transpose();
-  P = 0.5 * (P + P.transpose()).eval();
-  return Dyn(std::in_place_type<MlEstimator<Dynamic, Dynamic, Dynamic>>, s.lifted, s.theta0, K, P,
-             s.options.ml);
+  const MatrixX IKH = MatrixX::Identity(n, n) - out.gain * H;
+  out.covariance = IKH * s.P0 * IKH.transpose() + out.gain * R * out.gain.transpose();
+  out.covariance = 0.5 * (out.covariance + out.covariance.transpose()).eval();
+  return out;
+}
+
+Dyn make_ml(const EstimatorSetup& s) {
+  const PriorUpdate p = prior_update(s);
+  return Dyn(std::in_place_type<MlEstimator<Dynamic, Dynamic, Dynamic>>, s.lifted, s.theta0, p.gain,
+             p.covariance, s.options.ml);
+}
+
+Dyn make_sage_husa(const EstimatorSetup& s) {
+  const PriorUpdate p = prior_update(s);
+  return Dyn(std::in_place_type<SageHusaEstimator<Dynamic, Dynamic, Dynamic>>, s.lifted, s.theta0,
+             p.gain, p.covariance, s.options.sage_husa);
+}
+
+Dyn make_vb(const EstimatorSetup& s) {
+  const PriorUpdate p = prior_update(s);
+  return Dyn(std::in_place_type<VbEstimator<Dynamic, Dynamic, Dynamic>>, s.lifted, s.theta0, p.gain,
+             p.covariance, s.options.vb);
 }
 
 struct EstimatorEntry {
   const char* name;
   Dyn (*make)(const EstimatorSetup&);
+  /// Whether the estimator runs its own filter from the prior (x = K_0 z_0): a non-zero prior
+  /// mean is then carried by shifting its data (see the header).
+  bool filters_from_prior;
 };
 
 // The dispatch table of filter.estimator (names as in the configuration).
-const std::array<EstimatorEntry, 3> kEstimators{{
+const std::array<EstimatorEntry, 7> kEstimators{{
     {"seed",
      [](const EstimatorSetup& s) {
        return Dyn(std::in_place_type<CovarianceMatchingEstimator<Dynamic, Dynamic, Dynamic>>,
                   s.lifted, s.theta0, s.options.covariance_matching);
-     }},
-    {"ml", make_ml},
+     },
+     false},
+    {"ml", make_ml, true},
     {"fixed",
      [](const EstimatorSetup& s) {
        return Dyn(std::in_place_type<FixedEstimator<Dynamic, Dynamic, Dynamic>>, s.theta0);
-     }},
+     },
+     false},
+    {"gls",
+     [](const EstimatorSetup& s) {
+       return Dyn(std::in_place_type<GlsEstimator<Dynamic, Dynamic, Dynamic>>, s.lifted, s.theta0,
+                  s.options.gls);
+     },
+     false},
+    // ALS's fixed filter starts from the minimum-norm state of z_0 and forgets it.
+    {"als",
+     [](const EstimatorSetup& s) {
+       return Dyn(std::in_place_type<AlsEstimator<Dynamic, Dynamic, Dynamic>>, s.lifted, s.theta0,
+                  s.options.als);
+     },
+     false},
+    {"sage_husa", make_sage_husa, true},
+    {"vb", make_vb, true},
 }};
 
 NoiseEstimator<Dynamic, Dynamic, Dynamic>& as_estimator(Dyn& v) {
@@ -69,8 +111,8 @@ const std::vector<std::string>& multirate_estimators() {
 }
 
 MultirateAdaptiveFilter::MultirateAdaptiveFilter(const DynamicModel& model, int measure_every,
-                                                 std::string_view estimator,
-                                                 const VectorX& theta0, const MatrixX& P0,
+                                                 std::string_view estimator, const VectorX& theta0,
+                                                 const MatrixX& P0,
                                                  const MultirateFilterOptions& options)
     : model_(model),
       lifted_(lift_model(model, measure_every)),
@@ -116,14 +158,17 @@ NoiseEstimator<Dynamic, Dynamic, Dynamic>& MultirateAdaptiveFilter::estimator_mu
 
 void MultirateAdaptiveFilter::start(const FilterContext& c) {
   const auto n = model_.states();
-  CMKF_ENSURE(c.measure_every == k_, "the filter was built for a measurement every {} steps, the "
-              "campaign has {}", k_, c.measure_every);
+  CMKF_ENSURE(c.measure_every == k_,
+              "the filter was built for a measurement every {} steps, the "
+              "campaign has {}",
+              k_, c.measure_every);
   CMKF_ENSURE(c.x0.size() == n && c.P0.rows() == n && c.P0.cols() == n,
               "the prior must have {} states", n);
   CMKF_ENSURE(c.theta0.size() == model_.parameters(), "theta0 has {} entries, the model {}",
               c.theta0.size(), model_.parameters());
-  // The setup depends on theta0 (all) and P0 ("ml"): rebuilt only if the run's differ.
-  if (c.theta0 != theta0_ || (kEstimators[kind_].make == make_ml && c.P0 != P0_))
+  // The setup depends on theta0 (all) and P0 (those filtering from the prior): rebuilt only if the
+  // run's differ.
+  if (c.theta0 != theta0_ || (kEstimators[kind_].filters_from_prior && c.P0 != P0_))
     build_prototype(c.theta0, c.P0);
   if (live_.has_value() && live_->index() == prototype_->index()) {
     *live_ = *prototype_;
@@ -136,7 +181,7 @@ void MultirateAdaptiveFilter::start(const FilterContext& c) {
     kf_.emplace(model_, c.x0, c.P0, options_.kalman);
   }
   lifted_input_.reset();
-  shift_ = kEstimators[kind_].make == make_ml && !c.x0.isZero(0.0);
+  shift_ = kEstimators[kind_].filters_from_prior && !c.x0.isZero(0.0);
   xbar_ = c.x0;
   started_ = true;
   first_update_done_ = false;

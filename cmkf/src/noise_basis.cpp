@@ -30,4 +30,20 @@ NoiseBasisProjection::NoiseBasisProjection(const DynamicModel& model,
   pinv_ = ls.pseudo_inverse();
 }
 
+namespace detail {
+
+void ensure_own_filter_start(const DynamicModel& model, const VectorX& theta0, const MatrixX& G,
+                             const MatrixX& P0, Admissibility rule) {
+  const int n = model.states(), m = model.measurements();
+  CMKF_ENSURE(theta0.size() == model.parameters(),
+              "initial theta has {} entries, the model has {} parameters", theta0.size(),
+              model.parameters());
+  CMKF_ENSURE(admissible_theta(model, theta0, rule), "initial theta is not admissible");
+  CMKF_ENSURE(G.rows() == n && G.cols() == m && G.allFinite(), "G must be {}x{} and finite", n, m);
+  CMKF_ENSURE(P0.rows() == n && P0.cols() == n, "P0 must be {}x{}", n, n);
+  ensure_symmetric_psd(P0, "P0", false);
+}
+
+}  // namespace detail
+
 }  // namespace cmkf

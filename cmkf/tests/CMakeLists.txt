@@ -46,4 +46,4 @@ add_test(NAME cmkf.find_package_consumer
           ${CMAKE_CURRENT_SOURCE_DIR}/consumer ${CMAKE_CURRENT_BINARY_DIR}/consumer-work)
 set_tests_properties(cmkf.find_package_consumer PROPERTIES LABELS "install" TIMEOUT 300)
 endif()
-cmkf_add_gtest(cmkf_baseline_tests SOURCES gls_estimator_test.cpp als_estimator_test.cpp sage_husa_estimator_test.cpp LIBS cmkf::core Boost::headers LABELS unit statistical)
+cmkf_add_gtest(cmkf_baseline_tests SOURCES gls_estimator_test.cpp als_estimator_test.cpp sage_husa_estimator_test.cpp vb_estimator_test.cpp LIBS cmkf::core Boost::headers LABELS unit statistical)

@@ -2,7 +2,8 @@
 //
 //   cmkf_bench --benchmark_filter=Pipeline     the full per-run pipeline (what campaigns pay)
 //   BM_Pipeline/threads:2                       two threads, each on its own runs (real time)
-//   BM_KernelOnly/{fixed,seed,ml}               truth + filter + estimator, no accumulators
+//   BM_KernelOnly/{fixed,seed,ml,gls,als,sage_husa,vb}
+//                                               truth + filter + estimator, no accumulators
 //   BM_Normals                                  the batched normal generator (8 per step)
 //   BM_ReferencePipeline                        TruthSimulator + AdaptiveKalmanFilter<6,4,2>
 //
@@ -82,6 +83,12 @@ void BM_KernelOnly(benchmark::State& state, const char* estimator) {
 BENCHMARK_CAPTURE(BM_KernelOnly, fixed, "fixed")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_KernelOnly, seed, "seed")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_KernelOnly, ml, "ml")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_KernelOnly, gls, "gls")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_KernelOnly, als, "als")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_KernelOnly, sage_husa, "sage_husa")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_KernelOnly, vb, "vb")->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_Normals(benchmark::State& state) {
   cmkf::NormalStream x({1, 0, 0}), y({1, 0, 1});

@@ -58,6 +58,12 @@ void BM_ModelKernel(benchmark::State& state, const char* estimator) {
 BENCHMARK_CAPTURE(BM_ModelKernel, seed, "seed")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_ModelKernel, fixed, "fixed")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_ModelKernel, ml, "ml")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_ModelKernel, gls, "gls")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_ModelKernel, als, "als")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_ModelKernel, sage_husa, "sage_husa")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_ModelKernel, vb, "vb")->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_MultirateFilter(benchmark::State& state, const char* estimator) {
   const Scenario s = model_bench_scenario(estimator);

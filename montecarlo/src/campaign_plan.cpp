@@ -11,6 +11,7 @@
 #include "cmkf/filter_under_test.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/montecarlo/model_spec.hpp"
+#include "scenario_tables.hpp"
 #include "seed_kernel.hpp"
 
 namespace cmkf::mc::detail {
@@ -95,6 +96,28 @@ void ensure_plannable(const Scenario& s) {
     CMKF_ENSURE(std::isfinite(t) && t > 0.0, "campaign.checkpoints holds {} s", t);
 }
 
+// Every estimator has a raw estimate from its first samples on, except ALS, which solves every
+// solve_every innovations once it has more than `lags` (docs/baselines.md, "als"): a first
+// checkpoint before that would record no estimate, which verification refuses after the whole
+// campaign ran. Refused here, before any run.
+void require_estimate_by_first_checkpoint(const Plan& p) {
+  const Scenario& s = p.scenario;
+  if (!p.filter_name.empty() || s.filter.estimator != "als" || p.ck_steps.empty()) return;
+  const std::int64_t every = s.filter.als.solve_every;
+  const std::int64_t first = every * ((s.filter.als.lags + every) / every);  // > lags
+  const std::int64_t have = p.ck_steps.front() / p.measure_every;            // z_1 .. z_K
+  if (have >= first) return;
+  throw io::InputError(
+      "<configuration>", 0,
+      fmt::format("estimator \"als\" makes its first estimate after {} measurements following "
+                  "z_0 (filter.als.lags = {}, solve_every = {}), at t = {} s, but the first "
+                  "checkpoint t = {} s has {}: lower filter.als.lags or solve_every, or move "
+                  "campaign.checkpoints",
+                  first, s.filter.als.lags, every,
+                  static_cast<double>(first * p.measure_every) * p.dt,
+                  s.campaign.checkpoints.front(), have));
+}
+
 }  // namespace
 
 std::string plan_fingerprint(const Scenario& s, const UserFilterInfo* user) {
@@ -156,6 +179,7 @@ Plan make_plan(const Scenario& s, const UserFilterInfo* user) {
   for (std::int64_t k = 0; k <= p.K; k += c.record_every) p.rec_steps.push_back(k);
   if (p.rec_steps.back() != p.K) p.rec_steps.push_back(p.K);
   for (double t : c.checkpoints) p.ck_steps.push_back(std::min(p.K, step_at(t, p.dt)));
+  require_estimate_by_first_checkpoint(p);
   // Blocks: block b covers the steps with t_k in (b B, (b+1) B].
   std::int64_t prev = 0;
   const double t_end = static_cast<double>(p.K) * p.dt;
@@ -244,6 +268,7 @@ Scenario scenario_from_config(const nlohmann::json& j, const std::string& file) 
   const auto& f = j.at("filter");
   s.filter.estimator = f.at("estimator").get<std::string>();
   s.filter.estimators = {s.filter.estimator};
+  detail::estimator_options_from_json(f, s.filter);
   if (!s.model) {
     s.filter.S_v0 = arr2(f.at("S_v0"));
     s.filter.sigma_ss = arr2(f.at("sigma_ss"));

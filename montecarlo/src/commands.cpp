@@ -8,14 +8,14 @@
 #include <nlohmann/json.hpp>
 
 #include "cmkf/adaptive_filter.hpp"
-#include "cmkf/covariance_matching.hpp"
-#include "cmkf/ml_estimator.hpp"
+#include "cmkf/format/campaign_format.hpp"
 #include "cmkf/format/csv.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/format/output_dir.hpp"
 #include "cmkf/montecarlo/recorded_data.hpp"
 #include "cmkf/montecarlo/scenario.hpp"
 #include "cmkf/simulator.hpp"
+#include "seed_estimators.hpp"
 
 namespace cmkf::mc {
 
@@ -31,22 +31,17 @@ void refuse_model_file(const Scenario& s, const std::string& source, const char*
                                      command));
 }
 
-using SeedEstimator = NoiseEstimator<6, 4, 2>;
+using detail::SeedEstimator;
 
 std::string time_text(double t) { return fmt::format("{:.12g}", t); }
 
-std::unique_ptr<SeedEstimator> make_estimator(const Scenario& s, const seed::Model& model) {
-  VectorX theta0(2);
-  theta0 << s.filter.S_v0[0], s.filter.S_v0[1];
+std::unique_ptr<SeedEstimator> make_estimator(const Scenario& s) {
   if (s.filter.estimators.size() > 1)
     throw io::InputError("<configuration>", 0,
                      fmt::format("filter.estimator lists {} estimators; `cmkf estimate` runs one "
                                  "(compare estimators with a campaign)",
                                  s.filter.estimators.size()));
-  if (s.filter.estimator == "fixed") return std::make_unique<FixedEstimator<6, 4, 2>>(theta0);
-  if (s.filter.estimator == "ml")
-    return std::make_unique<seed::SeedMlEstimator>(s.filter_parameters(), theta0);
-  return std::make_unique<CovarianceMatchingEstimator<6, 4, 2>>(model, theta0);
+  return detail::clone_seed_estimator(detail::make_seed_estimator(s, s.filter.estimator));
 }
 
 }  // namespace
@@ -116,8 +111,7 @@ int run_estimate(const EstimateOptions& o) {
   const seed::FilterParameters fp = s.filter_parameters();
   const seed::Model model = seed::make_model(fp);
   const auto init = seed::initial_state_from_fix(fp, data.z.front());
-  AdaptiveKalmanFilter<6, 4, 2> akf(model, make_estimator(s, model), init.x, init.P,
-                                    data.z.front());
+  AdaptiveKalmanFilter<6, 4, 2> akf(model, make_estimator(s), init.x, init.P, data.z.front());
 
   io::OutputDir out(o.out);
   auto& hist = out.open("history.csv");
@@ -145,6 +139,9 @@ int run_estimate(const EstimateOptions& o) {
   j["S_v_latest"] = {e.theta_latest(0), e.theta_latest(1)};
   j["admissible"] = e.admissible;
   j["inadmissible_steps"] = e.inadmissible_steps;
+  // An estimator that estimates R too ("vb") reports its last estimate, rows of the 4x4 fix
+  // covariance (r_x, v_x, r_y, v_y).
+  if (e.R.size() > 0) j["R_estimate"] = io::matrix_to_json(e.R);
   j["dt"] = data.dt;
   j["steps"] = data.z.size() - 1;
   j["imu"] = o.imu;

@@ -1,4 +1,5 @@
 #include "model_kernel.hpp"
+#include "scenario_tables.hpp"
 
 #include <Eigen/Cholesky>
 #include <algorithm>
@@ -188,7 +189,7 @@ class ModelKernel final : public RunKernel {
       // Built once (lifting, the estimator's setup) and copied per run.
       auto prototype = std::make_shared<const MultirateAdaptiveFilter>(
           s.filter_model(), s.measure_every, plan.scenario.filter.estimator, s.filter.theta,
-          s.filter_P0);
+          s.filter_P0, multirate_options(plan.scenario.filter));
       factory_ = [prototype] { return std::make_unique<MultirateAdaptiveFilter>(*prototype); };
     }
   }

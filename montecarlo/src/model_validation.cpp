@@ -5,11 +5,14 @@
 #include <algorithm>
 #include <cmath>
 
+#include "cmkf/als_estimator.hpp"
 #include "cmkf/covariance_matching.hpp"
 #include "cmkf/detectability.hpp"
 #include "cmkf/fisher.hpp"
 #include "cmkf/format/csv.hpp"
+#include "cmkf/gls_estimator.hpp"
 #include "cmkf/lifting.hpp"
+#include "cmkf/multirate_filter.hpp"
 #include "model_file.hpp"
 #include "scenario_tables.hpp"
 
@@ -144,7 +147,8 @@ void check_seed(const EstimatorCheck& e) {
   if (!e.det.observable)
     fail_at_node(e.estimator_node ? e.estimator_node : filter_H(e.c), e.c.model_table, e.c.src,
                  fmt::format("covariance matching (estimator \"seed\") needs an observable model, "
-                             "but {}{}; \"ml\" and \"fixed\" accept a detectable model",
+                             "but {}{}; \"ml\", \"als\", \"sage_husa\" and \"fixed\" accept a "
+                             "detectable model",
                              e.det.message, interval_note(e.c)));
   require_parameters_reach(e);
   try {
@@ -178,6 +182,52 @@ void check_ml(const EstimatorCheck& e) {
 
 void check_fixed(const EstimatorCheck&) {}
 
+// The baselines: what their constructors refuse (rank of the design, a Riccati solution, an
+// inadmissible start), located at filter.Phi, where theta enters.
+template <class Make>
+void check_construction(const EstimatorCheck& e, const char* what, Make&& make) {
+  try {
+    make();
+  } catch (const cmkf::Error& err) {
+    fail_at_node(filter_Phi(e.c), e.c.model_table, e.c.src,
+                 fmt::format("{} (estimator \"{}\") cannot estimate theta{}: {}", what, e.estimator,
+                             interval_note(e.c), error_text(err)));
+  }
+}
+
+void check_gls(const EstimatorCheck& e) {
+  if (!e.det.observable)
+    fail_at_node(e.estimator_node ? e.estimator_node : filter_H(e.c), e.c.model_table, e.c.src,
+                 fmt::format("multi-lag covariance matching (estimator \"gls\") needs an "
+                             "observable model, but {}{}; \"ml\", \"als\", \"sage_husa\" "
+                             "and \"fixed\" accept a detectable model",
+                             e.det.message, interval_note(e.c)));
+  require_parameters_reach(e);
+  check_construction(e, "multi-lag covariance matching", [&] {
+    GlsEstimator<Dynamic, Dynamic, Dynamic>(e.lifted, e.c.pm.spec.filter.theta, e.c.s.filter.gls);
+  });
+}
+
+void check_als(const EstimatorCheck& e) {
+  require_parameters_reach(e);
+  check_construction(e, "autocovariance least squares", [&] {
+    AlsEstimator<Dynamic, Dynamic, Dynamic>(e.lifted, e.c.pm.spec.filter.theta, e.c.s.filter.als);
+  });
+}
+
+// Sage-Husa and VB filter from the prior: the whole filter as the campaign builds it.
+void check_filtering_baseline(const EstimatorCheck& e, const char* what) {
+  require_parameters_reach(e);
+  check_construction(e, what, [&] {
+    MultirateAdaptiveFilter(e.c.pm.spec.filter_model(), e.c.pm.spec.measure_every, e.estimator,
+                            e.c.pm.spec.filter.theta, e.c.pm.spec.filter_P0,
+                            multirate_options(e.c.s.filter));
+  });
+}
+
+void check_sage_husa(const EstimatorCheck& e) { check_filtering_baseline(e, "Sage-Husa"); }
+void check_vb(const EstimatorCheck& e) { check_filtering_baseline(e, "variational Bayes"); }
+
 struct EstimatorValidation {
   const char* name;
   void (*check)(const EstimatorCheck&);
@@ -185,7 +235,9 @@ struct EstimatorValidation {
 
 // Every name of known_estimators() (scenario.hpp) has its row.
 constexpr EstimatorValidation kEstimatorChecks[] = {
-    {"seed", check_seed}, {"ml", check_ml}, {"fixed", check_fixed}};
+    {"seed", check_seed}, {"ml", check_ml},   {"fixed", check_fixed},
+    {"gls", check_gls},   {"als", check_als}, {"sage_husa", check_sage_husa},
+    {"vb", check_vb}};
 
 void check_estimators(const Context& c) {
   const ModelSpec& spec = c.pm.spec;

@@ -13,6 +13,7 @@
 #include "input_bounds.hpp"
 #include "model_file.hpp"
 #include "scenario_tables.hpp"
+#include "seed_estimators.hpp"
 #include "toml_reader.hpp"
 
 namespace cmkf::mc {
@@ -85,7 +86,89 @@ const toml::node& estimator_node(const toml::node& key, std::size_t i) {
   return key.is_array() ? *key.as_array()->get(i) : key;
 }
 
+namespace {
+
+void read_estimator_options(TableReader& r, FilterConfig& f) {
+  const std::string& prefix = r.prefix();
+  if (const toml::table* t = r.table("gls")) {
+    TableReader g(*t, prefix + "gls.", r.source());
+    std::int64_t v = 0;
+    if (g.integer("lags", v, 0, kMaxConfigGlsLags)) f.gls.lags = static_cast<int>(v);
+    g.finish();
+  }
+  if (const toml::table* t = r.table("als")) {
+    TableReader a(*t, prefix + "als.", r.source());
+    std::int64_t v = 0;
+    if (a.integer("lags", v, 0, kMaxConfigAlsLags)) f.als.lags = static_cast<int>(v);
+    if (a.integer("solve_every", v, 1, kMaxConfigAlsSolveEvery))
+      f.als.solve_every = static_cast<int>(v);
+    a.finish();
+  }
+  if (const toml::table* t = r.table("sage_husa")) {
+    TableReader h(*t, prefix + "sage_husa.", r.source());
+    double b = 0.0;
+    if (h.number("fading", b, 0.0, true, 1.0)) {
+      if (!(b < 1.0))
+        fail_at(*t->get("fading"), r.source(),
+                fmt::format("{}sage_husa.fading must be in (0, 1), got {}", prefix, b));
+      f.sage_husa.fading = b;
+    }
+    h.finish();
+  }
+  if (const toml::table* t = r.table("vb")) {
+    TableReader v(*t, prefix + "vb.", r.source());
+    v.number("tau", f.vb.tau, 0.0, true, kMaxConfigVbTau);
+    v.number("rho", f.vb.rho, 0.0, true, 1.0);
+    std::int64_t it = 0;
+    if (v.integer("iterations", it, 1, kMaxConfigVbIterations))
+      f.vb.iterations = static_cast<int>(it);
+    v.finish();
+  }
+}
+
+bool lists(const FilterConfig& f, const char* name) {
+  return std::find(f.estimators.begin(), f.estimators.end(), name) != f.estimators.end();
+}
+
+}  // namespace
+
+nlohmann::json estimator_options_to_json(const FilterConfig& f) {
+  nlohmann::json j = nlohmann::json::object();
+  if (lists(f, "gls")) j["gls"] = {{"lags", f.gls.lags}};
+  if (lists(f, "als")) j["als"] = {{"lags", f.als.lags}, {"solve_every", f.als.solve_every}};
+  if (lists(f, "sage_husa")) j["sage_husa"] = {{"fading", f.sage_husa.fading}};
+  if (lists(f, "vb"))
+    j["vb"] = {{"tau", f.vb.tau}, {"rho", f.vb.rho}, {"iterations", f.vb.iterations}};
+  return j;
+}
+
+void estimator_options_from_json(const nlohmann::json& filter, FilterConfig& f) {
+  if (filter.contains("gls")) f.gls.lags = filter.at("gls").at("lags").get<int>();
+  if (filter.contains("als")) {
+    f.als.lags = filter.at("als").at("lags").get<int>();
+    f.als.solve_every = filter.at("als").at("solve_every").get<int>();
+  }
+  if (filter.contains("sage_husa"))
+    f.sage_husa.fading = filter.at("sage_husa").at("fading").get<double>();
+  if (filter.contains("vb")) {
+    const auto& v = filter.at("vb");
+    f.vb.tau = v.at("tau").get<double>();
+    f.vb.rho = v.at("rho").get<double>();
+    f.vb.iterations = v.at("iterations").get<int>();
+  }
+}
+
+MultirateFilterOptions multirate_options(const FilterConfig& f) {
+  MultirateFilterOptions o;
+  o.gls = f.gls;
+  o.als = f.als;
+  o.sage_husa = f.sage_husa;
+  o.vb = f.vb;
+  return o;
+}
+
 void read_estimators(TableReader& r, const toml::table& t, FilterConfig& f) {
+  read_estimator_options(r, f);
   std::vector<std::string> names;
   if (!r.string_or_list("estimator", names)) return;
   const auto& known = known_estimators();
@@ -278,10 +361,7 @@ const std::vector<double>& default_checkpoints() {
   return t;
 }
 
-const std::vector<std::string>& known_estimators() {
-  static const std::vector<std::string> names{"seed", "fixed", "ml"};
-  return names;
-}
+const std::vector<std::string>& known_estimators() { return detail::seed_estimator_names(); }
 
 const std::string& seed_scenario_toml() {
   static const std::string text =
@@ -308,7 +388,8 @@ sigma_ss = [1e-3, 1e-3]
 tau = [3600.0, 3600.0]
 R_diag = [1e-8, 1e-6, 1e-8, 1e-6]
 estimator = "seed"              # "seed" (covariance matching), "ml" (maximum likelihood),
-                                # "fixed" (hold S_v0), or a list: a paired comparison
+                                # "fixed" (hold S_v0), the baselines "gls", "als",
+                                # "sage_husa", or a list: a paired comparison
 qa_form = "note"                # "note" (T^3/4) or "paper" (T^3/3)
 
 [campaign]          # read by `cmkf campaign`
@@ -431,6 +512,7 @@ nlohmann::json to_json(const Scenario& s) {
   if (s.model) {
     j["model"] = s.model->to_json();
     j["filter"] = {{"estimator", estimator}};
+    j["filter"].update(detail::estimator_options_to_json(s.filter));
     return j;
   }
   j["truth"] = {
@@ -444,6 +526,7 @@ nlohmann::json to_json(const Scenario& s) {
   j["filter"] = {{"S_v0", s.filter.S_v0},  {"sigma_ss", s.filter.sigma_ss},
                  {"tau", s.filter.tau},    {"R_diag", s.filter.R_diag},
                  {"estimator", estimator}, {"qa_form", to_string(s.filter.qa_form)}};
+  j["filter"].update(detail::estimator_options_to_json(s.filter));
   return j;
 }
 

@@ -50,8 +50,7 @@ io::ModelMatrices matrices(const seed::Model& m, const std::array<double, 2>& th
 
 }  // namespace
 
-void seed_model_matrices(const Scenario& s, io::ModelMatrices& truth,
-                         io::ModelMatrices& filter) {
+void seed_model_matrices(const Scenario& s, io::ModelMatrices& truth, io::ModelMatrices& filter) {
   const seed::FilterParameters fp = s.filter_parameters();
   filter = matrices(seed::make_model(fp), s.filter.S_v0);
   seed::FilterParameters tp = fp;
@@ -69,14 +68,14 @@ SeedKernel::SeedKernel(const Scenario& s) {
   seed::validate(fp);
   K_ = s.steps();
   T_ = s.dt;
+  // "seed" and "fixed" are written out in the lanes; every other estimator is the library's.
   if (s.filter.estimator == "fixed") {
     estimator_ = KernelEstimator::Fixed;
   } else if (s.filter.estimator == "seed") {
     estimator_ = KernelEstimator::Seed;
-  } else if (s.filter.estimator == "ml") {
-    estimator_ = KernelEstimator::Ml;
   } else {
-    CMKF_ENSURE(false, "the campaign engine has no estimator \"{}\"", s.filter.estimator);
+    estimator_ = KernelEstimator::Library;
+    library_prototype_.emplace(make_seed_estimator(s, s.filter.estimator));
   }
 
   // Truth: the constants of TruthSimulator's constructor, computed the same way.
@@ -144,12 +143,6 @@ SeedKernel::SeedKernel(const Scenario& s) {
   R_v_ = pair_of(mx, my, [](const seed::AxisModel& m) { return m.R()(1, 1); });
   P0_bb_ = lanes(fp.sigma_ss[0] * fp.sigma_ss[0], fp.sigma_ss[1] * fp.sigma_ss[1]);
   theta0_ = lanes(s.filter.S_v0[0], s.filter.S_v0[1]);
-  if (estimator_ == KernelEstimator::Ml) {
-    VectorX th0(2);
-    th0 << s.filter.S_v0[0], s.filter.S_v0[1];
-    ml_prototype_.emplace(fp, th0);
-  }
-
   if (estimator_ != KernelEstimator::Seed) return;
   // Estimator: the per-axis CovarianceMatchingEstimator's constants.
   const seed::AxisModel* models[2] = {&mx, &my};
@@ -219,17 +212,9 @@ std::vector<RunStep> trace_reference(const Scenario& s, std::uint64_t seed, std:
   const seed::Model model = seed::make_model(fp);
   seed::TruthSimulator sim(s.truth, seed, run);
   const auto init = seed::initial_state_from_fix(fp, sim.fix());
-  VectorX theta0(2);
-  theta0 << s.filter.S_v0[0], s.filter.S_v0[1];
-  std::unique_ptr<NoiseEstimator<6, 4, 2>> est;
-  if (s.filter.estimator == "fixed") {
-    est = std::make_unique<FixedEstimator<6, 4, 2>>(theta0);
-  } else if (s.filter.estimator == "ml") {
-    est = std::make_unique<seed::SeedMlEstimator>(fp, theta0);
-  } else {
-    est = std::make_unique<CovarianceMatchingEstimator<6, 4, 2>>(model, theta0);
-  }
-  AdaptiveKalmanFilter<6, 4, 2> akf(model, std::move(est), init.x, init.P, sim.fix());
+  AdaptiveKalmanFilter<6, 4, 2> akf(
+      model, detail::clone_seed_estimator(detail::make_seed_estimator(s, s.filter.estimator)),
+      init.x, init.P, sim.fix());
   std::vector<RunStep> out;
   out.reserve(static_cast<std::size_t>(K + 1));
   const auto record = [&](const Innovation<4>* inn) {

@@ -26,9 +26,9 @@
 #endif
 
 #include "cmkf/format/campaign_format.hpp"
-#include "cmkf/ml_estimator.hpp"
 #include "cmkf/montecarlo/scenario.hpp"
 #include "cmkf/normal_stream.hpp"
+#include "seed_estimators.hpp"
 
 namespace cmkf::mc::detail {
 
@@ -81,7 +81,9 @@ void seed_model_matrices(const Scenario& s, io::ModelMatrices& truth,
 enum class KernelEstimator {
   Fixed,  ///< "fixed": S_v0 held
   Seed,   ///< "seed": the seed's covariance matching, written out in the lanes below
-  Ml,     ///< "ml": cmkf::seed::SeedMlEstimator (per-axis recursive ML), called per step
+  /// Every other name: the library's estimator (seed_estimators.hpp: "ml", "gls", "als",
+  /// "sage_husa"), called per step with both axes' data.
+  Library,
 };
 
 class SeedKernel {
@@ -104,8 +106,8 @@ class SeedKernel {
       case KernelEstimator::Seed:
         run_impl<KernelEstimator::Seed>(seed, run, sink);
         break;
-      case KernelEstimator::Ml:
-        run_impl<KernelEstimator::Ml>(seed, run, sink);
+      case KernelEstimator::Library:
+        run_impl<KernelEstimator::Library>(seed, run, sink);
         break;
     }
   }
@@ -117,9 +119,9 @@ class SeedKernel {
   std::int64_t K_ = 0;
   double T_ = 0.0;
   KernelEstimator estimator_ = KernelEstimator::Seed;
-  /// "ml": the estimator as constructed (models and options validated once); each run starts
-  /// a copy of it.
-  std::optional<cmkf::seed::SeedMlEstimator> ml_prototype_;
+  /// Library: the estimator as constructed (models and options validated, its setup computed
+  /// once); each run starts a copy of it.
+  std::optional<SeedEstimators> library_prototype_;
   // Truth (TruthSimulator's constants; T and (0.5 T) T shared by both axes).
   double hTT_ = 0.0;
   d2 t_phi_{}, t_sd_w_{}, t_sd_nu_{}, t_sd_r_{}, t_sd_v_{}, t_sigma_{}, t_r0_{}, t_v0_{};
@@ -159,15 +161,20 @@ void SeedKernel::run_impl(std::uint64_t seed, std::uint64_t run, Sink& sink) con
   d2 p00 = R_r_, p01 = splat(0.0), p02 = splat(0.0), p11 = R_v_, p12 = splat(0.0), p22 = P0_bb_;
   // Estimator.
   d2 theta = theta0_;
-  // The covariance-matching estimate is undefined before its first sample; "ml" (like "fixed")
-  // has its starting value.
+  // The covariance-matching estimate is undefined before its first sample; "fixed" has its
+  // value; a library estimator says what it has after start().
   d2 raw = kEstimator == KernelEstimator::Seed ? splat(std::numeric_limits<double>::quiet_NaN())
                                                : theta0_;
-  // "ml": one estimator per run, started from the first fix like the filter.
-  std::optional<cmkf::seed::SeedMlEstimator> ml;
-  if constexpr (kEstimator == KernelEstimator::Ml) {
-    ml.emplace(*ml_prototype_);
-    ml->start(Vector<4>(zr[0], zv[0], zr[1], zv[1]));
+  // Library: one estimator per run, started from the first fix like the filter.
+  std::optional<SeedEstimators> library;
+  SeedEstimator* est = nullptr;
+  if constexpr (kEstimator == KernelEstimator::Library) {
+    library.emplace(*library_prototype_);
+    est = &as_seed_estimator(*library);
+    est->start(Vector<4>(zr[0], zv[0], zr[1], zv[1]));
+    const NoiseEstimate& e = est->estimate();
+    theta = lanes(e.theta(0), e.theta(1));
+    raw = lanes(e.theta_latest(0), e.theta_latest(1));
   }
   d2 zr_prev = zr, zv_prev = zv, u_prev = splat(0.0);
   d2 xbp0 = splat(0.0), xbp1 = splat(0.0), xbp2 = splat(0.0);
@@ -305,9 +312,9 @@ void SeedKernel::run_impl(std::uint64_t seed, std::uint64_t run, Sink& sink) con
     view.acc = acc;
 
     // --- estimator update with (u_{k-1}, z_k) ---------------------------------------------
-    if constexpr (kEstimator == KernelEstimator::Ml) {
-      ml->update(Vector<2>(u[0], u[1]), Vector<4>(zr[0], zv[0], zr[1], zv[1]));
-      const NoiseEstimate& e = ml->estimate();
+    if constexpr (kEstimator == KernelEstimator::Library) {
+      est->update(Vector<2>(u[0], u[1]), Vector<4>(zr[0], zv[0], zr[1], zv[1]));
+      const NoiseEstimate& e = est->estimate();
       theta = lanes(e.theta(0), e.theta(1));
       raw = lanes(e.theta_latest(0), e.theta_latest(1));
       inadmissible = e.inadmissible_steps;

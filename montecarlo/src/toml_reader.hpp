@@ -131,6 +131,7 @@ class TableReader {
   }
 
   const std::string& source() const { return src_; }
+  const std::string& prefix() const { return prefix_; }
 
  private:
   double as_number(const toml::node& n, const std::string& name) const {

@@ -130,6 +130,26 @@ fi
 cmp -s <(cut -d, -f8- "$work/pair/fixed/raw/run_0001.csv") <(cut -d, -f8- "$work/pair/ml/raw/run_0001.csv") \
   && bad "fixed and ml filters gave the same estimates" || ok
 
+# The baselines in one paired campaign, on the seed scenario and on a model file: each verified.
+"$CMKF" campaign "${small[@]}" --set 'filter.estimator=["gls","als","sage_husa","vb"]' --quiet \
+  --out "$work/base"
+rc=$?
+[ $rc -le 1 ] && ok || bad "baseline paired campaign exit code $rc"
+# (20 measurements: ALS solves from 3 on, not after its default 100.)
+"$CMKF" campaign --scenario "$work/track.toml" --runs 12 --seed 4 --quiet \
+  --set 'filter.estimator=["gls","als","sage_husa","vb"]' --set filter.als.lags=2 \
+  --set filter.als.solve_every=1 --out "$work/mbase"
+rc=$?
+[ $rc -le 1 ] && ok || bad "baseline paired campaign on a model file: exit code $rc"
+for e in gls als sage_husa vb; do
+  for d in base mbase; do
+    [ -s "$work/$d/$e/evidence.json" ] && grep -q "\"estimator\": \"$e\"" "$work/$d/$e/evidence.json" \
+      && ok || bad "paired baseline campaign $d: no evidence for $e"
+  done
+done
+[ -s "$work/base/comparison.json" ] && [ -s "$work/mbase/comparison.json" ] && ok \
+  || bad "baseline paired campaign: no comparison.json"
+
 # --- the campaign's truth is `cmkf simulate`'s ---------------------------------------------
 "$CMKF" simulate --seed 5 --run 1 --duration 60 --out "$work/sim" || bad "simulate"
 if cmp -s <(tail -n +2 "$work/sim/truth.csv") <(cut -d, -f1-7 "$work/t1/raw/run_0001.csv" | tail -n +2); then

@@ -36,6 +36,14 @@ grep -q '"estimator": "fixed"' "$work/estf/estimate.json" && ok || bad "fixed es
 "$CMKF" estimate --imu "$work/sim/imu.csv" --fixes "$work/sim/fixes.csv" --out "$work/estm" \
   --set 'filter.estimator="ml"' --quiet || bad "estimate ml"
 grep -q '"estimator": "ml"' "$work/estm/estimate.json" && ok || bad "ml estimator"
+grep -q '"R_estimate"' "$work/estm/estimate.json" && bad "ml reported an R estimate" || ok
+for e in gls als sage_husa vb; do
+  "$CMKF" estimate --imu "$work/sim/imu.csv" --fixes "$work/sim/fixes.csv" --out "$work/est_$e" \
+    --set "filter.estimator=\"$e\"" --quiet || bad "estimate $e"
+  grep -q "\"estimator\": \"$e\"" "$work/est_$e/estimate.json" && ok || bad "$e estimator"
+done
+# VB estimates R as well: its last 4x4 estimate is in estimate.json.
+grep -q '"R_estimate"' "$work/est_vb/estimate.json" && ok || bad "vb: no R_estimate"
 
 # --- bad input --------------------------------------------------------------------------
 mk() { mkdir -p "$work/in"; cp "$work/sim/imu.csv" "$work/sim/fixes.csv" "$work/in/"; }

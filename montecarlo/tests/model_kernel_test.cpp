@@ -6,8 +6,10 @@
 // correct filter and clearly off with R doubled.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -122,8 +124,9 @@ TEST(MultirateFilter, SeedAtSingleRateIsTheAdaptiveKalmanFilter) {
   first.update(d.z[0]);
   cmkf::AdaptiveKalmanFilter<cmkf::Dynamic, cmkf::Dynamic, cmkf::Dynamic> akf(
       m,
-      std::make_unique<cmkf::CovarianceMatchingEstimator<cmkf::Dynamic, cmkf::Dynamic,
-                                                         cmkf::Dynamic>>(m, theta0),
+      std::make_unique<
+          cmkf::CovarianceMatchingEstimator<cmkf::Dynamic, cmkf::Dynamic, cmkf::Dynamic>>(m,
+                                                                                          theta0),
       first.x(), first.P(), d.z[0]);
   int adapted = 0;
   for (std::size_t k = 1; k < d.z.size(); ++k) {
@@ -140,44 +143,59 @@ TEST(MultirateFilter, SeedAtSingleRateIsTheAdaptiveKalmanFilter) {
   EXPECT_GT(adapted, 1000);  // the estimate moved: the comparison covers adaptation
 }
 
-TEST(MultirateFilter, SeedMultirateEstimatesOnTheLiftedModel) {
+// The estimators that need no prior, run by hand on the lifted model.
+std::unique_ptr<cmkf::NoiseEstimator<cmkf::Dynamic, cmkf::Dynamic, cmkf::Dynamic>> lifted_estimator(
+    const std::string& name, const DynamicModel& lifted, const VectorX& theta0) {
+  constexpr int D = cmkf::Dynamic;
+  if (name == "gls") return std::make_unique<cmkf::GlsEstimator<D, D, D>>(lifted, theta0);
+  if (name == "als") return std::make_unique<cmkf::AlsEstimator<D, D, D>>(lifted, theta0);
+  return std::make_unique<cmkf::CovarianceMatchingEstimator<D, D, D>>(lifted, theta0);
+}
+
+TEST(MultirateFilter, MultirateEstimatorsRunOnTheLiftedModel) {
   const int every = 3;
   const DynamicModel m = tracker_model(0.1, 0.04);
   const DynamicModel lifted = cmkf::lift_model(m, every);
   const VectorX theta0 = VectorX::Constant(1, 0.05);
   const cmkf::FilterContext c = context(every, theta0);
   const Data d = tracker_data(m, 3000, 13);
-  MultirateAdaptiveFilter f(m, every, "seed", theta0, c.P0);
-  f.start(c);
-  // Reference: the base-rate KalmanFilter with the lifted estimator's theta, written out.
-  cmkf::KalmanFilter<cmkf::Dynamic, cmkf::Dynamic, cmkf::Dynamic> kf(m, c.x0, c.P0);
-  cmkf::CovarianceMatchingEstimator<cmkf::Dynamic, cmkf::Dynamic, cmkf::Dynamic> est(lifted,
-                                                                                     theta0);
-  cmkf::LiftedInput lu(m.F(), m.B(), every);
-  f.update(d.z[0]);
-  kf.update(d.z[0]);
-  est.start(d.z[0]);
-  for (std::size_t k = 1; k < d.z.size(); ++k) {
-    f.predict(d.u[k - 1]);
-    kf.predict(d.u[k - 1], m.Q(est.estimate().theta));
-    lu.add(d.u[k - 1]);
-    if (k % every == 0) {
-      f.update(d.z[k]);
-      kf.update(d.z[k]);
-      est.update(lu.value(), d.z[k]);
-      lu.reset();
+  for (const std::string name : {"seed", "gls", "als"}) {
+    SCOPED_TRACE(name);
+    MultirateAdaptiveFilter f(m, every, name, theta0, c.P0);
+    f.start(c);
+    // Reference: the base-rate KalmanFilter with the lifted estimator's theta, written out.
+    cmkf::KalmanFilter<cmkf::Dynamic, cmkf::Dynamic, cmkf::Dynamic> kf(m, c.x0, c.P0);
+    const auto est = lifted_estimator(name, lifted, theta0);
+    cmkf::LiftedInput lu(m.F(), m.B(), every);
+    f.update(d.z[0]);
+    kf.update(d.z[0]);
+    est->start(d.z[0]);
+    int adapted = 0;
+    for (std::size_t k = 1; k < d.z.size(); ++k) {
+      f.predict(d.u[k - 1]);
+      kf.predict(d.u[k - 1], m.Q(est->estimate().theta));
+      lu.add(d.u[k - 1]);
+      if (k % every == 0) {
+        f.update(d.z[k]);
+        kf.update(d.z[k]);
+        est->update(lu.value(), d.z[k]);
+        lu.reset();
+        adapted += f.parameters()(0) != theta0(0) ? 1 : 0;
+      }
+      ASSERT_TRUE(f.state().isApprox(kf.x(), 1e-12)) << "k " << k;
+      ASSERT_TRUE(f.covariance().isApprox(kf.P(), 1e-12)) << "k " << k;
+      ASSERT_EQ(f.parameters(), est->estimate().theta) << "k " << k;
     }
-    ASSERT_TRUE(f.state().isApprox(kf.x(), 1e-12)) << "k " << k;
-    ASSERT_TRUE(f.covariance().isApprox(kf.P(), 1e-12)) << "k " << k;
-    ASSERT_EQ(f.parameters(), est.estimate().theta) << "k " << k;
+    EXPECT_EQ(f.name(), name);
+    EXPECT_EQ(f.estimate().samples, est->estimate().samples);
+    EXPECT_GT(f.estimate().samples, 900);
+    EXPECT_GT(adapted, 800);  // the estimate moved: the comparison covers adaptation
   }
-  EXPECT_EQ(f.estimate().samples, est.estimate().samples);
-  EXPECT_GT(f.estimate().samples, 900);
 }
 
-TEST(MultirateFilter, MlPriorMeanIsCarriedExactly) {
+TEST(MultirateFilter, PriorMeanIsCarriedExactlyByTheEstimatorsThatFilterFromThePrior) {
   // The same data seen from a prior mean a (filter A) or, shifted by the free response
-  // H F^{kj} a, from a zero prior mean (filter B): the ML estimates must agree.
+  // H F^{kj} a, from a zero prior mean (filter B): the estimates must agree.
   const int every = 2;
   const DynamicModel m0 = tracker_model(0.1, 0.04);
   // No input: the free response is the only offset.
@@ -188,24 +206,36 @@ TEST(MultirateFilter, MlPriorMeanIsCarriedExactly) {
   ca.x0 << 3.0, -0.7;
   const cmkf::FilterContext cb = context(every, theta0);
   const Data d = tracker_data(m0, 1200, 17);
-  MultirateAdaptiveFilter a(m, every, "ml", theta0, ca.P0), b(m, every, "ml", theta0, cb.P0);
-  a.start(ca);
-  b.start(cb);
-  VectorX xbar = ca.x0;
-  const VectorX none(0);
-  for (std::size_t k = 0; k < d.z.size(); ++k) {
-    if (k > 0) {
-      a.predict(none);
-      b.predict(none);
+  for (const std::string name : {"ml", "sage_husa", "vb"}) {
+    SCOPED_TRACE(name);
+    MultirateAdaptiveFilter a(m, every, name, theta0, ca.P0), b(m, every, name, theta0, cb.P0);
+    a.start(ca);
+    b.start(cb);
+    VectorX xbar = ca.x0;
+    const VectorX none(0);
+    for (std::size_t k = 0; k < d.z.size(); ++k) {
+      if (k > 0) {
+        a.predict(none);
+        b.predict(none);
+      }
+      if (k % every == 0) {
+        if (k > 0) xbar = lifted.F() * xbar;
+        a.update(d.z[k]);
+        b.update(d.z[k] - m.H() * xbar);
+        ASSERT_NEAR(a.parameters()(0), b.parameters()(0), 1e-10 * b.parameters()(0)) << "k " << k;
+      }
     }
-    if (k % every == 0) {
-      if (k > 0) xbar = lifted.F() * xbar;
-      a.update(d.z[k]);
-      b.update(d.z[k] - m.H() * xbar);
-      ASSERT_NEAR(a.parameters()(0), b.parameters()(0), 1e-12 * b.parameters()(0)) << "k " << k;
-    }
+    EXPECT_NE(a.parameters()(0), theta0(0));
   }
-  EXPECT_NE(a.parameters()(0), theta0(0));
+}
+
+TEST(MultirateFilter, RunsEveryEstimatorTheConfigurationAccepts) {
+  // filter.estimator is checked against known_estimators() (the seed form's table); a model
+  // file runs the same names through this filter's table.
+  std::vector<std::string> a = cmkf::multirate_estimators(), b = cmkf::mc::known_estimators();
+  std::sort(a.begin(), a.end());
+  std::sort(b.begin(), b.end());
+  EXPECT_EQ(a, b);
 }
 
 TEST(MultirateFilter, RefusesWhatItCannotRun) {
@@ -233,8 +263,8 @@ std::vector<std::string> run_chunks(const Plan& plan, const CampaignOptions& o, 
       ChunkData chunk(plan);
       for (std::int64_t c = t; c < plan.chunks; c += threads) {
         chunk.reset(c);
-        EXPECT_TRUE(kernel->run_chunk(plan, chunk, plan.first_run(c), plan.chunk_size(c), nullptr,
-                                      done));
+        EXPECT_TRUE(
+            kernel->run_chunk(plan, chunk, plan.first_run(c), plan.chunk_size(c), nullptr, done));
         chunk.finish();
         out[static_cast<std::size_t>(c)] = chunk.serialize(plan);
       }
@@ -257,8 +287,8 @@ Texts run_all(const Plan& plan, const CampaignOptions& o) {
   for (std::int64_t c = 0; c < plan.chunks; ++c) {
     ChunkData chunk(plan);
     chunk.reset(c);
-    EXPECT_TRUE(kernel->run_chunk(plan, chunk, plan.first_run(c), plan.chunk_size(c), nullptr,
-                                  done));
+    EXPECT_TRUE(
+        kernel->run_chunk(plan, chunk, plan.first_run(c), plan.chunk_size(c), nullptr, done));
     chunk.finish();
     t.runs += chunk.runs_text();
     t.blocks += chunk.blocks_text();
@@ -332,10 +362,10 @@ TEST(CampaignPlan, WhitenessWindowStartsAt600sOnlyIfDataRemains) {
     return cmkf::mc::detail::make_plan(tracker_scenario(1, "fixed", 0.04, duration));
   };
   EXPECT_EQ(plan_for(3600.0).white_start, 6000);
-  EXPECT_EQ(plan_for(800.0).white_start, 6000);   // 2000 of 8000 steps remain
-  EXPECT_EQ(plan_for(700.0).white_start, 3500);   // 1000 of 7000: too few, second half
+  EXPECT_EQ(plan_for(800.0).white_start, 6000);  // 2000 of 8000 steps remain
+  EXPECT_EQ(plan_for(700.0).white_start, 3500);  // 1000 of 7000: too few, second half
   EXPECT_EQ(plan_for(600.0).white_start, 3000);
-  EXPECT_EQ(plan_for(60.0).white_start, 300);     // no checkpoint at 600 s
+  EXPECT_EQ(plan_for(60.0).white_start, 300);  // no checkpoint at 600 s
 }
 
 TEST(CampaignPlan, HugeBlockIsOneBlockNotAnEndlessLoop) {

@@ -52,6 +52,37 @@ TEST(Scenario, EstimatorListIsAPairedComparison) {
             nlohmann::json(std::vector<std::string>{"seed", "ml"}));
 }
 
+TEST(Scenario, BaselineSettingsAreReadRecordedAndBounded) {
+  const auto s = cmkf::mc::load_scenario(
+      "seed", {"filter.estimator=[\"gls\",\"sage_husa\"]", "filter.gls.lags=4",
+               "filter.als.solve_every=7", "filter.sage_husa.fading=0.999"});
+  EXPECT_EQ(s.filter.gls.lags, 4);
+  EXPECT_EQ(s.filter.als.solve_every, 7);
+  EXPECT_EQ(s.filter.sage_husa.fading, 0.999);
+  // Recorded for the listed baselines only (the others' configurations stay as they were).
+  const auto j = cmkf::mc::to_json(s)["filter"];
+  EXPECT_EQ(j["gls"]["lags"], 4);
+  EXPECT_EQ(j["sage_husa"]["fading"], 0.999);
+  EXPECT_FALSE(j.contains("als"));
+  EXPECT_FALSE(cmkf::mc::to_json(cmkf::mc::load_scenario("seed"))["filter"].contains("gls"));
+  expect_input_error("[filter.gls]\nlags = 17\n", {}, "case.toml:2",
+                     "filter.gls.lags must be in [0, 16], got 17");
+  expect_input_error("[filter.als]\nsolve_every = 0\n", {}, "case.toml:2",
+                     "filter.als.solve_every must be in [1, 1000000], got 0");
+  expect_input_error("[filter.sage_husa]\nfading = 1.0\n", {}, "case.toml:2",
+                     "filter.sage_husa.fading must be in (0, 1), got 1");
+  expect_input_error("[filter.sage_husa]\nfading = 0.0\n", {}, "case.toml:2",
+                     "filter.sage_husa.fading must be > 0");
+  expect_input_error("[filter.gls]\nlag = 2\n", {}, "case.toml:2", "unknown key 'filter.gls.lag'");
+  expect_input_error("[filter]\ngls = 2\n", {}, "case.toml:2", "filter.gls must be a table");
+  expect_input_error("[filter.vb]\nrho = 1.5\n", {}, "case.toml:2", "filter.vb.rho must be <= 1");
+  expect_input_error("[filter.vb]\niterations = 0\n", {}, "case.toml:2",
+                     "filter.vb.iterations must be in [1, 100], got 0");
+  const auto v = cmkf::mc::load_scenario("seed", {"filter.estimator=\"vb\"", "filter.vb.tau=5.0"});
+  EXPECT_EQ(v.filter.vb.tau, 5.0);
+  EXPECT_EQ(cmkf::mc::to_json(v)["filter"]["vb"]["tau"], 5.0);
+}
+
 TEST(Scenario, FileErrorsAreLocated) {
   expect_input_error("dt = 0.1\nbogus = 3\n", {}, "case.toml:2", "unknown key 'bogus'");
   expect_input_error("[truth]\nS_v = [1e-6]\n", {}, "case.toml:2",

@@ -1,6 +1,7 @@
 // The campaign's fast path: bit-exact random numbers and truth (so `cmkf simulate --run r`
 // reproduces campaign run r), and the per-axis 3-state filters and estimators against the
 // 6-state AdaptiveKalmanFilter<6, 4, 2> to rounding.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -173,6 +174,33 @@ TEST(SeedKernel, FastPathEqualsSixStateFilterMlEstimator) {
   expect_equivalent({"filter.estimator=\"ml\"", "truth.S_v=[4e-6,0.5e-6]",
                      "filter.S_v0=[1e-6,3e-6]", "filter.tau=[1000.0,7200.0]"},
                     2000);
+}
+
+TEST(SeedKernel, FastPathEqualsSixStateFilterBaselineEstimators) {
+  // "gls", "als", "sage_husa", "vb": the kernel drives the library's estimator, as for "ml".
+  for (const char* name : {"gls", "als", "sage_husa", "vb"}) {
+    SCOPED_TRACE(name);
+    expect_equivalent({fmt::format("filter.estimator=\"{}\"", name)}, 3000);
+    expect_equivalent({fmt::format("filter.estimator=\"{}\"", name), "truth.S_v=[4e-6,0.5e-6]",
+                       "filter.S_v0=[1e-6,3e-6]", "filter.tau=[1000.0,7200.0]"},
+                      2000);
+  }
+}
+
+TEST(SeedKernel, BaselineEstimatorsAdaptWithinTheFirstMinutes) {
+  // Each baseline moves S_v away from S_v0 within 5 min and keeps it positive (the seed's
+  // admissibility rule, or ALS's constraint), so the campaign measures an adaptive filter.
+  // Not "sage_husa": on the seed its Q turns indefinite within the first steps (d_1 = 1/(1+b)
+  // weighs the first, noisiest correction by one half), S stops being positive definite and it
+  // only predicts from then on (SageHusa.SeedScenarioMeasured counts it), so its S_v stays at
+  // S_v0: its divergence is what the comparison shows.
+  for (const char* name : {"gls", "als", "vb"}) {
+    const auto s = cmkf::mc::load_scenario("seed", {fmt::format("filter.estimator=\"{}\"", name)});
+    const auto steps = cmkf::mc::trace_run(s, 5, 0, Engine::Fast, 3000);
+    for (const RunStep& r : steps)
+      for (std::size_t a = 0; a < 2; ++a) ASSERT_GT(r.theta[a], 0.0) << name << " step " << r.k;
+    for (std::size_t a = 0; a < 2; ++a) EXPECT_NE(steps.back().theta[a], s.filter.S_v0[a]) << name;
+  }
 }
 
 TEST(SeedKernel, MlEstimatorMovesTowardTheTruthAndStaysPositive) {

@@ -166,6 +166,36 @@ ParameterResult compare_parameter(const Entry& e, std::size_t index, double conf
   return r;
 }
 
+RunHealth run_health(const Entry& e) {
+  const Inputs& in = e.in;
+  const auto& info = in.campaign.info;
+  RunHealth h;
+  const auto refused = in.runs.col("inadmissible_steps");
+  h.runs = static_cast<std::int64_t>(refused.size());
+  double sum = 0.0;
+  for (const double r : refused) {
+    sum += r;
+    if (r > 0.0) ++h.with_refusals;
+  }
+  if (h.runs > 0) h.refused_steps_mean = sum / static_cast<double>(h.runs);
+  if (info.checkpoints.empty()) return h;
+  std::vector<bool> divergent(refused.size(), false);
+  for (std::size_t i = 0; i < info.layout.parameters.size(); ++i) {
+    const double truth = info.truth.theta(static_cast<Eigen::Index>(i));
+    const auto raw =
+        in.runs.col(io::col::theta_raw_at(info.layout.parameters[i], info.checkpoints.back()));
+    for (std::size_t r = 0; r < raw.size() && r < divergent.size(); ++r) {
+      const double v = raw[r];
+      const bool off =
+          !std::isfinite(v) || !(v > 0.0) ||
+          (truth > 0.0 && (v > kDivergenceFactor * truth || v < truth / kDivergenceFactor));
+      if (off) divergent[r] = true;
+    }
+  }
+  h.divergent = std::count(divergent.begin(), divergent.end(), true);
+  return h;
+}
+
 }  // namespace
 
 bool same_value(double a, double b) {
@@ -201,6 +231,7 @@ Entry load_entry(const fs::path& dir, const fs::path& out, double confidence,
                      "the model has no noise parameters: there is no estimator to compare");
   for (std::size_t i = 0; i < info.layout.parameters.size(); ++i)
     e.parameters.push_back(compare_parameter(e, i, confidence, warnings));
+  e.health = run_health(e);
   return e;
 }
 

@@ -70,10 +70,13 @@ struct DocBuilder {
         "deviation, that deviation over the CRB's, and the efficiency (CRB variance / "
         "observed variance). The verdict is the campaign's own (cmkf verify); NEES/NIS "
         "consistent from: the start of the first consistency window from which every later "
-        "window passes both tests.",
-        seconds(c.checkpoints[k]), names()));
+        "window passes both tests. Runs lost: runs in which a raw estimate was refused "
+        "(inadmissible), with the mean number of refused steps per run, and divergent runs "
+        "(a raw estimate at the last checkpoint not finite, not positive, or more than a factor "
+        "{} from the truth).",
+        seconds(c.checkpoints[k]), names(), shortest(kDivergenceFactor)));
     TableBlock t{{"Estimator", "Verdict", "Failed requirements", "Relative bias", "Relative sd",
-                  "sd / CRB", "Efficiency", "NEES/NIS consistent from"},
+                  "sd / CRB", "Efficiency", "NEES/NIS consistent from", "Runs lost"},
                  {},
                  {}};
     for (const auto& e : entries) {
@@ -87,7 +90,8 @@ struct DocBuilder {
            cell(per_parameter(e, k, [](const Point& p) { return percent(p.rel_sd); }), "num"),
            cell(per_parameter(e, k, [](const Point& p) { return ratio(p.sd_over_crb); }), "num"),
            cell(per_parameter(e, k, [](const Point& p) { return ratio(p.efficiency); }), "num"),
-           cell(consistency_text(e.in.evidence.consistency), "num")});
+           cell(consistency_text(e.in.evidence.consistency), "num"),
+           cell(health_text(e.health), "num")});
     }
     add(std::move(t));
 

@@ -40,12 +40,23 @@ struct ParameterResult {
   std::optional<verification::SlopeResult> slope;  ///< log-log slope of the spread
 };
 
+/// How many runs the estimator lost (docs/baselines.md, "Comparing them"): runs in which a raw
+/// estimate was refused (runs.csv inadmissible_steps > 0), the mean number of refused steps,
+/// and divergent runs: at the last checkpoint some parameter's raw estimate is not finite, not
+/// positive, or outside [truth / kDivergenceFactor, kDivergenceFactor truth].
+inline constexpr double kDivergenceFactor = 10.0;
+struct RunHealth {
+  std::int64_t runs = 0, with_refusals = 0, divergent = 0;
+  double refused_steps_mean = kNaN;
+};
+
 struct Entry {
   std::string label;      ///< the estimator's name, made unique with the directory if repeated
   std::string estimator;  ///< as recorded
   std::string dir;        ///< relative to the output directory, '/'-separated
   Inputs in;
   std::vector<ParameterResult> parameters;  ///< in layout order
+  RunHealth health;
 };
 
 /// What every compared campaign shares (checked by require_paired).
@@ -80,6 +91,7 @@ std::string seconds(double t);
 /// f of every parameter's point i, "; "-separated in parameter order.
 std::string per_parameter(const Entry& e, std::size_t i, std::string (*f)(const Point&));
 std::string consistency_text(const io::ConsistencyOnset& c);
+std::string health_text(const RunHealth& h);
 nlohmann::ordered_json comparison_json(const Common& c, const std::vector<Entry>& entries,
                                        const ComparisonOptions& o);
 std::string comparison_csv(const std::vector<Entry>& entries);

@@ -55,6 +55,11 @@ std::string consistency_text(const io::ConsistencyOnset& c) {
   return "not within the campaign";
 }
 
+std::string health_text(const RunHealth& h) {
+  return fmt::format("{} / {} refused ({} steps per run); {} divergent", h.with_refusals, h.runs,
+                     na_or(h.refused_steps_mean, "{:.4g}"), h.divergent);
+}
+
 nlohmann::ordered_json comparison_json(const Common& c, const std::vector<Entry>& entries,
                                        const ComparisonOptions& o) {
   J j;
@@ -87,6 +92,9 @@ nlohmann::ordered_json comparison_json(const Common& c, const std::vector<Entry>
         ev.consistency.consistent_from ? J(*ev.consistency.consistent_from) : J();
     je["consistency_window"] = jnum(ev.consistency.window_length);
     je["consistency_note"] = ev.consistency.note;
+    je["runs_with_refused_estimates"] = e.health.with_refusals;
+    je["refused_steps_per_run"] = jnum(e.health.refused_steps_mean);
+    je["divergent_runs"] = e.health.divergent;
     je["parameters"] = J::array();
     for (const auto& pr : e.parameters) {
       J jp;

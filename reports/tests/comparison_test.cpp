@@ -152,6 +152,33 @@ TEST_F(ComparisonTest, NumbersEqualRecomputationFromRunsAndEvidence) {
     EXPECT_EQ(number(est["consistency_window"]), evidence.consistency.window_length);
     const auto runs = cmkf::io::read_csv_any((dir / "runs.csv").string());
     ASSERT_EQ(runs.rows.size(), 12U);
+    // Runs lost, recomputed: refused raw estimates per run, and divergence at the last
+    // checkpoint (a raw estimate not finite, not positive or beyond a factor 10 of the truth).
+    {
+      const std::size_t ci = cmkf::io::column(runs, "inadmissible_steps");
+      std::int64_t with = 0, divergent = 0;
+      double sum = 0.0;
+      for (std::size_t row = 0; row < runs.rows.size(); ++row) {
+        sum += runs.rows[row][ci];
+        with += runs.rows[row][ci] > 0.0 ? 1 : 0;
+        bool off = false;
+        for (std::size_t a = 0; a < info.layout.parameters.size(); ++a) {
+          const double truth = info.truth.theta(static_cast<Eigen::Index>(a));
+          const double v = runs.rows[row][cmkf::io::column(
+              runs,
+              cmkf::io::col::theta_raw_at(info.layout.parameters[a], info.checkpoints.back()))];
+          off = off || !std::isfinite(v) || v <= 0.0 || v > 10.0 * truth || v < truth / 10.0;
+        }
+        divergent += off ? 1 : 0;
+      }
+      EXPECT_EQ(est["runs_with_refused_estimates"].get<std::int64_t>(), with);
+      EXPECT_DOUBLE_EQ(number(est["refused_steps_per_run"]), sum / 12.0);
+      EXPECT_EQ(est["divergent_runs"].get<std::int64_t>(), divergent);
+      if (name == "fixed") {
+        EXPECT_EQ(with, 0);
+        EXPECT_EQ(divergent, 0);
+      }
+    }
 
     ASSERT_EQ(est["parameters"].size(), info.layout.parameters.size());
     for (std::size_t a = 0; a < info.layout.parameters.size(); ++a) {

@@ -11,6 +11,7 @@
 #include "cmkf/covariance_matching.hpp"
 #include "cmkf/error.hpp"
 #include "cmkf/format/input_error.hpp"
+#include "cmkf/gls_estimator.hpp"
 #include "cmkf/lifting.hpp"
 #include "cmkf/lti_model.hpp"
 #include "cmkf/moving_average.hpp"
@@ -54,6 +55,29 @@ std::optional<double> covariance_matching_sd(const Prediction& p, double t, int 
   return std::sqrt(cov(i, i));
 }
 
+// Multi-lag GLS on the filter's lifted model (docs/baselines.md, "gls: its predicted spread"):
+// the sandwich gain Omega_full gain^T / samples, the gain (M3) with the weights at the true
+// theta (where they settle when the filter's model is right), Omega_full the covariance of
+// every stacked moment under the truth's lifted noise. Same sample count as "seed".
+void predict_gls(Prediction& p, const DynamicModel& filter, const DynamicModel& truth,
+                 const Eigen::VectorXd& theta_true) {
+  try {
+    GlsOptions options;
+    options.lags = p.gls_lags;
+    const MovingAverageForm ma = moving_average_form(filter, options.observability);
+    const LagMomentModel mm = lag_moment_model(ma, filter, options.lags);
+    const GlsWeights w = gls_weights(ma, mm, filter.Q(theta_true), filter.R(), options);
+    std::vector<MatrixX> gamma;
+    for (int h = 0; h <= ma.order(); ++h)
+      gamma.push_back(autocovariance(ma, truth.Q(theta_true), truth.R(), h));
+    p.design_pinv = w.gain;
+    p.omega = lag_moment_covariance(gamma, lag_moment_list(ma.states, options.lags, false));
+    p.window = ma.window;
+  } catch (const cmkf::Error& e) {
+    p.missing = fmt::format("multi-lag covariance matching: {}", e.what());
+  }
+}
+
 void no_preparation(Prediction&, const DynamicModel&, const DynamicModel&, const Eigen::VectorXd&) {
 }
 
@@ -64,16 +88,34 @@ struct EstimatorTheory {
                   const Eigen::VectorXd& theta_true);
   Prediction::SdFunction sd;
 };
-constexpr std::array<EstimatorTheory, 2> kTheories{{
+constexpr std::array<EstimatorTheory, 3> kTheories{{
     {"seed", &predict_covariance_matching, &covariance_matching_sd},
-    {"ml", &no_preparation, &crb_sd},  // efficient: its spread is the bound
+    {"gls", &predict_gls, &covariance_matching_sd},  // the same sandwich, other gain and moments
+    {"ml", &no_preparation, &crb_sd},                // efficient: its spread is the bound
 }};
 
 }  // namespace
 
+// filter.gls.lags as the configuration records it (the library's default where it does not).
+int recorded_gls_lags(const io::CampaignInfo& c) {
+  int lags = GlsOptions{}.lags;
+  const nlohmann::json* f =
+      c.config.is_object() && c.config.contains("filter") ? &c.config.at("filter") : nullptr;
+  if (!f || !f->is_object() || !f->contains("gls")) return lags;
+  const nlohmann::json& g = f->at("gls");
+  if (!g.is_object() || !g.contains("lags") || !g.at("lags").is_number_integer() ||
+      g.at("lags").get<std::int64_t>() < 0 || g.at("lags").get<std::int64_t>() > kMaxGlsLags)
+    throw io::InputError(
+        c.file, 0,
+        fmt::format("'config.filter.gls.lags' must be an integer in [0, {}]", kMaxGlsLags));
+  lags = g.at("lags").get<int>();
+  return lags;
+}
+
 Prediction predict(const io::CampaignInfo& c) {
   Prediction p;
   p.estimator = c.estimator;
+  if (c.estimator == "gls") p.gls_lags = recorded_gls_lags(c);
   p.parameters = c.layout.p();
   p.dt = c.dt;
   p.measure_every = c.measure_every;

@@ -4,9 +4,12 @@
 // and the Cramer-Rao bound", "Multi-rate: the lifted system"):
 // - "seed" (covariance matching): Cov(theta_k) ~ G Omega G^T / k, G the design pseudo-inverse of
 //   the filter's lifted model, Omega the moment covariance under the truth's lifted noise;
+// - "gls" (multi-lag covariance matching): the same sandwich with the GLS gain and the
+//   covariance of all stacked lag moments (docs/baselines.md);
 // - "ml" (asymptotically efficient): the Cramer-Rao bound (K I)^-1, I the Whittle information of
 //   the truth's lifted model per measurement, K the measurements received;
-// - any other estimator (a user's filter): no asymptotic prediction; the CRB is still reported.
+// - any other estimator ("als", "sage_husa", a user's filter): no asymptotic prediction; the CRB
+//   is still reported.
 #include <optional>
 #include <string>
 
@@ -21,9 +24,11 @@ struct Prediction {
   int parameters = 0;
   using SdFunction = std::optional<double> (*)(const Prediction&, double t, int i);
   SdFunction sd = nullptr;  ///< the estimator's theory (null: no asymptotic prediction)
-  // Covariance matching ("seed"): G, Omega and the MA window l (first Z after l+1 fixes).
+  // Covariance matching ("seed", "gls"): the gain G, the covariance Omega of the moments it
+  // takes and the MA window l (first Z after l+1 fixes).
   std::optional<MatrixX> design_pinv, omega;
   int window = 0;
+  int gls_lags = 0;  ///< "gls": the lags L of its moments (config.filter.gls.lags)
   // The Whittle information of the truth (empty where theta is unidentifiable in the truth).
   std::optional<FisherInformation> fisher;
   std::string missing;      ///< why the estimator's prediction is absent (when it is)

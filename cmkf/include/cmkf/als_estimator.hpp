@@ -33,7 +33,9 @@
 /// Q0 + sum Phi_i (so that semidefinite, not only definite, Q(theta) are reachable: the
 /// seed's Q is singular for every theta), barrier weight reduced tenfold until the duality gap
 /// is below 1e-10 of the objective scale. Identifiability: the rank of A is checked (refused
-/// naming it). The innovations, hence (A3), are invariant under a change of state coordinates.
+/// naming it). The innovations, hence (A3), are invariant under a change of state coordinates
+/// but for the start (start()), which the stable filter forgets.
+/// @note docs/baselines.md, "als: autocovariance least squares".
 #include <Eigen/Cholesky>
 #include <Eigen/QR>
 #include <limits>
@@ -47,21 +49,21 @@
 namespace cmkf {
 
 struct AlsOptions {
-  int lags = 10;           ///< L: autocovariances C_0..C_L
-  int solve_every = 100;   ///< re-solve (A3)/(A4) every this many innovations
+  int lags = 10;          ///< L: autocovariances C_0..C_L
+  int solve_every = 100;  ///< re-solve (A3)/(A4) every this many innovations
   LeastSquaresOptions least_squares;
 };
 
 /// The fixed filter and the affine moment model (A2) of its innovations.
 struct AlsModel {
-  MatrixX gain;             ///< K (n x m), steady-state filter gain at theta0
-  MatrixX predicted_covariance;  ///< the DARE solution P- at theta0
-  MatrixX closed_loop;      ///< Abar = F (I - K H)
-  double spectral_radius = 0.0;  ///< of Abar (< 1)
+  MatrixX gain;                    ///< K (n x m), steady-state filter gain at theta0
+  MatrixX predicted_covariance;    ///< the DARE solution P- at theta0
+  MatrixX closed_loop;             ///< Abar = F (I - K H)
+  double spectral_radius = 0.0;    ///< of Abar (< 1)
   std::vector<LagMoment> moments;  ///< (j, a, b), unique entries at j = 0
-  VectorX constant;         ///< c0: (A2) of (Q0, R)
-  MatrixX design;           ///< A: (A2) of (Phi_i, 0)
-  VectorX weight;           ///< W's diagonal
+  VectorX constant;                ///< c0: (A2) of (Q0, R)
+  MatrixX design;                  ///< A: (A2) of (Phi_i, 0)
+  VectorX weight;                  ///< W's diagonal
 };
 
 /// Steady-state predicted covariance of the Kalman filter for (F, H, Q, R) by the structured
@@ -133,7 +135,8 @@ class AlsEstimator final : public NoiseEstimator<N, M, U> {
   void start(const MeasurementVector& z0) override {
     CMKF_ENSURE(!started_, "start() called twice");
     detail::ensure_fix(z0, model_.measurements());
-    // x+_0: the minimum-norm state reproducing z_0 (the fixed stable filter forgets it).
+    // x+_0: the minimum-norm state reproducing z_0 (the fixed stable filter forgets it). It
+    // is the one step that depends on the state coordinates; from z_0 = 0 it is 0 in all.
     x_ = model_.H().completeOrthogonalDecomposition().solve(z0);
     started_ = true;
   }
@@ -163,12 +166,12 @@ class AlsEstimator final : public NoiseEstimator<N, M, U> {
 
   /// Re-solves (A3)/(A4) now (also done every solve_every innovations). @pre samples > lags.
   void solve() {
-    CMKF_ENSURE(innovations_ > options_.lags, "ALS needs more than {} innovations",
-                options_.lags);
+    CMKF_ENSURE(innovations_ > options_.lags, "ALS needs more than {} innovations", options_.lags);
     for (std::size_t r = 0; r < als_.moments.size(); ++r) {
       const LagMoment& mo = als_.moments[r];
-      chat_(static_cast<Eigen::Index>(r)) = sums_[static_cast<std::size_t>(mo.lag)](mo.row, mo.col) /
-                                           static_cast<double>(innovations_ - mo.lag);
+      chat_(static_cast<Eigen::Index>(r)) =
+          sums_[static_cast<std::size_t>(mo.lag)](mo.row, mo.col) /
+          static_cast<double>(innovations_ - mo.lag);
     }
     unconstrained_ = pinv_ * chat_ - offset_;
     VectorX theta = unconstrained_;

@@ -33,11 +33,12 @@
 /// (the whitening is folded into the gain).
 /// Numerics: Omega is normalised to unit diagonal and factorised by LDLT with a relative
 /// diagonal loading `ridge` (lag moments of an MA process can still be exactly dependent);
-/// (M3) is solved by LDLT, never an explicit inverse.
+/// where rounding leaves it indefinite even so, its eigenvalues are floored at `ridge`
+/// instead. (M3) is solved by LDLT, never an explicit inverse.
 /// GLS is invariant under any invertible linear map of the moment vector, and the whitening is
 /// covariant, hence the estimate is invariant (up to rounding and the ridge) under a change of
 /// state coordinates, unlike the seed's unweighted lag-0 fit.
-/// @note The note, section 2 ("lags h = 1..order are affine in theta as well") and section 3.
+/// @note docs/baselines.md, "gls: multi-lag covariance matching with GLS weights".
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <limits>
@@ -47,6 +48,9 @@
 #include "cmkf/pseudo_state_residual.hpp"
 
 namespace cmkf {
+
+/// The most lags GlsOptions accepts.
+inline constexpr int kMaxGlsLags = 64;
 
 struct GlsOptions {
   int lags = 2;               ///< L: moments Ghat(0..L)
@@ -93,6 +97,10 @@ struct GlsWeights {
   MatrixX covariance;        ///< information^-1 (per sample), by an LDLT solve
   MatrixX whitened_design;   ///< D_w scaled to unit moment variance (rank checks)
   int whitened_dimension = 0;  ///< r, the dimension Z lives in
+  /// Largest over smallest LDLT pivot of the loaded unit-diagonal Omega, an estimate of its
+  /// condition number (infinite where rounding left it indefinite): where it is large the
+  /// loading, not the data, decides the weights of the dependent moments (a diagnostic).
+  double omega_condition = 0.0;
   LeastSquaresSummary least_squares;  ///< rank of the whitened design
 };
 /// @throws cmkf::Error if Gamma(0) is zero, if the whitened design is rank-deficient (theta

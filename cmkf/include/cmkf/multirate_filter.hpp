@@ -2,7 +2,8 @@
 /// @file multirate_filter.hpp
 /// The library's own filter under test for any LTI model file: a Kalman filter at the base
 /// rate whose process noise Q(theta) uses the estimate in force, and an on-line noise
-/// estimator ("seed" covariance matching, "ml" maximum likelihood, "fixed") that works on the
+/// estimator ("seed" covariance matching, "ml" maximum likelihood, "fixed", and the baselines
+/// "gls", "als", "sage_husa", "vb") that works on the
 /// LIFTED model, i.e. the system seen at the measurement epochs (docs/math.md, "Multi-rate:
 /// the lifted system"; cmkf/lifting.hpp).
 ///
@@ -16,11 +17,15 @@
 /// For k = 1 the lifted model is the base model itself, so the filter is AdaptiveKalmanFilter
 /// step for step.
 ///
-/// "ml" starts its internal filter at the filter's prior updated with z_0 (gain K_0 of P0,
-/// covariance the Joseph posterior). MlEstimator's internal filter starts at G z_0, so a
-/// non-zero prior mean x0 is carried by shifting its data: it sees z_j - H xbar_j with
-/// xbar_{j+1} = F^k xbar_j, xbar_0 = x0; the innovations (all the likelihood depends on) are
-/// exactly those of the filter started at x0 (the shift does not depend on theta).
+/// "ml", "sage_husa" and "vb" start their internal filters at the filter's prior updated with z_0
+/// (gain K_0 of P0, covariance the Joseph posterior). Those filters start at G z_0, so a
+/// non-zero prior mean x0 is carried by shifting their data: they see z_j - H xbar_j with
+/// xbar_{j+1} = F^k xbar_j, xbar_0 = x0. The estimate of the filter started at x0, minus
+/// xbar_j, follows exactly the recursion of the filter started at 0 on the shifted data (the
+/// gains depend on the data only through the innovations), so the innovations, all either
+/// estimator uses, are those of the filter started at x0. The others need no shift: the
+/// pseudo-state residual ("seed", "gls") cancels any free response, and ALS's fixed stable filter
+/// forgets its start.
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -28,12 +33,16 @@
 #include <variant>
 #include <vector>
 
+#include "cmkf/als_estimator.hpp"
 #include "cmkf/covariance_matching.hpp"
 #include "cmkf/filter_under_test.hpp"
+#include "cmkf/gls_estimator.hpp"
 #include "cmkf/lifting.hpp"
 #include "cmkf/ml_estimator.hpp"
 #include "cmkf/noise_estimator.hpp"
+#include "cmkf/sage_husa_estimator.hpp"
 #include "cmkf/sized_kalman_filter.hpp"
+#include "cmkf/vb_estimator.hpp"
 
 namespace cmkf {
 
@@ -41,9 +50,14 @@ struct MultirateFilterOptions {
   KalmanFilterOptions kalman;
   CovarianceMatchingOptions covariance_matching;  ///< "seed"
   MlEstimatorOptions ml;                          ///< "ml"
+  GlsOptions gls;                                 ///< "gls"
+  AlsOptions als;                                 ///< "als"
+  SageHusaOptions sage_husa;                      ///< "sage_husa"
+  VbOptions vb;                                   ///< "vb"
 };
 
-/// Estimator names MultirateAdaptiveFilter accepts ("seed", "ml", "fixed"), in table order.
+/// Estimator names MultirateAdaptiveFilter accepts ("seed", "ml", "fixed", "gls", "als",
+/// "sage_husa", "vb"), in table order.
 const std::vector<std::string>& multirate_estimators();
 
 class MultirateAdaptiveFilter final : public FilterUnderTest {
@@ -80,9 +94,11 @@ class MultirateAdaptiveFilter final : public FilterUnderTest {
   const DynamicModel& lifted_model() const { return lifted_; }
   int measure_every() const { return k_; }
 
-  using Estimators = std::variant<CovarianceMatchingEstimator<Dynamic, Dynamic, Dynamic>,
-                                  MlEstimator<Dynamic, Dynamic, Dynamic>,
-                                  FixedEstimator<Dynamic, Dynamic, Dynamic>>;
+  using Estimators = std::variant<
+      CovarianceMatchingEstimator<Dynamic, Dynamic, Dynamic>,
+      MlEstimator<Dynamic, Dynamic, Dynamic>, FixedEstimator<Dynamic, Dynamic, Dynamic>,
+      GlsEstimator<Dynamic, Dynamic, Dynamic>, AlsEstimator<Dynamic, Dynamic, Dynamic>,
+      SageHusaEstimator<Dynamic, Dynamic, Dynamic>, VbEstimator<Dynamic, Dynamic, Dynamic>>;
 
  private:
   void build_prototype(const VectorX& theta0, const MatrixX& P0);

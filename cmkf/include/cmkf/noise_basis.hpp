@@ -23,11 +23,18 @@ bool admissible_theta(const DynamicModel& model, const VectorX& theta, Admissibi
 /// theta = argmin || vec(Q - Q0) - [vec Phi_1 ... vec Phi_p] theta || (all n^2 entries,
 /// unweighted). Exact for Q = Q(theta); otherwise the orthogonal projection in the Frobenius
 /// norm, which is not invariant under a change of state coordinates (only its exact case is).
+namespace detail {
+/// The preconditions of an estimator that runs its own filter from x_0 = G z_0 with covariance
+/// P0 (Sage-Husa, VB): theta0 has the model's parameter count and is admissible under `rule`,
+/// G is n x m and finite, P0 n x n symmetric PSD. @throws cmkf::Error naming the first failure.
+void ensure_own_filter_start(const DynamicModel& model, const VectorX& theta0, const MatrixX& G,
+                             const MatrixX& P0, Admissibility rule);
+}  // namespace detail
+
 class NoiseBasisProjection {
  public:
   /// @throws cmkf::Error if the Phi_i are linearly dependent (theta not identifiable from Q).
-  explicit NoiseBasisProjection(const DynamicModel& model,
-                                const LeastSquaresOptions& options = {});
+  explicit NoiseBasisProjection(const DynamicModel& model, const LeastSquaresOptions& options = {});
   template <typename Derived>
   VectorX theta(const Eigen::MatrixBase<Derived>& q) const {
     return pinv_ * (MatrixX(q) - q0_).reshaped();

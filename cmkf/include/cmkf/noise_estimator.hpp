@@ -1,8 +1,8 @@
 #pragma once
 /// @file noise_estimator.hpp
-/// The one interface every on-line noise-parameter estimator implements (seed covariance
-/// matching now; maximum likelihood, ALS, Sage-Husa, Allan variance later), so that filters,
-/// campaigns, verification and reports treat them alike.
+/// The one interface every on-line noise-parameter estimator implements (covariance matching,
+/// maximum likelihood and the baselines of docs/baselines.md), so that filters, campaigns,
+/// verification and reports treat them alike.
 ///
 /// Data order: start(z_0), then update(u_{k-1}, z_k) for k = 1, 2, ... The estimate in force
 /// after update(u_{k-1}, z_k) uses data up to z_k and is what the filter propagates with from
@@ -23,6 +23,9 @@ struct NoiseEstimate {
   /// Standard deviation of log theta_i as the estimator itself assesses it (for "ml": from the
   /// accumulated expected information, see ml_estimator.hpp); empty if the estimator gives none.
   VectorX theta_sd;
+  /// The measurement-noise covariance as the estimator estimates it ("vb"); empty for the
+  /// estimators that take R from the model.
+  MatrixX R;
 };
 
 namespace detail {

@@ -19,6 +19,7 @@
 /// raw; admissible / inadmissible_steps under the options' rule; Q_k itself is exposed, with
 /// a count of the steps at which it was not PSD. When S_k is not positive definite (possible
 /// once Q is indefinite) the step only predicts, Q is kept, and the failure is counted.
+/// @note docs/baselines.md, "sage_husa: the Sage-Husa fading-memory estimate of Q".
 #include <Eigen/Cholesky>
 #include <cmath>
 #include <limits>
@@ -45,20 +46,16 @@ class SageHusaEstimator final : public NoiseEstimator<N, M, U> {
   /// @pre theta0 admissible; G n x m finite; P0 symmetric PSD; 0 < fading < 1.
   SageHusaEstimator(const Model& model, const VectorX& theta0, Matrix<N, M> G, StateCovariance P0,
                     const SageHusaOptions& options = {})
-      : model_(model), dyn_(to_dynamic(model)), basis_(dyn_), options_(options), G_(std::move(G)),
+      : model_(model),
+        dyn_(to_dynamic(model)),
+        basis_(dyn_),
+        options_(options),
+        G_(std::move(G)),
         P_(std::move(P0)) {
     CMKF_ENSURE(std::isfinite(options.fading) && options.fading > 0.0 && options.fading < 1.0,
                 "sage_husa fading factor must be in (0, 1), got {}", options.fading);
+    detail::ensure_own_filter_start(dyn_, theta0, G_, P_, options.admissibility);
     const int n = model.states();
-    CMKF_ENSURE(theta0.size() == model.parameters(),
-                "initial theta has {} entries, the model has {} parameters", theta0.size(),
-                model.parameters());
-    CMKF_ENSURE(admissible_theta(dyn_, theta0, options.admissibility),
-                "initial theta is not admissible");
-    CMKF_ENSURE(G_.rows() == n && G_.cols() == model.measurements() && G_.allFinite(),
-                "G must be {}x{} and finite", n, model.measurements());
-    CMKF_ENSURE(P_.rows() == n && P_.cols() == n, "P0 must be {}x{}", n, n);
-    detail::ensure_symmetric_psd(P_, "P0", false);
     Q_ = model.Q(theta0);
     x_ = Vector<N>::Zero(n);
     I_ = StateCovariance::Identity(n, n);

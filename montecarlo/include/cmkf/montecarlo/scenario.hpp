@@ -15,19 +15,26 @@
 ///                    "student_t4"), fix_delay (steps, 0..1000): the last two inject faults
 ///   [truth.profile]  radius, period
 ///   [filter]         S_v0 (2), sigma_ss (2), tau (2), R_diag (4), estimator ("seed" | "fixed" |
-///                    "ml", or an array of them for a paired comparison), qa_form ("note" |
-///                    "paper")
+///                    "ml" | "gls" | "als" | "sage_husa" | "vb", or an array of them for a
+///                    paired comparison), qa_form ("note" | "paper"); the baselines' settings
+///                    in [filter.gls] lags, [filter.als] lags, solve_every,
+///                    [filter.sage_husa] fading, [filter.vb] tau, rho, iterations (also in a
+///                    model file's [filter])
 ///   [campaign]       runs, seed, record_every, checkpoints, raw_runs, raw_every, block,
 ///                    chunk_runs (read by `cmkf campaign`; accepted and ignored elsewhere)
 #include <array>
-#include <memory>
 #include <cstdint>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
+#include "cmkf/als_estimator.hpp"
+#include "cmkf/gls_estimator.hpp"
+#include "cmkf/sage_husa_estimator.hpp"
 #include "cmkf/seed_model.hpp"
 #include "cmkf/simulator.hpp"
+#include "cmkf/vb_estimator.hpp"
 
 namespace cmkf::mc {
 
@@ -41,7 +48,23 @@ struct FilterConfig {
   /// estimator on the same simulated data (same seed, so the comparison is paired).
   std::vector<std::string> estimators{"seed"};
   seed::QaForm qa_form = seed::QaForm::Note;
+  /// The baselines' settings (docs/baselines.md), in both forms: [filter.gls] lags,
+  /// [filter.als] lags and solve_every, [filter.sage_husa] fading, [filter.vb] tau, rho and
+  /// iterations. Defaults: the library's.
+  GlsOptions gls;
+  AlsOptions als;
+  SageHusaOptions sage_husa;
+  VbOptions vb;
 };
+
+/// Bounds of the baselines' settings in a configuration (narrower than the library's): GLS's
+/// moment vector has (lags + 1) n^2 rows and its weights cost O(rows^3) memory and time; ALS
+/// costs O(lags m^2) per step.
+inline constexpr std::int64_t kMaxConfigGlsLags = 16;
+inline constexpr std::int64_t kMaxConfigAlsLags = 100;
+inline constexpr std::int64_t kMaxConfigAlsSolveEvery = 1000000;
+inline constexpr std::int64_t kMaxConfigVbIterations = 100;
+inline constexpr double kMaxConfigVbTau = 1e12;
 
 /// Bounds of campaign.runs (and --runs): the ensemble statistics of verification need two
 /// runs at least; 2^40 keeps every run index and count exact in a double.
