@@ -212,6 +212,11 @@ done
 folder_state() { (cd "$1" && find . -printf '%y %p\n' | LC_ALL=C sort && find . -type f -print0 \
   | LC_ALL=C sort -z | xargs -0 -r sha256sum); }
 stopped=0
+# A signal can only be taken once main runs: before it (the loader, a sanitizer's runtime: tens
+# of ms) the kernel's default action applies to any program. The delays start after the
+# measured start-up time of this build.
+t_a=$(date +%s%N); "$CMKF" --version > /dev/null; t_b=$(date +%s%N)
+startup_ms=$(( (t_b - t_a) / 1000000 ))
 for trial in 1 2 3 4 5 6; do
   sig=INT; [ $((trial % 2)) -eq 0 ] && sig=TERM
   cmd=report; out_file=report.html; [ $trial -gt 4 ] && { cmd=verify; out_file=evidence.json; }
@@ -219,7 +224,8 @@ for trial in 1 2 3 4 5 6; do
     "$work/rep/manifest.sha256" "$work/rep/evidence.json"
   [ $cmd = report ] && { "$CMKF" verify "$work/rep" --quiet; [ $? -le 1 ] || bad "verify for report"; }
   before=$(folder_state "$work/rep")
-  delay=$(printf '0.%02d' $((1 + RANDOM % 30)))
+  delay_ms=$((startup_ms + 10 + RANDOM % 290))
+  delay=$(printf '%d.%03d' $((delay_ms / 1000)) $((delay_ms % 1000)))
   "$CMKF" $cmd "$work/rep" --quiet > /dev/null 2> "$work/sig.err" &
   pid=$!
   sleep "$delay"
