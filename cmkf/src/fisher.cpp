@@ -168,6 +168,12 @@ Panel integrate_panel(const Integrand& f, double a, double b) {
 }
 
 constexpr int kEvaluationsPerPanel = 15;
+/// Evaluations after which the bisection gives up if they have not halved the error estimate.
+/// An integrable feature (a peak, a |w - alpha|^-1/2 cusp) halves it within a few bisections of
+/// the worst panel (30 evaluations each); only a feature the rule cannot resolve (a peak the
+/// measurements do not difference away, as at a defective unit-circle eigenvalue) stalls, and
+/// the full budget would cost 0.7 s there for a refusal reached in 0.04 s.
+constexpr int kStallEvaluations = 20000;
 
 /// max_ij e_ij / (s_i s_j) with s_i = sqrt(I_ii) (zero scales are skipped: such a parameter
 /// has no information, and its row is zero up to rounding).
@@ -277,6 +283,9 @@ FisherInformation whittle_fisher_information(const DynamicModel& model, const Ve
   panels.clear();
 
   double achieved = normalised_max(error, scales(value));
+  double mark = achieved;  // the error estimate when it last halved, and the evaluations then
+  int mark_evaluations = out.evaluations;
+  bool stalled = false;
   while (achieved > options.relative_tolerance &&
          out.evaluations + 2 * kEvaluationsPerPanel <= options.max_evaluations) {
     const Panel worst = heap.top();
@@ -293,6 +302,13 @@ FisherInformation whittle_fisher_information(const DynamicModel& model, const Ve
     heap.push(std::move(left));
     heap.push(std::move(right));
     achieved = normalised_max(error, scales(value));
+    if (achieved <= 0.5 * mark) {
+      mark = achieved;
+      mark_evaluations = out.evaluations;
+    } else if (out.evaluations - mark_evaluations >= kStallEvaluations) {
+      stalled = true;
+      break;
+    }
   }
   // Final sums from the panels themselves (no drift from the running updates).
   out.smallest_panel = kPi;
@@ -309,9 +325,11 @@ FisherInformation whittle_fisher_information(const DynamicModel& model, const Ve
   out.converged = out.error_estimate <= options.relative_tolerance;
   CMKF_ENSURE(out.converged || !options.require_convergence,
               "Whittle quadrature did not converge: error estimate {:.3g} > tolerance {:.3g} "
-              "after {} evaluations ({} panels, narrowest {:.3g} rad)",
+              "after {} evaluations ({} panels, narrowest {:.3g} rad){}",
               out.error_estimate, options.relative_tolerance, out.evaluations, out.panels,
-              out.smallest_panel);
+              out.smallest_panel,
+              stalled ? fmt::format("; the last {} did not halve the error", kStallEvaluations)
+                      : std::string());
 
   // Rank. Parameter scales c_i = |theta_i| (or, at theta_i = 0, the size that makes Phi_i
   // comparable to Q(theta)) make c_i^2 I_ii dimensionless and at most m / 2; a parameter

@@ -630,4 +630,29 @@ TEST(Fisher, RefusesExplosiveModelsAndBadInput) {
   EXPECT_FALSE(loose.converged);
 }
 
+TEST(Fisher, GivesUpSoonOnAFeatureItCannotResolve) {
+  // A mutated tracking model (found by the scenario fuzzer): F is triangular in the order
+  // x2, x1, x4, x3 with diagonal 1, 0, 1, 1, a defective eigenvalue 1 whose peak the
+  // measurements do not difference away. The bisection stalls; it must give up after
+  // kStallEvaluations without halving the error, not after the whole 400 000 budget.
+  MatrixX F(4, 4), H(2, 4), Phi(4, 4);
+  F << 0, 1, 0, 0, 0, 1, 0, 0, 0, 0, 1, 1, 2, 0, 0, 1;
+  H << 1, 0, 0.5, 0, 0, 0, 1, 0;
+  Phi << 1.0 / 3, 0.5, 0, 0, 0.5, 1, 0, 0, 0, 0, 1.0 / 3, 0.5, 0, 0, 0.5, 1;
+  const DynamicModel model(F, MatrixX::Zero(4, 1), H, MatrixX::Zero(4, 4), {Phi},
+                           MatrixX::Identity(2, 2));
+  const VectorX theta = VectorX::Constant(1, 0.01);
+  try {
+    (void)cmkf::whittle_fisher_information(model, theta);
+    ADD_FAILURE() << "converged on an unresolvable feature";
+  } catch (const cmkf::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("did not halve the error"), std::string::npos) << e.what();
+  }
+  cmkf::WhittleOptions loose;
+  loose.require_convergence = false;
+  const auto r = cmkf::whittle_fisher_information(model, theta, loose);
+  EXPECT_FALSE(r.converged);
+  EXPECT_LT(r.evaluations, 100000);
+}
+
 }  // namespace

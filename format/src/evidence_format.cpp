@@ -160,10 +160,11 @@ ParameterConvergence convergence_from_json(const Reader& rd, const nlohmann::jso
                                            const std::string& w, std::size_t n) {
   ParameterConvergence c;
   c.parameter = rd.text(j, "parameter", w);
-  c.rms_error = rd.series(j, "rms_error", w, n, false);
+  // The summaries are null at a checkpoint where every run has diverged (no defined estimate).
+  c.rms_error = rd.series(j, "rms_error", w, n, true);
   c.predicted_sd = rd.series(j, "predicted_sd", w, n, true);
-  c.mean = rd.series(j, "mean", w, n, false);
-  c.mc_sd = rd.series(j, "mc_sd", w, n, false);
+  c.mean = rd.series(j, "mean", w, n, true);
+  c.mc_sd = rd.series(j, "mc_sd", w, n, true);
   c.crb_sd = rd.series(j, "crb_sd", w, n, true);
   c.efficiency = rd.series(j, "efficiency", w, n, true);
   const auto& ex = rd.array(j, "exceedance", w);
@@ -172,9 +173,9 @@ ParameterConvergence convergence_from_json(const Reader& rd, const nlohmann::jso
   for (std::size_t i = 0; i < ex.size(); ++i) {
     const std::string we = fmt::format("{}exceedance[{}].", w, i);
     c.exceedance.push_back({rd.number(ex[i], "t", we, false),
-                            rd.number(ex[i], "epsilon", we, false),
-                            rd.number(ex[i], "p", we, false), rd.number(ex[i], "lower", we, false),
-                            rd.number(ex[i], "upper", we, false)});
+                            rd.number(ex[i], "epsilon", we, false), rd.number(ex[i], "p", we, true),
+                            rd.number(ex[i], "lower", we, true),
+                            rd.number(ex[i], "upper", we, true)});
   }
   return c;
 }

@@ -150,6 +150,21 @@ done
 [ -s "$work/base/comparison.json" ] && [ -s "$work/mbase/comparison.json" ] && ok \
   || bad "baseline paired campaign: no comparison.json"
 
+# Runs that diverge fail the verdict (docs/math.md, "Divergent runs"): Sage-Husa on the seed
+# scenario, 24 runs of 1 h, seed 5 loses runs 16 and 21 (their NEES and NIS go undefined). The
+# campaign is verified (exit 1, not 2), each rejection names the runs, and the comparison
+# counts them with the runs whose estimate ended beyond a factor 10 (all 24 here).
+"$CMKF" campaign --scenario seed --runs 24 --seed 5 --set campaign.raw_runs=0 \
+  --set 'filter.estimator=["sage_husa","ml"]' --quiet --out "$work/diverge"
+rc=$?
+[ $rc -eq 1 ] && ok || bad "campaign with diverged runs: exit code $rc, expected 1"
+grep -q '"verdict": "fail"' "$work/diverge/sage_husa/evidence.json" \
+  && grep -q '2 of 24 runs diverged (runs 16, 21)' "$work/diverge/sage_husa/evidence.json" \
+  && ok || bad "diverged runs: no failing check naming them"
+grep -q '"verdict": "pass"' "$work/diverge/ml/evidence.json" && ok || bad "diverged runs: ml"
+grep -q '"divergent_runs": 24' "$work/diverge/comparison.json" \
+  && ok || bad "diverged runs: not counted in the comparison"
+
 # --- the campaign's truth is `cmkf simulate`'s ---------------------------------------------
 "$CMKF" simulate --seed 5 --run 1 --duration 60 --out "$work/sim" || bad "simulate"
 if cmp -s <(tail -n +2 "$work/sim/truth.csv") <(cut -d, -f1-7 "$work/t1/raw/run_0001.csv" | tail -n +2); then

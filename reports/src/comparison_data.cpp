@@ -111,7 +111,10 @@ ParameterResult compare_parameter(const Entry& e, std::size_t index, double conf
     Point p;
     p.t = checkpoints[i];
     p.truth = truth;
-    const auto v = in.runs.col(io::col::theta_raw_at(r.parameter, p.t));
+    // Over the runs whose estimate is defined, as cmkf verify summarises them; the runs lost
+    // to divergence are counted in RunHealth (docs/math.md, "Divergent runs").
+    auto v = in.runs.col(io::col::theta_raw_at(r.parameter, p.t));
+    std::erase_if(v, [](double x) { return !std::isfinite(x); });
     p.runs = static_cast<double>(v.size());
     if (v.size() >= 2) std::tie(p.mean, p.sd) = mean_sd(v);
     p.crb_sd = crb[i];
@@ -178,9 +181,14 @@ RunHealth run_health(const Entry& e) {
     if (r > 0.0) ++h.with_refusals;
   }
   if (h.runs > 0) h.refused_steps_mean = sum / static_cast<double>(h.runs);
-  if (info.checkpoints.empty()) return h;
+  // A run whose NEES or NIS is undefined has diverged whatever its estimate (docs/math.md,
+  // "Divergent runs"); a run without a measurement has no NIS.
+  const auto nees = in.runs.col("nees_avg"), nis = in.runs.col("nis_avg");
+  const bool measured = info.steps >= info.measure_every;
   std::vector<bool> divergent(refused.size(), false);
-  for (std::size_t i = 0; i < info.layout.parameters.size(); ++i) {
+  for (std::size_t r = 0; r < nees.size() && r < nis.size() && r < divergent.size(); ++r)
+    if (!std::isfinite(nees[r]) || (measured && !std::isfinite(nis[r]))) divergent[r] = true;
+  for (std::size_t i = 0; i < info.layout.parameters.size() && !info.checkpoints.empty(); ++i) {
     const double truth = info.truth.theta(static_cast<Eigen::Index>(i));
     const auto raw =
         in.runs.col(io::col::theta_raw_at(info.layout.parameters[i], info.checkpoints.back()));

@@ -72,8 +72,8 @@ struct DocBuilder {
         "consistent from: the start of the first consistency window from which every later "
         "window passes both tests. Runs lost: runs in which a raw estimate was refused "
         "(inadmissible), with the mean number of refused steps per run, and divergent runs "
-        "(a raw estimate at the last checkpoint not finite, not positive, or more than a factor "
-        "{} from the truth).",
+        "(the NEES or NIS undefined, or a raw estimate at the last checkpoint not finite, not "
+        "positive, or more than a factor {} from the truth).",
         seconds(c.checkpoints[k]), names(), shortest(kDivergenceFactor)));
     TableBlock t{{"Estimator", "Verdict", "Failed requirements", "Relative bias", "Relative sd",
                   "sd / CRB", "Efficiency", "NEES/NIS consistent from", "Runs lost"},
@@ -145,14 +145,14 @@ struct DocBuilder {
           {bold(e.label + ":"),
            text(fmt::format(
                " spread at most {:g} × CRB: {} (worst parameter {}); |bias| below {}: {} (worst "
-               "parameter {}); NEES/NIS consistent from {} on: {} (consistent from {}).",
+               "parameter {}); NEES/NIS consistent from {} on: {} ({}).",
                o.sd_ratio_target,
                verdict(worst_ratio <= o.sd_ratio_target, std::isfinite(worst_ratio)),
                ratio(worst_ratio), percent(o.bias_target),
                verdict(worst_bias < o.bias_target, std::isfinite(worst_bias)), percent(worst_bias),
                seconds(o.consistent_by), verdict(cons_ok, true),
-               cs.consistent_from ? seconds(*cs.consistent_from)
-                                  : std::string("never, within the campaign")))});
+               cs.consistent_from ? "consistent from " + seconds(*cs.consistent_from)
+                                  : std::string("not consistent within the campaign")))});
     }
     add(std::move(l));
     note(

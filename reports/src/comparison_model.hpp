@@ -42,8 +42,9 @@ struct ParameterResult {
 
 /// How many runs the estimator lost (docs/baselines.md, "Comparing them"): runs in which a raw
 /// estimate was refused (runs.csv inadmissible_steps > 0), the mean number of refused steps,
-/// and divergent runs: at the last checkpoint some parameter's raw estimate is not finite, not
-/// positive, or outside [truth / kDivergenceFactor, kDivergenceFactor truth].
+/// and divergent runs: the run's NEES or NIS is undefined (docs/math.md, "Divergent runs"), or at
+/// the last checkpoint some parameter's raw estimate is not finite, not positive, or outside
+/// [truth / kDivergenceFactor, kDivergenceFactor truth].
 inline constexpr double kDivergenceFactor = 10.0;
 struct RunHealth {
   std::int64_t runs = 0, with_refusals = 0, divergent = 0;

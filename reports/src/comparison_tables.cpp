@@ -34,7 +34,10 @@ std::string bias_text(const Point& p) {
   if (!std::isfinite(p.rel_bias)) return "n/a";
   // No "-0.00 %": a bias that rounds to zero is shown unsigned-zero.
   const double b = std::abs(p.rel_bias) < 5e-5 ? 0.0 : p.rel_bias;
-  return fmt::format("{:+.2f} % ± {:.2f} %", 100.0 * b, 100.0 * p.rel_bias_se);
+  // Fixed point while it reads (a diverged estimator's bias can be 1e36 %).
+  if (std::abs(b) < 1e3 && std::abs(p.rel_bias_se) < 1e3)
+    return fmt::format("{:+.2f} % ± {:.2f} %", 100.0 * b, 100.0 * p.rel_bias_se);
+  return fmt::format("{:+.3g} % ± {:.3g} %", 100.0 * b, 100.0 * p.rel_bias_se);
 }
 std::string ratio(double v) { return na_or(v, "{:.3g}"); }
 std::string seconds(double t) { return std::isfinite(t) ? shortest(t) + " s" : "n/a"; }

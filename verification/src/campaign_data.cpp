@@ -2,7 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "cmkf/format/input_error.hpp"
 
@@ -23,7 +25,37 @@ CampaignData read_campaign_data(const std::filesystem::path& dir) {
         fmt::format("{} rows, campaign.json says {} runs", d.runs.rows.size(), d.info.runs));
   for (double t : d.info.checkpoints)
     if (t <= d.info.duration + 0.5 * d.info.dt) d.checkpoints.push_back(t);
+  // The NEES is defined at every step of a filter whose covariance stays finite and positive
+  // definite, and the NIS at every measurement, so an undefined block average (of the NIS: in a
+  // block that holds a measurement) marks the run as diverged from that block on.
+  const io::CsvTable& b = d.blocks;
+  const std::size_t ir = io::column(b, "run"), i0 = io::column(b, "t_start"),
+                    i1 = io::column(b, "t_end"), iv = io::column(b, "nees_avg"),
+                    is = io::column(b, "nis_avg");
+  const auto measured = [&](const std::vector<double>& row) {
+    const double k = static_cast<double>(d.info.measure_every);
+    return std::floor(std::round(row[i1] / d.info.dt) / k) >
+           std::floor(std::round(row[i0] / d.info.dt) / k);
+  };
+  d.diverged_from.assign(static_cast<std::size_t>(d.info.runs),
+                         std::numeric_limits<double>::infinity());
+  for (std::size_t k = 0; k < b.rows.size(); ++k) {
+    const auto& row = b.rows[k];
+    if (!(row[ir] >= 0 && row[ir] < static_cast<double>(d.info.runs)) ||
+        row[ir] != std::floor(row[ir]))
+      throw io::InputError(b.path, b.lines[k], fmt::format("run index {} out of range", row[ir]));
+    double& from = d.diverged_from[static_cast<std::size_t>(row[ir])];
+    if (!std::isfinite(row[iv]) || (!std::isfinite(row[is]) && measured(row)))
+      from = std::min(from, row[i0]);
+  }
   return d;
+}
+
+std::vector<int> CampaignData::diverged_runs(double t) const {
+  std::vector<int> out;
+  for (std::size_t r = 0; r < diverged_from.size(); ++r)
+    if (diverged(r, t)) out.push_back(static_cast<int>(r));
+  return out;
 }
 
 std::string window_text(double a, double b) { return fmt::format("[{:g}, {:g}] s", a, b); }
@@ -38,13 +70,10 @@ std::vector<double> window_averages(const CampaignData& d, const std::string& co
   const double tol = 0.5 * d.info.dt;
   for (std::size_t k = 0; k < blocks.rows.size(); ++k) {
     const auto& row = blocks.rows[k];
-    const double r = row[ir];
-    if (!(r >= 0 && r < runs) || r != std::floor(r))
-      throw io::InputError(blocks.path, blocks.lines[k],
-                           fmt::format("run index {} out of range", r));
+    const double r = row[ir];  // a valid index: read_campaign_data checked it
     if (row[i0] >= a - tol && row[i1] <= b + tol) {
       const double len = row[i1] - row[i0];
-      if (!std::isfinite(row[iv]))
+      if (!std::isfinite(row[iv]) && !d.diverged(static_cast<std::size_t>(r), row[i1]))
         throw io::InputError(blocks.path, blocks.lines[k], fmt::format("{} is undefined", column));
       sum[static_cast<std::size_t>(r)] += row[iv] * len;
       w[static_cast<std::size_t>(r)] += len;
@@ -72,7 +101,7 @@ std::vector<double> run_column(const CampaignData& d, const std::string& name) {
   std::vector<double> v;
   v.reserve(runs.rows.size());
   for (std::size_t k = 0; k < runs.rows.size(); ++k) {
-    if (!std::isfinite(runs.rows[k][i]))
+    if (!std::isfinite(runs.rows[k][i]) && !d.diverged(k))
       throw io::InputError(runs.path, runs.lines[k], fmt::format("{} is undefined", name));
     v.push_back(runs.rows[k][i]);
   }

@@ -41,6 +41,44 @@ namespace {
 
 const io::CampaignLayout& layout(const CheckInput& in) { return in.data.info.layout; }
 
+// ---- divergent runs ------------------------------------------------------------------------
+
+// The rejection of a statistic that is undefined because runs diverged (docs/math.md,
+// "Divergent runs"): a filter whose covariance or error stops being finite is inconsistent, so
+// the check fails with p = 0. Evaluating it on the runs that survived would hide the divergence;
+// refusing the campaign would leave no verdict at all.
+TestResult diverged_result(const std::vector<int>& runs, int total, const std::string& what) {
+  TestResult t;
+  t.name = "divergence";
+  t.statistic = static_cast<double>(runs.size());
+  t.lower = t.upper = 0.0;
+  t.p_value = 0.0;
+  t.passed = false;
+  std::string list;
+  for (std::size_t k = 0; k < runs.size() && k < 10; ++k)
+    list += fmt::format("{}{}", k ? ", " : "", runs[k]);
+  if (runs.size() > 10) list += ", ...";
+  t.note =
+      fmt::format("{} undefined: {} of {} runs diverged (runs {}); a consistent filter has none",
+                  what, runs.size(), total, list);
+  return t;
+}
+
+// Adds the test `eval` on the per-run values v, or, when some are undefined (only a run that
+// diverged can have one: campaign_data.hpp), its rejection for divergence.
+void test_runs(CheckSink& out, const io::Requirement& r, std::string id, std::string window,
+               std::string_view figure, const CheckInput& in, const std::vector<double>& v,
+               const std::string& what, std::function<TestResult(double)> eval) {
+  std::vector<int> undefined;
+  for (std::size_t k = 0; k < v.size(); ++k)
+    if (!std::isfinite(v[k])) undefined.push_back(static_cast<int>(k));
+  if (!undefined.empty()) {
+    const TestResult t = diverged_result(undefined, in.data.run_count(), what);
+    eval = [t](double) { return t; };
+  }
+  out.test(r, std::move(id), std::move(window), figure, std::move(eval));
+}
+
 // ---- NEES and NIS --------------------------------------------------------------------------
 
 // Per-run window averages of the NEES (n dof) or NIS (m dof): independent across runs, so
@@ -49,8 +87,8 @@ const io::CampaignLayout& layout(const CheckInput& in) { return in.data.info.lay
 void window_average(const io::Requirement& r, const Window& w, const CheckInput& in, CheckSink& out,
                     const char* column, int dof, std::string_view figure) {
   auto v = window_averages(in.data, column, w.start, w.end);
-  out.test(r, r.id + "." + w.id, w.text, figure,
-           [v, dof](double al) { return window_average_test(v, dof, al); });
+  test_runs(out, r, r.id + "." + w.id, w.text, figure, in, v, column,
+            [v, dof](double al) { return window_average_test(v, dof, al); });
 }
 void nees_window(const io::Requirement& r, const Window& w, const CheckInput& in, CheckSink& out) {
   window_average(r, w, in, out, "nees_avg", layout(in).n(), io::figure::kNees);
@@ -63,9 +101,10 @@ void nis_window(const io::Requirement& r, const Window& w, const CheckInput& in,
 void nees_components(const io::Requirement& r, const Window& w, const CheckInput& in,
                      CheckSink& out) {
   for (const auto& s : layout(in).states) {
-    auto v = window_averages(in.data, io::col::nees_comp_avg(s), w.start, w.end);
-    out.test(r, fmt::format("{}.{}.{}", r.id, s, w.id), w.text, io::figure::kNeesComponents,
-             [v](double al) { return window_average_test(v, 1, al); });
+    const std::string column = io::col::nees_comp_avg(s);
+    auto v = window_averages(in.data, column, w.start, w.end);
+    test_runs(out, r, fmt::format("{}.{}.{}", r.id, s, w.id), w.text, io::figure::kNeesComponents,
+              in, v, column, [v](double al) { return window_average_test(v, 1, al); });
   }
 }
 
@@ -92,11 +131,20 @@ void steps(const io::Requirement& r, const Window& w, const CheckInput& in, Chec
       continue;
     }
     const double avg = d.ensemble.rows[row][col];
-    if (!std::isfinite(avg))
-      throw io::InputError(d.ensemble.path, d.ensemble.lines[row],
-                           fmt::format("{} is undefined at the checkpoint t = {:g} s", name, t));
+    std::function<TestResult(double)> eval = [avg, N, dof](double al) {
+      return mc_average_chi2_test(avg, N, dof, al);
+    };
+    if (!std::isfinite(avg)) {
+      // The ensemble mean includes every run: undefined once one has diverged.
+      const auto lost = d.diverged_runs(t + 0.5 * dt);
+      if (lost.empty())
+        throw io::InputError(d.ensemble.path, d.ensemble.lines[row],
+                             fmt::format("{} is undefined at the checkpoint t = {:g} s", name, t));
+      const TestResult res = diverged_result(lost, N, name);
+      eval = [res](double) { return res; };
+    }
     out.test(r, id, fmt::format("t = {:g} s", t), nees ? io::figure::kNees : io::figure::kNis,
-             [avg, N, dof](double al) { return mc_average_chi2_test(avg, N, dof, al); });
+             std::move(eval));
   }
 }
 void nees_steps(const io::Requirement& r, const Window& w, const CheckInput& in, CheckSink& out) {
@@ -114,9 +162,10 @@ void nis_steps(const io::Requirement& r, const Window& w, const CheckInput& in, 
 void whiteness(const io::Requirement& r, const Window& w, const CheckInput& in, CheckSink& out) {
   for (const auto& j : layout(in).measurements)
     for (int L = 1; L <= layout(in).lags; ++L) {
-      auto v = run_column(in.data, io::col::rho(j, L));
-      out.test(r, fmt::format("{}.{}.lag{}", r.id, j, L), w.text, io::figure::kWhiteness,
-               [v](double al) { return mean_test(v, 0.0, al); });
+      const std::string column = io::col::rho(j, L);
+      auto v = run_column(in.data, column);
+      test_runs(out, r, fmt::format("{}.{}.lag{}", r.id, j, L), w.text, io::figure::kWhiteness, in,
+                v, column, [v](double al) { return mean_test(v, 0.0, al); });
     }
 }
 
@@ -135,9 +184,10 @@ void kurtosis(const io::Requirement& r, const Window& w, const CheckInput& in, C
                            "white_steps must be positive and the same in every run");
   const double expected = 3.0 * n / (n + 2.0);
   for (const auto& j : layout(in).measurements) {
-    auto v = run_column(in.data, io::col::kurt(j));
-    out.test(r, fmt::format("{}.{}", r.id, j), w.text, io::figure::kWhiteness,
-             [v, expected](double al) { return mean_test(v, expected, al); });
+    const std::string column = io::col::kurt(j);
+    auto v = run_column(in.data, column);
+    test_runs(out, r, fmt::format("{}.{}", r.id, j), w.text, io::figure::kWhiteness, in, v, column,
+              [v, expected](double al) { return mean_test(v, expected, al); });
   }
 }
 
@@ -209,8 +259,8 @@ void theta_bias(const io::Requirement& r, const Window& w, const CheckInput& in,
                      [&](int, const std::string& name, double truth, const std::string& id) {
                        const double tl = in.data.checkpoints.back();
                        auto v = raw_at(in, name, tl);
-                       out.test(r, id, at_text(tl), io::figure::kTheta,
-                                [v, truth](double al) { return mean_test(v, truth, al); });
+                       test_runs(out, r, id, at_text(tl), io::figure::kTheta, in, v, name,
+                                 [v, truth](double al) { return mean_test(v, truth, al); });
                      });
 }
 
@@ -224,8 +274,8 @@ void theta_spread(const io::Requirement& r, const Window& w, const CheckInput& i
                        if (!sd) return;
                        auto v = raw_at(in, name, tl);
                        const double var = *sd * *sd;
-                       out.test(r, id, at_text(tl), io::figure::kTheta,
-                                [v, var](double al) { return variance_ratio_test(v, var, al); });
+                       test_runs(out, r, id, at_text(tl), io::figure::kTheta, in, v, name,
+                                 [v, var](double al) { return variance_ratio_test(v, var, al); });
                      });
 }
 
@@ -250,8 +300,9 @@ void theta_exceedance(const io::Requirement& r, const Window& w, const CheckInpu
         std::int64_t x = 0;
         for (double e : v) x += std::abs(e - truth) > eps ? 1 : 0;
         const auto n = static_cast<std::int64_t>(v.size());
-        out.test(
-            r, id, at_text(tl), io::figure::kThetaExceedance, [x, n, p0, eps, name](double al) {
+        test_runs(
+            out, r, id, at_text(tl), io::figure::kThetaExceedance, in, v, name,
+            [x, n, p0, eps, name](double al) {
               TestResult t;
               t.name = "exceedance_binomial";
               t.statistic = static_cast<double>(x) / static_cast<double>(n);
@@ -284,15 +335,21 @@ void theta_rate(const io::Requirement& r, const Window& w, const CheckInput& in,
         }
         std::vector<std::vector<double>> err(static_cast<std::size_t>(N),
                                              std::vector<double>(ts.size()));
+        // Per run, its error at the first checkpoint where it is undefined (if any).
+        std::vector<double> first_undefined(static_cast<std::size_t>(N), 0.0);
         for (std::size_t j = 0; j < ts.size(); ++j) {
           const auto v = raw_at(in, name, ts[j]);
-          for (std::size_t k = 0; k < v.size(); ++k) err[k][j] = v[k] - truth;
+          for (std::size_t k = 0; k < v.size(); ++k) {
+            err[k][j] = v[k] - truth;
+            if (!std::isfinite(v[k])) first_undefined[k] = v[k];
+          }
         }
         // A fixed stream per campaign seed and parameter: the same campaign, the same evidence.
         const StreamKey key{in.data.info.seed, 0, 0x5105e000u + static_cast<std::uint64_t>(i)};
-        out.test(r, id, w.text, io::figure::kThetaRate, [ts, err, key](double al) {
-          return loglog_slope_bootstrap_test(ts, err, -0.5, al, key);
-        });
+        test_runs(out, r, id, w.text, io::figure::kThetaRate, in, first_undefined, name,
+                  [ts, err, key](double al) {
+                    return loglog_slope_bootstrap_test(ts, err, -0.5, al, key);
+                  });
       });
 }
 

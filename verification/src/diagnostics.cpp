@@ -18,6 +18,11 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // Length of the consistency-onset windows, s (rounded to whole blocks).
 constexpr double kOnsetWindow = 600.0;
+
+std::vector<double> defined(std::vector<double> v) {
+  std::erase_if(v, [](double x) { return !std::isfinite(x); });
+  return v;
+}
 }  // namespace
 
 void add_estimates(io::Evidence& ev, const CampaignData& d, const Prediction& pred) {
@@ -41,8 +46,17 @@ void add_estimates(io::Evidence& ev, const CampaignData& d, const Prediction& pr
     io::ParameterConvergence conv;
     conv.parameter = name;
     for (double t : d.checkpoints) {
-      const auto v = run_column(d, io::col::theta_raw_at(name, t));
-      const auto f = run_column(d, io::col::theta_at(name, t));
+      // The summaries are over the runs whose estimate is defined; the runs lost to divergence
+      // are counted beside them (docs/math.md, "Divergent runs").
+      const auto v = defined(run_column(d, io::col::theta_raw_at(name, t)));
+      const auto f = defined(run_column(d, io::col::theta_at(name, t)));
+      if (v.empty() || f.empty()) {
+        for (auto* x : {&conv.rms_error, &conv.predicted_sd, &conv.mean, &conv.mc_sd, &conv.crb_sd,
+                        &conv.efficiency})
+          x->push_back(kNaN);
+        conv.exceedance.push_back({t, kExceedanceEpsilon * std::abs(truth), kNaN, kNaN, kNaN});
+        continue;
+      }
       double s = 0.0;
       for (double e : v) s += (e - truth) * (e - truth);
       conv.rms_error.push_back(std::sqrt(s / static_cast<double>(v.size())));
@@ -105,8 +119,16 @@ io::ConsistencyOnset consistency_onset(const CampaignData& d, double alpha_famil
     cw.t_end = (w + 1) * len;
     const auto nees = window_averages(d, "nees_avg", cw.t_start, cw.t_end);
     const auto nis = window_averages(d, "nis_avg", cw.t_start, cw.t_end);
-    const TestResult a = window_average_test(nees, n, on.alpha_each);
-    const TestResult b = window_average_test(nis, m, on.alpha_each);
+    // A window in which a run has diverged is not consistent (docs/math.md, "Divergent runs").
+    const auto test = [&](const std::vector<double>& v, int dof) {
+      if (std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); }))
+        return window_average_test(v, dof, on.alpha_each);
+      TestResult t;
+      t.p_value = 0.0;
+      return t;
+    };
+    const TestResult a = test(nees, n);
+    const TestResult b = test(nis, m);
     cw.nees = a.statistic;
     cw.nees_p = a.p_value;
     cw.nis = b.statistic;

@@ -230,6 +230,37 @@ TEST(VerifySeed, HeavyTailedInnovationsFailKurtosisOnly) {
   }
 }
 
+TEST(VerifySeed, DivergedRunFailsEveryCheckItEntersWithPZero) {
+  // One run of 200 goes non-finite at 1200 s (docs/math.md, "Divergent runs"): every check
+  // whose statistic includes it is rejected with p = 0 and names the run; the checks before the
+  // divergence are evaluated as usual.
+  Synthetic s = seed_campaign();
+  s.diverged_run = 7;
+  s.diverged_at = 1200.0;
+  const auto ev = verify(s, "diverged");
+  EXPECT_FALSE(ev.pass);
+  for (const char* id :
+       {"REQ-NEES-01.w600-1800", "REQ-NEES-01.w1800-3600", "REQ-NEES-02.t1200", "REQ-NEES-02.t3600",
+        "REQ-NIS-01.w1800-3600", "REQ-NIS-02.t1800", "REQ-NEES-03.b_y.w600-1800",
+        "REQ-WHITE-01.v_y.lag5", "REQ-GAUSS-01.r_x"}) {
+    const auto* t = find(ev, id);
+    ASSERT_NE(t, nullptr) << id;
+    EXPECT_FALSE(t->passed) << id;
+    EXPECT_EQ(t->p_value, 0.0) << id;
+    EXPECT_NE(t->note.find("1 of 200 runs diverged (runs 7)"), std::string::npos) << t->note;
+  }
+  // Before 1200 s every run is defined: tested, and passed.
+  EXPECT_TRUE(find(ev, "REQ-NEES-02.t600")->passed);
+  EXPECT_NE(find(ev, "REQ-NEES-02.t600")->p_value, 0.0);
+  // The estimates stayed finite: the parameter checks are evaluated on all runs.
+  EXPECT_TRUE(find(ev, "REQ-SV-01.S_v_x")->passed);
+  // Consistent in the first two windows only: never from one on to the end.
+  EXPECT_FALSE(ev.consistency.consistent_from.has_value()) << ev.consistency.note;
+  ASSERT_EQ(ev.consistency.windows.size(), 6u);
+  EXPECT_TRUE(ev.consistency.windows[0].passed);
+  EXPECT_FALSE(ev.consistency.windows[2].passed);
+}
+
 TEST(VerifySeed, FixedEstimatorMakesParameterChecksNotApplicable) {
   const auto ev = verify(seed_campaign("fixed"), "fixed");
   EXPECT_TRUE(ev.pass) << ev.message;
@@ -339,6 +370,58 @@ TEST(VerifyIntegrity, TooFewRunsOrRowsAreInputErrors) {
   const auto one = write_campaign(s, "one");
   expect_input_error(one, "campaign.json:0: need at least 2 runs, got 1");
   fs::remove_all(one);
+}
+
+TEST(VerifyIntegrity, UndefinedValueOfARunThatDidNotDivergeIsAnInputError) {
+  // An empty cell is accepted only from a run whose NEES shows it diverged, and only from then
+  // on: anywhere else it is missing data, located at its row.
+  Synthetic s = seed_campaign();
+  s.info.runs = 20;
+  const auto dir = write_campaign(s, "undefined");
+  const auto blank = [](const fs::path& d, const char* file, int line, int column) {
+    std::ifstream in(d / file);
+    std::vector<std::string> rows;
+    for (std::string l; std::getline(in, l);) rows.push_back(l);
+    in.close();
+    auto cells =
+        cmkf::verification::testing::split_header(rows[static_cast<std::size_t>(line - 1)]);
+    cells[static_cast<std::size_t>(column)].clear();
+    std::string joined;
+    for (std::size_t i = 0; i < cells.size(); ++i) joined += (i ? "," : "") + cells[i];
+    rows[static_cast<std::size_t>(line - 1)] = joined;
+    std::ofstream out(d / file);
+    for (const auto& r : rows) out << r << '\n';
+  };
+  const auto header = cmkf::verification::testing::split_header(
+      cmkf::io::runs_header(s.info.layout, s.info.checkpoints));
+  const auto kurt =
+      static_cast<int>(std::find(header.begin(), header.end(), "kurt_r_x") - header.begin());
+  blank(dir, "runs.csv", 5, kurt);  // run 3
+  cmkf::io::seal_campaign_files(dir);
+  expect_input_error(dir, "runs.csv:5: kurt_r_x is undefined");
+  fs::remove_all(dir);
+  // Run 3 diverges at 1800 s; a NEES component of its block at 1200 s (before) is empty too.
+  s.diverged_run = 3;
+  s.diverged_at = 1800.0;
+  const auto d2 = write_campaign(s, "before");
+  const int block20 = 1 + 3 * 60 + 20 + 1;  // the line of run 3's block 20 (1200 s)
+  blank(d2, "blocks.csv", block20, 6);      // nees_comp_avg_r_x
+  cmkf::io::seal_campaign_files(d2);
+  expect_input_error(d2, "blocks.csv:202: nees_comp_avg_r_x is undefined");
+  fs::remove_all(d2);
+  // An undefined NIS in a block with a measurement is itself a divergence (NEES defined).
+  s.diverged_run = -1;
+  const auto d3 = write_campaign(s, "nis");
+  blank(d3, "blocks.csv", block20, 5);  // nis_avg
+  cmkf::io::seal_campaign_files(d3);
+  const Evidence ev = verify_campaign(d3);
+  fs::remove_all(d3);
+  const auto* t = find(ev, "REQ-NIS-01.w600-1800");
+  ASSERT_NE(t, nullptr);
+  EXPECT_EQ(t->p_value, 0.0);
+  EXPECT_NE(t->note.find("nis_avg undefined: 1 of 20 runs diverged (runs 3)"), std::string::npos)
+      << t->note;
+  EXPECT_TRUE(find(ev, "REQ-NEES-01.w600-1800")->passed);
 }
 
 TEST(VerifyIntegrity, AlteredOrMissingDataFileIsRefused) {

@@ -34,6 +34,11 @@ struct Synthetic {
   double theta_bias = 0.0;  // departure: relative bias of the estimate
   double rho_mean = 0.0;    // departure: coloured innovations
   double kurt_shift = 0.0;  // departure: heavy-tailed innovations
+  /// Departure: run `diverged_run` diverges at `diverged_at` (a block start): its block
+  /// statistics from then on, its per-run innovation statistics and the ensemble means from then
+  /// on are undefined (empty cells), as the campaign writes them for a filter gone non-finite.
+  int diverged_run = -1;
+  double diverged_at = 0.0;
 };
 
 inline std::vector<std::string> split_header(const std::string& h) {
@@ -98,6 +103,9 @@ inline std::filesystem::path write_campaign(const Synthetic& s, const std::strin
                                         {"steps", s.block / c.dt}};
         for (const auto& st : l.states)
           v[io::col::nees_comp_avg(st)] = s.nees_scale * (1.0 + off / n + 0.05 * n01(g));
+        if (r == s.diverged_run && k * s.block >= s.diverged_at)
+          for (auto& [column, x] : v)
+            if (column.starts_with("nees") || column.starts_with("nis")) x = NAN;
         write_row(b, cols, v);
       }
     }
@@ -113,12 +121,14 @@ inline std::filesystem::path write_campaign(const Synthetic& s, const std::strin
       const double t = s.ensemble_every * k;
       const double step = std::round(t / c.dt);
       const bool fix = k > 0 && std::fmod(step, c.measure_every) == 0.0;
+      const bool lost = s.diverged_run >= 0 && t >= s.diverged_at;
+      const double nees = s.nees_scale * cn(g) / runs, nis = s.nis_scale * cm(g) / runs;
       write_row(e, cols,
                 {{"step", step},
                  {"t", t},
                  {"runs", runs},
-                 {"nees_mean", s.nees_scale * cn(g) / runs},
-                 {"nis_mean", fix ? s.nis_scale * cm(g) / runs : NAN}});
+                 {"nees_mean", lost ? NAN : nees},
+                 {"nis_mean", fix && !lost ? nis : NAN}});
     }
   }
   {
@@ -145,6 +155,11 @@ inline std::filesystem::path write_campaign(const Synthetic& s, const std::strin
       v["white_steps"] = w;
       for (const auto& j : l.measurements)
         v[io::col::kurt(j)] = 3.0 * w / (w + 2.0) + s.kurt_shift + std::sqrt(24.0 / w) * n01(g);
+      if (r == s.diverged_run)
+        for (auto& [column, x] : v)
+          if (column.starts_with("rho") || column.starts_with("kurt") ||
+              column.starts_with("nees") || column.starts_with("nis"))
+            x = NAN;
       write_row(f, cols, v);
     }
   }

@@ -81,7 +81,9 @@ struct WhittleOptions {
   /// Target for the summed quadrature error estimate, entrywise relative to sqrt(I_ii I_jj)
   /// (a scale-free measure: theta may mix units).
   double relative_tolerance = 1e-10;
-  /// Integrand evaluations allowed (15 per panel); the seed model needs ~650.
+  /// Integrand evaluations allowed (15 per panel); the seed model needs ~650. The bisection
+  /// also stops, unconverged, once 20 000 evaluations in a row have not halved the error
+  /// estimate (a feature it cannot resolve).
   int max_evaluations = 400000;
   /// Uniform panels on [0, pi] before grading and adaptive bisection.
   int base_panels = 8;
