@@ -4,6 +4,7 @@
 #include <fmt/ranges.h>
 #include <CLI/CLI.hpp>
 
+#include <sched.h>
 #include <signal.h>
 #include <toml++/toml.h>
 #include <unistd.h>
@@ -50,6 +51,24 @@ void install_sigint_handler() {
   sa.sa_flags = SA_RESETHAND;  // a second Ctrl-C ends the process at once
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);  // `kill`, a batch system's time limit: the same clean stop
+}
+
+// The default worker count of `cmkf campaign`: the CPUs this process may run on (its affinity
+// mask, as `nproc` counts them: a batch job's cpuset, not the whole node), shared among the MPI
+// ranks on this node. Results do not depend on it (README, "Monte Carlo campaigns": exactness).
+int default_threads() {
+  int cpus = 0;
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof set, &set) == 0) cpus = CPU_COUNT(&set);
+  if (cpus < 1) cpus = static_cast<int>(std::thread::hardware_concurrency());
+  int local_ranks = 1;
+  for (const char* v : {"OMPI_COMM_WORLD_LOCAL_SIZE", "MPI_LOCALNRANKS"})
+    if (const char* n = std::getenv(v); n != nullptr && std::atoi(n) > 0) {
+      local_ranks = std::atoi(n);
+      break;
+    }
+  return std::max(1, cpus / local_ranks);
 }
 
 sigset_t stop_signals() {
@@ -205,7 +224,10 @@ int main(int argc, char** argv) {
           ->check(whole_number_in(cmkf::mc::kMinCampaignRuns, cmkf::mc::kMaxCampaignRuns));
   auto* c_seed = c->add_option("--seed", camp_seed, "Campaign seed (campaign.seed)")
                      ->check(whole_number_in(0, kMaxSeed));
-  c->add_option("--threads", camp.threads, "Worker threads (results do not depend on it)")
+  camp.threads = default_threads();
+  c->add_option("--threads", camp.threads,
+                "Worker threads (default: this process's CPUs, shared among the MPI ranks on "
+                "the node; results do not depend on it)")
       ->capture_default_str();
   c->add_option("--shard", camp.shard,
                 "Compute shard K of M (0-based, K/M) and keep its checkpoints for `cmkf merge`");

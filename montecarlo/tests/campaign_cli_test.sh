@@ -41,6 +41,18 @@ grep -q 'run-steps/s' "$work/summary" && ok || bad "no throughput summary: $(cat
 grep -q '"format": "cmkf-campaign-4"' "$work/t1/campaign.json" && ok || bad "campaign.json format"
 grep -q '"format": "cmkf-run-1"' "$work/t1/run.json" && ok || bad "run.json format"
 grep -q '"threads": 2' "$work/t2/run.json" && ok || bad "run.json throughput threads"
+# Without --threads: the CPUs this process may use (nproc), one per core of a 2-core job;
+# shared among the ranks of a node under MPI. The outputs are the same bytes.
+"$CMKF" campaign "${small[@]}" --quiet --out "$work/tdef" || bad "campaign default threads"
+same_outputs "$work/t1" "$work/tdef" "threads 1 vs default"
+grep -q "\"threads\": $(nproc)\$" "$work/tdef/run.json" && ok || bad "default threads != nproc"
+rm -rf "$work/tdef"
+OMPI_COMM_WORLD_LOCAL_SIZE=$(($(nproc) * 2)) "$CMKF" campaign "${small[@]}" --quiet --out "$work/tdef" \
+  2>/dev/null; rc=$?
+# (a cmkf built without MPI refuses a job that looks started by mpirun only by
+# OMPI_COMM_WORLD_SIZE; the local size alone just divides the CPUs)
+[ $rc -eq 0 ] && grep -q '"threads": 1$' "$work/tdef/run.json" && ok \
+  || bad "default threads with more local ranks than CPUs: exit $rc"
 # Integrity records: sha256sum agrees with campaign.json; an altered data file is refused by
 # verify, report and --resume (exit 2, located), and verify writes no evidence from it.
 rec=$(grep -A1 '"name": "runs.csv"' "$work/t1/campaign.json" | grep -o '[0-9a-f]\{64\}')

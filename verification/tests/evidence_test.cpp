@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <limits>
 
 #include "cmkf/covariance_matching.hpp"
 #include "cmkf/fisher.hpp"
@@ -163,6 +164,25 @@ TEST(VerifySeed, MlSpreadIsJudgedAgainstTheCramerRaoBound) {
   EXPECT_FALSE(find(ev, "REQ-SV-02.S_v_x")->passed);
   EXPECT_TRUE(find(ev, "REQ-SV-01.S_v_x")->passed);
   EXPECT_EQ(ev.theta_predicted_std[0], ev.theta_crb_std[0]);
+}
+
+TEST(VerifySeed, GlsSpreadIsJudgedAgainstItsSandwich) {
+  // Estimates spreading as the lag-0 seed estimator's (0.32 relative at 1 h) are 2.8 times what
+  // GLS on lags 0..2 predicts (docs/baselines.md, "gls: its predicted spread"): REQ-SV-02 fails.
+  const auto wide = verify(seed_campaign("gls"), "gls_wide");
+  EXPECT_FALSE(find(wide, "REQ-SV-02.S_v_x")->passed);
+  EXPECT_NEAR(wide.theta_predicted_std[0] / 1e-6, 0.116, 0.005);
+  // Spreading as predicted: passes.
+  Synthetic s = seed_campaign("gls");
+  const std::vector<double> ts = wide.checkpoints, sd = wide.convergence[0].predicted_sd;
+  s.theta_sd = [ts, sd](double t, int) {
+    for (std::size_t k = 0; k < ts.size(); ++k)
+      if (ts[k] == t) return sd[k];
+    return std::numeric_limits<double>::quiet_NaN();
+  };
+  const auto own = verify(s, "gls_own");
+  EXPECT_TRUE(find(own, "REQ-SV-02.S_v_x")->passed);
+  EXPECT_TRUE(find(own, "REQ-SV-02.S_v_y")->passed);
 }
 
 TEST(VerifySeed, NoApplicableCheckIsNotAPass) {
