@@ -124,20 +124,23 @@ Power read_power(const Reader& r) {
     p.fa_lower = opt_number(*fa, "lower");
     p.fa_upper = opt_number(*fa, "upper");
   }
-  const JsonView classes = root.at("classes");
-  for (std::size_t i = 0; i < classes.size(); ++i) {
-    const JsonView c = classes.at(i);
-    PowerClass pc;
-    pc.cls = c.at("class").string();
-    pc.label = opt_text(c, "label");
-    pc.magnitude = c.at("magnitude").number();
-    pc.campaigns = opt_number(c, "campaigns");
-    pc.detections = opt_number(c, "detections");
-    pc.rate = opt_number(c, "rate");
-    pc.lower = opt_number(c, "lower");
-    pc.upper = opt_number(c, "upper");
-    p.classes.push_back(std::move(pc));
-  }
+  const auto cells = [](const JsonView& a, std::vector<PowerClass>& out) {
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const JsonView c = a.at(i);
+      PowerClass pc;
+      pc.cls = c.at("class").string();
+      pc.label = opt_text(c, "label");
+      pc.magnitude = c.at("magnitude").number();
+      pc.campaigns = opt_number(c, "campaigns");
+      pc.detections = opt_number(c, "detections");
+      pc.rate = opt_number(c, "rate");
+      pc.lower = opt_number(c, "lower");
+      pc.upper = opt_number(c, "upper");
+      out.push_back(std::move(pc));
+    }
+  };
+  if (const auto fas = root.find("false_alarms")) cells(*fas, p.false_alarms);
+  cells(root.at("classes"), p.classes);
   return p;
 }
 

@@ -98,6 +98,8 @@ struct PowerClass {
 struct Power {
   double alpha_family = kNaN, runs = kNaN, duration = kNaN;
   double fa_campaigns = kNaN, fa_alarms = kNaN, fa_rate = kNaN, fa_lower = kNaN, fa_upper = kNaN;
+  /// Every correct filter's false-alarm cell (power.json "false_alarms"; detections = alarms).
+  std::vector<PowerClass> false_alarms;
   std::vector<PowerClass> classes;
 };
 

@@ -95,6 +95,16 @@ void Builder::power() {
            num(p.alpha_family), num(p.runs), num(p.duration))),
        text(" See "), Span(figure_link(figure_ids::kPower).front()), text(".")},
       {}});
+  if (!p.false_alarms.empty()) {
+    // Each correct filter (the fixed one, the adaptive one at the true model): its own rate.
+    TableBlock fa{
+        {"Correct filter", "Label", "Alarms / campaigns", "False-alarm rate", "Interval"}, {}, {}};
+    for (const auto& c : p.false_alarms)
+      fa.rows.push_back({cell(c.cls), cell(c.label),
+                         cell(fmt::format("{} / {}", num(c.detections), num(c.campaigns)), "num"),
+                         cell(num(c.rate), "num"), cell(region(c.lower, c.upper), "num")});
+    doc.blocks.emplace_back(std::move(fa));
+  }
   TableBlock t{
       {"Fault class", "Magnitude", "Label", "Detections / campaigns", "Detection rate", "Interval"},
       {},

@@ -96,12 +96,19 @@ PowerSummary summarize_power(const std::vector<PowerRecord>& records, double alp
   s.false_alarm.label = "correct filter";
   std::vector<std::pair<std::string, double>> order;
   std::map<std::pair<std::string, double>, PowerCell> cells;
+  std::vector<std::string> correct_order;
+  std::map<std::string, PowerCell> correct;
   for (const auto& r : records) {
     s.runs = r.runs;
     s.duration = r.duration;
-    if (r.fault_class == "correct") {
-      ++s.false_alarm.campaigns;
-      s.false_alarm.alarms += r.failed;
+    if (r.fault_class.starts_with("correct")) {
+      if (!correct.count(r.fault_class)) {
+        correct_order.push_back(r.fault_class);
+        correct[r.fault_class] = PowerCell{r.fault_class, r.label, 1.0};
+      }
+      auto& c = correct[r.fault_class];
+      ++c.campaigns;
+      c.alarms += r.failed;
       continue;
     }
     const auto key = std::make_pair(r.fault_class, r.magnitude);
@@ -113,7 +120,11 @@ PowerSummary summarize_power(const std::vector<PowerRecord>& records, double alp
     ++c.campaigns;
     c.alarms += r.failed;
   }
-  if (s.false_alarm.campaigns > 0) finish(s.false_alarm);
+  for (const auto& k : correct_order) {
+    finish(correct[k]);
+    s.false_alarms.push_back(correct[k]);
+    if (k == "correct") s.false_alarm = correct[k];
+  }
   for (const auto& k : order) {
     finish(cells[k]);
     s.classes.push_back(cells[k]);
@@ -142,6 +153,8 @@ nlohmann::json PowerSummary::to_json() const {
   j["alpha_family"] = alpha_family;
   j["campaign_size"] = {{"runs", runs}, {"duration", duration}};
   j["false_alarm"] = cell_json(false_alarm);
+  j["false_alarms"] = nlohmann::json::array();
+  for (const auto& c : false_alarms) j["false_alarms"].push_back(cell_json(c));
   j["classes"] = nlohmann::json::array();
   for (const auto& c : classes) j["classes"].push_back(cell_json(c));
   j["smallest_detected_at_0.99"] = smallest_detected;
@@ -159,12 +172,13 @@ int run_power_summary(const std::string& results, const std::string& out, double
                        c.label, c.campaigns, c.alarms, io::format_double(c.rate),
                        io::format_double(c.lower), io::format_double(c.upper));
   };
-  row(s.false_alarm);
+  for (const auto& c : s.false_alarms) row(c);
   for (const auto& c : s.classes) row(c);
   dir.commit();
-  std::cout << fmt::format("false-alarm rate {}/{} = {:.4f} [{:.4f}, {:.4f}] (designed {})\n",
-                           s.false_alarm.alarms, s.false_alarm.campaigns, s.false_alarm.rate,
-                           s.false_alarm.lower, s.false_alarm.upper, alpha_family);
+  for (const auto& c : s.false_alarms)
+    std::cout << fmt::format(
+        "false-alarm rate, {}: {}/{} = {:.4f} [{:.4f}, {:.4f}] (designed {})\n", c.label, c.alarms,
+        c.campaigns, c.rate, c.lower, c.upper, alpha_family);
   for (const auto& c : s.classes)
     std::cout << fmt::format("  {:<10} x{:<6g} detected {}/{} = {:.3f} [{:.3f}, {:.3f}]\n",
                              c.fault_class, c.magnitude, c.alarms, c.campaigns, c.rate, c.lower,

@@ -29,6 +29,27 @@ TEST(Power, SummarisesRatesWithExactIntervals) {
   EXPECT_EQ(s.to_json()["classes"][1]["detections"], 5);
 }
 
+TEST(Power, EveryCorrectFilterIsAFalseAlarmCell) {
+  // The fixed filter ("correct") and the adaptive one at the true model ("correct_ml"): each a
+  // false-alarm rate of its own, neither a fault class.
+  std::vector<PowerRecord> r;
+  for (int i = 0; i < 400; ++i)
+    r.push_back({"correct", 1.0, "correct filter", 1u + i, 50, 600, i % 100 == 0});
+  for (int i = 0; i < 400; ++i)
+    r.push_back({"correct_ml", 1.0, "correct adaptive filter (ml)", 1u + i, 50, 600, i < 6});
+  for (int i = 0; i < 10; ++i) r.push_back({"R", 2.0, "R x2", 1u + i, 50, 600, true});
+  const auto s = cmkf::verification::summarize_power(r, 0.01);
+  ASSERT_EQ(s.false_alarms.size(), 2u);
+  EXPECT_EQ(s.false_alarm.alarms, 4);
+  EXPECT_EQ(s.false_alarms[1].fault_class, "correct_ml");
+  EXPECT_EQ(s.false_alarms[1].alarms, 6);
+  EXPECT_DOUBLE_EQ(s.false_alarms[1].rate, 0.015);
+  ASSERT_EQ(s.classes.size(), 1u);
+  const auto j = s.to_json();
+  EXPECT_EQ(j["false_alarms"][1]["label"], "correct adaptive filter (ml)");
+  EXPECT_EQ(j["false_alarm"]["alarms"], 4);
+}
+
 TEST(Power, ResultsFileIsValidated) {
   const auto p = std::filesystem::temp_directory_path() / ("cmkf_pw_" + std::to_string(::getpid()));
   auto expect = [&](const std::string& text, const std::string& where) {

@@ -12,7 +12,9 @@ namespace cmkf::verification {
 
 /// One campaign's outcome: results.csv row `class,magnitude,label,seed,runs,duration,failed`.
 struct PowerRecord {
-  std::string fault_class;  ///< "correct" for the reference filter
+  /// "correct" for the reference (fixed) filter; any class starting with "correct" is a correct
+  /// filter too (e.g. "correct_ml", the adaptive one at the true model): a false-alarm cell.
+  std::string fault_class;
   double magnitude = 1.0;
   std::string label;
   std::uint64_t seed = 0;
@@ -32,7 +34,9 @@ struct PowerSummary {
   double alpha_family = 0.01;
   int runs = 0;
   double duration = 0.0;
-  PowerCell false_alarm;           ///< the "correct" class
+  PowerCell false_alarm;  ///< the "correct" class
+  /// Every correct-filter class ("correct", "correct_ml", ...), in input order.
+  std::vector<PowerCell> false_alarms;
   std::vector<PowerCell> classes;  ///< faults, in input order
   /// Per class and direction (below / above 1), the smallest |log magnitude| detected with
   /// rate >= 0.99, or none.
