@@ -141,6 +141,19 @@ Power read_power(const Reader& r) {
   };
   if (const auto fas = root.find("false_alarms")) cells(*fas, p.false_alarms);
   cells(root.at("classes"), p.classes);
+  if (const auto ts = root.find("thresholds"))
+    for (std::size_t i = 0; i < ts->size(); ++i) {
+      const JsonView t = ts->at(i);
+      PowerThresholdRow row;
+      row.cls = t.at("class").string();
+      row.direction = t.at("direction").string();
+      row.status = t.at("status").string();
+      row.level = t.at("level").number();
+      row.magnitude = t.at("magnitude").number_or_nan();
+      row.low = t.at("low").number_or_nan();
+      row.high = t.at("high").number_or_nan();
+      p.thresholds.push_back(std::move(row));
+    }
   return p;
 }
 

@@ -95,12 +95,19 @@ struct PowerClass {
          upper = kNaN;
 };
 
+/// power.json "thresholds": the magnitude detected with probability `level` (NaN: none).
+struct PowerThresholdRow {
+  std::string cls, direction, status;
+  double level = kNaN, magnitude = kNaN, low = kNaN, high = kNaN;
+};
+
 struct Power {
   double alpha_family = kNaN, runs = kNaN, duration = kNaN;
   double fa_campaigns = kNaN, fa_alarms = kNaN, fa_rate = kNaN, fa_lower = kNaN, fa_upper = kNaN;
   /// Every correct filter's false-alarm cell (power.json "false_alarms"; detections = alarms).
   std::vector<PowerClass> false_alarms;
   std::vector<PowerClass> classes;
+  std::vector<PowerThresholdRow> thresholds;
 };
 
 struct Inputs {

@@ -114,6 +114,19 @@ void Builder::power() {
                       cell(fmt::format("{} / {}", num(c.detections), num(c.campaigns)), "num"),
                       cell(num(c.rate), "num"), cell(region(c.lower, c.upper), "num")});
   doc.blocks.emplace_back(std::move(t));
+  if (!p.thresholds.empty()) {
+    // Where each curve crosses 0.5 and 0.99 (interpolated in log magnitude, with the crossings
+    // of the Clopper-Pearson bounds as the interval).
+    TableBlock th{
+        {"Fault class", "Direction", "Detection probability", "Magnitude", "Interval", "Located"},
+        {},
+        {}};
+    for (const auto& r : p.thresholds)
+      th.rows.push_back({cell(r.cls), cell(r.direction + " 1"), cell(num(r.level), "num"),
+                         cell(num(r.magnitude), "num"), cell(region(r.low, r.high), "num"),
+                         cell(r.status)});
+    doc.blocks.emplace_back(std::move(th));
+  }
   for (std::size_t i = 0; i < figure_blocks.size(); ++i)
     if (figure_set.figures[i].group == FigureGroup::kPower)
       doc.blocks.emplace_back(figure_blocks[i]);

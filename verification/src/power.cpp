@@ -3,9 +3,11 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -89,6 +91,69 @@ nlohmann::json cell_json(const PowerCell& c) {
 }
 }  // namespace
 
+namespace {
+
+// The magnitude at which rate(c) crosses `level`, walking out from 1 through `cells` (sorted
+// by |log magnitude|), interpolated in log |magnitude|; NaN if it never does. at_most: the
+// first cell already reaches it.
+double crossing(const std::vector<const PowerCell*>& cells, double level,
+                double (*rate)(const PowerCell&), bool& at_most) {
+  at_most = false;
+  for (std::size_t k = 0; k < cells.size(); ++k) {
+    const double r = rate(*cells[k]);
+    if (r < level) continue;
+    if (k == 0) {
+      at_most = true;
+      return cells[0]->magnitude;
+    }
+    const double r0 = rate(*cells[k - 1]);
+    const double x0 = std::log(cells[k - 1]->magnitude), x1 = std::log(cells[k]->magnitude);
+    const double w = r > r0 ? (level - r0) / (r - r0) : 1.0;
+    return std::exp(x0 + w * (x1 - x0));
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+std::vector<PowerThreshold> locate_thresholds(const std::vector<PowerCell>& classes) {
+  std::vector<std::pair<std::string, int>> order;
+  std::map<std::pair<std::string, int>, std::vector<const PowerCell*>> curves;
+  for (const auto& c : classes) {
+    if (c.magnitude == 1.0) continue;  // no direction: a fault of its own kind (delay, t4)
+    const auto key = std::make_pair(c.fault_class, c.magnitude < 1.0 ? -1 : 1);
+    if (!curves.count(key)) order.push_back(key);
+    curves[key].push_back(&c);
+  }
+  std::vector<PowerThreshold> out;
+  for (const auto& key : order) {
+    auto& cells = curves[key];
+    std::sort(cells.begin(), cells.end(), [](const PowerCell* a, const PowerCell* b) {
+      return std::abs(std::log(a->magnitude)) < std::abs(std::log(b->magnitude));
+    });
+    for (const double level : kPowerLevels) {
+      PowerThreshold t;
+      t.fault_class = key.first;
+      t.direction = key.second < 0 ? "below" : "above";
+      t.level = level;
+      bool at_most = false, unused = false;
+      t.magnitude = crossing(
+          cells, level, [](const PowerCell& c) { return c.rate; }, at_most);
+      // The upper bound's curve crosses nearest 1, the lower bound's farthest (NaN: beyond the
+      // magnitudes measured).
+      const double near = crossing(
+          cells, level, [](const PowerCell& c) { return c.upper; }, unused);
+      const double far = crossing(
+          cells, level, [](const PowerCell& c) { return c.lower; }, unused);
+      t.low = key.second < 0 ? far : near;
+      t.high = key.second < 0 ? near : far;
+      t.status = std::isnan(t.magnitude) ? "not reached" : at_most ? "at most" : "interpolated";
+      out.push_back(std::move(t));
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
 PowerSummary summarize_power(const std::vector<PowerRecord>& records, double alpha_family) {
   PowerSummary s;
   s.alpha_family = alpha_family;
@@ -144,6 +209,7 @@ PowerSummary summarize_power(const std::vector<PowerRecord>& records, double alp
                                    {"magnitude", c->magnitude},
                                    {"rate", c->rate},
                                    {"label", c->label}});
+  s.thresholds = locate_thresholds(s.classes);
   return s;
 }
 
@@ -158,6 +224,18 @@ nlohmann::json PowerSummary::to_json() const {
   j["classes"] = nlohmann::json::array();
   for (const auto& c : classes) j["classes"].push_back(cell_json(c));
   j["smallest_detected_at_0.99"] = smallest_detected;
+  const auto number_or_null = [](double x) {
+    return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr);
+  };
+  j["thresholds"] = nlohmann::json::array();
+  for (const auto& t : thresholds)
+    j["thresholds"].push_back({{"class", t.fault_class},
+                               {"direction", t.direction},
+                               {"level", t.level},
+                               {"status", t.status},
+                               {"magnitude", number_or_null(t.magnitude)},
+                               {"low", number_or_null(t.low)},
+                               {"high", number_or_null(t.high)}});
   return j;
 }
 
@@ -183,6 +261,11 @@ int run_power_summary(const std::string& results, const std::string& out, double
     std::cout << fmt::format("  {:<10} x{:<6g} detected {}/{} = {:.3f} [{:.3f}, {:.3f}]\n",
                              c.fault_class, c.magnitude, c.alarms, c.campaigns, c.rate, c.lower,
                              c.upper);
+  for (const auto& t : s.thresholds)
+    std::cout << fmt::format(
+        "  {:<10} {} 1: detected with probability {:g} at x{:.4g} [{:.4g}, "
+        "{:.4g}] ({})\n",
+        t.fault_class, t.direction, t.level, t.magnitude, t.low, t.high, t.status);
   return 0;
 }
 

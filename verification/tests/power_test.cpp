@@ -50,6 +50,46 @@ TEST(Power, EveryCorrectFilterIsAFalseAlarmCell) {
   EXPECT_EQ(j["false_alarm"]["alarms"], 4);
 }
 
+TEST(Power, ThresholdsAreInterpolatedInLogMagnitude) {
+  // R above 1: 10/100 at x1.01, 60/100 at x1.02, 100/100 at x1.05, 100/100 at x2. Below 1: 100 at
+  // x0.95 already (at most). S_v above 1: never detected (not reached).
+  std::vector<PowerRecord> r;
+  const auto add = [&](const char* cls, double m, int detected) {
+    for (int i = 0; i < 100; ++i) r.push_back({cls, m, "x", 1u + i, 50, 600, i < detected});
+  };
+  add("R", 2.0, 100);
+  add("R", 1.02, 60);
+  add("R", 1.01, 10);
+  add("R", 1.05, 100);
+  add("R", 0.95, 100);
+  add("S_v", 1.2, 3);
+  const auto s = cmkf::verification::summarize_power(r, 0.01);
+  ASSERT_EQ(s.thresholds.size(), 6u);  // (R above, R below, S_v above) x (0.5, 0.99)
+  const auto& half = s.thresholds[0];
+  EXPECT_EQ(half.fault_class, "R");
+  EXPECT_EQ(half.direction, "above");
+  EXPECT_EQ(half.level, 0.5);
+  EXPECT_EQ(half.status, "interpolated");
+  // log m = log 1.01 + (0.5 - 0.1) / (0.6 - 0.1) (log 1.02 - log 1.01)
+  EXPECT_NEAR(std::log(half.magnitude), std::log(1.01) + 0.8 * (std::log(1.02) - std::log(1.01)),
+              1e-12);
+  EXPECT_LT(half.low, half.magnitude);
+  EXPECT_GT(half.high, half.magnitude);
+  const auto& high = s.thresholds[1];
+  EXPECT_EQ(high.level, 0.99);
+  EXPECT_GT(high.magnitude, 1.02);
+  EXPECT_LT(high.magnitude, 1.05);
+  EXPECT_EQ(s.thresholds[2].direction, "below");
+  EXPECT_LE(s.thresholds[2].low, s.thresholds[2].high);
+  EXPECT_EQ(s.thresholds[2].status, "at most");
+  EXPECT_EQ(s.thresholds[2].magnitude, 0.95);
+  EXPECT_EQ(s.thresholds[4].fault_class, "S_v");
+  EXPECT_EQ(s.thresholds[4].status, "not reached");
+  const auto j = s.to_json();
+  EXPECT_TRUE(j["thresholds"][4]["magnitude"].is_null());
+  EXPECT_EQ(j["thresholds"][0]["status"], "interpolated");
+}
+
 TEST(Power, ResultsFileIsValidated) {
   const auto p = std::filesystem::temp_directory_path() / ("cmkf_pw_" + std::to_string(::getpid()));
   auto expect = [&](const std::string& text, const std::string& where) {

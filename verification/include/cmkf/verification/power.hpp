@@ -3,6 +3,7 @@
 /// Power study summary: from the verdicts of many independent campaigns (distinct seeds) of a
 /// correct filter and of filters with injected faults, the false-alarm rate and the detection
 /// probability per fault class and magnitude, with exact Clopper-Pearson intervals.
+#include <array>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -30,6 +31,25 @@ struct PowerCell {
   double rate = 0.0, lower = 0.0, upper = 0.0;  ///< 95% Clopper-Pearson
 };
 
+/// The detection levels whose magnitude the summary locates.
+inline constexpr std::array<double, 2> kPowerLevels{0.5, 0.99};
+
+/// The fault magnitude detected with probability `level`, per class and direction (below or
+/// above 1), from the measured curve: the rate is interpolated linearly in log |magnitude|
+/// between the last cell below the level and the first at or above it, walking out from 1.
+/// The same interpolation on the curves of the Clopper-Pearson bounds gives the interval: the
+/// upper bound's curve crosses nearest 1, the lower bound's farthest; [low, high] orders them by
+/// magnitude, and an end is NaN where that curve does not reach the level within the
+/// magnitudes measured.
+struct PowerThreshold {
+  std::string fault_class, direction;  ///< direction "below" (magnitude < 1) or "above"
+  double level = 0.5;
+  /// "interpolated"; "at most" (the cell nearest 1 already reaches the level: the threshold
+  /// is at most its magnitude, not located); "not reached" (no cell reaches it).
+  std::string status;
+  double magnitude = 0.0, low = 0.0, high = 0.0;  ///< NaN where not defined
+};
+
 struct PowerSummary {
   double alpha_family = 0.01;
   int runs = 0;
@@ -41,6 +61,7 @@ struct PowerSummary {
   /// Per class and direction (below / above 1), the smallest |log magnitude| detected with
   /// rate >= 0.99, or none.
   std::vector<nlohmann::json> smallest_detected;
+  std::vector<PowerThreshold> thresholds;  ///< per class, direction and level (kPowerLevels)
   nlohmann::json to_json() const;
 };
 
