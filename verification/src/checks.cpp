@@ -170,11 +170,13 @@ void whiteness(const io::Requirement& r, const Window& w, const CheckInput& in, 
 }
 
 // Per-run sample kurtosis n sum w^4 / (sum w^2)^2 of each normalised innovation component over
-// the whiteness window. Under white N(0, 1) innovations w_j^2 / sum w^2 is Beta(1/2, (n-1)/2),
-// so its exact mean is 3n / (n + 2); the per-run values are independent across runs, so a
-// t-test of their mean is valid whatever the correlation in time. A heavy-tailed (or
-// light-tailed) noise moves it; a variance mis-scaling alone does not (the ratio is
-// scale-free), which keeps this check about shape (docs/math.md, "Kurtosis").
+// the whiteness window. Under white N(0, 1) innovations (w_i^2 / sum w^2) is Dirichlet(1/2, ...,
+// 1/2), so its exact mean is 3n / (n + 2) and its exact variance
+// n^2 (9n + 96) / ((n + 2)(n + 4)(n + 6)) - 9 n^2 / (n + 2)^2; the per-run values are independent
+// across runs, so a z-test of their mean with that variance is valid. A t-test would estimate
+// the spread instead, and a heavy-tailed noise, whose few extreme runs widen it, would hide
+// (docs/math.md, "Kurtosis"). A variance mis-scaling alone does not move the statistic (the
+// ratio is scale-free), which keeps this check about shape.
 void kurtosis(const io::Requirement& r, const Window& w, const CheckInput& in, CheckSink& out) {
   const auto n_col = run_column(in.data, "white_steps");
   const double n = n_col.empty() ? 0.0 : n_col.front();
@@ -183,11 +185,15 @@ void kurtosis(const io::Requirement& r, const Window& w, const CheckInput& in, C
       throw io::InputError(in.data.runs.path, in.data.runs.lines[k],
                            "white_steps must be positive and the same in every run");
   const double expected = 3.0 * n / (n + 2.0);
+  const double variance =
+      n * n * (9.0 * n + 96.0) / ((n + 2.0) * (n + 4.0) * (n + 6.0)) - expected * expected;
   for (const auto& j : layout(in).measurements) {
     const std::string column = io::col::kurt(j);
     auto v = run_column(in.data, column);
     test_runs(out, r, fmt::format("{}.{}", r.id, j), w.text, io::figure::kWhiteness, in, v, column,
-              [v, expected](double al) { return mean_test(v, expected, al); });
+              [v, expected, variance](double al) {
+                return mean_known_variance_test(v, expected, variance, al);
+              });
   }
 }
 

@@ -1,6 +1,8 @@
 // Tests on scalar samples across runs (bias, spread, exceedance) and the exact binomial interval.
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <boost/math/distributions/normal.hpp>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -71,6 +73,35 @@ TestResult mean_test(std::span<const double> samples, double expected, double al
   detail::require_probability(fn, "alpha", alpha);
   TestResult r = detail::one_sample_t_test(samples, expected, alpha);
   r.name = "mean (t across runs)";
+  return r;
+}
+
+TestResult mean_known_variance_test(std::span<const double> samples, double expected,
+                                    double variance, double alpha) {
+  constexpr std::string_view fn = "mean_known_variance_test";
+  detail::require_finite_values(fn, "samples", samples, 2);
+  detail::require_finite(fn, "expected", expected);
+  if (!(std::isfinite(variance) && variance > 0.0)) {
+    detail::fail(fn, "variance must be finite and > 0, got {}", variance);
+  }
+  detail::require_probability(fn, "alpha", alpha);
+  const double n = static_cast<double>(samples.size());
+  const double mean = detail::sample_mean(samples);
+  const double se = std::sqrt(variance / n);
+  const double z = (mean - expected) / se;
+  const boost::math::normal_distribution<> nd;
+  const double zc = boost::math::quantile(boost::math::complement(nd, alpha / 2.0));
+  TestResult r;
+  r.name = "mean (z across runs, known null variance)";
+  r.statistic = mean;
+  r.lower = expected - zc * se;
+  r.upper = expected + zc * se;
+  r.p_value = std::min(1.0, 2.0 * boost::math::cdf(boost::math::complement(nd, std::abs(z))));
+  r.passed = mean >= r.lower && mean <= r.upper;
+  r.note = fmt::format(
+      "N = {:g}, mean {:.6g}, expected {:.6g}, null sd of one sample {:.6g}: z = {:.6g}; "
+      "two-sided {:g} region of the mean [{:.6g}, {:.6g}]",
+      n, mean, expected, std::sqrt(variance), z, 1.0 - alpha, r.lower, r.upper);
   return r;
 }
 

@@ -362,6 +362,38 @@ TEST(MeanTest, FalseAlarmRateOnNormalSamples) {
   EXPECT_TRUE(RateConsistent(rejections, kTrials, 0.05));
 }
 
+TEST(MeanKnownVarianceTest, ClosedFormAndFalseAlarmRate) {
+  // {1, 2, 3} against 0 with variance 3: z = 2 / sqrt(3 / 3) = 2, p = erfc(2 / sqrt 2).
+  const std::vector<double> v{1.0, 2.0, 3.0};
+  const TestResult r = mean_known_variance_test(v, 0.0, 3.0, 0.05);
+  EXPECT_NEAR(r.p_value, std::erfc(2.0 / std::sqrt(2.0)), 1e-12);
+  EXPECT_FALSE(r.passed);
+  EXPECT_NEAR(r.upper, 1.959963984540054, 1e-9);
+  EXPECT_TRUE(std::isnan(r.dof));  // normal reference: no degrees of freedom
+  std::mt19937_64 rng(557);
+  std::normal_distribution<double> normal(-1.0, 0.1);
+  constexpr int kTrials = 2000;
+  std::int64_t rejections = 0;
+  std::vector<double> s(8);
+  for (int t = 0; t < kTrials; ++t) {
+    for (double& x : s) x = normal(rng);
+    rejections += mean_known_variance_test(s, -1.0, 0.01, 0.05).passed ? 0 : 1;
+  }
+  EXPECT_TRUE(RateConsistent(rejections, kTrials, 0.05));
+}
+
+TEST(MeanKnownVarianceTest, AnExtremeRunRaisesTheStatisticInsteadOfHidingIt) {
+  // 100 null runs (mean 3, sd 0.03) plus one heavy-tailed run at 3 + 3: the mean moves by 0.03,
+  // 10 null standard errors, but the sample sd grows to 0.3 and the t-test passes.
+  std::mt19937_64 rng(558);
+  std::normal_distribution<double> normal(3.0, 0.03);
+  std::vector<double> v(100);
+  for (double& x : v) x = normal(rng);
+  v[17] = 6.0;
+  EXPECT_TRUE(mean_test(v, 3.0, 1e-4).passed);
+  EXPECT_FALSE(mean_known_variance_test(v, 3.0, 0.03 * 0.03, 1e-4).passed);
+}
+
 // --- preconditions -------------------------------------------------------------------------------
 
 TEST(ConsistencyPreconditions, BadArgumentsThrowWithMessage) {

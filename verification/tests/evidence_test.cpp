@@ -660,14 +660,14 @@ TEST(Requirements, EveryCheckKindDispatchesToItsCheck) {
   };
   // Toy campaign: n = 3, m = 2, 3 lags, 2 parameters, 200 runs, checkpoints 600, 1200, 2400 in
   // the window. dof is that of the reference distribution: t tests across runs N - 1, the
-  // per-step chi-square N n or N m.
+  // per-step chi-square N n or N m; none for the kurtosis z-test (normal reference).
   const std::vector<Row> rows{{"nees_window", 1, 199.0, "nees"},
                               {"nees_steps", 3, 600.0, "nees"},
                               {"nees_components", 3, 199.0, "nees_comp"},
                               {"nis_window", 1, 199.0, "nis"},
                               {"nis_steps", 3, 400.0, "nis"},
                               {"whiteness", 6, 199.0, "whiteness"},
-                              {"kurtosis", 2, 199.0, "whiteness"},
+                              {"kurtosis", 2, std::nullopt, "whiteness"},
                               {"theta_bias", 2, 199.0, "theta"},
                               {"theta_spread", 2, 199.0, "theta"},
                               {"theta_exceedance", 2, std::nullopt, "theta_exceedance"},

@@ -139,6 +139,16 @@ struct Interval {
 ///         or alpha outside (0, 1).
 [[nodiscard]] TestResult mean_test(std::span<const double> samples, double expected, double alpha);
 
+/// Mean test across runs when the null distribution's variance is known exactly: two-sided
+/// z-test of mean(samples) = expected with sd sqrt(variance / N) (the samples independent).
+/// Unlike mean_test it does not estimate the spread from the samples, so a few extreme values
+/// (heavy tails under the alternative) raise the statistic instead of widening the region.
+/// `statistic` is the sample mean; the region is `expected -/+ z_(1-alpha/2) sqrt(variance/N)`.
+/// @throws std::invalid_argument on fewer than 2 samples, a non-finite value or expected,
+///         variance not finite and > 0, or alpha outside (0, 1).
+[[nodiscard]] TestResult mean_known_variance_test(std::span<const double> samples, double expected,
+                                                  double variance, double alpha);
+
 /// Spread test across runs: is the sample variance s^2 consistent with the filter-predicted
 /// variance sigma^2? Under normality (N - 1) s^2 / sigma^2 ~ chi2(N - 1); two-sided.
 /// `statistic` is the ratio s^2 / sigma^2 and the region is
