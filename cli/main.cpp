@@ -29,6 +29,7 @@
 #include "cmkf/reports/comparison.hpp"
 #include "cmkf/reports/report.hpp"
 #include "cmkf/verification/evidence.hpp"
+#include "cmkf/verification/plan.hpp"
 #include "cmkf/verification/power.hpp"
 #include "version.hpp"
 #ifdef CMKF_HAVE_MPI
@@ -38,7 +39,8 @@
 namespace {
 
 // Set by SIGINT or SIGTERM during a campaign. The CLI's one piece of global state: a signal
-// handler can reach nothing else. The campaign polls it between runs and stops with its checkpoints intact.
+// handler can reach nothing else. The campaign polls it between runs and stops with its checkpoints
+// intact.
 std::atomic<bool> g_interrupted{false};
 static_assert(std::atomic<bool>::is_always_lock_free, "the SIGINT flag must be lock-free");
 
@@ -271,6 +273,33 @@ int main(int argc, char** argv) {
   cp->add_option("--out", cmp.out, "Output directory")->required();
   cp->add_flag("--quiet", cmp.quiet, "Print nothing on success");
 
+  cmkf::verification::PlanCommandOptions pln;
+  std::string pln_scenario = "seed";
+  std::vector<std::string> pln_sets;
+  double pln_alpha = 0.0;
+  std::int64_t pln_runs = 0;
+  auto* pl = app.add_subcommand(
+      "plan",
+      "Predict from the model, before any run, the detection probability of the configured "
+      "filter's noise mismatch and the campaign size for a given power (plan.json, plan.md)");
+  pl->add_option("--scenario", pln_scenario, "\"seed\" (built-in) or a scenario TOML file")
+      ->capture_default_str();
+  pl->add_option("--set", pln_sets, "Override a key: KEY=VALUE with a TOML value");
+  pl->add_option("--power", pln.plan.power, "Detection probability to size the campaign for")
+      ->capture_default_str();
+  auto* pl_alpha = pl->add_option("--alpha", pln_alpha,
+                                  "Family-wise false-alarm probability (default: the "
+                                  "requirements' alpha_family, 0.01)");
+  auto* pl_runs =
+      pl->add_option("--runs", pln_runs,
+                     "Also predict the detection at this size (default: campaign.runs)")
+          ->check(whole_number_in(cmkf::mc::kMinCampaignRuns, cmkf::mc::kMaxCampaignRuns));
+  pl->add_option("--requirements", pln.plan.requirements,
+                 "\"builtin\" (verification/requirements.toml) or a requirements TOML file")
+      ->capture_default_str();
+  pl->add_option("--out", pln.out, "Output directory")->required();
+  pl->add_flag("--quiet", pln.quiet, "Print nothing on success");
+
   std::string pw_in, pw_out;
   double pw_alpha = 0.01;
   auto* pw = app.add_subcommand("power-summary",
@@ -402,6 +431,16 @@ int main(int argc, char** argv) {
     if (v->parsed()) {
       if (v_alpha->count() > 0) ver.verify.alpha_family = ver_alpha;
       return cmkf::verification::run_verify(ver);
+    }
+    if (pl->parsed()) {
+      const cmkf::mc::Scenario sc = cmkf::mc::load_scenario(pln_scenario, pln_sets);
+      pln.campaign = cmkf::mc::planned_campaign(sc);
+      pln.config = cmkf::mc::to_json(sc);
+      pln.config["campaign"] = cmkf::mc::campaign_to_json(sc.campaign);
+      pln.plan.runs = pl_runs->count() > 0 ? pln_runs : sc.campaign.runs;
+      pln.plan.max_runs = cmkf::mc::kMaxCampaignRuns;
+      if (pl_alpha->count() > 0) pln.plan.alpha_family = pln_alpha;
+      return cmkf::verification::run_plan(pln);
     }
     if (pw->parsed()) {
       if (!(pw_alpha > 0.0 && pw_alpha < 0.5))

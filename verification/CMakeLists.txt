@@ -2,6 +2,8 @@
 # whiteness, exact intervals, multiple testing, convergence-rate fits, streaming moments).
 add_library(cmkf_verification
   src/consistency.cpp
+  src/detection.cpp
+  src/mismatch.cpp
   src/multiple_testing.cpp
   src/regression.cpp
   src/sample_tests.cpp
@@ -30,6 +32,7 @@ if(CMKF_BUILD_TESTS)
     SOURCES
       tests/consistency_test.cpp
       tests/intervals_test.cpp
+      tests/mismatch_test.cpp
       tests/regression_test.cpp
       tests/streaming_test.cpp
       tests/whiteness_test.cpp
@@ -52,6 +55,7 @@ add_library(cmkf_verify
   src/checks.cpp
   src/diagnostics.cpp
   src/evidence.cpp
+  src/plan.cpp
   src/power.cpp
   src/predictions.cpp
   src/requirements.cpp

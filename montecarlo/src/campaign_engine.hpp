@@ -69,7 +69,8 @@ struct Plan {
   std::int64_t raw_runs = 0;     ///< min(raw_runs, runs)
   std::int64_t raw_every = 1;
   nlohmann::json config;    ///< to_json(scenario) + "campaign" (+ "user_filter")
-  nlohmann::json model;     ///< campaign.json "model": io::CampaignInfo::model_json()
+  io::CampaignInfo info;    ///< what campaign.json will say of the campaign (no config)
+  nlohmann::json model;     ///< campaign.json "model": info.model_json()
   std::string fingerprint;  ///< canonical text of everything the numbers depend on
   std::uint64_t fingerprint_hash = 0;
 

@@ -220,6 +220,7 @@ Plan make_plan(const Scenario& s, const UserFilterInfo* user) {
   info.adaptive = p.adaptive;
   info.checkpoints = c.checkpoints;
   p.model = info.model_json();
+  p.info = std::move(info);
 
   p.config = to_json(s);
   p.config["campaign"] = campaign_to_json(c);
@@ -363,3 +364,48 @@ std::string run_range(const Plan& plan, std::int64_t chunk) {
 }
 
 }  // namespace cmkf::mc::detail
+
+namespace cmkf::mc {
+
+io::PlannedCampaign planned_campaign(const Scenario& s) {
+  const detail::Plan p = detail::make_plan(s);
+  const auto refuse = [](const std::string& what) {
+    throw io::InputError("<configuration>", 0,
+                         what +
+                             ": `cmkf plan` predicts Gaussian noise mismatches of a filter "
+                             "with fixed noise parameters only (docs/math.md, \"Planning a "
+                             "campaign\")");
+  };
+  if (p.adaptive)
+    refuse(fmt::format("filter.estimator = \"{}\" adapts its noise parameters (use \"fixed\")",
+                       p.estimator));
+  io::PlannedCampaign out;
+  out.info = p.info;
+  out.white_start = p.white_start;
+  out.source = s.source;
+  if (s.model) {
+    const ModelSpec& m = *s.model;
+    out.filter_P0 = m.filter_P0;
+    // The initial offset x0 - filter_x0 enters as a second moment: its effect decays with the
+    // filter's transient, long before the evaluation windows.
+    const Eigen::VectorXd offset = m.x0 - m.filter_x0;
+    out.error_P0 = m.P0 + offset * offset.transpose();
+    return out;
+  }
+  if (s.truth.vrw_shape != seed::NoiseShape::Gaussian) refuse("truth.vrw_shape is not gaussian");
+  if (s.truth.fix_delay != 0) refuse(fmt::format("truth.fix_delay = {}", s.truth.fix_delay));
+  // The filter starts from the first fix (seed::initial_state_from_fix): its initial error is
+  // the fix noise and the truth's stationary bias.
+  const seed::FilterParameters fp = s.filter_parameters();
+  out.filter_P0 = seed::initial_state_from_fix(fp, Vector<4>::Zero()).P;
+  out.error_P0 = Eigen::MatrixXd::Zero(6, 6);
+  for (int a = 0; a < 2; ++a) {
+    out.error_P0(3 * a, 3 * a) = s.truth.R_diag[static_cast<std::size_t>(2 * a)];
+    out.error_P0(3 * a + 1, 3 * a + 1) = s.truth.R_diag[static_cast<std::size_t>(2 * a + 1)];
+    out.error_P0(3 * a + 2, 3 * a + 2) = s.truth.sigma_ss[static_cast<std::size_t>(a)] *
+                                         s.truth.sigma_ss[static_cast<std::size_t>(a)];
+  }
+  return out;
+}
+
+}  // namespace cmkf::mc

@@ -70,3 +70,10 @@ set_tests_properties(verification.power_study_ci PROPERTIES LABELS "power" TIMEO
 add_test(NAME reports.check_report_chromium
   COMMAND bash -c "rm -rf '${CMAKE_CURRENT_BINARY_DIR}/report-ci' && '$<TARGET_FILE:cmkf_cli>' campaign --runs 20 --seed 3 --set duration=900 --set campaign.raw_runs=3 --quiet --out '${CMAKE_CURRENT_BINARY_DIR}/report-ci'; [ $? -le 1 ] && bash '${PROJECT_SOURCE_DIR}/ci/check-report' '${CMAKE_CURRENT_BINARY_DIR}/report-ci'")
 set_tests_properties(reports.check_report_chromium PROPERTIES LABELS "report" TIMEOUT 900)
+
+# `cmkf plan` against real campaigns (the seed scenario and a multi-rate model file).
+cmkf_add_gtest(plan_tests
+  SOURCES plan_test.cpp
+  LIBS cmkf::montecarlo cmkf::verify
+  LABELS unit)
+target_compile_definitions(plan_tests PRIVATE CMKF_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")

@@ -130,5 +130,26 @@ expect_error "simulate on a model file" ".*/models/gnss-10hz.toml:0" \
   "$CMKF" simulate --scenario "$model" --seed 1 --out "$work/out"
 mk; expect_error "estimate on a model file" ".*/models/gnss-10hz.toml:0" est --config "$model"
 
+# --- cmkf plan ------------------------------------------------------------------------------
+fixed=(--set 'filter.estimator="fixed"' --set 'filter.S_v0=[1e-6,1e-6]')
+"$CMKF" plan "${fixed[@]}" --set 'filter.R_diag=[2e-8,2e-6,2e-8,2e-6]' --set duration=1200 \
+  --runs 10 --out "$work/plan" > "$work/plan.out" || bad "plan"
+grep -q '"format": "cmkf-plan-1"' "$work/plan/plan.json" && ok || bad "plan.json format"
+grep -q '"runs": [0-9]' "$work/plan/plan.json" && ok || bad "plan.json runs"
+grep -q '| \*\*family\*\* |' "$work/plan/plan.md" && ok || bad "plan.md family row"
+grep -q 'REQ-NIS-01' "$work/plan.out" && ok || bad "plan table names the check that carries it"
+expect_error "plan: adaptive filter" "<configuration>:0" "$CMKF" plan --out "$work/out"
+expect_error "plan: tau mismatch" "<configuration>:0" "$CMKF" plan "${fixed[@]}" \
+  --set 'filter.tau=[1800.0,1800.0]' --out "$work/out"
+expect_error "plan: heavy-tailed truth" "<configuration>:0" "$CMKF" plan "${fixed[@]}" \
+  --set 'truth.vrw_shape="student_t4"' --out "$work/out"
+expect_error "plan: --power 1" "<command line>:0" "$CMKF" plan "${fixed[@]}" --power 1 --out "$work/out"
+expect_error "plan: --power nan" "<command line>:0" "$CMKF" plan "${fixed[@]}" --power nan --out "$work/out"
+expect_error "plan: --alpha 0.7" "<command line>:0" "$CMKF" plan "${fixed[@]}" --alpha 0.7 --out "$work/out"
+expect_error "plan: --runs 1" "<command line>:0" "$CMKF" plan "${fixed[@]}" --runs 1 --out "$work/out"
+expect_error "plan: bad key" "--set\[3\]:1" "$CMKF" plan "${fixed[@]}" --set filter.bogus=1 --out "$work/out"
+expect_error "plan: missing requirements" ".*/nowhere.toml:0" "$CMKF" plan "${fixed[@]}" \
+  --requirements "$work/nowhere.toml" --out "$work/out"
+
 echo "$pass passed, $fails failed"
 [ "$fails" -eq 0 ]

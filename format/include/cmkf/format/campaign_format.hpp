@@ -130,6 +130,16 @@ struct CampaignInfo {
   nlohmann::json model_json() const;
 };
 
+/// A campaign before it runs, as `cmkf plan` predicts it (docs/math.md, "Planning a
+/// campaign"): what campaign.json will say, and what the filter starts from.
+struct PlannedCampaign {
+  CampaignInfo info;
+  Eigen::MatrixXd filter_P0;     ///< the filter's initial covariance
+  Eigen::MatrixXd error_P0;      ///< covariance of the filter's initial error
+  std::int64_t white_start = 0;  ///< the whiteness window: the measured steps k > white_start
+  std::string source;            ///< the scenario's source ("seed" or the TOML file)
+};
+
 /// Reads and validates DIR/campaign.json's format, model and campaign fields.
 /// @throws io::InputError `FILE:0: ...` naming the missing or malformed key.
 CampaignInfo read_campaign_info(const std::string& campaign_json_path);

@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "cmkf/filter_under_test.hpp"
+#include "cmkf/format/campaign_format.hpp"
 #include "cmkf/montecarlo/scenario.hpp"
 
 namespace cmkf::mc {
@@ -99,6 +100,13 @@ struct CampaignOptions {
 /// Runs (or resumes) a campaign. Returns 0, or kExitInterrupted after `stop`.
 /// @throws io::InputError for every user error (nothing that looks complete is left behind).
 int run_campaign(const CampaignOptions& o);
+
+/// What `cmkf plan` predicts from: the campaign of scenario `s` before it runs (its model's
+/// matrices, steps, checkpoints and whiteness window, the filter's P0 and its initial error's
+/// covariance). A scenario whose truth the matrices do not describe (a heavy-tailed VRW, delayed
+/// fixes) or whose filter adapts its noise parameters is refused.
+/// @throws io::InputError naming the key that makes the campaign unplannable.
+io::PlannedCampaign planned_campaign(const Scenario& s);
 
 struct MergeOptions {
   std::vector<std::string> inputs;  ///< shard directories (campaigns run with --shard)

@@ -16,6 +16,7 @@
 ///   exception: there `[lower, upper]` is a confidence interval; see its comment.)
 /// - Violated preconditions throw std::invalid_argument with a message naming the function,
 ///   the argument and the offending value.
+#include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
@@ -148,6 +149,37 @@ struct Interval {
 ///         variance not finite and > 0, or alpha outside (0, 1).
 [[nodiscard]] TestResult mean_known_variance_test(std::span<const double> samples, double expected,
                                                   double variance, double alpha);
+
+/// Detection: the probability that a test above rejects at level alpha when the null is false
+/// (docs/math.md, "Planning a campaign"). `standardized_shift` is (true mean - expected) / sd,
+/// sd the true spread of one run's value.
+/// t_test_detection: mean_test / window_average_test across `runs` runs, per-run values normal:
+/// the non-central t(runs - 1, shift sqrt(runs)) outside +-t_(1-alpha/2).
+/// @throws std::invalid_argument if runs < 2, alpha outside (0, 1) or the shift not finite.
+[[nodiscard]] double t_test_detection(double standardized_shift, std::int64_t runs, double alpha);
+/// The two rejection tails of t_test_detection for a signed shift: P(T < -t_c), P(T > t_c).
+struct RejectionTails {
+  double below = 0.0, above = 0.0;
+};
+[[nodiscard]] RejectionTails t_test_tails(double standardized_shift, std::int64_t runs,
+                                          double alpha);
+/// P(lower_i < X_i < upper_i for all i), X ~ N(0, correlation) (bounds may be infinite), by
+/// Genz's sequential conditioning (Genz 1992, J. Comput. Graph. Statist. 1, 141-149) averaged
+/// over a fixed Richtmyer lattice of `points` points with the baker's transform: deterministic,
+/// error ~1e-3 or better for a few dozen dimensions.
+/// @throws std::invalid_argument if the shapes disagree, correlation is not positive
+///         semidefinite with unit diagonal, lower > upper, or points < 1.
+[[nodiscard]] double normal_rectangle_probability(const Eigen::MatrixXd& correlation,
+                                                  const Eigen::VectorXd& lower,
+                                                  const Eigen::VectorXd& upper, int points = 8192);
+/// z_test_detection: mean_known_variance_test when the true spread equals the known one.
+[[nodiscard]] double z_test_detection(double standardized_shift, std::int64_t runs, double alpha);
+/// chi2_average_detection: mc_average_chi2_test (runs x dof) when each run's value is
+/// sum_i lambda_i chi2_1 with sum lambda = mean and sum lambda^2 = sum_sq (a quadratic form of
+/// a Gaussian error); the runs' sum is approximated by Satterthwaite's g chi2_h with the same
+/// first two moments. @throws std::invalid_argument also if mean or sum_sq is not finite and > 0.
+[[nodiscard]] double chi2_average_detection(double mean, double sum_sq, std::int64_t runs, int dof,
+                                            double alpha);
 
 /// Spread test across runs: is the sample variance s^2 consistent with the filter-predicted
 /// variance sigma^2? Under normality (N - 1) s^2 / sigma^2 ~ chi2(N - 1); two-sided.
