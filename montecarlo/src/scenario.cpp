@@ -396,8 +396,8 @@ qa_form = "note"                # "note" (T^3/4) or "paper" (T^3/3)
 runs = 100
 seed = 1
 record_every = 10   # ensemble.csv every 10 steps (1 s)
-raw_runs = 20       # raw/run_NNNN.csv for runs 0..19
-raw_every = 1       # raw rows every step
+raw_runs = 5        # raw/run_NNNN.csv for runs 0..4
+raw_every = 10      # raw rows every 10 steps (1 s)
 block = 60.0        # s, blocks.csv block length
 # checkpoints = [60.0, 300.0, 600.0, 1200.0, 1800.0, 2400.0, 3000.0, 3600.0]  # default,
 #               clipped to the duration

@@ -17,7 +17,8 @@ ok() { pass=$((pass + 1)); }
 bad() { echo "FAIL: $*"; fails=$((fails + 1)); }
 RANDOM=20240613  # the kill delays are random but reproducible from run to run
 
-small=(--runs 24 --seed 5 --set duration=60.0 --set campaign.raw_runs=2 --set campaign.block=20.0)
+small=(--runs 24 --seed 5 --set duration=60.0 --set campaign.raw_runs=2 --set campaign.raw_every=1
+       --set campaign.block=20.0)
 same_outputs() {  # dirA dirB label
   local f
   for f in campaign.json ensemble.csv runs.csv blocks.csv raw/run_0000.csv raw/run_0001.csv; do

@@ -18,8 +18,8 @@ TEST(CampaignConfig, DefaultsAndClippedCheckpoints) {
   EXPECT_EQ(s.campaign.runs, 100);
   EXPECT_EQ(s.campaign.seed, 1u);
   EXPECT_EQ(s.campaign.record_every, 10);
-  EXPECT_EQ(s.campaign.raw_runs, 20);
-  EXPECT_EQ(s.campaign.raw_every, 1);
+  EXPECT_EQ(s.campaign.raw_runs, 5);
+  EXPECT_EQ(s.campaign.raw_every, 10);
   EXPECT_EQ(s.campaign.block, 60.0);
   EXPECT_EQ(s.campaign.chunk_runs, 4);
   EXPECT_EQ(s.campaign.checkpoints, cmkf::mc::default_checkpoints());

@@ -20,11 +20,15 @@ rows() { wc -l < "$1"; }
 [ "$(rows "$c/ensemble.csv")" -eq 3602 ] || bad "ensemble.csv: $(rows "$c/ensemble.csv") lines, expected 3602"
 [ "$(rows "$c/runs.csv")" -eq 101 ] || bad "runs.csv: $(rows "$c/runs.csv") lines, expected 101"
 [ "$(rows "$c/blocks.csv")" -eq 6001 ] || bad "blocks.csv: $(rows "$c/blocks.csv") lines, expected 6001"
+# The default raw files: runs 0-4, every 10th step (1 s).
 n=$(ls "$c/raw" | wc -l)
-[ "$n" -eq 20 ] || bad "raw/: $n files, expected 20"
-for f in "$c"/raw/run_00{00,19}.csv; do
-  [ "$(rows "$f")" -eq 36002 ] || bad "$f: $(rows "$f") lines, expected 36002"
+[ "$n" -eq 5 ] || bad "raw/: $n files, expected 5"
+for f in "$c"/raw/run_000{0,4}.csv; do
+  [ "$(rows "$f")" -eq 3602 ] || bad "$f: $(rows "$f") lines, expected 3602"
 done
+# The default outputs stay small (README, "Monte Carlo campaigns": 27 MB at 1000 runs).
+kb=$(du -sk "$c" | cut -f1)
+[ "$kb" -le 20000 ] || bad "outputs of 100 runs take $kb kB, more than 20 MB"
 grep -q '"runs_in_outputs": 100' "$c/campaign.json" || bad "campaign.json runs_in_outputs"
 [ -f "$c/evidence.json" ] && [ -f "$c/report.html" ] || bad "evidence.json or report.html missing"
 du -sh "$c" | sed 's/^/output size: /'

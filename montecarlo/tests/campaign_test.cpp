@@ -32,10 +32,14 @@ namespace fs = std::filesystem;
 using cmkf::mc::CampaignOptions;
 using cmkf::io::InputError;
 
-// 40 runs x 120 s in 10 chunks of 4, three raw files, 30 s blocks.
-const std::vector<std::string> kSets{
-    "duration=120.0",      "campaign.runs=40",    "campaign.seed=7",
-    "campaign.raw_runs=3", "campaign.block=30.0", "campaign.checkpoints=[0.25,10.0,60.0,119.95]"};
+// 40 runs x 120 s in 10 chunks of 4, three raw files of every step, 30 s blocks.
+const std::vector<std::string> kSets{"duration=120.0",
+                                     "campaign.runs=40",
+                                     "campaign.seed=7",
+                                     "campaign.raw_runs=3",
+                                     "campaign.raw_every=1",
+                                     "campaign.block=30.0",
+                                     "campaign.checkpoints=[0.25,10.0,60.0,119.95]"};
 
 int campaign(const fs::path& out, std::vector<std::string> extra = {}, int threads = 1,
              const std::string& shard = "", bool resume = false,

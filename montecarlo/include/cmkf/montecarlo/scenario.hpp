@@ -86,8 +86,12 @@ struct CampaignConfig {
   /// duration.
   std::vector<double> checkpoints;
   bool checkpoints_given = false;  ///< whether the list came from the configuration
-  std::int64_t raw_runs = 20;      ///< runs 0 .. raw_runs-1 also write raw/run_NNNN.csv
-  std::int64_t raw_every = 1;      ///< decimation of the raw files (1 = every step)
+  /// Runs 0 .. raw_runs-1 also write raw/run_NNNN.csv, every raw_every-th step (1 = every
+  /// step). The defaults keep what the seed's figures draw (one run for Figs. 2-5, a few for
+  /// Fig. 6) at 1 s resolution: about 2 MB per raw run of an hour, so that a default campaign's
+  /// outputs stay small at any number of runs (README, "Monte Carlo campaigns").
+  std::int64_t raw_runs = 5;
+  std::int64_t raw_every = 10;
   double block = 60.0;             ///< s, length of the blocks of blocks.csv
   /// Runs per checkpointed chunk (the unit of threads, shards, resume and the fixed-order
   /// reduction). Default clamp(ceil(runs / 256), 4, 256); part of the configuration because the
