@@ -25,7 +25,9 @@
 #include "cmkf/format/output_dir.hpp"
 #include "cmkf/montecarlo/campaign.hpp"
 #include "cmkf/montecarlo/commands.hpp"
+#include "cmkf/montecarlo/recorded_data.hpp"
 #include "cmkf/montecarlo/scenario.hpp"
+#include "cmkf/reports/allan.hpp"
 #include "cmkf/reports/comparison.hpp"
 #include "cmkf/reports/report.hpp"
 #include "cmkf/verification/evidence.hpp"
@@ -300,6 +302,19 @@ int main(int argc, char** argv) {
   pl->add_option("--out", pln.out, "Output directory")->required();
   pl->add_flag("--quiet", pln.quiet, "Print nothing on success");
 
+  cmkf::reports::AllanCommandOptions aln;
+  auto* al = app.add_subcommand(
+      "allan",
+      "Overlapping Allan deviation of an IMU recording's axes, its VRW coefficient N (N^2 "
+      "comparable with S_v) and bias instability (allan.json, allan.csv, allan.svg)");
+  al->add_option("--imu", aln.imu, "IMU file: t,dv_x,dv_y")->required();
+  al->add_option("--tau", aln.taus,
+                 "Also at this averaging time (s, a whole multiple of dt); beside the octaves");
+  al->add_option("--confidence", aln.confidence, "Confidence of the intervals")
+      ->capture_default_str();
+  al->add_option("--out", aln.out, "Output directory")->required();
+  al->add_flag("--quiet", aln.quiet, "Print nothing on success");
+
   std::string pw_in, pw_out;
   double pw_alpha = 0.01;
   auto* pw = app.add_subcommand("power-summary",
@@ -441,6 +456,15 @@ int main(int argc, char** argv) {
       pln.plan.max_runs = cmkf::mc::kMaxCampaignRuns;
       if (pl_alpha->count() > 0) pln.plan.alpha_family = pln_alpha;
       return cmkf::verification::run_plan(pln);
+    }
+    if (al->parsed()) {
+      const cmkf::mc::ImuRecording rec = cmkf::mc::read_imu(aln.imu);
+      aln.dt = rec.dt;
+      aln.axes = {"x", "y"};
+      aln.dv.assign(2, {});
+      for (const auto& d : rec.dv)
+        for (int a = 0; a < 2; ++a) aln.dv[static_cast<std::size_t>(a)].push_back(d(a));
+      return cmkf::reports::run_allan(aln);
     }
     if (pw->parsed()) {
       if (!(pw_alpha > 0.0 && pw_alpha < 0.5))

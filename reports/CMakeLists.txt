@@ -32,7 +32,8 @@ add_library(cmkf_reports
   src/comparison_tables.cpp
   src/comparison_figures.cpp
   src/comparison_document.cpp
-  src/comparison.cpp)
+  src/comparison.cpp
+  src/allan_command.cpp)
 add_library(cmkf::reports ALIAS cmkf_reports)
 target_include_directories(cmkf_reports
   PUBLIC

@@ -1,6 +1,7 @@
 # cmkf::verification: the statistics of the verification suite (chi-square consistency tests,
 # whiteness, exact intervals, multiple testing, convergence-rate fits, streaming moments).
 add_library(cmkf_verification
+  src/allan.cpp
   src/consistency.cpp
   src/detection.cpp
   src/mismatch.cpp
@@ -30,6 +31,7 @@ if(CMKF_BUILD_TESTS)
   # The tests use Boost.Math directly for reference quantiles and power calculations.
   cmkf_add_gtest(verification_tests
     SOURCES
+      tests/allan_test.cpp
       tests/consistency_test.cpp
       tests/intervals_test.cpp
       tests/mismatch_test.cpp

@@ -130,6 +130,32 @@ expect_error "simulate on a model file" ".*/models/gnss-10hz.toml:0" \
   "$CMKF" simulate --scenario "$model" --seed 1 --out "$work/out"
 mk; expect_error "estimate on a model file" ".*/models/gnss-10hz.toml:0" est --config "$model"
 
+# --- cmkf allan -----------------------------------------------------------------------------
+# A static recording (no table motion): N^2 within a few percent of the truth's S_v = 1e-6.
+"$CMKF" simulate --seed 3 --duration 1200 --set truth.profile.radius=0.0 --out "$work/static" \
+  > /dev/null || bad "static simulate"
+"$CMKF" allan --imu "$work/static/imu.csv" --tau 1.5 --out "$work/allan" --quiet || bad "allan"
+for f in allan.json allan.csv allan.svg; do [ -s "$work/allan/$f" ] && ok || bad "allan: no $f"; done
+python3 - "$work/allan/allan.json" <<'PY' && ok || bad "allan N^2 against S_v"
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert j["format"] == "cmkf-allan-1" and len(j["imu_sha256"]) == 64
+assert abs(j["tau"][j["m"].index(15)] - 1.5) < 1e-12
+for n2 in j["N_squared"]:
+    assert abs(n2 / 1e-6 - 1) < 0.05, n2
+PY
+mk; sed -i '1s/.*/t,ax,ay/' "$work/in/imu.csv"
+expect_error "allan: wrong header" ".*/in/imu.csv:1" "$CMKF" allan --imu "$work/in/imu.csv" --out "$work/out"
+mk; sed -i '5s/.*/0.4,abc,0/' "$work/in/imu.csv"
+expect_error "allan: non-numeric cell" ".*/in/imu.csv:5" "$CMKF" allan --imu "$work/in/imu.csv" --out "$work/out"
+mk; expect_error "allan: tau off the grid" "<command line>:0" "$CMKF" allan --imu "$work/in/imu.csv" \
+  --tau 0.15 --out "$work/out"
+mk; expect_error "allan: tau beyond half" "<command line>:0" "$CMKF" allan --imu "$work/in/imu.csv" \
+  --tau 1000 --out "$work/out"
+mk; expect_error "allan: confidence 1" "<command line>:0" "$CMKF" allan --imu "$work/in/imu.csv" \
+  --confidence 1 --out "$work/out"
+expect_error "allan: missing file" ".*/nowhere.csv:0" "$CMKF" allan --imu "$work/nowhere.csv" --out "$work/out"
+
 # --- cmkf plan ------------------------------------------------------------------------------
 fixed=(--set 'filter.estimator="fixed"' --set 'filter.S_v0=[1e-6,1e-6]')
 "$CMKF" plan "${fixed[@]}" --set 'filter.R_diag=[2e-8,2e-6,2e-8,2e-6]' --set duration=1200 \

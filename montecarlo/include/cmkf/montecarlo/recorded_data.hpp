@@ -24,6 +24,15 @@ struct RecordedData {
   std::vector<Eigen::Vector4d> z;  ///< z_0 .. z_K
 };
 
+/// An IMU file alone (`cmkf allan`): the same header, bounds and uniform-time checks.
+struct ImuRecording {
+  double dt = 0.0;                  ///< s, from the timestamps
+  std::vector<Eigen::Vector2d> dv;  ///< delta-v of rows 0 .. n-1, m/s
+};
+/// @throws io::InputError at the offending file and line.
+ImuRecording read_imu(const std::string& imu_path);
+ImuRecording parse_imu(const std::string& imu_text, const std::string& imu_path);
+
 /// @throws io::InputError at the offending file and line.
 RecordedData read_recorded_data(const std::string& imu_path, const std::string& fixes_path);
 /// The same from the files' text (the paths name them in messages).

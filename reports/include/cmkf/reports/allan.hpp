@@ -1,0 +1,28 @@
+#pragma once
+/// @file allan.hpp
+/// `cmkf allan`: the overlapping Allan deviation of every axis of an IMU recording
+/// (cmkf/verification/allan.hpp), its VRW coefficient N (N^2 comparable with S_v) and bias
+/// instability; writes DIR/allan.json, DIR/allan.csv and DIR/allan.svg (docs/math.md, "Allan
+/// deviation").
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace cmkf::reports {
+
+struct AllanCommandOptions {
+  std::string imu;                      ///< the recording's path (hashed into allan.json)
+  double dt = 0.0;                      ///< its sample period, s
+  std::vector<std::string> axes;        ///< one name per axis ("x", "y")
+  std::vector<std::vector<double>> dv;  ///< per axis, the delta-v samples, m/s
+  std::vector<double> taus;             ///< extra tau (s), each a whole multiple of dt
+  double confidence = 0.95;
+  std::string out;
+  bool quiet = false;
+};
+
+/// @throws io::InputError (`<command line>:0: ...`) for a tau that is not a whole multiple of
+///         dt or is beyond half the record, a confidence outside (0, 1), too few samples.
+int run_allan(const AllanCommandOptions& options);
+
+}  // namespace cmkf::reports

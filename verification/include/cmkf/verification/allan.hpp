@@ -1,0 +1,50 @@
+#pragma once
+/// @file allan.hpp
+/// Overlapping Allan deviation of an accelerometer axis (IEEE Std 952-1997, annex C; Riley,
+/// NIST SP 1065, 2008), the velocity-random-walk coefficient read from its -1/2 slope and the
+/// bias instability (docs/math.md, "Allan deviation"). The cross-check practitioners make of an
+/// on-line S_v estimate: white acceleration noise of PSD S_v has sigma^2(tau) = S_v / tau, so
+/// N^2 = sigma^2(1 s) = S_v.
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <vector>
+
+namespace cmkf::verification {
+
+struct AllanPoint {
+  std::int64_t m = 1;            ///< averaging factor: tau = m dt
+  double tau = 0.0;              ///< s
+  double adev = 0.0;             ///< overlapping Allan deviation, m/s^2
+  double edf = 0.0;              ///< equivalent degrees of freedom (white noise)
+  double low = 0.0, high = 0.0;  ///< confidence interval of adev (chi-square with edf)
+};
+
+struct AllanCurve {
+  std::vector<AllanPoint> points;
+  /// The white-noise region: the points from the first up to the last before the log-log
+  /// slope between neighbours rises above -1/4 (there flicker or random walk take over).
+  std::size_t white_points = 0;
+  /// VRW coefficient N (m/s/sqrt(s)) fitted with slope -1/2 to the white region (weights edf),
+  /// and its interval from the region's point with the most degrees of freedom.
+  double N = 0.0, N_low = 0.0, N_high = 0.0;
+  /// Bias instability B = min adev / 0.664 at a minimum followed by a rise, and its tau; empty
+  /// when the curve still falls at its last tau (no flicker floor within the record).
+  std::optional<double> bias_instability, bias_instability_tau;
+};
+
+/// The averaging factors 1, 2, 4, ... up to (n - 1) / 2 for n samples, with `extra` (each in
+/// [1, (n - 1) / 2]) merged in; sorted, without repeats.
+/// @throws std::invalid_argument if n < 3 or an extra factor is out of range.
+std::vector<std::int64_t> allan_factors(std::size_t n, std::span<const std::int64_t> extra = {});
+
+/// The curve of one axis from its delta-v samples dv_i over [t_i, t_i + dt) (the velocity
+/// x_i = sum_{j<i} dv_j is the "phase"): sigma^2(m dt) = sum_i (x_{i+2m} - 2 x_{i+m} + x_i)^2 /
+/// (2 (m dt)^2 (N - 2m)), N = n + 1 velocity points. EDF for white noise (NIST SP 1065,
+/// eq. 46): [3 (N - 1) / (2m) - 2 (N - 2) / N] 4 m^2 / (4 m^2 + 5).
+/// @throws std::invalid_argument if dt is not finite and > 0, a sample is not finite, fewer
+///         than 3 samples, a factor out of range, confidence outside (0, 1).
+AllanCurve overlapping_allan(std::span<const double> dv, double dt,
+                             std::span<const std::int64_t> factors, double confidence = 0.95);
+
+}  // namespace cmkf::verification
