@@ -48,6 +48,7 @@ add_library(cmkf_montecarlo
   src/model_validation.cpp
   src/recorded_data.cpp
   src/commands.cpp
+  src/estimate_uncertainty.cpp
   src/seed_estimators.cpp
   src/seed_kernel.cpp
   src/seed_recorder.cpp

@@ -15,6 +15,7 @@
 #include "cmkf/montecarlo/recorded_data.hpp"
 #include "cmkf/montecarlo/scenario.hpp"
 #include "cmkf/simulator.hpp"
+#include "estimate_uncertainty.hpp"
 #include "seed_estimators.hpp"
 
 namespace cmkf::mc {
@@ -37,10 +38,11 @@ std::string time_text(double t) { return fmt::format("{:.12g}", t); }
 
 std::unique_ptr<SeedEstimator> make_estimator(const Scenario& s) {
   if (s.filter.estimators.size() > 1)
-    throw io::InputError("<configuration>", 0,
-                     fmt::format("filter.estimator lists {} estimators; `cmkf estimate` runs one "
-                                 "(compare estimators with a campaign)",
-                                 s.filter.estimators.size()));
+    throw io::InputError(
+        "<configuration>", 0,
+        fmt::format("filter.estimator lists {} estimators; `cmkf estimate` runs one "
+                    "(compare estimators with a campaign)",
+                    s.filter.estimators.size()));
   return detail::clone_seed_estimator(detail::make_seed_estimator(s, s.filter.estimator));
 }
 
@@ -53,7 +55,7 @@ int run_simulate(const SimulateOptions& o) {
   if (o.duration) {
     if (!(*o.duration > 0.0) || !std::isfinite(*o.duration))
       throw io::InputError("<command line>", 0,
-                       fmt::format("--duration must be positive, got {}", *o.duration));
+                           fmt::format("--duration must be positive, got {}", *o.duration));
     std::vector<std::string> sets = o.sets;
     sets.push_back(fmt::format("duration={}", io::format_double(*o.duration)));
     try {
@@ -79,7 +81,8 @@ int run_simulate(const SimulateOptions& o) {
     fmt::print(fixes, "{},{},{},{},{}\n", t, io::format_double(z(0)), io::format_double(z(1)),
                io::format_double(z(2)), io::format_double(z(3)));
     fmt::print(truth, "{},{},{},{},{},{},{}\n", t, io::format_double(x(0)), io::format_double(x(1)),
-               io::format_double(x(2)), io::format_double(x(3)), io::format_double(x(4)), io::format_double(x(5)));
+               io::format_double(x(2)), io::format_double(x(3)), io::format_double(x(4)),
+               io::format_double(x(5)));
   };
   const std::int64_t K = s.steps();
   write_state();
@@ -99,6 +102,9 @@ int run_simulate(const SimulateOptions& o) {
   out.commit();
   return 0;
 }
+
+// z_0.975: the half-width of a two-sided 95% normal interval in standard errors.
+constexpr double kZ95 = 1.959963984540054;
 
 int run_estimate(const EstimateOptions& o) {
   const RecordedData data = read_recorded_data(o.imu, o.fixes);
@@ -142,6 +148,24 @@ int run_estimate(const EstimateOptions& o) {
   // An estimator that estimates R too ("vb") reports its last estimate, rows of the 4x4 fix
   // covariance (r_x, v_x, r_y, v_y).
   if (e.R.size() > 0) j["R_estimate"] = io::matrix_to_json(e.R);
+  // The estimate's standard error and 95% interval (normal asymptotics) from the estimator's
+  // theory at the estimate, and the Cramer-Rao bound at this record length.
+  const auto measurements = static_cast<double>(data.z.size() - 1);
+  const auto unc = detail::estimate_uncertainty(to_dynamic(model), akf.estimator().name(), e.theta,
+                                                static_cast<double>(e.samples), measurements);
+  const auto vec = [](const std::optional<VectorX>& v) {
+    return v ? nlohmann::json(std::vector<double>(v->begin(), v->end())) : nlohmann::json();
+  };
+  j["S_v_sd"] = vec(unc.sd);
+  j["S_v_ci95"] = nlohmann::json();
+  if (unc.sd) {
+    j["S_v_ci95"] = nlohmann::json::array();
+    for (int i = 0; i < 2; ++i)
+      j["S_v_ci95"].push_back({e.theta(i) - kZ95 * (*unc.sd)(i), e.theta(i) + kZ95 * (*unc.sd)(i)});
+  }
+  j["S_v_crb_sd"] = vec(unc.crb_sd);
+  if (!unc.note.empty()) j["uncertainty_note"] = unc.note;
+  j["measurements"] = measurements;
   j["dt"] = data.dt;
   j["steps"] = data.z.size() - 1;
   j["imu"] = o.imu;
@@ -156,10 +180,16 @@ int run_estimate(const EstimateOptions& o) {
   j["final_sd"] = sd;
   out.open("estimate.json") << j.dump(2) << "\n";
   out.commit();
-  if (!o.quiet)
+  if (!o.quiet) {
     fmt::print("estimator {}: S_v = [{:.10e}, {:.10e}] m^2/s^3 from {} samples ({} inadmissible)\n",
                j["estimator"].get<std::string>(), e.theta(0), e.theta(1), e.samples,
                e.inadmissible_steps);
+    if (unc.sd)
+      fmt::print("  standard error [{:.3e}, {:.3e}] m^2/s^3 (Cramer-Rao bound {})\n", (*unc.sd)(0),
+                 (*unc.sd)(1),
+                 unc.crb_sd ? fmt::format("[{:.3e}, {:.3e}]", (*unc.crb_sd)(0), (*unc.crb_sd)(1))
+                            : std::string("none"));
+  }
   return 0;
 }
 

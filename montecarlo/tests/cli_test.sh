@@ -37,6 +37,19 @@ grep -q '"estimator": "fixed"' "$work/estf/estimate.json" && ok || bad "fixed es
   --set 'filter.estimator="ml"' --quiet || bad "estimate ml"
 grep -q '"estimator": "ml"' "$work/estm/estimate.json" && ok || bad "ml estimator"
 grep -q '"R_estimate"' "$work/estm/estimate.json" && bad "ml reported an R estimate" || ok
+# The estimate's uncertainty: "ml" its Cramer-Rao bound, "seed" its larger covariance-matching
+# spread, each with a 95% interval around the estimate; "fixed" estimates nothing.
+python3 - "$work/est/estimate.json" "$work/estm/estimate.json" "$work/estf/estimate.json" <<'PY' && ok || bad "estimate uncertainty"
+import json, sys
+seed, ml, fixed = (json.load(open(p)) for p in sys.argv[1:])
+for j in (seed, ml):
+    for a in range(2):
+        lo, hi = j["S_v_ci95"][a]
+        assert lo < j["S_v"][a] < hi and abs((hi - lo) / 2 / 1.959963984540054 - j["S_v_sd"][a]) < 1e-12 * hi
+assert ml["S_v_sd"] == ml["S_v_crb_sd"]
+assert all(s > c for s, c in zip(seed["S_v_sd"], seed["S_v_crb_sd"]))
+assert fixed["S_v_sd"] is None and fixed["S_v_ci95"] is None and "uncertainty_note" in fixed
+PY
 for e in gls als sage_husa vb; do
   "$CMKF" estimate --imu "$work/sim/imu.csv" --fixes "$work/sim/fixes.csv" --out "$work/est_$e" \
     --set "filter.estimator=\"$e\"" --quiet || bad "estimate $e"
