@@ -460,6 +460,7 @@ int main(int argc, char** argv) {
     if (al->parsed()) {
       const cmkf::mc::ImuRecording rec = cmkf::mc::read_imu(aln.imu);
       aln.dt = rec.dt;
+      aln.imu_sha256 = rec.sha256;
       aln.axes = {"x", "y"};
       aln.dv.assign(2, {});
       for (const auto& d : rec.dv)

@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -15,6 +16,11 @@
 #include "cmkf/format/json_file.hpp"
 
 namespace cmkf::io {
+
+std::int64_t step_at(double t, double dt) {
+  const double x = t / dt;
+  return static_cast<std::int64_t>(std::floor(x + 1e-9 * std::max(1.0, x)));
+}
 
 std::string files::raw_file_name(std::int64_t run) { return fmt::format("run_{:04d}.csv", run); }
 

@@ -20,10 +20,7 @@ namespace {
 
 // Step in force at time t: the last k with k dt <= t (to a relative 1e-9 of a step, so that
 // t = 0.3 at dt = 0.1 is step 3).
-std::int64_t step_at(double t, double dt) {
-  const double x = t / dt;
-  return static_cast<std::int64_t>(std::floor(x + 1e-9 * std::max(1.0, x)));
-}
+using io::step_at;
 
 // A model file's measurement cadence constrains the recording grid: every recorded step and
 // every block boundary is a measurement step, so that NIS columns average the same number of

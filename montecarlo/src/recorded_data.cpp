@@ -5,6 +5,7 @@
 
 #include "cmkf/format/csv.hpp"
 #include "cmkf/format/input_error.hpp"
+#include "cmkf/format/sha256.hpp"
 #include "cmkf/format/text_file.hpp"
 #include "input_bounds.hpp"
 
@@ -78,6 +79,7 @@ ImuRecording parse_imu(const std::string& imu_text, const std::string& imu_path)
   const auto [imu, dt] = imu_table(imu_text, imu_path);
   ImuRecording r;
   r.dt = dt;
+  r.sha256 = io::sha256_hex(imu_text);
   r.dv.reserve(imu.rows.size());
   for (const auto& row : imu.rows) r.dv.emplace_back(row[1], row[2]);
   return r;

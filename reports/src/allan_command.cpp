@@ -10,8 +10,6 @@
 #include "cmkf/format/csv.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/format/output_dir.hpp"
-#include "cmkf/format/sha256.hpp"
-#include "cmkf/format/text_file.hpp"
 #include "cmkf/reports/svg_plot.hpp"
 #include "cmkf/verification/allan.hpp"
 
@@ -87,7 +85,7 @@ int run_allan(const AllanCommandOptions& o) {
   nlohmann::json j;
   j["format"] = "cmkf-allan-1";
   j["imu"] = o.imu;
-  j["imu_sha256"] = io::sha256_hex(io::read_text_file(o.imu));
+  j["imu_sha256"] = o.imu_sha256;
   j["dt"] = o.dt;
   j["samples"] = n;
   j["confidence"] = o.confidence;

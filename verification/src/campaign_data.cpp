@@ -109,10 +109,8 @@ std::vector<double> run_column(const CampaignData& d, const std::string& name) {
 }
 
 double measurements_until(double t, double dt, int measure_every) {
-  const double x = t / (dt * measure_every);
-  // A checkpoint on a measurement epoch must count that measurement although t / (dt k) is
-  // computed a few ulps below the integer.
-  return std::floor(x + 1e-9 * std::max(1.0, x));
+  // A checkpoint on a measurement epoch counts that measurement (io::step_at's tolerance).
+  return static_cast<double>(io::step_at(t, dt * measure_every));
 }
 
 }  // namespace cmkf::verification

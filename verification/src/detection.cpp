@@ -32,12 +32,6 @@ void check_runs(std::string_view fn, std::int64_t runs, double alpha) {
   detail::require_probability(fn, "alpha", alpha);
 }
 
-double normal_detection(double ncp, double critical) {
-  const detail::Normal z(0.0, 1.0);
-  return std::min(1.0, boost::math::cdf(boost::math::complement(z, critical - ncp)) +
-                           boost::math::cdf(z, -critical - ncp));
-}
-
 }  // namespace
 
 RejectionTails t_test_tails(double standardized_shift, std::int64_t runs, double alpha) {
@@ -134,14 +128,6 @@ double normal_rectangle_probability(const Eigen::MatrixXd& correlation,
     sum += f;
   }
   return std::clamp(sum / static_cast<double>(points), 0.0, 1.0);
-}
-
-double z_test_detection(double standardized_shift, std::int64_t runs, double alpha) {
-  constexpr std::string_view fn = "z_test_detection";
-  check_runs(fn, runs, alpha);
-  detail::require_finite(fn, "standardized_shift", standardized_shift);
-  const double ncp = std::abs(standardized_shift) * std::sqrt(static_cast<double>(runs));
-  return normal_detection(ncp, detail::z_critical(alpha));
 }
 
 double chi2_average_detection(double mean, double sum_sq, std::int64_t runs, int dof,

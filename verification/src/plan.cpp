@@ -20,6 +20,7 @@
 #include "checks.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/format/output_dir.hpp"
+#include "cmkf/lti_model.hpp"
 #include "cmkf/verification/evidence.hpp"
 #include "cmkf/verification/mismatch.hpp"
 #include "cmkf/verification/statistics.hpp"
@@ -39,12 +40,6 @@ struct Spec {
   std::size_t index = 0;  // into the window or step requests
   int component = 0, lag = 0, dof = 0;
 };
-
-// Step in force at time t (the campaign engine's rule: the last k with k dt <= t).
-std::int64_t step_at(double t, double dt) {
-  const double x = t / dt;
-  return static_cast<std::int64_t>(std::floor(x + 1e-9 * std::max(1.0, x)));
-}
 
 struct Enumeration {
   std::vector<Spec> specs;
@@ -79,7 +74,7 @@ void step_specs(Context& x, Quadratic what, int dof) {
   const io::CampaignInfo& info = x.c.info;
   for (double t : info.checkpoints) {
     if (t < x.start - 0.5 * info.dt || t > x.end + 0.5 * info.dt) continue;
-    const std::int64_t k = std::min(info.steps, step_at(t, info.dt));
+    const std::int64_t k = std::min(info.steps, io::step_at(t, info.dt));
     if (what == Quadratic::Nis && k % info.measure_every != 0) continue;  // not applicable
     Spec s;
     s.f.id = fmt::format("{}.t{:g}", x.r.id, t);
@@ -190,11 +185,9 @@ Enumeration enumerate(const io::PlannedCampaign& c, const RequirementSet& reqs) 
   return e;
 }
 
+// Q(theta) of one side, as the library's model defines it (and validates its matrices).
 MatrixX noise(const io::ModelMatrices& m) {
-  MatrixX Q = m.Q0;
-  for (std::size_t i = 0; i < m.Phi.size(); ++i)
-    Q += m.theta(static_cast<Eigen::Index>(i)) * m.Phi[i];
-  return Q;
+  return DynamicModel(m.F, m.B, m.H, m.Q0, m.Phi, m.R).Q(m.theta);
 }
 
 MismatchedFilter mismatched_filter(const io::PlannedCampaign& c) {

@@ -34,6 +34,11 @@ inline constexpr std::string_view kCampaignFormat = "cmkf-campaign-4";
 /// throughput, the shards merged), tied to its campaign.json by that file's SHA-256.
 inline constexpr std::string_view kRunFormat = "cmkf-run-1";
 
+/// The step in force at time t on a grid of step dt: the last k with k dt <= t, to a relative
+/// 1e-9 of a step, so that t = 0.3 at dt = 0.1 is step 3 although 0.3 / 0.1 is a few ulps
+/// below 3. The campaign's checkpoints and blocks, and every reader of them, use this rule.
+std::int64_t step_at(double t, double dt);
+
 /// Innovation autocorrelation lags 1..kWhitenessLags kept per run (runs.csv rho_j_L).
 inline constexpr int kWhitenessLags = 5;
 

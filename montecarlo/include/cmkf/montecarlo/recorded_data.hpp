@@ -28,6 +28,7 @@ struct RecordedData {
 struct ImuRecording {
   double dt = 0.0;                  ///< s, from the timestamps
   std::vector<Eigen::Vector2d> dv;  ///< delta-v of rows 0 .. n-1, m/s
+  std::string sha256;               ///< of the bytes parsed (the outputs record it)
 };
 /// @throws io::InputError at the offending file and line.
 ImuRecording read_imu(const std::string& imu_path);

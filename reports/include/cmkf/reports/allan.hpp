@@ -11,7 +11,8 @@
 namespace cmkf::reports {
 
 struct AllanCommandOptions {
-  std::string imu;                      ///< the recording's path (hashed into allan.json)
+  std::string imu;                      ///< the recording's path
+  std::string imu_sha256;               ///< SHA-256 of the bytes the samples were parsed from
   double dt = 0.0;                      ///< its sample period, s
   std::vector<std::string> axes;        ///< one name per axis ("x", "y")
   std::vector<std::vector<double>> dv;  ///< per axis, the delta-v samples, m/s

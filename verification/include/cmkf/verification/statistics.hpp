@@ -172,8 +172,6 @@ struct RejectionTails {
 [[nodiscard]] double normal_rectangle_probability(const Eigen::MatrixXd& correlation,
                                                   const Eigen::VectorXd& lower,
                                                   const Eigen::VectorXd& upper, int points = 8192);
-/// z_test_detection: mean_known_variance_test when the true spread equals the known one.
-[[nodiscard]] double z_test_detection(double standardized_shift, std::int64_t runs, double alpha);
 /// chi2_average_detection: mc_average_chi2_test (runs x dof) when each run's value is
 /// sum_i lambda_i chi2_1 with sum lambda = mean and sum lambda^2 = sum_sq (a quadratic form of
 /// a Gaussian error); the runs' sum is approximated by Satterthwaite's g chi2_h with the same
