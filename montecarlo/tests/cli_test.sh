@@ -168,6 +168,11 @@ mk; expect_error "allan: tau beyond half" "<command line>:0" "$CMKF" allan --imu
 mk; expect_error "allan: confidence 1" "<command line>:0" "$CMKF" allan --imu "$work/in/imu.csv" \
   --confidence 1 --out "$work/out"
 expect_error "allan: missing file" ".*/nowhere.csv:0" "$CMKF" allan --imu "$work/nowhere.csv" --out "$work/out"
+# An axis without any change (dv = 0) has an Allan deviation of exactly 0 and no interval:
+# refused, not written as NaN.
+awk -F, 'NR == 1 { print; next } { print $1 "," $2 ",0" }' "$work/static/imu.csv" > "$work/constant.csv"
+expect_error "allan: constant axis" ".*/constant.csv:0" "$CMKF" allan --imu "$work/constant.csv" --out "$work/out"
+grep -q 'axis y' "$work/stderr" && ok || bad "allan: constant axis not named: $(cat "$work/stderr")"
 
 # --- cmkf plan ------------------------------------------------------------------------------
 fixed=(--set 'filter.estimator="fixed"' --set 'filter.S_v0=[1e-6,1e-6]')

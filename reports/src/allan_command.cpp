@@ -79,8 +79,16 @@ int run_allan(const AllanCommandOptions& o) {
   }
   const auto factors = verification::allan_factors(n, extra);
   std::vector<AllanCurve> curves;
-  for (const auto& axis : o.dv)
-    curves.push_back(verification::overlapping_allan(axis, o.dt, factors, o.confidence));
+  for (std::size_t a = 0; a < o.dv.size(); ++a) {
+    curves.push_back(verification::overlapping_allan(o.dv[a], o.dt, factors, o.confidence));
+    for (const auto& q : curves.back().points)
+      if (!(q.adev > 0.0))
+        throw io::InputError(o.imu, 0,
+                             fmt::format("axis {}: the Allan deviation at tau = {:g} s is 0 (the "
+                                         "acceleration is constant there): no noise to "
+                                         "characterise",
+                                         o.axes[a], q.tau));
+  }
 
   nlohmann::json j;
   j["format"] = "cmkf-allan-1";
