@@ -3,6 +3,7 @@
 // depend on (checkpoints of another configuration are refused by it).
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <optional>
 
@@ -387,6 +388,9 @@ io::PlannedCampaign planned_campaign(const Scenario& s) {
     // filter's transient, long before the evaluation windows.
     const Eigen::VectorXd offset = m.x0 - m.filter_x0;
     out.error_P0 = m.P0 + offset * offset.transpose();
+    // e_0 = x_0 - filter_x0 with x_0 ~ N(x0, P0): Cov(x_0, e_0) = P0.
+    out.truth_mean0 = m.x0;
+    out.truth_P0 = out.truth_error_P0 = m.P0;
     return out;
   }
   if (s.truth.vrw_shape != seed::NoiseShape::Gaussian) refuse("truth.vrw_shape is not gaussian");
@@ -396,12 +400,21 @@ io::PlannedCampaign planned_campaign(const Scenario& s) {
   const seed::FilterParameters fp = s.filter_parameters();
   out.filter_P0 = seed::initial_state_from_fix(fp, Vector<4>::Zero()).P;
   out.error_P0 = Eigen::MatrixXd::Zero(6, 6);
+  // The truth's bias starts stationary with mean zero and is the filter's initial bias error;
+  // its position and velocity follow the trajectory (not a mean the plan needs: they do not
+  // enter a mismatch of the bias time constant).
+  out.truth_mean0 = Eigen::VectorXd::Constant(6, std::numeric_limits<double>::quiet_NaN());
+  out.truth_P0 = Eigen::MatrixXd::Zero(6, 6);
   for (int a = 0; a < 2; ++a) {
+    const double bias_var = s.truth.sigma_ss[static_cast<std::size_t>(a)] *
+                            s.truth.sigma_ss[static_cast<std::size_t>(a)];
     out.error_P0(3 * a, 3 * a) = s.truth.R_diag[static_cast<std::size_t>(2 * a)];
     out.error_P0(3 * a + 1, 3 * a + 1) = s.truth.R_diag[static_cast<std::size_t>(2 * a + 1)];
-    out.error_P0(3 * a + 2, 3 * a + 2) = s.truth.sigma_ss[static_cast<std::size_t>(a)] *
-                                         s.truth.sigma_ss[static_cast<std::size_t>(a)];
+    out.error_P0(3 * a + 2, 3 * a + 2) = bias_var;
+    out.truth_mean0(3 * a + 2) = 0.0;
+    out.truth_P0(3 * a + 2, 3 * a + 2) = bias_var;
   }
+  out.truth_error_P0 = out.truth_P0;
   return out;
 }
 

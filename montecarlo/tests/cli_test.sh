@@ -183,8 +183,13 @@ grep -q '"runs": [0-9]' "$work/plan/plan.json" && ok || bad "plan.json runs"
 grep -q '| \*\*family\*\* |' "$work/plan/plan.md" && ok || bad "plan.md family row"
 grep -q 'REQ-NIS-01' "$work/plan.out" && ok || bad "plan table names the check that carries it"
 expect_error "plan: adaptive filter" "<configuration>:0" "$CMKF" plan --out "$work/out"
-expect_error "plan: tau mismatch" "<configuration>:0" "$CMKF" plan "${fixed[@]}" \
-  --set 'filter.tau=[1800.0,1800.0]' --out "$work/out"
+# A dynamics mismatch (the bias time constant) is predicted, carried by the bias's NEES.
+"$CMKF" plan "${fixed[@]}" --set 'filter.tau=[1800.0,1800.0]' --set duration=1200 --runs 10 \
+  --out "$work/plan-tau" --quiet || bad "plan: tau mismatch"
+grep -A1 '"carried_by"' "$work/plan-tau/plan.json" | grep -q '"REQ-NEES' && ok ||
+  bad "plan: tau mismatch carried by the NEES checks"
+expect_error "plan: delayed fixes" "<configuration>:0" "$CMKF" plan "${fixed[@]}" \
+  --set truth.fix_delay=1 --out "$work/out"
 expect_error "plan: heavy-tailed truth" "<configuration>:0" "$CMKF" plan "${fixed[@]}" \
   --set 'truth.vrw_shape="student_t4"' --out "$work/out"
 expect_error "plan: --power 1" "<command line>:0" "$CMKF" plan "${fixed[@]}" --power 1 --out "$work/out"

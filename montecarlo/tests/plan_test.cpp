@@ -133,6 +133,21 @@ TEST(Plan, PredictsTheMeasuredStatisticsOfAMultiRateModel) {
     expect_predicted(p, ev, id, runs);
 }
 
+TEST(Plan, PredictsTheMeasuredStatisticsOfABiasTimeConstantMismatch) {
+  // The filter's bias time constant a tenth of the truth's (a dynamics mismatch: the truth's
+  // bias enters the error): its bias variance is too small, so the bias NEES components rise.
+  const TempDir dir("cmkf_plan_", "tau");
+  constexpr std::int64_t runs = 40;
+  const auto sets = with(kFixed, {"duration=1800.0", "filter.tau=[360.0,360.0]"});
+  const auto ev = campaign(dir / "c", "seed", sets, runs);
+  const PlanResult p = plan("seed", sets, runs);
+  for (const char* id : {"REQ-NEES-01.w600-1800", "REQ-NEES-03.b_x.w600-1800",
+                         "REQ-NEES-03.b_y.w600-1800"})
+    expect_predicted(p, ev, id, runs);
+  EXPECT_FALSE(ev.pass);
+  EXPECT_GT(p.detection_at_runs, 0.99);
+}
+
 TEST(Plan, AFilterThatMatchesTheTruthIsDetectedAtTheFalseAlarmRate) {
   const PlanResult p = plan("seed", kFixed, 100);
   EXPECT_FALSE(p.runs.has_value());
@@ -152,14 +167,43 @@ TEST(Plan, ItsSizeIsTheSmallestThatReachesThePower) {
 }
 
 TEST(Plan, RefusesWhatItCannotPredict) {
-  // An adaptive filter, a dynamics mismatch, a non-Gaussian or delayed truth, bad options.
+  // An adaptive filter, a non-Gaussian or delayed truth, bad options.
   EXPECT_THROW((void)plan("seed", {}, 100), InputError);
-  EXPECT_THROW((void)plan("seed", with(kFixed, {"filter.tau=[1800.0,1800.0]"}), 100), InputError);
   EXPECT_THROW((void)plan("seed", with(kFixed, {"truth.vrw_shape=\"student_t4\""}), 100),
                InputError);
   EXPECT_THROW((void)plan("seed", with(kFixed, {"truth.fix_delay=1"}), 100), InputError);
   EXPECT_THROW((void)plan("seed", kFixed, 100, 1.0), InputError);
   EXPECT_THROW((void)plan("seed", kFixed, 1), InputError);
+}
+
+TEST(Plan, RefusesADynamicsMismatchItsMomentsDoNotDescribe) {
+  const auto s = cmkf::mc::load_scenario("seed", kFixed);
+  const cmkf::io::PlannedCampaign base = cmkf::mc::planned_campaign(s);
+  PlanOptions o;
+  o.max_runs = cmkf::mc::kMaxCampaignRuns;
+  const auto refused = [&](const cmkf::io::PlannedCampaign& c, const std::string& what) {
+    try {
+      (void)cmkf::verification::plan_campaign(c, o);
+      ADD_FAILURE() << "not refused: " << what;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  // The truth's velocity decays: its velocity, which the input drives, enters the error.
+  cmkf::io::PlannedCampaign c = base;
+  c.info.truth.F(1, 1) = 0.999;
+  refused(c, "'v_x', which the input drives");
+  // The bias alone enters, but it starts away from zero.
+  c = base;
+  c.info.truth.F(2, 2) *= 0.999;
+  c.truth_mean0(2) = 1e-3;
+  refused(c, "'b_x', whose initial mean is not zero");
+  c.truth_mean0(2) = 0.0;
+  EXPECT_NO_THROW((void)cmkf::verification::plan_campaign(c, o));
+  // B and H must agree.
+  c = base;
+  c.info.truth.H(0, 0) = 0.5;
+  refused(c, "H differs");
 }
 
 }  // namespace

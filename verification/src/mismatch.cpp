@@ -1,10 +1,12 @@
 // The moments of a mismatched Kalman filter's test statistics (mismatch.hpp; docs/math.md,
 // "Planning a campaign"): one forward pass over the run with the filter's Riccati recursion,
-// the actual error covariance under the true noises, and per requested window the
-// accumulator of the cross-step covariances of its quadratic form.
+// the actual covariance of the error (and of the truth states entering it under a dynamics
+// mismatch) under the true noises, and per requested window the accumulator of the cross-step
+// covariances of its quadratic form.
 #include "cmkf/verification/mismatch.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <deque>
@@ -31,6 +33,9 @@ void validate(const MismatchedFilter& f) {
   const Eigen::Index n = f.F.rows(), m = f.H.rows();
   CMKF_ENSURE(n > 0 && m > 0, "F and H must not be empty");
   CMKF_ENSURE(f.F.cols() == n && f.F.allFinite(), "F must be a finite {} x {} matrix", n, n);
+  CMKF_ENSURE(f.F_truth.size() == 0 ||
+                  (f.F_truth.rows() == n && f.F_truth.cols() == n && f.F_truth.allFinite()),
+              "F_truth must be empty or a finite {} x {} matrix", n, n);
   CMKF_ENSURE(f.H.cols() == n && f.H.allFinite(), "H must be a finite {} x {} matrix", m, n);
   require_square(f.Q_filter, n, "Q_filter");
   require_square(f.Q_truth, n, "Q_truth");
@@ -42,6 +47,54 @@ void validate(const MismatchedFilter& f) {
   CMKF_ENSURE(f.steps >= 1, "steps must be >= 1, got {}", f.steps);
   CMKF_ENSURE(f.measure_every >= 1, "measure_every must be >= 1, got {}", f.measure_every);
   CMKF_ENSURE(std::isfinite(f.dt) && f.dt > 0.0, "dt must be finite and > 0, got {}", f.dt);
+}
+
+// The truth states J, the error and its closed loop in the joint [x_J; e] of size nj + n:
+// A the transition of [x_J; e^+] to [x_J; e^-] at the next step, Qa the covariance of its
+// noise [w_J; w] (one w drives both), Z0 the covariance of [x_J,0; e_0].
+struct JointModel {
+  std::vector<int> J;
+  MatrixX A, Qa, Z0;
+};
+
+JointModel joint_model(const MismatchedFilter& f) {
+  const Eigen::Index n = f.F.rows();
+  const MatrixX& Ft = f.F_truth.size() == 0 ? f.F : f.F_truth;
+  JointModel j;
+  j.J = truth_states_entering(Ft, f.F);
+  const auto nj = static_cast<Eigen::Index>(j.J.size()), na = nj + n;
+  if (nj > 0) {
+    require_square(f.P0_truth, n, "P0_truth");
+    CMKF_ENSURE(f.P0_truth_error.rows() == n && f.P0_truth_error.cols() == n &&
+                    f.P0_truth_error.allFinite(),
+                "P0_truth_error must be a finite {} x {} matrix", n, n);
+  }
+  j.A = MatrixX::Zero(na, na);
+  j.Qa = MatrixX::Zero(na, na);
+  j.Z0 = MatrixX::Zero(na, na);
+  j.A.bottomRightCorner(n, n) = f.F;
+  j.Qa.bottomRightCorner(n, n) = f.Q_truth;
+  j.Z0.bottomRightCorner(n, n) = f.P0_error;
+  for (Eigen::Index a = 0; a < nj; ++a) {
+    const Eigen::Index ja = j.J[static_cast<std::size_t>(a)];
+    for (Eigen::Index b = 0; b < nj; ++b) {
+      const Eigen::Index jb = j.J[static_cast<std::size_t>(b)];
+      j.A(a, b) = Ft(ja, jb);
+      j.Qa(a, b) = f.Q_truth(ja, jb);
+      j.Z0(a, b) = f.P0_truth(ja, jb);
+    }
+    for (Eigen::Index i = 0; i < n; ++i) {
+      j.A(nj + i, a) = Ft(i, ja) - f.F(i, ja);
+      j.Qa(a, nj + i) = j.Qa(nj + i, a) = f.Q_truth(ja, i);
+      j.Z0(a, nj + i) = j.Z0(nj + i, a) = f.P0_truth_error(ja, i);
+    }
+  }
+  if (nj > 0) {
+    const Eigen::SelfAdjointEigenSolver<MatrixX> eig(j.Z0, Eigen::EigenvaluesOnly);
+    CMKF_ENSURE(eig.eigenvalues().minCoeff() >= -1e-12 * (1.0 + j.Z0.cwiseAbs().maxCoeff()),
+                "the joint covariance of the initial truth states and error is not PSD");
+  }
+  return j;
 }
 
 // A window's running sums: E sum q, Var sum q, and the cross-step accumulator S.
@@ -62,22 +115,54 @@ struct StepForms {
 
 }  // namespace
 
+std::vector<int> truth_states_entering(const MatrixX& F_truth, const MatrixX& F_filter) {
+  const Eigen::Index n = F_filter.rows();
+  CMKF_ENSURE(F_filter.cols() == n && F_truth.rows() == n && F_truth.cols() == n,
+              "F_truth ({} x {}) and F ({} x {}) must be square of one size", F_truth.rows(),
+              F_truth.cols(), F_filter.rows(), F_filter.cols());
+  std::vector<bool> in(static_cast<std::size_t>(n), false);
+  std::vector<Eigen::Index> open;
+  for (Eigen::Index j = 0; j < n; ++j)
+    if ((F_truth.col(j) - F_filter.col(j)).cwiseAbs().maxCoeff() > 0.0) {
+      in[static_cast<std::size_t>(j)] = true;
+      open.push_back(j);
+    }
+  while (!open.empty()) {  // x_J,k+1 = F_t,JJ x_J,k needs every state a row of J reads
+    const Eigen::Index i = open.back();
+    open.pop_back();
+    for (Eigen::Index j = 0; j < n; ++j)
+      if (!in[static_cast<std::size_t>(j)] && F_truth(i, j) != 0.0) {
+        in[static_cast<std::size_t>(j)] = true;
+        open.push_back(j);
+      }
+  }
+  std::vector<int> J;
+  for (Eigen::Index j = 0; j < n; ++j)
+    if (in[static_cast<std::size_t>(j)]) J.push_back(static_cast<int>(j));
+  return J;
+}
+
 MismatchMoments mismatch_moments(const MismatchedFilter& f,
                                  std::span<const QuadraticWindow> windows,
                                  std::span<const QuadraticStep> steps, std::int64_t white_start,
                                  int lags) {
   validate(f);
   CMKF_ENSURE(lags >= 0, "lags must be >= 0, got {}", lags);
-  const Eigen::Index n = f.F.rows(), m = f.H.rows(), d = n + m;
+  const Eigen::Index n = f.F.rows(), m = f.H.rows();
+  const JointModel jm = joint_model(f);
+  const auto nj = static_cast<Eigen::Index>(jm.J.size()), na = nj + n, d = na + m;
   for (const auto& w : windows)
     CMKF_ENSURE(w.what != Quadratic::NeesComponent || (w.component >= 0 && w.component < n),
                 "state component {} is not in [0, {})", w.component, n);
 
   const MatrixX I = MatrixX::Identity(n, n);
   MatrixX Pf = f.P0_filter;  // the filter's posterior covariance
-  MatrixX Pa = f.P0_error;   // the actual posterior error covariance
+  MatrixX Za = jm.Z0;        // the actual covariance of [x_J; e^+]
   MatrixX Phi = MatrixX::Zero(d, d);
-  Phi.topLeftCorner(n, n) = f.F;  // step 0 has no update: the initial state comes from it
+  Phi.topLeftCorner(na, na) = jm.A;  // step 0 has no update: the initial state comes from it
+  // [x_J; e^+] = M z: the identity on x_J and the gain's closed loop on [e^-; v].
+  MatrixX M = MatrixX::Zero(na, d);
+  M.topLeftCorner(nj, nj).setIdentity();
   MatrixX Pi = MatrixX::Zero(d, d);
   Pi.bottomRightCorner(m, m) = f.R_truth;
 
@@ -100,8 +185,9 @@ MismatchMoments mismatch_moments(const MismatchedFilter& f,
   std::deque<MatrixX> ring;  // Phi_{now<-s} Pi_s C_s^T of the last `lags` measured steps s
   MatrixX last_C, last_Pi, last_Phi_measured;
 
-  MatrixX Hv(m, d);  // nu = [H I] x
-  Hv << f.H, MatrixX::Identity(m, m);
+  MatrixX Hv = MatrixX::Zero(m, d);  // nu = [0 H I] z
+  Hv.middleCols(nj, n) = f.H;
+  Hv.rightCols(m).setIdentity();
   StepForms forms;
   MatrixX nis_form;
   for (std::int64_t k = 1; k <= f.steps; ++k) {
@@ -111,9 +197,10 @@ MismatchMoments mismatch_moments(const MismatchedFilter& f,
       if (a.count > 0) a.S = Phi * a.S * Phi.transpose();
     for (auto& g : ring) g = Phi * g;
     const MatrixX Pf_prior = f.F * Pf * f.F.transpose() + f.Q_filter;
-    Pi.topLeftCorner(n, n) = f.F * Pa * f.F.transpose() + f.Q_truth;
+    Pi.topLeftCorner(na, na) = jm.A * Za * jm.A.transpose() + jm.Qa;
 
     const bool measured = k % f.measure_every == 0;
+    bool white_step = false;
     forms.post = MatrixX::Zero(n, d);
     if (measured) {
       const MatrixX S = f.H * Pf_prior * f.H.transpose() + f.R_filter;
@@ -123,9 +210,8 @@ MismatchMoments mismatch_moments(const MismatchedFilter& f,
       const MatrixX K = llt.solve(f.H * Pf_prior).transpose();  // P H^T S^-1
       const MatrixX IKH = I - K * f.H;
       Pf = IKH * Pf_prior * IKH.transpose() + K * f.R_filter * K.transpose();  // Joseph form
-      forms.post << IKH, -K;
-      Phi.topLeftCorner(n, n) = f.F * IKH;
-      Phi.topRightCorner(n, m) = -f.F * K;
+      forms.post.middleCols(nj, n) = IKH;
+      forms.post.rightCols(m) = -K;
       nis_form = Hv.transpose() * llt.solve(Hv);
       forms.nis = &nis_form;
       if (k > white_start && lags > 0) {
@@ -139,15 +225,16 @@ MismatchMoments mismatch_moments(const MismatchedFilter& f,
         ++wm.count;
         last_C = C;
         last_Pi = Pi;
-        last_Phi_measured = Phi;
+        white_step = true;
       }
     } else {
       Pf = Pf_prior;
-      forms.post.leftCols(n) = I;
-      Phi.topLeftCorner(n, n) = f.F;
-      Phi.topRightCorner(n, m).setZero();
+      forms.post.middleCols(nj, n) = I;
       forms.nis = nullptr;
     }
+    M.bottomRows(n) = forms.post;
+    Phi.topRows(na) = jm.A * M;
+    if (white_step) last_Phi_measured = Phi;
     Pf = 0.5 * (Pf + Pf.transpose());
     forms.post_variance = Pf.diagonal();
     const Eigen::LDLT<MatrixX> ldlt(Pf);
@@ -204,8 +291,8 @@ MismatchMoments mismatch_moments(const MismatchedFilter& f,
       out.steps[s].mean = BP.trace();
       out.steps[s].sum_sq = (BP * BP).trace();
     }
-    Pa = forms.post * Pi * forms.post.transpose();
-    Pa = 0.5 * (Pa + Pa.transpose());
+    Za = M * Pi * M.transpose();
+    Za = 0.5 * (Za + Za.transpose());
   }
 
   out.windows.resize(windows.size());
@@ -230,7 +317,7 @@ MismatchMoments mismatch_moments(const MismatchedFilter& f,
     // + 2 rho_v^2 rho_L^2], with the steady-state autocorrelation of the last measured step
     // propagated over whole measurement periods.
     MatrixX Phi_unmeasured = MatrixX::Zero(d, d);
-    Phi_unmeasured.topLeftCorner(n, n) = f.F;
+    Phi_unmeasured.topLeftCorner(na, na) = jm.A;
     MatrixX period = last_Phi_measured;
     for (int i = 1; i < f.measure_every; ++i) period = Phi_unmeasured * period;
     const std::int64_t V = std::min<std::int64_t>(wm.count, kMaxBartlettLags);

@@ -196,14 +196,40 @@ MismatchedFilter mismatched_filter(const io::PlannedCampaign& c) {
   const auto same = [](const MatrixX& a, const MatrixX& b) {
     return a.rows() == b.rows() && a.cols() == b.cols() && a == b;
   };
-  for (auto [what, a, b] : {std::tuple{"F", &t.F, &f.F}, {"B", &t.B, &f.B}, {"H", &t.H, &f.H}})
+  const auto refuse = [](const std::string& why) {
+    throw io::InputError("<configuration>", 0,
+                         why +
+                             ": `cmkf plan` cannot predict it (docs/math.md, \"Planning a "
+                             "campaign\")");
+  };
+  for (auto [what, a, b] : {std::tuple{"B", &t.B, &f.B}, {"H", &t.H, &f.H}})
     if (!same(*a, *b))
-      throw io::InputError(
-          "<configuration>", 0,
-          fmt::format("the filter's {} differs from the truth's (a dynamics mismatch, e.g. of "
-                      "the bias time constant): `cmkf plan` predicts mismatches of Q, R and P0 "
-                      "only (docs/math.md, \"Planning a campaign\")",
+      refuse(
+          fmt::format("the filter's {} differs from the truth's (the error would gain a "
+                      "term outside the noise)",
                       what));
+  if (t.F.rows() != f.F.rows() || t.F.cols() != f.F.cols())
+    refuse("the filter's F has another shape than the truth's");
+  // A dynamics mismatch: the truth states J entering the error join the propagated state; the
+  // moments assume them zero-mean, so no input may drive them and they must start at zero.
+  const std::vector<int> J = truth_states_entering(t.F, f.F);
+  const auto& names = c.info.layout.states;
+  for (int j : J) {
+    const auto i = static_cast<Eigen::Index>(j);
+    const std::string name = static_cast<std::size_t>(j) < names.size()
+                                 ? names[static_cast<std::size_t>(j)]
+                                 : fmt::format("{}", j);
+    if (t.B.cols() > 0 && t.B.row(i).cwiseAbs().maxCoeff() != 0.0)
+      refuse(
+          fmt::format("the filter's F differs from the truth's in a way that involves the "
+                      "truth state '{}', which the input drives (its mean is not zero)",
+                      name));
+    if (!(c.truth_mean0.size() == t.F.rows() && c.truth_mean0(i) == 0.0))
+      refuse(
+          fmt::format("the filter's F differs from the truth's in a way that involves the "
+                      "truth state '{}', whose initial mean is not zero",
+                      name));
+  }
   MismatchedFilter m;
   m.F = f.F;
   m.H = f.H;
@@ -213,6 +239,11 @@ MismatchedFilter mismatched_filter(const io::PlannedCampaign& c) {
   m.R_truth = t.R;
   m.P0_filter = c.filter_P0;
   m.P0_error = c.error_P0;
+  if (!J.empty()) {
+    m.F_truth = t.F;
+    m.P0_truth = c.truth_P0;
+    m.P0_truth_error = c.truth_error_P0;
+  }
   m.steps = c.info.steps;
   m.measure_every = c.info.measure_every;
   m.dt = c.info.dt;

@@ -1,6 +1,7 @@
 // The moments of a mismatched filter's statistics (mismatch.hpp) against an independent exact
 // computation: every error and innovation of a short run written as a linear map of the
-// primitive noises (initial error, process and measurement noise of every step), so that a
+// primitive noises (initial truth state and error, process and measurement noise of every step;
+// the truth propagated in full, not reduced to the states entering the error), so that a
 // window's sum of quadratic forms is one quadratic form xi^T A xi of a Gaussian vector with
 // E = tr(A C) and Cov = 2 tr(A C B C). And the detection probabilities of the tests against
 // their definitions.
@@ -57,26 +58,39 @@ struct Reference {
 Reference reference(const MismatchedFilter& f) {
   const int n = static_cast<int>(f.F.rows()), m = static_cast<int>(f.H.rows());
   const int T = static_cast<int>(f.steps);
+  const MatrixX Ft = f.F_truth.size() == 0 ? f.F : f.F_truth;
   Reference r;
-  r.dim = n + T * n + T * m;
+  // xi = [x_0; e_0; w_1..w_T; v_1..v_T]
+  const int w0 = 2 * n, v0 = 2 * n + T * n;
+  r.dim = v0 + T * m;
   r.C = MatrixX::Zero(r.dim, r.dim);
-  r.C.topLeftCorner(n, n) = f.P0_error;
-  for (int k = 0; k < T; ++k) {
-    r.C.block(n + k * n, n + k * n, n, n) = f.Q_truth;
-    r.C.block(n + T * n + k * m, n + T * n + k * m, m, m) = f.R_truth;
+  if (f.F_truth.size() != 0) {
+    r.C.topLeftCorner(n, n) = f.P0_truth;
+    r.C.block(0, n, n, n) = f.P0_truth_error;
+    r.C.block(n, 0, n, n) = f.P0_truth_error.transpose();
   }
+  r.C.block(n, n, n, n) = f.P0_error;
+  for (int k = 0; k < T; ++k) {
+    r.C.block(w0 + k * n, w0 + k * n, n, n) = f.Q_truth;
+    r.C.block(v0 + k * m, v0 + k * m, m, m) = f.R_truth;
+  }
+  MatrixX x = MatrixX::Zero(n, r.dim);  // the truth's state x_0
+  x.leftCols(n).setIdentity();
   MatrixX e = MatrixX::Zero(n, r.dim);  // e_0^+ = the initial error
-  e.leftCols(n).setIdentity();
+  e.middleCols(n, n).setIdentity();
   MatrixX P = f.P0_filter;
   for (int k = 1; k <= T; ++k) {
-    MatrixX prior = f.F * e;  // e_k^- = F e_{k-1}^+ + w_k
-    prior.block(0, n + (k - 1) * n, n, n) += MatrixX::Identity(n, n);
+    // x_k = F_t x_{k-1} + w_k; e_k^- = x_k - F xhat_{k-1}^+ = F e_{k-1}^+ + (F_t - F) x_{k-1} + w_k
+    MatrixX prior = f.F * e + (Ft - f.F) * x;
+    prior.block(0, w0 + (k - 1) * n, n, n) += MatrixX::Identity(n, n);
+    x = Ft * x;
+    x.block(0, w0 + (k - 1) * n, n, n) += MatrixX::Identity(n, n);
     const MatrixX Pp = f.F * P * f.F.transpose() + f.Q_filter;
     const bool meas = k % f.measure_every == 0;
     r.measured.push_back(meas);
     if (meas) {
       MatrixX nu = f.H * prior;  // nu_k = H e_k^- + v_k
-      nu.block(0, n + T * n + (k - 1) * m, m, m) += MatrixX::Identity(m, m);
+      nu.block(0, v0 + (k - 1) * m, m, m) += MatrixX::Identity(m, m);
       const MatrixX S = f.H * Pp * f.H.transpose() + f.R_filter;
       const MatrixX K = Pp * f.H.transpose() * S.inverse();
       e = prior - K * nu;
@@ -124,8 +138,22 @@ int count(const Reference& r, const MismatchedFilter& f, const QuadraticWindow& 
   return c;
 }
 
-TEST(MismatchMoments, WindowMomentsAndCrossCovariancesAreExact) {
-  const MismatchedFilter f = small_model();
+// The same model with the truth's transition different: its velocity decays faster, so the
+// truth's velocity (alone: its row reads only itself) enters the error.
+MismatchedFilter dynamics_mismatch() {
+  MismatchedFilter f = small_model();
+  f.F_truth = MatrixX{{1.0, 0.1}, {0.0, 0.9}};
+  // [x_0; e_0] jointly Gaussian: a fixed factor G, Cov = G G^T.
+  const MatrixX G{
+      {1.0, 0.0, 0.0, 0.0}, {0.2, 0.6, 0.0, 0.0}, {0.1, 0.0, 0.15, 0.0}, {0.0, 0.3, 0.05, 0.4}};
+  const MatrixX C = G * G.transpose();
+  f.P0_truth = C.topLeftCorner(2, 2);
+  f.P0_truth_error = C.topRightCorner(2, 2);
+  f.P0_error = C.bottomRightCorner(2, 2);
+  return f;
+}
+
+void expect_exact_moments(const MismatchedFilter& f) {
   const std::vector<QuadraticWindow> windows{{Quadratic::Nees, 0, 2.0, 8.0},
                                              {Quadratic::Nees, 0, 8.0, 12.0},
                                              {Quadratic::Nis, 0, 2.0, 8.0},
@@ -161,12 +189,30 @@ TEST(MismatchMoments, WindowMomentsAndCrossCovariancesAreExact) {
   }
 }
 
-TEST(MismatchMoments, WhitenessMeanIsTheRatioOfExpectedSums) {
-  const MismatchedFilter f = small_model();
-  const int lags = 3;
-  const std::int64_t white_start = 6;
-  const auto mm = cmkf::verification::mismatch_moments(f, {}, {}, white_start, lags);
-  const Reference r = reference(f);
+TEST(MismatchMoments, WindowMomentsAndCrossCovariancesAreExact) {
+  expect_exact_moments(small_model());
+}
+
+TEST(MismatchMoments, ADynamicsMismatchIsExact) {
+  const MismatchedFilter f = dynamics_mismatch();
+  EXPECT_EQ(cmkf::verification::truth_states_entering(f.F_truth, f.F), std::vector<int>{1});
+  expect_exact_moments(f);
+  // A mismatch in the position's row: the truth's position reads its velocity, so both enter.
+  MismatchedFilter g = f;
+  g.F_truth = MatrixX{{0.99, 0.1}, {0.0, 0.95}};
+  EXPECT_EQ(cmkf::verification::truth_states_entering(g.F_truth, g.F), (std::vector<int>{0, 1}));
+  expect_exact_moments(g);
+  // The mismatch changes the moments (the test would pass trivially otherwise).
+  const std::vector<QuadraticWindow> w{{Quadratic::Nis, 0, 2.0, 12.0}};
+  MismatchedFilter same = f;
+  same.F_truth = MatrixX();
+  EXPECT_GT(std::abs(cmkf::verification::mismatch_moments(f, w, {}, 0, 0).windows[0].mean -
+                     cmkf::verification::mismatch_moments(same, w, {}, 0, 0).windows[0].mean),
+            1e-4);
+}
+
+void expect_whiteness_mean(const MismatchedFilter& f, const cmkf::verification::MismatchMoments& mm,
+                           const Reference& r, std::int64_t white_start, int lags) {
   // w_k = L_k^-1 nu_k (S = L L^T) over the measured steps k > white_start.
   std::vector<MatrixX> w;
   for (int k = static_cast<int>(white_start) + 1; k <= f.steps; ++k) {
@@ -185,6 +231,21 @@ TEST(MismatchMoments, WhitenessMeanIsTheRatioOfExpectedSums) {
     EXPECT_NEAR(mm.whiteness.mean(0, L - 1), num / den, 1e-12) << L;
     EXPECT_GT(mm.whiteness.variance(0, L - 1), 0.0);
   }
+}
+
+TEST(MismatchMoments, WhitenessMeanIsTheRatioOfExpectedSums) {
+  const MismatchedFilter f = small_model();
+  const int lags = 3;
+  const std::int64_t white_start = 6;
+  const auto mm = cmkf::verification::mismatch_moments(f, {}, {}, white_start, lags);
+  const Reference r = reference(f);
+  expect_whiteness_mean(f, mm, r, white_start, lags);
+}
+
+TEST(MismatchMoments, WhitenessMeanIsExactUnderADynamicsMismatch) {
+  const MismatchedFilter f = dynamics_mismatch();
+  const auto mm = cmkf::verification::mismatch_moments(f, {}, {}, 6, 3);
+  expect_whiteness_mean(f, mm, reference(f), 6, 3);
 }
 
 TEST(MismatchMoments, AConsistentFilterHasItsNominalMomentsInSteadyState) {

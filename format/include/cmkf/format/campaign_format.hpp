@@ -141,6 +141,10 @@ struct PlannedCampaign {
   CampaignInfo info;
   Eigen::MatrixXd filter_P0;     ///< the filter's initial covariance
   Eigen::MatrixXd error_P0;      ///< covariance of the filter's initial error
+  /// The truth's initial state for a dynamics mismatch, whose truth states enter the error:
+  Eigen::VectorXd truth_mean0;     ///< E x_0 (NaN where the scenario's trajectory sets it)
+  Eigen::MatrixXd truth_P0;        ///< Cov(x_0)
+  Eigen::MatrixXd truth_error_P0;  ///< Cov(x_0, e_0)
   std::int64_t white_start = 0;  ///< the whiteness window: the measured steps k > white_start
   std::string source;            ///< the scenario's source ("seed" or the TOML file)
 };
