@@ -8,6 +8,7 @@ add_library(cmkf_verification
   src/multiple_testing.cpp
   src/regression.cpp
   src/sample_tests.cpp
+  src/single_run.cpp
   src/streaming.cpp
   src/whiteness.cpp)
 add_library(cmkf::verification ALIAS cmkf_verification)
@@ -36,6 +37,7 @@ if(CMKF_BUILD_TESTS)
       tests/intervals_test.cpp
       tests/mismatch_test.cpp
       tests/regression_test.cpp
+      tests/single_run_test.cpp
       tests/streaming_test.cpp
       tests/whiteness_test.cpp
     LIBS cmkf::verification Boost::headers
