@@ -196,6 +196,11 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(whole_number_in(0, cmkf::mc::kMaxCampaignRuns - 1));
   s->add_option("--duration", sim.duration, "Duration in s (overrides the scenario's duration)");
+  s->add_option("--fix-every", sim.fix_every,
+                "Write a fix every K IMU rows (a multi-rate recording: e.g. --set dt=0.01 "
+                "--fix-every 10 for a 100 Hz IMU with 10 Hz fixes)")
+      ->capture_default_str()
+      ->check(whole_number_in(1, 1000000));
   s->add_option("--out", sim.out,
                 "Output directory (imu.csv, fixes.csv, truth.csv, "
                 "simulation.json)")

@@ -47,6 +47,7 @@ add_library(cmkf_montecarlo
   src/model_file.cpp
   src/model_validation.cpp
   src/recorded_data.cpp
+  src/recording_filter.cpp
   src/commands.cpp
   src/estimate_uncertainty.cpp
   src/seed_estimators.cpp

@@ -10,12 +10,19 @@
 
 namespace cmkf::io {
 
-std::string read_text_file(const std::string& path, std::size_t max_bytes) {
+std::unique_ptr<std::ifstream> open_input_file(const std::string& path) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec))
     throw InputError(path, 0, "is a directory, not a file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, 0, "cannot open file (missing or unreadable)");
+  auto in = std::make_unique<std::ifstream>(path, std::ios::binary);
+  if (!*in) throw InputError(path, 0, "cannot open file (missing or unreadable)");
+  return in;
+}
+
+std::string read_text_file(const std::string& path, std::size_t max_bytes) {
+  const auto stream = open_input_file(path);
+  std::ifstream& in = *stream;
+  std::error_code ec;
   std::string text;
   if (const auto n = std::filesystem::file_size(path, ec); !ec && n <= max_bytes)
     text.reserve(static_cast<std::size_t>(n));

@@ -1,8 +1,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
+#include <sstream>
 
 #include "cmkf/format/csv.hpp"
+#include "cmkf/format/csv_reader.hpp"
+#include "cmkf/format/sha256.hpp"
 #include "cmkf/format/input_error.hpp"
 
 namespace {
@@ -65,6 +69,36 @@ TEST(Csv, FormatDoubleRoundTrips) {
     const auto t = io::parse_csv("t,a,b\n0,0," + cmkf::io::format_double(v) + "\n", "f", kHeader);
     EXPECT_EQ(t.rows[0][2], v);
   }
+}
+
+// The streaming reader: the rows parse_csv gives, a hash of every byte (a trailing empty line
+// included), lines longer than its bound refused at their line instead of held.
+TEST(CsvReader, StreamsTheRowsAndHashesEveryByte) {
+  std::string text = "t,a,b\r\n";
+  for (int i = 0; i < 20000; ++i) text += std::to_string(i) + ",1.5,-2\n";  // > one block
+  text += "\n";
+  io::CsvReader r(std::make_unique<std::istringstream>(text), "s.csv", kHeader);
+  const auto t = io::parse_csv(text, "s.csv", kHeader);
+  std::size_t i = 0;
+  while (r.next()) {
+    ASSERT_LT(i, t.rows.size());
+    EXPECT_EQ(r.row(), t.rows[i]);
+    EXPECT_EQ(r.line(), t.lines[i]);
+    ++i;
+  }
+  EXPECT_EQ(i, 20000u);
+  EXPECT_EQ(r.sha256_hex(), io::sha256_hex(text));
+}
+
+TEST(CsvReader, AFileWithoutLineBreaksIsRefusedAtItsFirstLine) {
+  try {
+    (void)io::CsvReader::open("/dev/zero", kHeader);
+    FAIL() << "accepted /dev/zero";
+  } catch (const io::InputError& e) {
+    EXPECT_EQ(e.line(), 1);
+    EXPECT_NE(e.reason().find("line longer than"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW((void)io::CsvReader::open("/nonexistent/x.csv", kHeader), io::InputError);
 }
 
 }  // namespace

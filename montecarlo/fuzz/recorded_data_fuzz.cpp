@@ -14,7 +14,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
        {"fixes.csv", cmkf::fuzz::count_lines(parts[1])}},
       [&] {
         const auto d = cmkf::mc::parse_recorded_data(parts[0], "imu.csv", parts[1], "fixes.csv");
-        if (!(d.dt > 0.0) || d.z.size() != d.u.size() + 1 || d.t.size() != d.z.size())
+        if (!(d.dt > 0.0) || d.measure_every < 1 || d.z.size() < 2 ||
+            d.u.size() != (d.z.size() - 1) * static_cast<std::size_t>(d.measure_every) ||
+            d.t.size() != d.z.size())
           cmkf::fuzz::fail("accepted an inconsistent recording", "sizes or dt");
       });
   return 0;

@@ -7,7 +7,6 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 
-#include "cmkf/adaptive_filter.hpp"
 #include "cmkf/format/campaign_format.hpp"
 #include "cmkf/format/csv.hpp"
 #include "cmkf/format/input_error.hpp"
@@ -16,7 +15,7 @@
 #include "cmkf/montecarlo/scenario.hpp"
 #include "cmkf/simulator.hpp"
 #include "estimate_uncertainty.hpp"
-#include "seed_estimators.hpp"
+#include "recording_filter.hpp"
 
 namespace cmkf::mc {
 
@@ -32,19 +31,7 @@ void refuse_model_file(const Scenario& s, const std::string& source, const char*
                                      command));
 }
 
-using detail::SeedEstimator;
-
 std::string time_text(double t) { return fmt::format("{:.12g}", t); }
-
-std::unique_ptr<SeedEstimator> make_estimator(const Scenario& s) {
-  if (s.filter.estimators.size() > 1)
-    throw io::InputError(
-        "<configuration>", 0,
-        fmt::format("filter.estimator lists {} estimators; `cmkf estimate` runs one "
-                    "(compare estimators with a campaign)",
-                    s.filter.estimators.size()));
-  return detail::clone_seed_estimator(detail::make_seed_estimator(s, s.filter.estimator));
-}
 
 }  // namespace
 
@@ -66,6 +53,12 @@ int run_simulate(const SimulateOptions& o) {
     }
   }
   refuse_model_file(s, o.scenario, "cmkf simulate");
+  const std::int64_t K = s.steps();
+  if (o.fix_every < 1 || K % o.fix_every != 0)
+    throw io::InputError("<command line>", 0,
+                         fmt::format("--fix-every {} must be >= 1 and divide the {} IMU steps of "
+                                     "the duration",
+                                     o.fix_every, K));
   seed::TruthSimulator sim(s.truth, o.seed, o.run);
   io::OutputDir out(o.out);
   auto& imu = out.open("imu.csv");
@@ -84,19 +77,22 @@ int run_simulate(const SimulateOptions& o) {
                io::format_double(x(2)), io::format_double(x(3)), io::format_double(x(4)),
                io::format_double(x(5)));
   };
-  const std::int64_t K = s.steps();
+  // The simulator draws a fix at every step (its random stream does not depend on which are
+  // written): a multi-rate recording keeps every k-th, so it shares its truth with the
+  // same-rate one.
   write_state();
   for (std::int64_t k = 0; k < K; ++k) {
     const std::string t = time_text(sim.time());
     const Eigen::Vector2d u = sim.advance();
     fmt::print(imu, "{},{},{}\n", t, io::format_double(u(0)), io::format_double(u(1)));
-    write_state();
+    if ((k + 1) % o.fix_every == 0) write_state();
   }
   nlohmann::json j;
   j["command"] = "simulate";
   j["seed"] = o.seed;
   j["run"] = o.run;
   j["steps"] = K;
+  j["fix_every"] = o.fix_every;
   j["scenario"] = to_json(s);
   out.open("simulation.json") << j.dump(2) << "\n";
   out.commit();
@@ -107,39 +103,49 @@ int run_simulate(const SimulateOptions& o) {
 constexpr double kZ95 = 1.959963984540054;
 
 int run_estimate(const EstimateOptions& o) {
-  const RecordedData data = read_recorded_data(o.imu, o.fixes);
-  // dt comes from the timestamps; the configuration supplies the rest of the filter.
+  // The recording is validated completely (streaming passes) before anything is configured or
+  // run; the estimation then streams it once more.
+  const Recording rec = Recording::open(o.imu, o.fixes);
+  const RecordingLayout& L = rec.layout();
+  // dt (the IMU period) comes from the timestamps; the configuration supplies the rest of the
+  // filter.
   std::vector<std::string> sets = o.sets;
-  sets.push_back(fmt::format("dt={}", io::format_double(data.dt)));
+  sets.push_back(fmt::format("dt={}", io::format_double(L.dt)));
   Scenario s = load_scenario(o.config, sets);
   refuse_model_file(s, o.config, "cmkf estimate");
   s.overrides = o.sets;  // record what the user gave, not the injected dt
-  const seed::FilterParameters fp = s.filter_parameters();
-  const seed::Model model = seed::make_model(fp);
-  const auto init = seed::initial_state_from_fix(fp, data.z.front());
-  AdaptiveKalmanFilter<6, 4, 2> akf(model, make_estimator(s), init.x, init.P, data.z.front());
+  const auto filter = detail::RecordingFilter::make(s, L.measure_every, L.first_fix);
 
   io::OutputDir out(o.out);
   auto& hist = out.open("history.csv");
   hist << "t,S_vx,S_vy,admissible,r_x,v_x,b_x,r_y,v_y,b_y,"
-          "sd_r_x,sd_v_x,sd_b_x,sd_r_y,sd_v_y,sd_b_y,nis\n";
+          "sd_r_x,sd_v_x,sd_b_x,sd_r_y,sd_v_y,sd_b_y,nis,sd_S_vx,sd_S_vy\n";
+  // The estimate's standard error at each fix from the estimator's theory at its current value
+  // (the one estimate.json gives at the end; empty without a theory).
+  const detail::UncertaintyTrack track(filter->estimator_model(), filter->name(),
+                                       Eigen::Vector2d(s.filter.S_v0[0], s.filter.S_v0[1]));
   auto write_row = [&](double t, double nis) {
-    const auto& f = akf.filter();
-    const auto& e = akf.estimator().estimate();
+    const auto& e = filter->estimate();
+    const auto sd = track.sd(e);
+    const VectorX x = filter->state();
+    const MatrixX P = filter->covariance();
     fmt::print(hist, "{},{},{},{}", time_text(t), io::format_double(e.theta(0)),
                io::format_double(e.theta(1)), e.admissible ? 1 : 0);
-    for (int i = 0; i < 6; ++i) fmt::print(hist, ",{}", io::format_double(f.x()(i)));
-    for (int i = 0; i < 6; ++i) fmt::print(hist, ",{}", io::format_double(std::sqrt(f.P()(i, i))));
-    fmt::print(hist, ",{}\n", io::format_double(nis));
+    for (int i = 0; i < 6; ++i) fmt::print(hist, ",{}", io::format_double(x(i)));
+    for (int i = 0; i < 6; ++i) fmt::print(hist, ",{}", io::format_double(std::sqrt(P(i, i))));
+    fmt::print(hist, ",{}", io::format_double(nis));
+    for (int i = 0; i < 2; ++i)
+      fmt::print(hist, ",{}",
+                 sd ? io::format_double((*sd)(i)) : std::string("nan"));
+    hist << "\n";
   };
-  write_row(data.t.front(), std::numeric_limits<double>::quiet_NaN());
-  for (std::size_t k = 1; k < data.z.size(); ++k) {
-    const auto& inn = akf.step(data.u[k - 1], data.z[k]);
-    write_row(data.t[k], inn.nis);
-  }
-  const auto& e = akf.estimator().estimate();
+  rec.replay({[&](std::int64_t j, double t, const Eigen::Vector4d& z) {
+                write_row(t, j == 0 ? std::numeric_limits<double>::quiet_NaN() : filter->fix(z));
+              },
+              [&](const Eigen::Vector2d& dv) { filter->imu(dv); }});
+  const auto& e = filter->estimate();
   nlohmann::json j;
-  j["estimator"] = std::string(akf.estimator().name());
+  j["estimator"] = std::string(filter->name());
   j["samples"] = e.samples;
   j["S_v"] = {e.theta(0), e.theta(1)};
   j["S_v_latest"] = {e.theta_latest(0), e.theta_latest(1)};
@@ -149,10 +155,12 @@ int run_estimate(const EstimateOptions& o) {
   // covariance (r_x, v_x, r_y, v_y).
   if (e.R.size() > 0) j["R_estimate"] = io::matrix_to_json(e.R);
   // The estimate's standard error and 95% interval (normal asymptotics) from the estimator's
-  // theory at the estimate, and the Cramer-Rao bound at this record length.
-  const auto measurements = static_cast<double>(data.z.size() - 1);
-  const auto unc = detail::estimate_uncertainty(to_dynamic(model), akf.estimator().name(), e.theta,
-                                                static_cast<double>(e.samples), measurements);
+  // theory at the estimate, on the model it works on (lifted for a fix every k > 1 IMU rows),
+  // and the Cramer-Rao bound at this record length.
+  const auto measurements = static_cast<double>(L.fixes - 1);
+  const auto unc = detail::estimate_uncertainty(filter->estimator_model(), filter->name(),
+                                                e.theta, static_cast<double>(e.samples),
+                                                measurements);
   const auto vec = [](const std::optional<VectorX>& v) {
     return v ? nlohmann::json(std::vector<double>(v->begin(), v->end())) : nlohmann::json();
   };
@@ -166,17 +174,22 @@ int run_estimate(const EstimateOptions& o) {
   j["S_v_crb_sd"] = vec(unc.crb_sd);
   if (!unc.note.empty()) j["uncertainty_note"] = unc.note;
   j["measurements"] = measurements;
-  j["dt"] = data.dt;
-  j["steps"] = data.z.size() - 1;
+  j["dt"] = L.dt;
+  j["measure_every"] = L.measure_every;
+  j["steps"] = L.steps;
   j["imu"] = o.imu;
   j["fixes"] = o.fixes;
+  j["imu_sha256"] = L.imu_sha256;
+  j["fixes_sha256"] = L.fixes_sha256;
   j["config"] = to_json(s);
-  std::vector<double> x(6), sd(6);
+  const VectorX x = filter->state();
+  const MatrixX P = filter->covariance();
+  std::vector<double> xs(6), sd(6);
   for (int i = 0; i < 6; ++i) {
-    x[static_cast<std::size_t>(i)] = akf.filter().x()(i);
-    sd[static_cast<std::size_t>(i)] = std::sqrt(akf.filter().P()(i, i));
+    xs[static_cast<std::size_t>(i)] = x(i);
+    sd[static_cast<std::size_t>(i)] = std::sqrt(P(i, i));
   }
-  j["final_state"] = x;
+  j["final_state"] = xs;
   j["final_sd"] = sd;
   out.open("estimate.json") << j.dump(2) << "\n";
   out.commit();

@@ -1,9 +1,16 @@
+// Recorded IMU and fix files (recorded_data.hpp): validated in streaming passes (values, bounds
+// and increasing times; then uniform IMU times and fixes on the IMU grid, whose spacing needs
+// the first pass's end), then replayed in a last pass. Every pass reads through io::CsvReader,
+// whose memory does not grow with the file.
 #include "cmkf/montecarlo/recorded_data.hpp"
 
 #include <cmath>
+#include <memory>
+#include <sstream>
 #include <utility>
 
 #include "cmkf/format/csv.hpp"
+#include "cmkf/format/csv_reader.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/format/sha256.hpp"
 #include "cmkf/format/text_file.hpp"
@@ -13,28 +20,12 @@ namespace cmkf::mc {
 
 namespace {
 
-// Checks strictly increasing, uniform times in column 0; returns dt.
-double check_times(const io::CsvTable& t) {
-  if (t.rows.size() < 2)
-    throw io::InputError(t.path, t.lines.empty() ? 1 : t.lines.back(),
-                         fmt::format("need at least 2 data rows, got {}", t.rows.size()));
-  for (std::size_t i = 1; i < t.rows.size(); ++i)
-    if (!(t.rows[i][0] > t.rows[i - 1][0]))
-      throw io::InputError(t.path, t.lines[i],
-                           fmt::format("time {} does not increase (previous row {})", t.rows[i][0],
-                                       t.rows[i - 1][0]));
-  const double t0 = t.rows.front()[0];
-  const double dt = (t.rows.back()[0] - t0) / static_cast<double>(t.rows.size() - 1);
-  for (std::size_t i = 0; i < t.rows.size(); ++i) {
-    const double expected = t0 + static_cast<double>(i) * dt;
-    if (std::abs(t.rows[i][0] - expected) > kTimeTolerance * dt)
-      throw io::InputError(t.path, t.lines[i],
-                           fmt::format("time {} is not uniform: expected {} (dt = {}, tolerance "
-                                       "{:.1e} dt)",
-                                       t.rows[i][0], expected, dt, kTimeTolerance));
-  }
-  return dt;
-}
+const std::vector<std::string> kImuHeader{"t", "dv_x", "dv_y"};
+const std::vector<std::string> kFixHeader{"t", "r_x", "v_x", "r_y", "v_y"};
+
+// The most IMU rows per fix (the lifted model of k steps is built once, docs/math.md,
+// "Multi-rate: the lifted system"; the model files' measure_every has the same bound).
+constexpr std::int64_t kMaxMeasureEvery = 1000000;
 
 // Magnitude bounds of the recorded columns (README, "What is validated"): far beyond any
 // accelerometer or fix receiver of the seed's kind, and small enough that the filter's squares
@@ -50,76 +41,277 @@ constexpr ColumnBound kImuBounds[] = {{0, kMaxTime, "s"}, {1, 1e6, "m/s"}, {2, 1
 constexpr ColumnBound kFixBounds[] = {
     {0, kMaxTime, "s"}, {1, 1e12, "m"}, {2, 1e8, "m/s"}, {3, 1e12, "m"}, {4, 1e8, "m/s"}};
 
-template <std::size_t K>
-void check_bounds(const io::CsvTable& t, const ColumnBound (&bounds)[K]) {
-  for (std::size_t i = 0; i < t.rows.size(); ++i)
+// One data row as the passes see it.
+struct Row {
+  const std::vector<double>* cells = nullptr;
+  long line = 0;
+};
+
+// The first pass over one file: values within their bounds, times strictly increasing, at
+// least two rows.
+struct TimeSummary {
+  std::int64_t rows = 0;
+  double t0 = 0.0, t1 = 0.0, t2 = 0.0, t_last = 0.0;  // the first three times and the last
+  long first_line = 0, last_line = 0;
+};
+
+template <std::size_t K, class Next>
+TimeSummary scan_times(const std::string& path, const std::vector<std::string>& header,
+                       const ColumnBound (&bounds)[K], Next&& next) {
+  TimeSummary s;
+  double previous = 0.0;
+  for (Row r; next(r);) {
+    const std::vector<double>& c = *r.cells;
     for (const ColumnBound& b : bounds)
-      if (std::abs(t.rows[i][b.column]) > b.bound)
-        throw io::InputError(t.path, t.lines[i],
+      if (std::abs(c[b.column]) > b.bound)
+        throw io::InputError(path, r.line,
                              fmt::format("column '{}': {} is beyond +-{:g} {}, the bound that "
                                          "keeps the filter's arithmetic finite",
-                                         t.header[b.column], t.rows[i][b.column], b.bound, b.unit));
+                                         header[b.column], c[b.column], b.bound, b.unit));
+    if (s.rows == 0) {
+      s.t0 = c[0];
+      s.first_line = r.line;
+    } else if (!(c[0] > previous)) {
+      throw io::InputError(
+          path, r.line, fmt::format("time {} does not increase (previous row {})", c[0], previous));
+    }
+    if (s.rows == 1) s.t1 = c[0];
+    if (s.rows == 2) s.t2 = c[0];
+    previous = s.t_last = c[0];
+    s.last_line = r.line;
+    ++s.rows;
+  }
+  if (s.rows < 2)
+    throw io::InputError(path, s.rows == 0 ? 1 : s.last_line,
+                         fmt::format("need at least 2 data rows, got {}", s.rows));
+  return s;
 }
 
-// The IMU table with its header, bounds and times checked; its dt.
-std::pair<io::CsvTable, double> imu_table(const std::string& text, const std::string& path) {
-  io::CsvTable imu = io::parse_csv(text, path, {"t", "dv_x", "dv_y"});
-  check_bounds(imu, kImuBounds);
-  const double dt = check_times(imu);
-  return {std::move(imu), dt};
+double spacing(const TimeSummary& s) { return (s.t_last - s.t0) / static_cast<double>(s.rows - 1); }
+
+// The second pass over the IMU file: every time on the uniform grid.
+template <class Next>
+void check_uniform(const std::string& path, const TimeSummary& s, Next&& next) {
+  const double dt = spacing(s);
+  std::int64_t i = 0;
+  for (Row r; next(r); ++i) {
+    const double t = (*r.cells)[0], expected = s.t0 + static_cast<double>(i) * dt;
+    if (std::abs(t - expected) > kTimeTolerance * dt)
+      throw io::InputError(path, r.line,
+                           fmt::format("time {} is not uniform: expected {} (dt = {}, tolerance "
+                                       "{:.1e} dt)",
+                                       t, expected, dt, kTimeTolerance));
+  }
+}
+
+// A CsvReader as a row source for the passes.
+auto rows_of(io::CsvReader& reader) {
+  return [&reader](Row& r) {
+    if (!reader.next()) return false;
+    r = {&reader.row(), reader.line()};
+    return true;
+  };
 }
 
 }  // namespace
+
+Recording Recording::open(const std::string& imu_path, const std::string& fixes_path) {
+  Recording r;
+  r.imu_path_ = imu_path;
+  r.fixes_path_ = fixes_path;
+  r.validate();
+  return r;
+}
+
+Recording Recording::from_text(std::string imu_text, const std::string& imu_path,
+                               std::string fixes_text, const std::string& fixes_path) {
+  Recording r;
+  r.imu_path_ = imu_path;
+  r.fixes_path_ = fixes_path;
+  r.imu_text_ = std::move(imu_text);
+  r.fixes_text_ = std::move(fixes_text);
+  r.in_memory_ = true;
+  r.validate();
+  return r;
+}
+
+namespace {
+
+io::CsvReader reader_of(bool in_memory, const std::string& text, const std::string& path,
+                        const std::vector<std::string>& header) {
+  if (in_memory) return io::CsvReader(std::make_unique<std::istringstream>(text), path, header);
+  return io::CsvReader::open(path, header);
+}
+
+// The bytes of one file must be those validated: a file rewritten between the passes is
+// refused instead of being estimated from a mixture.
+void expect_same(io::CsvReader& reader, const std::string& validated) {
+  if (reader.sha256_hex() != validated)
+    throw io::InputError(reader.source(), 0,
+                         "the file changed while it was being read (its SHA-256 differs between "
+                         "the validation and the estimation passes)");
+}
+
+}  // namespace
+
+void Recording::validate() {
+  const auto imu = [&] { return reader_of(in_memory_, imu_text_, imu_path_, kImuHeader); };
+  const auto fix = [&] { return reader_of(in_memory_, fixes_text_, fixes_path_, kFixHeader); };
+  RecordingLayout& L = layout_;
+  // Pass 1: each file on its own (a defect is located in the file that has it).
+  io::CsvReader imu1 = imu();
+  const TimeSummary si = scan_times(imu_path_, kImuHeader, kImuBounds, rows_of(imu1));
+  L.imu_sha256 = imu1.sha256_hex();
+  io::CsvReader fix1 = fix();
+  const TimeSummary sf = scan_times(fixes_path_, kFixHeader, kFixBounds, rows_of(fix1));
+  L.fixes_sha256 = fix1.sha256_hex();
+  L.dt = spacing(si);
+  L.t0 = si.t0;
+  L.imu_rows = si.rows;
+  L.fixes = sf.rows;
+
+  // The fix period: the first interval (pass 2 holds every later fix to it, so that a gap is
+  // found where it is), which the second must repeat (else the first fix is the odd one), a
+  // whole multiple of the IMU period.
+  const double dt_fix = sf.t1 - sf.t0;
+  if (sf.rows >= 3 && std::abs((sf.t2 - sf.t1) - dt_fix) > kTimeTolerance * L.dt)
+    throw io::InputError(fixes_path_, sf.first_line,
+                         fmt::format("fix time {} is {} s before the next fix, which is {} s "
+                                     "before the one after it: the fixes are not periodic",
+                                     sf.t0, dt_fix, sf.t2 - sf.t1));
+  const double ratio = dt_fix / L.dt;
+  const double k = std::round(ratio);
+  if (!(k >= 1.0 && k <= static_cast<double>(kMaxMeasureEvery) &&
+        std::abs(dt_fix - k * L.dt) <= kTimeTolerance * L.dt))
+    throw io::InputError(
+        fixes_path_, sf.first_line,
+        fmt::format("fix period {} s is not a whole multiple (1 to {}) of the IMU period {} s "
+                    "(ratio {}): fixes must come at every k-th IMU time",
+                    dt_fix, kMaxMeasureEvery, L.dt, ratio));
+  L.measure_every = static_cast<int>(k);
+
+  // Pass 2: uniform IMU times, and every fix on the IMU grid.
+  io::CsvReader imu2 = imu();
+  check_uniform(imu_path_, si, rows_of(imu2));
+  expect_same(imu2, L.imu_sha256);
+  io::CsvReader fix2 = fix();
+  std::int64_t j = 0;
+  for (Row r; rows_of(fix2)(r); ++j) {
+    const std::vector<double>& c = *r.cells;
+    if (j == 0) L.first_fix = Eigen::Vector4d(c[1], c[2], c[3], c[4]);
+    const double t = c[0];
+    const double expected = L.t0 + static_cast<double>(j) * k * L.dt;
+    if (j == 0 && std::abs(t - expected) > kTimeTolerance * L.dt)  // the files do not line up
+      throw io::InputError(imu_path_, si.first_line,
+                           fmt::format("IMU time {} has no fix at the same time ({}:{} has {}): "
+                                       "a recording starts with a fix at its first IMU row",
+                                       L.t0, fixes_path_, r.line, t));
+    if (std::abs(t - expected) > kTimeTolerance * L.dt)
+      throw io::InputError(
+          fixes_path_, r.line,
+          fmt::format("fix time {} is not at the IMU time {} of a fix every {} IMU rows from "
+                      "t = {} (tolerance {:.1e} dt; IMU dt = {} s): a missing fix or irregular "
+                      "fixes are not supported",
+                      t, expected, L.measure_every, L.t0, kTimeTolerance, L.dt));
+  }
+  expect_same(fix2, L.fixes_sha256);
+
+  // The fixes cover the IMU rows: J k rows used, at most k after the last fix.
+  const std::int64_t J = L.fixes - 1, ke = L.measure_every;
+  if (J * ke > L.imu_rows || L.imu_rows - J * ke > ke) {
+    const std::int64_t lo = (L.imu_rows - ke + ke - 1) / ke, hi = L.imu_rows / ke;
+    throw io::InputError(
+        fixes_path_, sf.last_line,
+        fmt::format("{} fixes for {} IMU rows: with a fix every {} IMU rows expected {}{} "
+                    "fixes (the fixes cover the IMU rows)",
+                    L.fixes, L.imu_rows, ke, std::max<std::int64_t>(lo, 1) + 1,
+                    hi > std::max<std::int64_t>(lo, 1) ? fmt::format(" to {}", hi + 1) : ""));
+  }
+  L.steps = J * ke;
+  // The base step from the fix times' span (the same as the IMU times' to the tolerance): for
+  // k = 1 the value the estimates have always used, so that they do not move by rounding.
+  L.dt = (sf.t_last - sf.t0) / static_cast<double>(J * ke);
+}
+
+void Recording::replay(const RecordingVisitor& v) const {
+  io::CsvReader imu = reader_of(in_memory_, imu_text_, imu_path_, kImuHeader);
+  io::CsvReader fix = reader_of(in_memory_, fixes_text_, fixes_path_, kFixHeader);
+  const auto changed = [](const io::CsvReader& r) {
+    return io::InputError(r.source(), 0,
+                          "the file changed while it was being read (fewer rows than "
+                          "validated)");
+  };
+  const auto next_fix = [&](std::int64_t j) {
+    if (!fix.next()) throw changed(fix);
+    const auto& c = fix.row();
+    v.fix(j, c[0], Eigen::Vector4d(c[1], c[2], c[3], c[4]));
+  };
+  next_fix(0);
+  for (std::int64_t j = 1; j < layout_.fixes; ++j) {
+    for (int i = 0; i < layout_.measure_every; ++i) {
+      if (!imu.next()) throw changed(imu);
+      v.imu(Eigen::Vector2d(imu.row()[1], imu.row()[2]));
+    }
+    next_fix(j);
+  }
+  while (imu.next()) {
+  }
+  while (fix.next()) {
+  }
+  expect_same(imu, layout_.imu_sha256);
+  expect_same(fix, layout_.fixes_sha256);
+}
+
+namespace {
+
+RecordedData collect(const Recording& rec) {
+  RecordedData d;
+  d.dt = rec.layout().dt;
+  d.measure_every = rec.layout().measure_every;
+  d.t.reserve(static_cast<std::size_t>(rec.layout().fixes));
+  d.z.reserve(static_cast<std::size_t>(rec.layout().fixes));
+  d.u.reserve(static_cast<std::size_t>(rec.layout().steps));
+  rec.replay({[&](std::int64_t, double t, const Eigen::Vector4d& z) {
+                d.t.push_back(t);
+                d.z.push_back(z);
+              },
+              [&](const Eigen::Vector2d& dv) { d.u.push_back(dv); }});
+  return d;
+}
+
+}  // namespace
+
+RecordedData read_recorded_data(const std::string& imu_path, const std::string& fixes_path) {
+  return collect(Recording::open(imu_path, fixes_path));
+}
+
+RecordedData parse_recorded_data(const std::string& imu_text, const std::string& imu_path,
+                                 const std::string& fixes_text, const std::string& fixes_path) {
+  return collect(Recording::from_text(imu_text, imu_path, fixes_text, fixes_path));
+}
 
 ImuRecording read_imu(const std::string& imu_path) {
   return parse_imu(io::read_text_file(imu_path), imu_path);
 }
 
 ImuRecording parse_imu(const std::string& imu_text, const std::string& imu_path) {
-  const auto [imu, dt] = imu_table(imu_text, imu_path);
+  const io::CsvTable imu = io::parse_csv(imu_text, imu_path, kImuHeader);
+  const auto table_rows = [&] {
+    return [&imu, i = std::size_t{0}](Row& r) mutable {
+      if (i == imu.rows.size()) return false;
+      r = {&imu.rows[i], imu.lines[i]};
+      ++i;
+      return true;
+    };
+  };
+  const TimeSummary s = scan_times(imu_path, kImuHeader, kImuBounds, table_rows());
+  check_uniform(imu_path, s, table_rows());
   ImuRecording r;
-  r.dt = dt;
+  r.dt = spacing(s);
   r.sha256 = io::sha256_hex(imu_text);
   r.dv.reserve(imu.rows.size());
   for (const auto& row : imu.rows) r.dv.emplace_back(row[1], row[2]);
   return r;
-}
-
-RecordedData read_recorded_data(const std::string& imu_path, const std::string& fixes_path) {
-  const std::string imu_text = io::read_text_file(imu_path);
-  return parse_recorded_data(imu_text, imu_path, io::read_text_file(fixes_path), fixes_path);
-}
-
-RecordedData parse_recorded_data(const std::string& imu_text, const std::string& imu_path,
-                                 const std::string& fixes_text, const std::string& fixes_path) {
-  const auto [imu, dt_imu] = imu_table(imu_text, imu_path);
-  const io::CsvTable fix = io::parse_csv(fixes_text, fixes_path, {"t", "r_x", "v_x", "r_y", "v_y"});
-  check_bounds(fix, kFixBounds);
-  const double dt_fix = check_times(fix);
-  if (std::abs(dt_imu - dt_fix) > kTimeTolerance * dt_fix)
-    throw io::InputError(
-        fixes_path, fix.lines.front(),
-        fmt::format("fix period {} s differs from the IMU period {} s", dt_fix, dt_imu));
-  if (fix.rows.size() != imu.rows.size() && fix.rows.size() != imu.rows.size() + 1)
-    throw io::InputError(fixes_path, fix.lines.back(),
-                         fmt::format("{} fixes for {} IMU rows: expected as many or one more",
-                                     fix.rows.size(), imu.rows.size()));
-  for (std::size_t i = 0; i < imu.rows.size(); ++i)
-    if (std::abs(imu.rows[i][0] - fix.rows[i][0]) > kTimeTolerance * dt_fix)
-      throw io::InputError(imu_path, imu.lines[i],
-                           fmt::format("IMU time {} has no fix at the same time ({}:{} has {})",
-                                       imu.rows[i][0], fixes_path, fix.lines[i], fix.rows[i][0]));
-  RecordedData d;
-  d.dt = dt_fix;
-  for (std::size_t i = 0; i < fix.rows.size(); ++i) {
-    const auto& r = fix.rows[i];
-    d.t.push_back(r[0]);
-    d.z.emplace_back(r[1], r[2], r[3], r[4]);
-  }
-  // With equal counts the last IMU row has no closing fix and is not used.
-  const std::size_t nu = fix.rows.size() - 1;
-  for (std::size_t i = 0; i < nu; ++i) d.u.emplace_back(imu.rows[i][1], imu.rows[i][2]);
-  return d;
 }
 
 }  // namespace cmkf::mc

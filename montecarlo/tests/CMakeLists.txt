@@ -1,7 +1,9 @@
 cmkf_add_gtest(montecarlo_tests
   SOURCES scenario_test.cpp recorded_data_test.cpp reference_data_test.cpp
+          estimate_uncertainty_test.cpp
   LIBS cmkf::montecarlo
   LABELS unit)
+target_include_directories(montecarlo_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../src)
 target_compile_definitions(montecarlo_tests PRIVATE
   CMKF_REFERENCE_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data/seed-scenario-30min")
 

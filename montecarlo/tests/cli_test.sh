@@ -57,6 +57,29 @@ for e in gls als sage_husa vb; do
 done
 # VB estimates R as well: its last 4x4 estimate is in estimate.json.
 grep -q '"R_estimate"' "$work/est_vb/estimate.json" && ok || bad "vb: no R_estimate"
+# A multi-rate recording: a 100 Hz IMU with 10 Hz fixes (the same-rate recording's truth and
+# fixes, thinned). One history row per fix, the IMU rows all used, the files' hashes recorded.
+"$CMKF" simulate --seed 7 --duration 60 --set dt=0.01 --fix-every 10 --out "$work/mr" ||
+  bad "simulate --fix-every"
+[ "$(wc -l < "$work/mr/imu.csv")" -eq 6001 ] && ok || bad "multi-rate imu.csv rows"
+[ "$(wc -l < "$work/mr/fixes.csv")" -eq 602 ] && ok || bad "multi-rate fixes.csv rows"
+for e in ml seed fixed; do
+  "$CMKF" estimate --imu "$work/mr/imu.csv" --fixes "$work/mr/fixes.csv" --out "$work/mr_$e" \
+    --set "filter.estimator=\"$e\"" --quiet || bad "multi-rate estimate $e"
+  [ "$(wc -l < "$work/mr_$e/history.csv")" -eq 602 ] && ok || bad "multi-rate $e history rows"
+done
+python3 - "$work/mr_ml/estimate.json" "$(sha256sum < "$work/mr/imu.csv" | cut -d' ' -f1)" <<'PY' && ok || bad "multi-rate estimate.json"
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert j["measure_every"] == 10 and j["steps"] == 6000 and j["measurements"] == 600, j
+assert abs(j["dt"] - 0.01) < 1e-12, j["dt"]
+assert j["imu_sha256"] == sys.argv[2], (j["imu_sha256"], sys.argv[2])
+assert all(lo < s < hi for s, (lo, hi) in zip(j["S_v"], j["S_v_ci95"])), j["S_v_ci95"]
+PY
+mkdir -p "$work/gap"
+cp "$work/mr/imu.csv" "$work/gap/"
+sed '5d' "$work/mr/fixes.csv" > "$work/gap/fixes.csv"
+expect_gap() { "$CMKF" estimate --imu "$work/gap/imu.csv" --fixes "$work/gap/fixes.csv" --out "$work/out"; }
 
 # --- bad input --------------------------------------------------------------------------
 mk() { mkdir -p "$work/in"; cp "$work/sim/imu.csv" "$work/sim/fixes.csv" "$work/in/"; }
@@ -77,6 +100,9 @@ expect_error() {  # name, expected FILE:LINE prefix regex, command...
   ok
 }
 est() { "$CMKF" estimate --imu "$work/in/imu.csv" --fixes "$work/in/fixes.csv" --out "$work/out" "$@"; }
+expect_error "multi-rate: a missing fix" ".*/gap/fixes.csv:5" expect_gap
+expect_error "simulate --fix-every not dividing" "<command line>:0" "$CMKF" simulate --seed 1 \
+  --duration 60 --fix-every 7 --out "$work/out"
 
 mk; sed -i '1s/.*/t,dvx,dvy/' "$work/in/imu.csv"
 expect_error "wrong header" ".*/in/imu.csv:1" est

@@ -66,11 +66,53 @@ TEST(RecordedData, RejectsBadTiming) {
   jitter.replace(jitter.find("0.300000"), 8, "0.310000");
   expect_error(f, jitter, fixes(6), "imu.csv:5", "not uniform");
   expect_error(f, imu(5), fixes(8), "fixes.csv:9", "8 fixes for 5 IMU rows");
-  expect_error(f, imu(5, 0.1), fixes(6, 0.2), "fixes.csv:2", "differs from the IMU period");
+  expect_error(f, imu(5, 0.1), fixes(6, 0.15), "fixes.csv:2", "is not a whole multiple");
   expect_error(f, imu(1), fixes(2), "imu.csv:2", "at least 2 data rows");
   std::string shifted = "t,r_x,v_x,r_y,v_y\n";
   for (int i = 0; i < 6; ++i) shifted += std::to_string(0.05 + i * 0.1) + ",0.5,0,0,0.15\n";
   expect_error(f, imu(5), shifted, "imu.csv:2", "has no fix at the same time");
+}
+
+// A fix every k-th IMU row (a 100 Hz IMU with 10 Hz fixes): fix j closes IMU rows
+// (j - 1) k .. j k - 1; rows after the last fix number at most k.
+TEST(RecordedData, ReadsFixesAtEveryKthImuRow) {
+  Files f;
+  const auto d = cmkf::mc::read_recorded_data(f.write("imu.csv", imu(40, 0.01)),
+                                              f.write("fixes.csv", fixes(5, 0.1)));
+  EXPECT_NEAR(d.dt, 0.01, 1e-12);
+  EXPECT_EQ(d.measure_every, 10);
+  EXPECT_EQ(d.z.size(), 5u);
+  EXPECT_EQ(d.u.size(), 40u);
+  const auto e = cmkf::mc::read_recorded_data(f.write("imu.csv", imu(49, 0.01)),
+                                              f.write("fixes.csv", fixes(5, 0.1)));
+  EXPECT_EQ(e.u.size(), 40u);  // 9 rows after the last fix: not used
+  // Ten rows or more after the last fix: the fixes do not cover the recording.
+  expect_error(f, imu(51, 0.01), fixes(5, 0.1), "fixes.csv:6", "5 fixes for 51 IMU rows");
+  // Fixes beyond the IMU rows.
+  expect_error(f, imu(35, 0.01), fixes(5, 0.1), "fixes.csv:6", "5 fixes for 35 IMU rows");
+  // A gap (a fix missing): the fix period is no longer uniform.
+  std::string gap = "t,r_x,v_x,r_y,v_y\n";
+  for (int i : {0, 1, 2, 4, 5}) gap += std::to_string(i * 0.1) + ",0.5,0,0,0.15\n";
+  expect_error(f, imu(50, 0.01), gap, "fixes.csv:5", "a missing fix");
+}
+
+// A file rewritten between the validation and the estimation passes is refused, not estimated
+// from a mixture of its versions.
+TEST(RecordedData, AFileThatChangesBetweenPassesIsRefused) {
+  Files f;
+  const auto rec = cmkf::mc::Recording::open(f.write("imu.csv", imu(10)),
+                                             f.write("fixes.csv", fixes(11)));
+  std::string changed = imu(10);
+  changed.replace(changed.find("0.001"), 5, "0.002");
+  f.write("imu.csv", changed);
+  try {
+    rec.replay({[](std::int64_t, double, const Eigen::Vector4d&) {},
+                [](const Eigen::Vector2d&) {}});
+    FAIL() << "replayed a changed file";
+  } catch (const cmkf::io::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("changed while it was being read"), std::string::npos)
+        << e.what();
+  }
 }
 
 // Values whose squares would overflow the filter (a delta-v of 1e300 used to exit 0 with

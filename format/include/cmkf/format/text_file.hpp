@@ -4,6 +4,8 @@
 /// JSON, campaign folders): a missing, unreadable or directory path is refused, located at
 /// the path with line 0, before any of its content is interpreted.
 #include <cstddef>
+#include <fstream>
+#include <memory>
 #include <string>
 
 namespace cmkf::io {
@@ -16,5 +18,9 @@ inline constexpr std::size_t kMaxTextFileBytes = std::size_t{1} << 30;
 /// opened on one reads as empty, which would pass for an empty file), cannot be opened, or
 /// holds more than `max_bytes`.
 std::string read_text_file(const std::string& path, std::size_t max_bytes = kMaxTextFileBytes);
+
+/// The file opened for reading in binary mode under the same rules (for readers that stream a
+/// file instead of holding it whole). @throws io::InputError `PATH:0: ...`.
+std::unique_ptr<std::ifstream> open_input_file(const std::string& path);
 
 }  // namespace cmkf::io

@@ -16,6 +16,7 @@ struct SimulateOptions {
   std::uint64_t seed = 0;
   std::uint64_t run = 0;
   std::optional<double> duration;
+  int fix_every = 1;  ///< a fix (and a truth row) every k-th IMU row
   std::string out;
 };
 /// Writes DIR/imu.csv, DIR/fixes.csv, DIR/truth.csv and DIR/simulation.json.

@@ -1,0 +1,40 @@
+#pragma once
+// The filter `cmkf estimate` runs over a recording (README, "Estimating from a recording"):
+// with a fix at every IMU row, the seed's adaptive filter (its estimators as in the seed
+// scenario's campaigns); with a fix every k > 1 IMU rows, the library's multi-rate filter, which
+// propagates at the IMU rate and whose estimator works on the lifted system seen at the fixes
+// (docs/math.md, "Multi-rate: the lifted system").
+#include <memory>
+#include <string_view>
+
+#include "cmkf/lti_model.hpp"
+#include "cmkf/montecarlo/scenario.hpp"
+#include "cmkf/noise_estimator.hpp"
+#include "cmkf/types.hpp"
+
+namespace cmkf::mc::detail {
+
+class RecordingFilter {
+ public:
+  virtual ~RecordingFilter() = default;
+
+  /// The filter of scenario `s` (dt the IMU period) started from the first fix z0: x0 = G z0
+  /// and the seed's initial covariance (seed::initial_state_from_fix).
+  /// @throws io::InputError `<configuration>:0` for a configuration the filter cannot run.
+  static std::unique_ptr<RecordingFilter> make(const Scenario& s, int measure_every,
+                                               const Eigen::Vector4d& z0);
+
+  /// Propagates over one IMU interval with its delta-v.
+  virtual void imu(const Eigen::Vector2d& dv) = 0;
+  /// Updates with the fix that closes the interval; returns its NIS.
+  virtual double fix(const Eigen::Vector4d& z) = 0;
+
+  virtual std::string_view name() const = 0;
+  virtual const NoiseEstimate& estimate() const = 0;
+  virtual VectorX state() const = 0;
+  virtual MatrixX covariance() const = 0;
+  /// The model the estimator works on (the lifted one for k > 1): its asymptotic theory.
+  virtual const DynamicModel& estimator_model() const = 0;
+};
+
+}  // namespace cmkf::mc::detail
