@@ -259,9 +259,11 @@ int main(int argc, char** argv) {
   double ver_alpha = 0.0;
   auto* v = app.add_subcommand(
       "verify",
-      "Evaluate the requirements on a campaign directory and write DIR/evidence.json "
-      "(exit 0 pass, 1 fail, 2 error)");
-  v->add_option("dir", ver.dir, "Campaign directory")->required();
+      "Evaluate the requirements on a campaign directory, or on a recording's estimate "
+      "directory (the checks that need no truth), and write DIR/evidence.json (exit 0 pass, "
+      "1 fail, 2 error)");
+  v->add_option("dir", ver.dir, "Campaign directory, or `cmkf estimate`'s output directory")
+      ->required();
   v->add_option("--requirements", ver.verify.requirements,
                 "\"builtin\" (verification/requirements.toml) or a requirements TOML file")
       ->capture_default_str();

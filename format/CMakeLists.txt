@@ -7,6 +7,7 @@ add_library(cmkf_format
   src/campaign_format.cpp
   src/json_file.cpp
   src/evidence_format.cpp
+  src/estimate_format.cpp
   src/sha256.cpp
   src/file_records.cpp
   src/text_file.cpp)

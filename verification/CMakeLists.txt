@@ -62,6 +62,7 @@ add_library(cmkf_verify
   src/plan.cpp
   src/power.cpp
   src/predictions.cpp
+  src/recording_checks.cpp
   src/requirements.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_requirements.cpp)
 add_library(cmkf::verify ALIAS cmkf_verify)
@@ -75,7 +76,7 @@ cmkf_target_warnings(cmkf_verify)
 cmkf_target_fp_strict(cmkf_verify)
 if(CMKF_BUILD_TESTS)
   cmkf_add_gtest(verify_tests
-    SOURCES tests/evidence_test.cpp tests/power_test.cpp
+    SOURCES tests/evidence_test.cpp tests/power_test.cpp tests/recording_test.cpp
     LIBS cmkf::verify cmkf::core Boost::headers
     LABELS unit)
 endif()

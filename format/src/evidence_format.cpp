@@ -298,8 +298,9 @@ Evidence evidence_from_json(const nlohmann::json& j, const std::string& file) {
   e.estimator = rd.text(j, "estimator", "");
   e.model = rd.text(j, "model", "");
   e.model_kind = rd.text(j, "model_kind", "");
-  if (e.model_kind != "seed" && e.model_kind != "model")
-    rd.fail(fmt::format("'model_kind' must be \"seed\" or \"model\", got \"{}\"", e.model_kind));
+  if (e.model_kind != "seed" && e.model_kind != "model" && e.model_kind != "recording")
+    rd.fail(fmt::format("'model_kind' must be \"seed\", \"model\" or \"recording\", got \"{}\"",
+                        e.model_kind));
   e.failed_requirements = rd.texts(j, "failed_requirements", "");
 
   const auto& reqs = rd.array(j, "requirements", "");

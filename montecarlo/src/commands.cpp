@@ -2,13 +2,16 @@
 
 #include <fmt/format.h>
 #include <fmt/ostream.h>
+#include <fmt/ranges.h>
 
+#include <Eigen/Cholesky>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
 
 #include "cmkf/format/campaign_format.hpp"
 #include "cmkf/format/csv.hpp"
+#include "cmkf/format/estimate_format.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/format/output_dir.hpp"
 #include "cmkf/montecarlo/recorded_data.hpp"
@@ -16,6 +19,7 @@
 #include "cmkf/simulator.hpp"
 #include "estimate_uncertainty.hpp"
 #include "recording_filter.hpp"
+#include "seed_kernel.hpp"
 
 namespace cmkf::mc {
 
@@ -117,34 +121,66 @@ int run_estimate(const EstimateOptions& o) {
   const auto filter = detail::RecordingFilter::make(s, L.measure_every, L.first_fix);
 
   io::OutputDir out(o.out);
-  auto& hist = out.open("history.csv");
-  hist << "t,S_vx,S_vy,admissible,r_x,v_x,b_x,r_y,v_y,b_y,"
-          "sd_r_x,sd_v_x,sd_b_x,sd_r_y,sd_v_y,sd_b_y,nis,sd_S_vx,sd_S_vy\n";
+  io::RecordedWriter hist(out.open(std::string(io::files::kHistoryCsv)),
+                          std::string(io::files::kHistoryCsv));
+  io::RecordedWriter innov(out.open(std::string(io::files::kInnovationsCsv)),
+                           std::string(io::files::kInnovationsCsv));
+  const std::vector<std::string> fix_components = detail::seed_layout().measurements;
+  hist.write(
+      "t,S_vx,S_vy,admissible,r_x,v_x,b_x,r_y,v_y,b_y,"
+      "sd_r_x,sd_v_x,sd_b_x,sd_r_y,sd_v_y,sd_b_y,nis,sd_S_vx,sd_S_vy\n");
+  innov.write(fmt::format("{}\n", fmt::join(io::innovations_header(fix_components), ",")));
   // The estimate's standard error at each fix from the estimator's theory at its current value
   // (the one estimate.json gives at the end; empty without a theory).
   const detail::UncertaintyTrack track(filter->estimator_model(), filter->name(),
                                        Eigen::Vector2d(s.filter.S_v0[0], s.filter.S_v0[1]));
+  std::string line;
+  const auto cell = [&line](double v) {
+    line += ',';
+    line += io::format_double(v);
+  };
   auto write_row = [&](double t, double nis) {
     const auto& e = filter->estimate();
     const auto sd = track.sd(e);
     const VectorX x = filter->state();
     const MatrixX P = filter->covariance();
-    fmt::print(hist, "{},{},{},{}", time_text(t), io::format_double(e.theta(0)),
-               io::format_double(e.theta(1)), e.admissible ? 1 : 0);
-    for (int i = 0; i < 6; ++i) fmt::print(hist, ",{}", io::format_double(x(i)));
-    for (int i = 0; i < 6; ++i) fmt::print(hist, ",{}", io::format_double(std::sqrt(P(i, i))));
-    fmt::print(hist, ",{}", io::format_double(nis));
-    for (int i = 0; i < 2; ++i)
-      fmt::print(hist, ",{}",
-                 sd ? io::format_double((*sd)(i)) : std::string("nan"));
-    hist << "\n";
+    line = time_text(t);
+    cell(e.theta(0));
+    cell(e.theta(1));
+    line += e.admissible ? ",1" : ",0";
+    for (int i = 0; i < 6; ++i) cell(x(i));
+    for (int i = 0; i < 6; ++i) cell(std::sqrt(P(i, i)));
+    cell(nis);
+    for (int i = 0; i < 2; ++i) cell(sd ? (*sd)(i) : std::numeric_limits<double>::quiet_NaN());
+    line += '\n';
+    hist.write(line);
+  };
+  // The innovation of each update, normalised as the campaigns' whiteness checks do:
+  // w = L^-1 nu with S = L L^T (docs/math.md, "Whiteness").
+  auto write_innovation = [&](double t, const detail::RecordingFilter::Innovation& inn) {
+    const Eigen::LLT<Eigen::Matrix4d> llt(inn.S);
+    const Eigen::Vector4d w = llt.matrixL().solve(inn.nu);
+    line = time_text(t);
+    cell(inn.nis);
+    for (int i = 0; i < 4; ++i) cell(w(i));
+    for (int i = 0; i < 4; ++i) cell(inn.nu(i));
+    for (int i = 0; i < 4; ++i) cell(std::sqrt(inn.S(i, i)));
+    line += '\n';
+    innov.write(line);
   };
   rec.replay({[&](std::int64_t j, double t, const Eigen::Vector4d& z) {
-                write_row(t, j == 0 ? std::numeric_limits<double>::quiet_NaN() : filter->fix(z));
+                if (j == 0) {
+                  write_row(t, std::numeric_limits<double>::quiet_NaN());
+                  return;
+                }
+                const auto inn = filter->fix(z);
+                write_row(t, inn.nis);
+                write_innovation(t, inn);
               },
               [&](const Eigen::Vector2d& dv) { filter->imu(dv); }});
   const auto& e = filter->estimate();
   nlohmann::json j;
+  j["format"] = io::kEstimateFormat;
   j["estimator"] = std::string(filter->name());
   j["samples"] = e.samples;
   j["S_v"] = {e.theta(0), e.theta(1)};
@@ -181,6 +217,11 @@ int run_estimate(const EstimateOptions& o) {
   j["fixes"] = o.fixes;
   j["imu_sha256"] = L.imu_sha256;
   j["fixes_sha256"] = L.fixes_sha256;
+  j["t0"] = L.t0;
+  j["duration"] = L.dt * static_cast<double>(L.steps);
+  j["measurement_names"] = fix_components;
+  // The records of the data files: `cmkf verify` and `cmkf report` check them before reading.
+  j["files"] = io::file_records_json({hist.record(), innov.record()});
   j["config"] = to_json(s);
   const VectorX x = filter->state();
   const MatrixX P = filter->covariance();
@@ -191,7 +232,7 @@ int run_estimate(const EstimateOptions& o) {
   }
   j["final_state"] = xs;
   j["final_sd"] = sd;
-  out.open("estimate.json") << j.dump(2) << "\n";
+  out.open(std::string(io::files::kEstimateJson)) << j.dump(2) << "\n";
   out.commit();
   if (!o.quiet) {
     fmt::print("estimator {}: S_v = [{:.10e}, {:.10e}] m^2/s^3 from {} samples ({} inadmissible)\n",

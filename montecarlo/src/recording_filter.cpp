@@ -25,7 +25,10 @@ class SameRateFilter final : public RecordingFilter {
       : akf_(model, std::move(estimator), init.x, init.P, z0), dyn_(to_dynamic(model)) {}
 
   void imu(const Eigen::Vector2d& dv) override { u_ = dv; }
-  double fix(const Eigen::Vector4d& z) override { return akf_.step(u_, z).nis; }
+  Innovation fix(const Eigen::Vector4d& z) override {
+    const auto& inn = akf_.step(u_, z);
+    return {inn.nu, inn.S, inn.nis};
+  }
   std::string_view name() const override { return akf_.estimator().name(); }
   const NoiseEstimate& estimate() const override { return akf_.estimator().estimate(); }
   VectorX state() const override { return akf_.filter().x(); }
@@ -69,13 +72,14 @@ class MultiRateFilter final : public RecordingFilter {
     u_ = dv;
     filter_->predict(u_);
   }
-  double fix(const Eigen::Vector4d& z) override {
+  Innovation fix(const Eigen::Vector4d& z) override {
     z_ = z;
     filter_->update(z_);
-    const VectorX& nu = filter_->innovation();
-    const Eigen::LLT<MatrixX> llt(filter_->innovation_covariance());
+    Innovation inn{filter_->innovation(), filter_->innovation_covariance(), 0.0};
+    const Eigen::LLT<Eigen::Matrix4d> llt(inn.S);
     CMKF_ENSURE(llt.info() == Eigen::Success, "the innovation covariance is not positive definite");
-    return nu.dot(llt.solve(nu));
+    inn.nis = inn.nu.dot(llt.solve(inn.nu));
+    return inn;
   }
   std::string_view name() const override { return filter_->name(); }
   const NoiseEstimate& estimate() const override { return filter_->estimate(); }

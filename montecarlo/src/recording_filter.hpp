@@ -26,8 +26,14 @@ class RecordingFilter {
 
   /// Propagates over one IMU interval with its delta-v.
   virtual void imu(const Eigen::Vector2d& dv) = 0;
-  /// Updates with the fix that closes the interval; returns its NIS.
-  virtual double fix(const Eigen::Vector4d& z) = 0;
+  /// The innovation of an update: nu = z - H x^-, its covariance S and nu^T S^-1 nu.
+  struct Innovation {
+    Eigen::Vector4d nu = Eigen::Vector4d::Zero();
+    Eigen::Matrix4d S = Eigen::Matrix4d::Identity();
+    double nis = 0.0;
+  };
+  /// Updates with the fix that closes the interval.
+  virtual Innovation fix(const Eigen::Vector4d& z) = 0;
 
   virtual std::string_view name() const = 0;
   virtual const NoiseEstimate& estimate() const = 0;

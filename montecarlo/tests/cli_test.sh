@@ -76,6 +76,18 @@ assert abs(j["dt"] - 0.01) < 1e-12, j["dt"]
 assert j["imu_sha256"] == sys.argv[2], (j["imu_sha256"], sys.argv[2])
 assert all(lo < s < hi for s, (lo, hi) in zip(j["S_v"], j["S_v_ci95"])), j["S_v_ci95"]
 PY
+# `cmkf verify` on a recording's estimate folder: the correct filter passes (exit 0), a fix
+# noise held at twice the truth's fails (exit 1); each writes evidence.json beside the estimate.
+"$CMKF" simulate --seed 7 --duration 1200 --out "$work/rec" > /dev/null || bad "simulate 1200 s"
+fixed=(--set 'filter.estimator="fixed"' --set 'filter.S_v0=[1e-6,1e-6]')
+"$CMKF" estimate --imu "$work/rec/imu.csv" --fixes "$work/rec/fixes.csv" "${fixed[@]}" \
+  --out "$work/rec_ok" --quiet || bad "estimate for verify"
+"$CMKF" verify "$work/rec_ok" --quiet && ok || bad "verify: correct filter on a recording"
+grep -q '"model_kind": "recording"' "$work/rec_ok/evidence.json" && ok || bad "recording evidence"
+"$CMKF" estimate --imu "$work/rec/imu.csv" --fixes "$work/rec/fixes.csv" "${fixed[@]}" \
+  --set 'filter.R_diag=[2e-8,2e-6,2e-8,2e-6]' --out "$work/rec_bad" --quiet || bad "estimate R x2"
+"$CMKF" verify "$work/rec_bad" --quiet
+[ $? -eq 1 ] && ok || bad "verify: R x2 on a recording not rejected"
 mkdir -p "$work/gap"
 cp "$work/mr/imu.csv" "$work/gap/"
 sed '5d' "$work/mr/fixes.csv" > "$work/gap/fixes.csv"
@@ -101,6 +113,10 @@ expect_error() {  # name, expected FILE:LINE prefix regex, command...
 }
 est() { "$CMKF" estimate --imu "$work/in/imu.csv" --fixes "$work/in/fixes.csv" --out "$work/out" "$@"; }
 expect_error "multi-rate: a missing fix" ".*/gap/fixes.csv:5" expect_gap
+cp -r "$work/rec_ok" "$work/rec_altered"
+sed -i '100s/^\([0-9.]*\),[0-9]/\1,9/' "$work/rec_altered/innovations.csv"
+expect_error "verify: an altered innovations.csv" ".*/rec_altered/innovations.csv:0" \
+  "$CMKF" verify "$work/rec_altered" --quiet
 expect_error "simulate --fix-every not dividing" "<command line>:0" "$CMKF" simulate --seed 1 \
   --duration 60 --fix-every 7 --out "$work/out"
 

@@ -3,6 +3,9 @@
 // checks.cpp. A check turns the campaign's data into tests (evaluated later at the family's
 // Bonferroni level, then Holm-adjusted in evidence.cpp) or into "not applicable" entries, which
 // are for method reasons only: missing data throws io::InputError.
+#include <fmt/format.h>
+
+#include <algorithm>
 #include <functional>
 #include <span>
 #include <string>
@@ -11,6 +14,7 @@
 
 #include "campaign_data.hpp"
 #include "cmkf/format/evidence_format.hpp"
+#include "cmkf/verification/evidence.hpp"
 #include "cmkf/verification/statistics.hpp"
 #include "predictions.hpp"
 
@@ -63,6 +67,33 @@ struct CheckKind {
 
 /// Why a check on the noise parameters does not apply to a filter that does not adapt them.
 std::string not_adaptive(const io::CampaignInfo& c);
+
+/// Calls run(w) for the requirement's windows clipped to `duration` (every one for a check
+/// evaluated per window, else the first inside it); a window beyond it is not applicable
+/// ("window beyond the <subject>").
+template <class F>
+void for_each_window(const io::Requirement& r, double duration, bool per_window,
+                     std::string_view subject, CheckSink& sink, F&& run) {
+  for (auto [a, b0] : r.windows) {
+    const double b = std::min(b0, duration);
+    Window w{a, b, window_text(a, b), fmt::format("w{:g}-{:g}", a, b)};
+    if (a >= b) {
+      sink.not_applicable(r, r.id + "." + w.id, w.text,
+                          fmt::format("window beyond the {}", subject));
+      continue;
+    }
+    run(w);
+    if (!per_window) break;
+  }
+}
+
+/// The requirements and family-wise alpha of a verdict into `ev` (evidence.cpp).
+/// @throws io::InputError for an unreadable requirements file or an alpha outside (0, 0.5).
+RequirementSet start_evidence(const VerifyOptions& options, io::Evidence& ev);
+/// Evaluates the sink's tests at the Bonferroni level, applies Holm's procedure to the family
+/// and writes the results, failed requirements, verdict and (for a non-empty family) message
+/// into `ev` (evidence.cpp). Returns the family's size; an empty one is a failed verdict.
+std::size_t decide_family(CheckSink sink, const RequirementSet& reqs, io::Evidence& ev);
 
 /// The table of check kinds.
 std::span<const CheckKind> check_table();

@@ -13,6 +13,7 @@
 
 #include "campaign_data.hpp"
 #include "checks.hpp"
+#include "cmkf/format/estimate_format.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/format/output_dir.hpp"
 #include "cmkf/verification/statistics.hpp"
@@ -52,38 +53,15 @@ CheckSink run_checks(const RequirementSet& reqs, const CampaignData& d, const Pr
     if (!kind)  // load_requirements refuses such a file; a set built in code may not
       throw io::InputError(reqs.source, 0,
                            fmt::format("requirement '{}': unknown check '{}'", r.id, r.check));
-    for (auto [a, b0] : r.windows) {
-      const double b = std::min(b0, d.info.duration);
-      Window w{a, b, window_text(a, b), fmt::format("w{:g}-{:g}", a, b)};
-      if (a >= b) {
-        sink.not_applicable(r, r.id + "." + w.id, w.text, "window beyond the campaign");
-        continue;
-      }
-      kind->run(r, w, in, sink);
-      if (!kind->per_window) break;
-    }
+    for_each_window(r, d.info.duration, kind->per_window, "campaign", sink,
+                    [&](const Window& w) { kind->run(r, w, in, sink); });
   }
   return sink;
 }
 
 }  // namespace
 
-io::Evidence verify_campaign(const std::filesystem::path& dir, const VerifyOptions& options) {
-  const RequirementSet reqs = load_requirements(options.requirements);
-  io::Evidence ev;
-  ev.alpha_family = options.alpha_family.value_or(reqs.alpha_family);
-  if (!(ev.alpha_family > 0.0 && ev.alpha_family < 0.5))
-    throw io::InputError("<command line>", 0,
-                         fmt::format("--alpha must be in (0, 0.5), got {}", ev.alpha_family));
-  ev.requirements = reqs.requirements;
-  const CampaignData d = read_campaign_data(dir);
-  ev.runs = d.info.runs;
-  ev.estimator = d.info.estimator;
-  ev.model = d.info.name;
-  ev.model_kind = d.info.kind;
-  const Prediction pred = predict(d.info);
-
-  CheckSink sink = run_checks(reqs, d, pred);
+std::size_t decide_family(CheckSink sink, const RequirementSet& reqs, io::Evidence& ev) {
   // Two passes: the p-values first; the display regions at the Bonferroni level alpha / m.
   const std::size_t m = sink.pending.size();
   const double alpha_each = m ? ev.alpha_family / static_cast<double>(m) : ev.alpha_family;
@@ -121,13 +99,7 @@ io::Evidence verify_campaign(const std::filesystem::path& dir, const VerifyOptio
       ev.failed_requirements.push_back(cr.requirement);
   ev.pass = m > 0 && ev.failed_requirements.empty();
 
-  add_estimates(ev, d, pred);
-  ev.consistency = consistency_onset(d, ev.alpha_family);
-  if (m == 0) {
-    ev.message =
-        "fail: no applicable check (the campaign is shorter than every requirement's "
-        "window); nothing was verified";
-  } else {
+  if (m > 0)
     ev.message =
         ev.pass ? fmt::format("pass: {} checks, none rejected at family-wise alpha {}", m,
                               ev.alpha_family)
@@ -135,12 +107,47 @@ io::Evidence verify_campaign(const std::filesystem::path& dir, const VerifyOptio
                       "fail: {} of {} checks rejected at family-wise alpha {}; failed "
                       "requirements: {}",
                       fam.rejections, m, ev.alpha_family, fmt::join(ev.failed_requirements, ", "));
-  }
+  return m;
+}
+
+RequirementSet start_evidence(const VerifyOptions& options, io::Evidence& ev) {
+  RequirementSet reqs = load_requirements(options.requirements);
+  ev.alpha_family = options.alpha_family.value_or(reqs.alpha_family);
+  if (!(ev.alpha_family > 0.0 && ev.alpha_family < 0.5))
+    throw io::InputError("<command line>", 0,
+                         fmt::format("--alpha must be in (0, 0.5), got {}", ev.alpha_family));
+  ev.requirements = reqs.requirements;
+  return reqs;
+}
+
+io::Evidence verify_campaign(const std::filesystem::path& dir, const VerifyOptions& options) {
+  io::Evidence ev;
+  const RequirementSet reqs = start_evidence(options, ev);
+  const CampaignData d = read_campaign_data(dir);
+  ev.runs = d.info.runs;
+  ev.estimator = d.info.estimator;
+  ev.model = d.info.name;
+  ev.model_kind = d.info.kind;
+  const Prediction pred = predict(d.info);
+
+  CheckSink sink = run_checks(reqs, d, pred);
+  const std::size_t m = decide_family(std::move(sink), reqs, ev);
+  add_estimates(ev, d, pred);
+  ev.consistency = consistency_onset(d, ev.alpha_family);
+  if (m == 0)
+    ev.message =
+        "fail: no applicable check (the campaign is shorter than every requirement's "
+        "window); nothing was verified";
   return ev;
 }
 
 int run_verify(const VerifyCommandOptions& o) {
-  const io::Evidence ev = verify_campaign(o.dir, o.verify);
+  const std::filesystem::path dir(o.dir);
+  std::error_code ec;
+  const bool recording = !std::filesystem::exists(dir / io::files::kCampaignJson, ec) &&
+                         std::filesystem::exists(dir / io::files::kEstimateJson, ec);
+  const io::Evidence ev =
+      recording ? verify_recording(dir, o.verify) : verify_campaign(o.dir, o.verify);
   io::OutputDir out(o.dir);
   out.open(std::string(io::files::kEvidenceJson)) << ev.to_json().dump(2) << "\n";
   out.commit();

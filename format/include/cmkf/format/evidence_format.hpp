@@ -95,7 +95,7 @@ struct Evidence {
   std::int64_t runs = 0;
   std::string estimator;
   std::string model;       ///< CampaignInfo::name
-  std::string model_kind;  ///< CampaignInfo::kind ("seed" or "model")
+  std::string model_kind;  ///< CampaignInfo::kind ("seed" or "model"), or "recording"
   // Estimates at the last checkpoint, in parameter order.
   std::vector<std::string> parameters;
   std::vector<double> theta_true, theta_final_mean, theta_final_std, theta_predicted_std,

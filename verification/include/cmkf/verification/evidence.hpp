@@ -1,7 +1,8 @@
 #pragma once
 /// @file evidence.hpp
 /// `cmkf verify`: reads a campaign directory (campaign.json, ensemble.csv, runs.csv,
-/// blocks.csv) of any model in the one campaign format, evaluates every check of the
+/// blocks.csv) of any model in the one campaign format, or an estimate directory of a
+/// recording (estimate.json, innovations.csv), evaluates every check of the
 /// requirements file, controls the family-wise false-alarm rate with Holm's procedure, and
 /// writes DIR/evidence.json (cmkf/format/evidence_format.hpp) with the verdict.
 #include <filesystem>
@@ -37,12 +38,19 @@ struct VerifyOptions {
 ///         that the campaign does not hold.
 io::Evidence verify_campaign(const std::filesystem::path& dir, const VerifyOptions& options = {});
 
+/// Evaluates the recording `cmkf estimate` wrote in `dir` (estimate.json, innovations.csv,
+/// checked against their records): the requirements' checks that need no truth, on one run
+/// (docs/math.md, "Verifying a recording"); the others are not applicable.
+/// @throws cmkf::io::InputError for missing, altered or malformed files.
+io::Evidence verify_recording(const std::filesystem::path& dir, const VerifyOptions& options = {});
+
 struct VerifyCommandOptions {
   std::string dir;
   VerifyOptions verify;
   bool quiet = false;
 };
-/// Writes DIR/evidence.json and prints a summary; returns 0 (pass) or 1 (fail).
+/// Verifies DIR (a campaign, or a recording's estimate when DIR has estimate.json and no
+/// campaign.json), writes DIR/evidence.json and prints a summary; returns 0 (pass) or 1 (fail).
 int run_verify(const VerifyCommandOptions& options);
 
 }  // namespace cmkf::verification

@@ -1,0 +1,275 @@
+// `cmkf verify ESTIMATE_DIR` (evidence.hpp; docs/math.md, "Verifying a recording"): the checks
+// of the requirements file that need no truth, on the one run a recording is, through the
+// single-run tests (single_run.hpp), in the same Holm family as a campaign's. The checks that
+// need the truth or independent runs are listed as not applicable, never passed.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "checks.hpp"
+#include "cmkf/format/campaign_format.hpp"
+#include "cmkf/format/csv_reader.hpp"
+#include "cmkf/format/estimate_format.hpp"
+#include "cmkf/format/file_records.hpp"
+#include "cmkf/format/input_error.hpp"
+#include "cmkf/format/json_file.hpp"
+#include "cmkf/verification/evidence.hpp"
+#include "cmkf/verification/single_run.hpp"
+#include "distributions.hpp"
+
+namespace cmkf::verification {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// The lags of the whiteness checks: the campaigns' (runs.csv keeps rho at lags 1..5).
+constexpr int kLags = io::kWhitenessLags;
+
+// One recording's innovations (innovations.csv), times relative to its first fix.
+struct RecordingData {
+  std::string dir;
+  std::vector<std::string> components;
+  std::vector<double> t, nis;
+  std::vector<std::vector<double>> w;  // per component
+  double duration = 0.0;
+
+  // The rows with t in (a, b].
+  std::pair<std::size_t, std::size_t> rows(double a, double b) const {
+    const auto lo = std::upper_bound(t.begin(), t.end(), a) - t.begin();
+    const auto hi = std::upper_bound(t.begin(), t.end(), b) - t.begin();
+    return {static_cast<std::size_t>(lo), static_cast<std::size_t>(hi)};
+  }
+};
+
+template <class T>
+T required(const nlohmann::json& j, const char* key, const std::string& where) {
+  const auto it = j.find(key);
+  if (it == j.end()) throw io::InputError(where, 0, fmt::format("\"{}\" is missing", key));
+  try {
+    return it->get<T>();
+  } catch (const nlohmann::json::exception&) {
+    throw io::InputError(where, 0, fmt::format("\"{}\" has the wrong type", key));
+  }
+}
+
+RecordingData read_recording(const fs::path& dir, io::Evidence& ev) {
+  const std::string where = (dir / io::files::kEstimateJson).string();
+  const nlohmann::json j = io::read_json_file(where);
+  if (!j.is_object() || j.value("format", std::string()) != io::kEstimateFormat)
+    throw io::InputError(where, 0,
+                         fmt::format("not a cmkf estimate folder: \"format\" must be \"{}\" (an "
+                                     "older cmkf wrote no innovations: run `cmkf estimate` again)",
+                                     io::kEstimateFormat));
+  // Every data file as `cmkf estimate` recorded it, before a byte of it is read.
+  io::check_file_records(dir, j, where);
+  RecordingData d;
+  d.dir = dir.string();
+  d.components = required<std::vector<std::string>>(j, "measurement_names", where);
+  const double t0 = required<double>(j, "t0", where);
+  d.duration = required<double>(j, "duration", where);
+  if (d.components.empty() || !std::isfinite(t0) || !(d.duration > 0.0))
+    throw io::InputError(where, 0, "\"measurement_names\", \"t0\" or \"duration\" is invalid");
+  ev.estimator = required<std::string>(j, "estimator", where);
+  ev.model = "seed";
+  ev.model_kind = "recording";
+  ev.runs = 1;
+
+  const std::string path = (dir / io::files::kInnovationsCsv).string();
+  io::CsvReader r = io::CsvReader::open(path, io::innovations_header(d.components));
+  const std::size_t m = d.components.size();
+  d.w.resize(m);
+  double previous = -INFINITY;
+  while (r.next()) {
+    const auto& c = r.row();
+    const double t = c[0] - t0;
+    if (!(t > previous))
+      throw io::InputError(path, r.line(), fmt::format("time {} does not increase", c[0]));
+    if (!(c[1] >= 0.0)) throw io::InputError(path, r.line(), "nis must be >= 0");
+    previous = t;
+    d.t.push_back(t);
+    d.nis.push_back(c[1]);
+    for (std::size_t k = 0; k < m; ++k) d.w[k].push_back(c[2 + k]);
+  }
+  if (d.t.empty()) throw io::InputError(path, 1, "no innovations: the recording had no update");
+  return d;
+}
+
+// ---- the checks on one run ---------------------------------------------------------------
+
+using RecordingCheck = void (*)(const io::Requirement&, const Window&, const RecordingData&,
+                                CheckSink&);
+
+// The time-averaged NIS of the run over the window against chi2(m c): valid under the null
+// (a consistent filter's innovations are white), which the whiteness checks test alongside.
+void nis_window(const io::Requirement& r, const Window& w, const RecordingData& d, CheckSink& out) {
+  const auto [lo, hi] = d.rows(w.start, w.end);
+  if (lo == hi) {
+    out.not_applicable(r, r.id + "." + w.id, w.text, "no update inside the window");
+    return;
+  }
+  const std::vector<double> q(d.nis.begin() + static_cast<std::ptrdiff_t>(lo),
+                              d.nis.begin() + static_cast<std::ptrdiff_t>(hi));
+  const int m = static_cast<int>(d.components.size());
+  out.test(r, r.id + "." + w.id, w.text, io::figure::kNis, [q, m](double alpha) {
+    const NisWindowResult n = nis_window_test(q, m);
+    TestResult t;
+    t.name = "single-run NIS sum";
+    t.statistic = n.statistic / static_cast<double>(n.count);
+    t.dof = n.dof;
+    t.lower = detail::chi2_lower_quantile(n.dof, alpha) / static_cast<double>(n.count);
+    t.upper = detail::chi2_upper_quantile(n.dof, alpha) / static_cast<double>(n.count);
+    t.p_value = n.p_value;
+    t.passed = t.p_value >= alpha;
+    t.note = fmt::format(
+        "time-averaged NIS of the one run over {} updates; its sum is chi2({:g}) for white "
+        "innovations (a recording: no independent runs)",
+        n.count, n.dof);
+    return t;
+  });
+}
+
+// The normalised innovations of one component inside the window.
+std::vector<double> window_values(const RecordingData& d, std::size_t k, const Window& w) {
+  const auto [lo, hi] = d.rows(w.start, w.end);
+  return {d.w[k].begin() + static_cast<std::ptrdiff_t>(lo),
+          d.w[k].begin() + static_cast<std::ptrdiff_t>(hi)};
+}
+
+// Per component: the normalised autocorrelation at lags 1..L against its N(0, 1/n) bound, and
+// the Ljung-Box portmanteau over the same lags.
+void whiteness(const io::Requirement& r, const Window& w, const RecordingData& d, CheckSink& out) {
+  for (std::size_t k = 0; k < d.components.size(); ++k) {
+    const std::vector<double> v = window_values(d, k, w);
+    const std::string& j = d.components[k];
+    if (static_cast<int>(v.size()) <= 4 * kLags) {
+      out.not_applicable(
+          r, fmt::format("{}.{}", r.id, j), w.text,
+          fmt::format("{} updates in the window: too few for lags 1..{}", v.size(), kLags));
+      continue;
+    }
+    for (int L = 1; L <= kLags; ++L)
+      out.test(r, fmt::format("{}.{}.lag{}", r.id, j, L), w.text, io::figure::kWhiteness,
+               [v, L](double alpha) {
+                 const AutocorrelationResult a = innovation_autocorrelation(v, L);
+                 const LagAutocorrelation& x = a.lags.back();
+                 TestResult t;
+                 t.name = "single-run autocorrelation";
+                 t.statistic = x.value;
+                 t.upper = detail::z_critical(alpha) * a.null_sd;
+                 t.lower = -t.upper;
+                 t.p_value = x.p_value;
+                 t.passed = t.p_value >= alpha;
+                 t.note = fmt::format(
+                     "normalised autocorrelation at lag {} of {} innovations, N(0, 1/n) under "
+                     "white innovations",
+                     L, a.count);
+                 return t;
+               });
+    out.test(r, fmt::format("{}.{}.ljung_box", r.id, j), w.text, io::figure::kWhiteness,
+             [v](double alpha) {
+               const LjungBoxResult b = ljung_box_test(v, kLags);
+               TestResult t;
+               t.name = "Ljung-Box";
+               t.statistic = b.statistic;
+               t.dof = b.dof;
+               t.lower = 0.0;
+               t.upper =
+                   boost::math::quantile(boost::math::complement(detail::ChiSquared(b.dof), alpha));
+               t.p_value = b.p_value;
+               t.passed = t.p_value >= alpha;
+               t.note = fmt::format("Ljung-Box Q over lags 1..{} of {} innovations, chi2({})",
+                                    b.dof, b.count, b.dof);
+               return t;
+             });
+  }
+}
+
+// Per component: Jarque-Bera normality of the normalised innovations.
+void kurtosis(const io::Requirement& r, const Window& w, const RecordingData& d, CheckSink& out) {
+  for (std::size_t k = 0; k < d.components.size(); ++k) {
+    const std::vector<double> v = window_values(d, k, w);
+    const std::string id = fmt::format("{}.{}", r.id, d.components[k]);
+    // Jarque-Bera's size reaches its design only with several hundred values (single_run.hpp).
+    if (v.size() < 500) {
+      out.not_applicable(
+          r, id, w.text,
+          fmt::format("{} updates in the window: Jarque-Bera needs >= 500", v.size()));
+      continue;
+    }
+    out.test(r, id, w.text, io::figure::kWhiteness, [v](double alpha) {
+      const JarqueBeraResult b = jarque_bera_test(v);
+      TestResult t;
+      t.name = "Jarque-Bera";
+      t.statistic = b.statistic;
+      t.dof = 2.0;
+      t.lower = 0.0;
+      t.upper = boost::math::quantile(boost::math::complement(detail::ChiSquared(2.0), alpha));
+      t.p_value = b.p_value;
+      t.passed = t.p_value >= alpha;
+      t.note = fmt::format("skewness {:.4g}, kurtosis {:.4g} of {} innovations, chi2(2)",
+                           b.skewness, b.kurtosis, b.count);
+      return t;
+    });
+  }
+}
+
+// Each check kind of the requirements on a recording: its single-run form, or why there is
+// none (a method reason: the recording has no truth and is one run).
+struct RecordingKind {
+  std::string_view name;
+  RecordingCheck run;
+  std::string_view why_not;
+};
+constexpr std::string_view kNoTruth = "needs the truth state: a recording has none";
+constexpr std::string_view kNoRuns =
+    "a Monte Carlo chi-square across independent runs: a recording is one run (its time "
+    "averages are checked instead)";
+constexpr std::string_view kNoTheta =
+    "needs the true noise parameters or independent runs: a recording has neither";
+constexpr RecordingKind kRecordingChecks[] = {
+    {"nees_window", nullptr, kNoTruth},
+    {"nees_steps", nullptr, kNoTruth},
+    {"nees_components", nullptr, kNoTruth},
+    {"nis_window", &nis_window, {}},
+    {"nis_steps", nullptr, kNoRuns},
+    {"whiteness", &whiteness, {}},
+    {"kurtosis", &kurtosis, {}},
+    {"theta_bias", nullptr, kNoTheta},
+    {"theta_spread", nullptr, kNoTheta},
+    {"theta_exceedance", nullptr, kNoTheta},
+    {"theta_rate", nullptr, kNoTheta},
+};
+
+}  // namespace
+
+io::Evidence verify_recording(const fs::path& dir, const VerifyOptions& options) {
+  io::Evidence ev;
+  const RequirementSet reqs = start_evidence(options, ev);
+  const RecordingData d = read_recording(dir, ev);
+  CheckSink sink;
+  for (const io::Requirement& r : reqs.requirements) {
+    const auto* kind = std::find_if(std::begin(kRecordingChecks), std::end(kRecordingChecks),
+                                    [&](const RecordingKind& k) { return k.name == r.check; });
+    const CheckKind* campaign_kind = find_check(r.check);
+    if (kind == std::end(kRecordingChecks) || campaign_kind == nullptr)
+      throw io::InputError(
+          reqs.source, 0,
+          fmt::format("requirement '{}': check '{}' has no form for a recording", r.id, r.check));
+    if (kind->run == nullptr) {
+      sink.not_applicable(r, r.id, "", std::string(kind->why_not));
+      continue;
+    }
+    for_each_window(r, d.duration, campaign_kind->per_window, "recording", sink,
+                    [&](const Window& w) { kind->run(r, w, d, sink); });
+  }
+  const std::size_t m = decide_family(std::move(sink), reqs, ev);
+  if (m == 0)
+    ev.message =
+        "fail: no applicable check (the recording is shorter than every requirement's "
+        "window); nothing was verified";
+  return ev;
+}
+
+}  // namespace cmkf::verification

@@ -1,0 +1,163 @@
+// `cmkf verify` on a recording's estimate folder (evidence.hpp verify_recording): a folder
+// written as `cmkf estimate` writes it, with innovations drawn white and Gaussian (a consistent
+// filter), passes; a wrong scale, correlation or heavy tails fail their requirement; the checks
+// that need the truth are not applicable, never passed; a missing, altered or foreign file is
+// refused; a recording shorter than every window verifies nothing and fails.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "cmkf/format/estimate_format.hpp"
+#include "cmkf/format/file_records.hpp"
+#include "cmkf/format/input_error.hpp"
+#include "cmkf/normal_stream.hpp"
+#include "cmkf/verification/evidence.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using cmkf::io::InputError;
+
+struct Folder {
+  fs::path dir = fs::temp_directory_path() / ("cmkf_recording_" + std::to_string(::getpid()));
+  Folder() {
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+  }
+  ~Folder() { fs::remove_all(dir); }
+};
+
+// How the synthetic innovations depart from white unit Gaussians.
+struct Departure {
+  double scale = 1.0;  // every w multiplied
+  double ar = 0.0;     // w_t = ar w_{t-1} + sqrt(1 - ar^2) e_t
+  bool heavy = false;  // e_t Student-t(5) scaled to unit variance
+};
+
+// The folder of a 10 Hz recording of `duration` s (an update every 0.1 s after t0 = 100 s).
+void write_folder(const fs::path& dir, double duration, const Departure& how, std::uint64_t seed) {
+  const std::vector<std::string> names{"r_x", "v_x", "r_y", "v_y"};
+  cmkf::NormalStream rng({seed, 0, 0});
+  std::ofstream innov(dir / cmkf::io::files::kInnovationsCsv);
+  const auto header = cmkf::io::innovations_header(names);
+  for (std::size_t i = 0; i < header.size(); ++i) innov << (i ? "," : "") << header[i];
+  innov << "\n";
+  std::vector<double> w(4, 0.0);
+  const auto draw = [&] {
+    if (!how.heavy) return rng.normal();
+    double chi2 = 0.0;
+    for (int k = 0; k < 5; ++k) {
+      const double z = rng.normal();
+      chi2 += z * z;
+    }
+    return rng.normal() / std::sqrt(chi2 / 5.0) * std::sqrt(3.0 / 5.0);
+  };
+  const auto steps = static_cast<int>(std::lround(duration / 0.1));
+  for (int k = 1; k <= steps; ++k) {
+    double nis = 0.0;
+    for (double& x : w) {
+      x = how.ar * x + std::sqrt(1.0 - how.ar * how.ar) * draw();
+      nis += (how.scale * x) * (how.scale * x);
+    }
+    innov << fmt::format("{},{}", 100.0 + 0.1 * k, nis);
+    for (double x : w) innov << "," << how.scale * x;
+    for (int rep = 0; rep < 2; ++rep)
+      for (double x : w) innov << "," << (rep ? 1.0 : how.scale * x);  // nu = w, sd 1
+    innov << "\n";
+  }
+  innov.close();
+  std::ofstream(dir / cmkf::io::files::kHistoryCsv) << "t,S_vx\n100,1e-6\n";
+  nlohmann::json j;
+  j["format"] = cmkf::io::kEstimateFormat;
+  j["estimator"] = "fixed";
+  j["t0"] = 100.0;
+  j["duration"] = duration;
+  j["measurement_names"] = names;
+  j["files"] = cmkf::io::file_records_json(
+      {cmkf::io::record_file(dir, std::string(cmkf::io::files::kHistoryCsv)),
+       cmkf::io::record_file(dir, std::string(cmkf::io::files::kInnovationsCsv))});
+  std::ofstream(dir / cmkf::io::files::kEstimateJson) << j.dump(2) << "\n";
+}
+
+const cmkf::io::CheckResult& check(const cmkf::io::Evidence& ev, const std::string& id) {
+  const auto it =
+      std::find_if(ev.tests.begin(), ev.tests.end(), [&](const auto& c) { return c.id == id; });
+  if (it == ev.tests.end()) throw std::runtime_error("no check " + id);
+  return *it;
+}
+
+bool failed(const cmkf::io::Evidence& ev, const std::string& requirement) {
+  return std::find(ev.failed_requirements.begin(), ev.failed_requirements.end(), requirement) !=
+         ev.failed_requirements.end();
+}
+
+TEST(RecordingVerify, AConsistentFilterPassesAndTruthChecksAreNotApplicable) {
+  Folder f;
+  write_folder(f.dir, 3600.0, {}, 1);
+  const auto ev = cmkf::verification::verify_recording(f.dir);
+  EXPECT_TRUE(ev.pass) << ev.message;
+  EXPECT_EQ(ev.runs, 1);
+  EXPECT_EQ(ev.model_kind, "recording");
+  std::size_t applicable = 0;
+  for (const auto& c : ev.tests) applicable += c.applicable ? 1 : 0;
+  // NIS in two windows, per component 5 lags and Ljung-Box, per component Jarque-Bera.
+  EXPECT_EQ(applicable, 2u + 4u * 6u + 4u);
+  const auto& nees = check(ev, "REQ-NEES-01");
+  EXPECT_FALSE(nees.applicable);
+  EXPECT_NE(nees.note.find("needs the truth"), std::string::npos);
+  EXPECT_TRUE(check(ev, "REQ-WHITE-01.v_y.ljung_box").applicable);
+}
+
+TEST(RecordingVerify, EachDepartureFailsItsRequirement) {
+  Folder f;
+  write_folder(f.dir, 3600.0, {.scale = 1.05}, 2);  // NIS 10% high
+  auto ev = cmkf::verification::verify_recording(f.dir);
+  EXPECT_FALSE(ev.pass);
+  EXPECT_TRUE(failed(ev, "REQ-NIS-01")) << ev.message;
+  write_folder(f.dir, 3600.0, {.ar = 0.1}, 3);  // correlated at lag 1
+  ev = cmkf::verification::verify_recording(f.dir);
+  EXPECT_TRUE(failed(ev, "REQ-WHITE-01")) << ev.message;
+  EXPECT_FALSE(check(ev, "REQ-WHITE-01.r_x.ljung_box").passed);
+  write_folder(f.dir, 3600.0, {.heavy = true}, 4);  // the same variance, heavy tails
+  ev = cmkf::verification::verify_recording(f.dir);
+  EXPECT_TRUE(failed(ev, "REQ-GAUSS-01")) << ev.message;
+  EXPECT_FALSE(failed(ev, "REQ-WHITE-01")) << ev.message;
+}
+
+TEST(RecordingVerify, MissingAlteredOrForeignFilesAreRefused) {
+  Folder f;
+  write_folder(f.dir, 1200.0, {}, 5);
+  {  // one digit changed after the estimate recorded the file
+    std::fstream io(f.dir / cmkf::io::files::kInnovationsCsv, std::ios::in | std::ios::out);
+    io.seekp(200);
+    io.put(io.peek() == '1' ? '2' : '1');
+  }
+  EXPECT_THROW((void)cmkf::verification::verify_recording(f.dir), InputError);
+  write_folder(f.dir, 1200.0, {}, 5);
+  fs::remove(f.dir / cmkf::io::files::kInnovationsCsv);
+  try {
+    (void)cmkf::verification::verify_recording(f.dir);
+    FAIL() << "verified without innovations.csv";
+  } catch (const InputError& e) {
+    EXPECT_NE(e.file().find("innovations.csv"), std::string::npos) << e.what();
+  }
+  write_folder(f.dir, 1200.0, {}, 5);
+  std::ofstream(f.dir / cmkf::io::files::kEstimateJson) << "{\"estimator\": \"seed\"}\n";
+  EXPECT_THROW((void)cmkf::verification::verify_recording(f.dir), InputError);
+}
+
+TEST(RecordingVerify, ARecordingShorterThanEveryWindowVerifiesNothingAndFails) {
+  Folder f;
+  write_folder(f.dir, 300.0, {}, 6);
+  const auto ev = cmkf::verification::verify_recording(f.dir);
+  EXPECT_FALSE(ev.pass);
+  for (const auto& c : ev.tests) EXPECT_FALSE(c.applicable) << c.id;
+  EXPECT_NE(ev.message.find("nothing was verified"), std::string::npos) << ev.message;
+}
+
+}  // namespace
