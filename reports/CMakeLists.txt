@@ -26,6 +26,7 @@ add_library(cmkf_reports
   src/report_matrix.cpp
   src/report_sections.cpp
   src/report.cpp
+  src/recording_report.cpp
   src/command.cpp
   src/outputs.cpp
   src/comparison_data.cpp

@@ -135,9 +135,11 @@ int run_estimate(const EstimateOptions& o) {
   const detail::UncertaintyTrack track(filter->estimator_model(), filter->name(),
                                        Eigen::Vector2d(s.filter.S_v0[0], s.filter.S_v0[1]));
   std::string line;
+  // An undefined value (no NIS before the first update, no standard error without a theory)
+  // is an empty cell, as in every CSV the tool writes (README, "File formats").
   const auto cell = [&line](double v) {
     line += ',';
-    line += io::format_double(v);
+    if (std::isfinite(v)) line += io::format_double(v);
   };
   auto write_row = [&](double t, double nis) {
     const auto& e = filter->estimate();

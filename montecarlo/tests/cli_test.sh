@@ -88,6 +88,13 @@ grep -q '"model_kind": "recording"' "$work/rec_ok/evidence.json" && ok || bad "r
   --set 'filter.R_diag=[2e-8,2e-6,2e-8,2e-6]' --out "$work/rec_bad" --quiet || bad "estimate R x2"
 "$CMKF" verify "$work/rec_bad" --quiet
 [ $? -eq 1 ] && ok || bad "verify: R x2 on a recording not rejected"
+# The recording's auditor report: the verdict, the four figures, a manifest that checks.
+"$CMKF" report "$work/rec_bad" --quiet || bad "report on a recording"
+grep -q 'VERDICT: FAIL' "$work/rec_bad/report.html" && ok || bad "recording report verdict"
+for f in innovations recording_nis recording_whiteness recording_estimate; do
+  [ -s "$work/rec_bad/figures/$f.svg" ] && ok || bad "recording report figure $f"
+done
+(cd "$work/rec_bad" && sha256sum --quiet -c manifest.sha256) && ok || bad "recording manifest"
 mkdir -p "$work/gap"
 cp "$work/mr/imu.csv" "$work/gap/"
 sed '5d' "$work/mr/fixes.csv" > "$work/gap/fixes.csv"
@@ -113,6 +120,9 @@ expect_error() {  # name, expected FILE:LINE prefix regex, command...
 }
 est() { "$CMKF" estimate --imu "$work/in/imu.csv" --fixes "$work/in/fixes.csv" --out "$work/out" "$@"; }
 expect_error "multi-rate: a missing fix" ".*/gap/fixes.csv:5" expect_gap
+mkdir -p "$work/rec_noev" && cp "$work/rec_ok"/{estimate.json,history.csv,innovations.csv} "$work/rec_noev/"
+expect_error "report: a recording not verified" ".*/rec_noev/evidence.json:0" \
+  "$CMKF" report "$work/rec_noev" --quiet
 cp -r "$work/rec_ok" "$work/rec_altered"
 sed -i '100s/^\([0-9.]*\),[0-9]/\1,9/' "$work/rec_altered/innovations.csv"
 expect_error "verify: an altered innovations.csv" ".*/rec_altered/innovations.csv:0" \

@@ -16,6 +16,8 @@
 #include <sstream>
 #include <thread>
 
+#include "cmkf/format/campaign_format.hpp"
+#include "cmkf/format/estimate_format.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/reports/report.hpp"
 
@@ -167,7 +169,12 @@ std::string print_pdf(const std::string& chromium, const fs::path& html, const f
 int run_report(const ReportCommandOptions& o) {
   if (o.dir.empty())
     throw io::InputError("<command line>", 0, "report: missing the campaign directory DIR");
-  const ReportResult r = write_report(o.dir, o.report);
+  const fs::path dir(o.dir);
+  std::error_code ec;
+  const bool recording = !fs::exists(dir / io::files::kCampaignJson, ec) &&
+                         fs::exists(dir / io::files::kEstimateJson, ec);
+  const ReportResult r =
+      recording ? write_recording_report(dir, o.report) : write_report(o.dir, o.report);
   if (!o.quiet) {
     for (const auto& w : r.warnings) std::fprintf(stderr, "cmkf report: warning: %s\n", w.c_str());
     std::printf("report: %s\n", r.html.string().c_str());

@@ -58,6 +58,13 @@ struct ReportResult {
 /// Generates the report of campaign directory `dir` (see the file comment).
 /// @throws cmkf::io::InputError for bad input; std::invalid_argument for bad options.
 ReportResult write_report(const std::filesystem::path& dir, const ReportOptions& options = {});
+/// The report of a recording's estimate folder (`cmkf estimate`, then `cmkf verify`): verdict,
+/// requirement -> check -> result, the innovations with their +-3 sigma bands, the NIS with its
+/// region, the autocorrelation with its bound, the estimate with its 95% band, the files and
+/// their SHA-256, into DIR (report.html, report.md, figures/, manifest.sha256).
+/// @throws io::InputError for a missing, altered or foreign file, or a missing evidence.json.
+ReportResult write_recording_report(const std::filesystem::path& dir,
+                                    const ReportOptions& options = {});
 
 /// Options of the `cmkf report DIR [--pdf]` subcommand.
 struct ReportCommandOptions {

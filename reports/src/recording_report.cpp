@@ -1,0 +1,344 @@
+// `cmkf report ESTIMATE_DIR` (report.hpp): the auditor report of one recording: its verdict
+// (evidence.json of `cmkf verify`), requirement -> check -> result, the innovations against
+// time with their +-3 sigma bands, the NIS with its region, the innovations' autocorrelation
+// with its bound, the parameter estimate with its 95% band, and the input and output files
+// with their SHA-256. Every data file is checked against estimate.json's records before it is
+// read (docs/architecture.md, "Integrity").
+#include <fmt/format.h>
+
+#include <boost/math/distributions/normal.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include "cmkf/format/campaign_format.hpp"
+#include "cmkf/format/csv.hpp"
+#include "cmkf/format/estimate_format.hpp"
+#include "cmkf/format/evidence_format.hpp"
+#include "cmkf/format/file_records.hpp"
+#include "cmkf/format/input_error.hpp"
+#include "cmkf/format/json_file.hpp"
+#include "cmkf/format/sha256.hpp"
+#include "cmkf/format/text_file.hpp"
+#include "cmkf/reports/report.hpp"
+#include "cmkf/reports/svg_plot.hpp"
+#include "cmkf/verification/statistics.hpp"
+#include "document.hpp"
+#include "outputs.hpp"
+
+namespace cmkf::reports {
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace detail;
+
+// z_0.975: the half-width of the 95% band in standard errors.
+constexpr double kZ95 = 1.959963984540054;
+// The NIS is drawn as its moving average over this many updates, with that average's region.
+constexpr std::size_t kNisAverage = 600;
+// Lags of the autocorrelation figure (the checks test 1..5; the figure shows the longer run).
+constexpr int kFigureLags = 50;
+
+struct RecordingInputs {
+  nlohmann::json estimate;
+  io::Evidence evidence;
+  io::CsvTable history, innovations;
+  std::vector<std::pair<std::string, std::string>> files;  // (relative name, sha256) read
+};
+
+RecordingInputs load(const fs::path& dir) {
+  RecordingInputs in;
+  const std::string where = (dir / io::files::kEstimateJson).string();
+  const std::string estimate_text = io::read_text_file(where);
+  in.estimate = io::parse_json_text(estimate_text, where);
+  if (!in.estimate.is_object() || in.estimate.value("format", std::string()) != io::kEstimateFormat)
+    throw io::InputError(
+        where, 0,
+        fmt::format("not a cmkf estimate folder: \"format\" must be \"{}\"", io::kEstimateFormat));
+  io::check_file_records(dir, in.estimate, where);
+  const std::string ev_path = (dir / io::files::kEvidenceJson).string();
+  if (!fs::exists(ev_path))
+    throw io::InputError(ev_path, 0,
+                         "missing: run `cmkf verify` on the folder first (the report shows its "
+                         "verdict)");
+  const std::string ev_text = io::read_text_file(ev_path);
+  in.evidence = io::evidence_from_json(io::parse_json_text(ev_text, ev_path), ev_path);
+  if (in.evidence.model_kind != "recording")
+    throw io::InputError(ev_path, 0, "the evidence is not of a recording (model_kind)");
+  in.files.emplace_back(std::string(io::files::kEstimateJson), io::sha256_hex(estimate_text));
+  in.files.emplace_back(std::string(io::files::kEvidenceJson), io::sha256_hex(ev_text));
+  const auto names = in.estimate.at("measurement_names").get<std::vector<std::string>>();
+  const std::string hist_path = (dir / io::files::kHistoryCsv).string();
+  const std::string hist_text = io::read_text_file(hist_path);
+  in.history = io::parse_csv_any(hist_text, hist_path);
+  const std::string innov_path = (dir / io::files::kInnovationsCsv).string();
+  const std::string innov_text = io::read_text_file(innov_path);
+  in.innovations = io::parse_csv(innov_text, innov_path, io::innovations_header(names));
+  in.files.emplace_back(std::string(io::files::kHistoryCsv), io::sha256_hex(hist_text));
+  in.files.emplace_back(std::string(io::files::kInnovationsCsv), io::sha256_hex(innov_text));
+  return in;
+}
+
+std::vector<double> column_of(const io::CsvTable& t, const std::string& name) {
+  const std::size_t c = io::column(t, name);
+  std::vector<double> v;
+  v.reserve(t.rows.size());
+  for (const auto& r : t.rows) v.push_back(r[c]);
+  return v;
+}
+
+std::vector<std::string> measurement_names(const RecordingInputs& in) {
+  return in.estimate.at("measurement_names").get<std::vector<std::string>>();
+}
+
+Figure innovations_figure(const RecordingInputs& in) {
+  const auto names = measurement_names(in);
+  const std::size_t rows = (names.size() + 1) / 2;
+  Figure fig("innovations", rows, 2);
+  const auto t = column_of(in.innovations, "t");
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    const auto nu = column_of(in.innovations, "nu_" + names[k]);
+    const auto sd = column_of(in.innovations, "nu_sd_" + names[k]);
+    std::vector<double> lo(sd.size()), hi(sd.size());
+    for (std::size_t i = 0; i < sd.size(); ++i) {
+      lo[i] = -3.0 * sd[i];
+      hi[i] = 3.0 * sd[i];
+    }
+    Plot& p = fig.panel(k / 2, k % 2);
+    p.set_title(fmt::format("innovation {}", names[k]));
+    p.set_x_axis({"time [s]"});
+    p.set_y_axis({names[k]});
+    p.add_band(t, lo, hi, {.legend = "±3σ (the filter's S)"});
+    p.add_line(t, nu, {.legend = "ν", .width = 0.8});
+  }
+  fig.set_caption(
+      "Each fix component's innovation ν = z − H x⁻ against time, with the ±3√S_jj band the "
+      "filter predicts. A consistent filter keeps about 99.7% of the points inside.");
+  return fig;
+}
+
+Figure nis_figure(const RecordingInputs& in, double alpha) {
+  const auto names = measurement_names(in);
+  const int m = static_cast<int>(names.size());
+  Figure fig("recording_nis");
+  Plot& p = fig.panel();
+  const auto t = column_of(in.innovations, "t");
+  const auto q = column_of(in.innovations, "nis");
+  std::vector<double> tm, avg;
+  double sum = 0.0;
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    sum += q[i];
+    if (i >= kNisAverage) sum -= q[i - kNisAverage];
+    if (i + 1 >= kNisAverage) {
+      tm.push_back(t[i]);
+      avg.push_back(sum / static_cast<double>(kNisAverage));
+    }
+  }
+  p.set_x_axis({"time [s]"});
+  p.set_y_axis({"NIS"});
+  if (!tm.empty()) {
+    // The region of an average of kNisAverage chi2(m) values: chi2(m N) / N.
+    const auto region = verification::chi2_average_region(static_cast<int>(kNisAverage), m, alpha);
+    std::vector<double> lo(tm.size(), region.lower), hi(tm.size(), region.upper);
+    p.add_band(tm, lo, hi,
+               {.legend = fmt::format("{:g}% region of the average", 100 * (1 - alpha))});
+    p.add_line(tm, avg, {.legend = fmt::format("moving average over {} updates", kNisAverage)});
+  }
+  p.add_hline(m, {.legend = fmt::format("m = {}", m)});
+  fig.set_caption(fmt::format(
+      "The NIS averaged over the last {} updates, against the two-sided {:g}% region of such an "
+      "average for white innovations (chi2({} × {}) / {}). The verdict's NIS check is the "
+      "average over each requirement window (REQ-NIS-01).",
+      kNisAverage, 100 * (1 - alpha), m, kNisAverage, kNisAverage));
+  return fig;
+}
+
+Figure autocorrelation_figure(const RecordingInputs& in, double alpha) {
+  const auto names = measurement_names(in);
+  Figure fig("recording_whiteness", (names.size() + 1) / 2, 2);
+  std::size_t n = 0;
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    const auto w = column_of(in.innovations, "w_" + names[k]);
+    n = w.size();
+    double den = 0.0;
+    for (double x : w) den += x * x;
+    std::vector<double> lags, r;
+    for (int L = 1; L <= kFigureLags && static_cast<std::size_t>(L) < w.size(); ++L) {
+      double num = 0.0;
+      for (std::size_t i = 0; i + static_cast<std::size_t>(L) < w.size(); ++i)
+        num += w[i] * w[i + static_cast<std::size_t>(L)];
+      lags.push_back(L);
+      r.push_back(den > 0.0 ? num / den : 0.0);
+    }
+    Plot& p = fig.panel(k / 2, k % 2);
+    p.set_title(fmt::format("normalised innovation {}", names[k]));
+    p.set_x_axis({"lag"});
+    p.set_y_axis({"autocorrelation"});
+    p.add_stems(lags, r, {.legend = "r(L)"});
+    const double bound =
+        boost::math::quantile(boost::math::complement(boost::math::normal(), alpha / 2.0)) /
+        std::sqrt(static_cast<double>(n));
+    p.add_hline(bound, {.legend = fmt::format("±z/√n, {:g}%", 100 * (1 - alpha))});
+    p.add_hline(-bound);
+  }
+  fig.set_caption(fmt::format(
+      "Autocorrelation of each normalised innovation component (w = L⁻¹ν, S = L Lᵀ) over the "
+      "whole record ({} updates) at lags 1-{}, with the two-sided {:g}% bound of white "
+      "innovations. The verdict tests lags 1-5 and a Ljung-Box portmanteau (REQ-WHITE-01) in "
+      "the requirement's window.",
+      n, kFigureLags, 100 * (1 - alpha)));
+  return fig;
+}
+
+Figure estimate_figure(const RecordingInputs& in) {
+  Figure fig("recording_estimate", 1, 2);
+  const auto t = column_of(in.history, "t");
+  const char* axes[] = {"x", "y"};
+  for (int a = 0; a < 2; ++a) {
+    const auto s = column_of(in.history, fmt::format("S_v{}", axes[a]));
+    const auto sd = column_of(in.history, fmt::format("sd_S_v{}", axes[a]));
+    std::vector<double> bt, lo, hi;
+    for (std::size_t i = 0; i < t.size(); ++i)
+      if (std::isfinite(sd[i])) {
+        bt.push_back(t[i]);
+        lo.push_back(s[i] - kZ95 * sd[i]);
+        hi.push_back(s[i] + kZ95 * sd[i]);
+      }
+    Plot& p = fig.panel(0, static_cast<std::size_t>(a));
+    p.set_title(fmt::format("S_v, axis {}", axes[a]));
+    p.set_x_axis({"time [s]"});
+    p.set_y_axis({"S_v [m²/s³]"});
+    if (!bt.empty()) p.add_band(bt, lo, hi, {.legend = "95% interval"});
+    p.add_line(t, s, {.legend = "estimate in force"});
+  }
+  fig.set_caption(fmt::format(
+      "The filter's VRW PSD estimate S_v against time (estimator \"{}\"), with its 95% normal "
+      "interval from the estimator's asymptotic theory at the current estimate (history.csv "
+      "sd_S_v; none where the estimator has no theory or the estimate is inadmissible).",
+      in.estimate.value("estimator", std::string())));
+  return fig;
+}
+
+std::string number(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : "—"; }
+
+Document build(const RecordingInputs& in, const std::vector<FigureBlock>& figures) {
+  Document doc;
+  const auto& e = in.evidence;
+  const auto& j = in.estimate;
+  doc.title = fmt::format("Recording verification report: {}", j.value("imu", std::string()));
+  Banner b;
+  b.pass = e.pass;
+  b.headline = e.pass ? "VERDICT: PASS" : "VERDICT: FAIL";
+  b.lines.push_back({text(e.message)});
+  b.lines.push_back({text(fmt::format(
+      "One recording (no truth, one run): only the checks that need neither are applicable. "
+      "Family-wise α = {}: the designed probability that a consistent filter fails.",
+      e.alpha_family))});
+  doc.blocks.push_back(b);
+
+  doc.blocks.push_back(Heading{2, "configuration", "Recording and filter"});
+  TableBlock cfg;
+  cfg.header = {"item", "value"};
+  const auto row = [&](std::string k, std::string v) {
+    cfg.rows.push_back({cell(std::move(k)), cell(std::move(v))});
+  };
+  row("IMU file", j.value("imu", std::string()));
+  row("IMU SHA-256", j.value("imu_sha256", std::string()));
+  row("fix file", j.value("fixes", std::string()));
+  row("fix SHA-256", j.value("fixes_sha256", std::string()));
+  row("IMU period dt [s]", number(j.value("dt", NAN)));
+  row("IMU rows per fix", fmt::format("{}", j.value("measure_every", 1)));
+  row("updates", fmt::format("{}", in.innovations.rows.size()));
+  row("duration [s]", number(j.value("duration", NAN)));
+  row("estimator", j.value("estimator", std::string()));
+  if (j.contains("S_v") && j.contains("S_v_sd") && j["S_v_sd"].is_array())
+    for (int a = 0; a < 2; ++a)
+      row(fmt::format("S_v{} [m²/s³]", a ? "y" : "x"),
+          fmt::format("{} ± {} (1σ)", number(j["S_v"][a].get<double>()),
+                      number(j["S_v_sd"][a].get<double>())));
+  doc.blocks.push_back(cfg);
+
+  doc.blocks.push_back(Heading{2, "traceability", "Requirements, checks and results"});
+  TableBlock tr;
+  tr.header = {"requirement", "check", "window", "statistic", "region", "p", "Holm p", "result"};
+  for (const auto& c : e.tests) {
+    const std::string result = !c.applicable ? "n/a" : c.passed ? "pass" : "FAIL";
+    const std::string cls = !c.applicable ? "na" : c.passed ? "pass" : "fail";
+    tr.rows.push_back({cell(c.requirement), cell(c.id), cell(c.window),
+                       cell(c.applicable ? number(c.statistic) : "", "num"),
+                       cell(c.applicable && c.lower && c.upper
+                                ? fmt::format("[{}, {}]", number(*c.lower), number(*c.upper))
+                                : ""),
+                       cell(c.applicable ? fmt::format("{:.3g}", c.p_value) : "", "num"),
+                       cell(c.applicable ? fmt::format("{:.3g}", c.p_adjusted) : "", "num"),
+                       cell(c.applicable ? result : result + ": " + c.note, cls)});
+  }
+  doc.blocks.push_back(tr);
+
+  doc.blocks.push_back(Heading{2, "figures", "Figures"});
+  for (const auto& f : figures) doc.blocks.push_back(f);
+
+  doc.blocks.push_back(Heading{2, "files", "Files"});
+  TableBlock files;
+  files.header = {"file", "SHA-256"};
+  for (const auto& [name, hash] : in.files) files.rows.push_back({cell(name), cell(hash)});
+  doc.blocks.push_back(files);
+  doc.blocks.push_back(Paragraph{
+      {text("To regenerate: "),
+       code(fmt::format("cmkf estimate --imu {} --fixes {} ... --out DIR && cmkf verify DIR && "
+                        "cmkf report DIR",
+                        j.value("imu", std::string()), j.value("fixes", std::string()))),
+       text(" with the configuration estimate.json records; "),
+       code("sha256sum -c manifest.sha256"), text(" checks every file.")},
+      {}});
+  return doc;
+}
+
+}  // namespace
+
+ReportResult write_recording_report(const fs::path& dir, const ReportOptions& options) {
+  const RecordingInputs in = load(dir);
+  ReportResult result;
+  const double alpha = !std::isnan(options.band_alpha) ? options.band_alpha
+                       : (in.evidence.alpha_family > 0.0 && in.evidence.alpha_family < 1.0)
+                           ? in.evidence.alpha_family
+                           : 0.01;
+  const std::vector<std::pair<std::string, Figure>> figs{
+      {"Innovations", innovations_figure(in)},
+      {"NIS", nis_figure(in, alpha)},
+      {"Whiteness", autocorrelation_figure(in, alpha)},
+      {"Parameter estimate", estimate_figure(in)}};
+  std::vector<FigureBlock> blocks;
+  for (std::size_t i = 0; i < figs.size(); ++i) {
+    RenderOptions ro;
+    ro.panel_height = 260.0;
+    blocks.push_back(render_block(figs[i].second, static_cast<int>(i + 1), figs[i].first, ro,
+                                  result.render_warnings));
+    result.figures.push_back(blocks.back().id);
+  }
+  const Document doc = build(in, blocks);
+  const std::string html = to_html(doc);
+  const std::string md = to_markdown(doc);
+  std::map<std::string, std::string> manifest;
+  for (const auto& [name, hash] : in.files) {
+    manifest[name] = hash;
+    result.inputs.push_back(name);
+  }
+  for (const auto& fb : blocks) manifest[fb.md_path] = io::sha256_hex(fb.svg);
+  manifest["report.html"] = io::sha256_hex(html);
+  manifest["report.md"] = io::sha256_hex(md);
+  std::string manifest_text;
+  for (const auto& [path, hash] : manifest) manifest_text += hash + "  " + path + "\n";
+  write_document_set(
+      dir, blocks, {{"report.html", html}, {"report.md", md}, {"manifest.sha256", manifest_text}});
+  result.html = dir / "report.html";
+  result.markdown = dir / "report.md";
+  result.manifest = dir / "manifest.sha256";
+  result.verdict = in.evidence.pass ? "pass" : "fail";
+  result.message = fmt::format("recording report: verdict {}", result.verdict);
+  return result;
+}
+
+}  // namespace cmkf::reports
