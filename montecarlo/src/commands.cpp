@@ -170,6 +170,21 @@ int run_estimate(const EstimateOptions& o) {
     line += '\n';
     innov.write(line);
   };
+  // The record's halves (`cmkf verify`'s stability check): the first half's estimate is the
+  // whole filter's at the middle fix; the second half's comes from a second filter started
+  // from that fix, fed only what follows it.
+  const std::int64_t split = (L.fixes - 1) / 2;
+  std::unique_ptr<detail::RecordingFilter> second;
+  nlohmann::json halves;
+  const auto half = [&](const detail::RecordingFilter& f, double fixes_used) {
+    const auto& h = f.estimate();
+    const auto u = detail::estimate_uncertainty(f.estimator_model(), f.name(), h.theta,
+                                                static_cast<double>(h.samples), fixes_used);
+    return nlohmann::json{
+        {"S_v", {h.theta(0), h.theta(1)}},
+        {"S_v_sd", u.sd ? nlohmann::json({(*u.sd)(0), (*u.sd)(1)}) : nlohmann::json()},
+        {"samples", h.samples}};
+  };
   rec.replay({[&](std::int64_t j, double t, const Eigen::Vector4d& z) {
                 if (j == 0) {
                   write_row(t, std::numeric_limits<double>::quiet_NaN());
@@ -178,8 +193,18 @@ int run_estimate(const EstimateOptions& o) {
                 const auto inn = filter->fix(z);
                 write_row(t, inn.nis);
                 write_innovation(t, inn);
+                if (second) (void)second->fix(z);
+                if (j == split && split >= 1) {
+                  halves["split_t"] = t - L.t0;
+                  halves["first"] = half(*filter, static_cast<double>(split));
+                  second = detail::RecordingFilter::make(s, L.measure_every, z);
+                }
               },
-              [&](const Eigen::Vector2d& dv) { filter->imu(dv); }});
+              [&](const Eigen::Vector2d& dv) {
+                filter->imu(dv);
+                if (second) second->imu(dv);
+              }});
+  if (second) halves["second"] = half(*second, static_cast<double>(L.fixes - 1 - split));
   const auto& e = filter->estimate();
   nlohmann::json j;
   j["format"] = io::kEstimateFormat;
@@ -210,6 +235,7 @@ int run_estimate(const EstimateOptions& o) {
       j["S_v_ci95"].push_back({e.theta(i) - kZ95 * (*unc.sd)(i), e.theta(i) + kZ95 * (*unc.sd)(i)});
   }
   j["S_v_crb_sd"] = vec(unc.crb_sd);
+  j["halves"] = halves;
   if (!unc.note.empty()) j["uncertainty_note"] = unc.note;
   j["measurements"] = measurements;
   j["dt"] = L.dt;

@@ -359,7 +359,16 @@ void theta_rate(const io::Requirement& r, const Window& w, const CheckInput& in,
       });
 }
 
-constexpr std::array<CheckKind, 11> kChecks{{
+// Stability between the halves of one record is a recording's check (recording_checks.cpp): a
+// campaign tests its estimates against the truth instead (theta_bias .. theta_rate).
+void theta_stability(const io::Requirement& r, const Window& w, const CheckInput&,
+                     CheckSink& out) {
+  out.not_applicable(r, r.id, w.text,
+                     "a recording's check (the estimates of one record's halves); a campaign "
+                     "tests its estimates against the truth (REQ-SV-01 to REQ-SV-04)");
+}
+
+constexpr std::array<CheckKind, 12> kChecks{{
     {"nees_window", &nees_window, true},
     {"nees_steps", &nees_steps, true},
     {"nees_components", &nees_components, true},
@@ -371,6 +380,7 @@ constexpr std::array<CheckKind, 11> kChecks{{
     {"theta_spread", &theta_spread, false},
     {"theta_exceedance", &theta_exceedance, false},
     {"theta_rate", &theta_rate, false},
+    {"theta_stability", &theta_stability, false},
 }};
 
 }  // namespace

@@ -160,6 +160,7 @@ constexpr Forecast kForecasts[] = {
     {"theta_spread", nullptr},
     {"theta_exceedance", nullptr},
     {"theta_rate", nullptr},
+    {"theta_stability", nullptr},
 };
 
 Enumeration enumerate(const io::PlannedCampaign& c, const RequirementSet& reqs) {

@@ -34,6 +34,10 @@ struct RecordingData {
   std::vector<double> t, nis;
   std::vector<std::vector<double>> w;  // per component
   double duration = 0.0;
+  bool adaptive = false;
+  // The halves' estimates and standard errors (empty without a theory of the spread).
+  std::vector<double> first, first_sd, second, second_sd;
+  double split_t = 0.0;
 
   // The rows with t in (a, b].
   std::pair<std::size_t, std::size_t> rows(double a, double b) const {
@@ -72,6 +76,20 @@ RecordingData read_recording(const fs::path& dir, io::Evidence& ev) {
   if (d.components.empty() || !std::isfinite(t0) || !(d.duration > 0.0))
     throw io::InputError(where, 0, "\"measurement_names\", \"t0\" or \"duration\" is invalid");
   ev.estimator = required<std::string>(j, "estimator", where);
+  d.adaptive = ev.estimator != "fixed";
+  if (const auto h = j.find("halves"); h != j.end() && h->contains("second")) {
+    try {
+      d.split_t = h->at("split_t").get<double>();
+      d.first = h->at("first").at("S_v").get<std::vector<double>>();
+      d.second = h->at("second").at("S_v").get<std::vector<double>>();
+      if (!h->at("first").at("S_v_sd").is_null() && !h->at("second").at("S_v_sd").is_null()) {
+        d.first_sd = h->at("first").at("S_v_sd").get<std::vector<double>>();
+        d.second_sd = h->at("second").at("S_v_sd").get<std::vector<double>>();
+      }
+    } catch (const nlohmann::json::exception&) {
+      throw io::InputError(where, 0, "\"halves\" is malformed");
+    }
+  }
   ev.model = "seed";
   ev.model_kind = "recording";
   ev.runs = 1;
@@ -215,6 +233,48 @@ void kurtosis(const io::Requirement& r, const Window& w, const RecordingData& d,
   }
 }
 
+// Per parameter: the estimates of the record's halves agree within their standard errors.
+void theta_stability(const io::Requirement& r, const Window& w, const RecordingData& d,
+                     CheckSink& out) {
+  if (!d.adaptive) {
+    out.not_applicable(r, r.id, w.text, "the filter's estimator does not estimate its noise");
+    return;
+  }
+  if (d.second.empty()) {
+    out.not_applicable(r, r.id, w.text, "the record is too short to be halved");
+    return;
+  }
+  if (d.first_sd.empty()) {
+    out.not_applicable(r, r.id, w.text, "the estimator has no asymptotic standard error");
+    return;
+  }
+  const char* names[] = {"S_v_x", "S_v_y"};
+  for (std::size_t i = 0; i < d.first.size() && i < 2; ++i) {
+    const double a = d.first[i], sa = d.first_sd[i], b = d.second[i], sb = d.second_sd[i];
+    const std::string id = fmt::format("{}.{}", r.id, names[i]);
+    if (!(sa > 0.0 && sb > 0.0 && std::isfinite(a) && std::isfinite(b))) {
+      out.not_applicable(r, id, w.text, "a half's estimate or standard error is not usable");
+      continue;
+    }
+    const double split = d.split_t;
+    out.test(r, id, w.text, io::figure::kTheta, [a, sa, b, sb, split](double alpha) {
+      const StabilityResult st = stability_test(a, sa, b, sb);
+      TestResult t;
+      t.name = "halves z";
+      t.statistic = st.statistic;
+      t.upper = boost::math::quantile(boost::math::complement(detail::Normal(0.0, 1.0), alpha / 2));
+      t.lower = -t.upper;
+      t.p_value = st.p_value;
+      t.passed = t.p_value >= alpha;
+      t.note = fmt::format(
+          "first half {:.6g} +- {:.3g}, second half (from t = {:g} s) {:.6g} +- {:.3g}; "
+          "z = (a - b) / sqrt(sa^2 + sb^2)",
+          a, sa, split, b, sb);
+      return t;
+    });
+  }
+}
+
 // Each check kind of the requirements on a recording: its single-run form, or why there is
 // none (a method reason: the recording has no truth and is one run).
 struct RecordingKind {
@@ -240,6 +300,7 @@ constexpr RecordingKind kRecordingChecks[] = {
     {"theta_spread", nullptr, kNoTheta},
     {"theta_exceedance", nullptr, kNoTheta},
     {"theta_rate", nullptr, kNoTheta},
+    {"theta_stability", &theta_stability, {}},
 };
 
 }  // namespace

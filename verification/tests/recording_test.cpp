@@ -40,7 +40,8 @@ struct Departure {
 };
 
 // The folder of a 10 Hz recording of `duration` s (an update every 0.1 s after t0 = 100 s).
-void write_folder(const fs::path& dir, double duration, const Departure& how, std::uint64_t seed) {
+void write_folder(const fs::path& dir, double duration, const Departure& how, std::uint64_t seed,
+                  const nlohmann::json& halves = nullptr) {
   const std::vector<std::string> names{"r_x", "v_x", "r_y", "v_y"};
   cmkf::NormalStream rng({seed, 0, 0});
   std::ofstream innov(dir / cmkf::io::files::kInnovationsCsv);
@@ -74,7 +75,8 @@ void write_folder(const fs::path& dir, double duration, const Departure& how, st
   std::ofstream(dir / cmkf::io::files::kHistoryCsv) << "t,S_vx\n100,1e-6\n";
   nlohmann::json j;
   j["format"] = cmkf::io::kEstimateFormat;
-  j["estimator"] = "fixed";
+  j["estimator"] = halves.is_null() ? "fixed" : "ml";
+  if (!halves.is_null()) j["halves"] = halves;
   j["t0"] = 100.0;
   j["duration"] = duration;
   j["measurement_names"] = names;
@@ -127,6 +129,28 @@ TEST(RecordingVerify, EachDepartureFailsItsRequirement) {
   ev = cmkf::verification::verify_recording(f.dir);
   EXPECT_TRUE(failed(ev, "REQ-GAUSS-01")) << ev.message;
   EXPECT_FALSE(failed(ev, "REQ-WHITE-01")) << ev.message;
+}
+
+// The halves' estimates: stable within their standard errors passes, a jump of 5 of them
+// fails REQ-SV-05; a fixed filter has no such check.
+TEST(RecordingVerify, TheHalvesEstimatesMustAgree) {
+  Folder f;
+  const auto halves = [](double second) {
+    return nlohmann::json{{"split_t", 1800.0},
+                          {"first", {{"S_v", {1e-6, 1e-6}}, {"S_v_sd", {2e-8, 2e-8}}}},
+                          {"second", {{"S_v", {second, 1e-6}}, {"S_v_sd", {2e-8, 2e-8}}}}};
+  };
+  write_folder(f.dir, 3600.0, {}, 7, halves(1.02e-6));
+  auto ev = cmkf::verification::verify_recording(f.dir);
+  EXPECT_TRUE(check(ev, "REQ-SV-05.S_v_x").applicable);
+  EXPECT_FALSE(failed(ev, "REQ-SV-05")) << ev.message;
+  write_folder(f.dir, 3600.0, {}, 7, halves(1e-6 + 5.0 * std::sqrt(2.0) * 2e-8));
+  ev = cmkf::verification::verify_recording(f.dir);
+  EXPECT_TRUE(failed(ev, "REQ-SV-05")) << ev.message;
+  EXPECT_TRUE(check(ev, "REQ-SV-05.S_v_y").passed);
+  write_folder(f.dir, 3600.0, {}, 7);
+  ev = cmkf::verification::verify_recording(f.dir);
+  EXPECT_FALSE(check(ev, "REQ-SV-05").applicable);
 }
 
 TEST(RecordingVerify, MissingAlteredOrForeignFilesAreRefused) {
