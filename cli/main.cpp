@@ -21,7 +21,10 @@
 #include <vector>
 
 #include "cmkf/error.hpp"
+#include "cmkf/format/campaign_format.hpp"
+#include "cmkf/format/estimate_format.hpp"
 #include "cmkf/format/input_error.hpp"
+#include "cmkf/format/json_file.hpp"
 #include "cmkf/format/output_dir.hpp"
 #include "cmkf/montecarlo/campaign.hpp"
 #include "cmkf/montecarlo/commands.hpp"
@@ -448,7 +451,27 @@ int main(int argc, char** argv) {
       }
       return worst;
     }
-    if (r->parsed()) return cmkf::reports::run_report(rep);
+    if (r->parsed()) {
+      // A recording's report shows the Allan deviation of the IMU file the estimate was made
+      // from, when that file is still where estimate.json says (its hash is checked).
+      const std::filesystem::path dir(rep.dir);
+      std::error_code ec;
+      if (!std::filesystem::exists(dir / cmkf::io::files::kCampaignJson, ec) &&
+          std::filesystem::exists(dir / cmkf::io::files::kEstimateJson, ec)) {
+        const std::string where = (dir / cmkf::io::files::kEstimateJson).string();
+        const nlohmann::json recorded = cmkf::io::read_json_file(where);
+        const std::string imu =
+            recorded.is_object() ? recorded.value("imu", std::string()) : std::string();
+        if (!imu.empty() && std::filesystem::is_regular_file(imu, ec)) {
+          const cmkf::mc::ImuRecording rec = cmkf::mc::read_imu(imu);
+          cmkf::reports::ReportOptions::ImuSamples samples{imu, rec.sha256, rec.dt, {{}, {}}};
+          for (const auto& d : rec.dv)
+            for (int a = 0; a < 2; ++a) samples.dv[static_cast<std::size_t>(a)].push_back(d(a));
+          rep.report.imu = std::move(samples);
+        }
+      }
+      return cmkf::reports::run_report(rep);
+    }
     if (cp->parsed()) return cmkf::reports::run_compare(cmp);
     if (v->parsed()) {
       if (v_alpha->count() > 0) ver.verify.alpha_family = ver_alpha;

@@ -91,10 +91,11 @@ grep -q '"model_kind": "recording"' "$work/rec_ok/evidence.json" && ok || bad "r
 # The recording's auditor report: the verdict, the four figures, a manifest that checks.
 "$CMKF" report "$work/rec_bad" --quiet || bad "report on a recording"
 grep -q 'VERDICT: FAIL' "$work/rec_bad/report.html" && ok || bad "recording report verdict"
-for f in innovations recording_nis recording_whiteness recording_estimate; do
+for f in innovations recording_nis recording_whiteness recording_estimate recording_allan; do
   [ -s "$work/rec_bad/figures/$f.svg" ] && ok || bad "recording report figure $f"
 done
 (cd "$work/rec_bad" && sha256sum --quiet -c manifest.sha256) && ok || bad "recording manifest"
+grep -q 'Allan N² axis x' "$work/rec_bad/report.html" && ok || bad "recording report: Allan N^2"
 mkdir -p "$work/gap"
 cp "$work/mr/imu.csv" "$work/gap/"
 sed '5d' "$work/mr/fixes.csv" > "$work/gap/fixes.csv"
@@ -120,6 +121,11 @@ expect_error() {  # name, expected FILE:LINE prefix regex, command...
 }
 est() { "$CMKF" estimate --imu "$work/in/imu.csv" --fixes "$work/in/fixes.csv" --out "$work/out" "$@"; }
 expect_error "multi-rate: a missing fix" ".*/gap/fixes.csv:5" expect_gap
+# The IMU file the estimate was made from, changed since: refused at that file.
+cp -r "$work/rec_bad" "$work/rec_imu" && cp -r "$work/rec" "$work/rec_moved"
+sed -i "s|$work/rec/imu.csv|$work/rec_moved/imu.csv|" "$work/rec_imu/estimate.json"
+sed -i '50s/,\([0-9]\)/,1\1/; 50s/,-/,-1/' "$work/rec_moved/imu.csv"
+expect_error "report: the IMU file changed" ".*/rec_moved/imu.csv:0" "$CMKF" report "$work/rec_imu" --quiet
 mkdir -p "$work/rec_noev" && cp "$work/rec_ok"/{estimate.json,history.csv,innovations.csv} "$work/rec_noev/"
 expect_error "report: a recording not verified" ".*/rec_noev/evidence.json:0" \
   "$CMKF" report "$work/rec_noev" --quiet

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <optional>
 
 #include "cmkf/format/campaign_format.hpp"
 #include "cmkf/format/csv.hpp"
@@ -23,6 +24,7 @@
 #include "cmkf/format/text_file.hpp"
 #include "cmkf/reports/report.hpp"
 #include "cmkf/reports/svg_plot.hpp"
+#include "cmkf/verification/allan.hpp"
 #include "cmkf/verification/statistics.hpp"
 #include "document.hpp"
 #include "outputs.hpp"
@@ -221,9 +223,50 @@ Figure estimate_figure(const RecordingInputs& in) {
   return fig;
 }
 
+// The Allan deviation of each IMU axis (verification/allan.hpp) with the -1/2 line of its
+// fitted VRW coefficient N, whose square is comparable with the filter's S_v.
+struct AllanResult {
+  std::vector<verification::AllanCurve> curves;
+  Figure figure{"recording_allan"};
+};
+
+AllanResult allan(const ReportOptions::ImuSamples& imu) {
+  AllanResult r;
+  const auto factors = verification::allan_factors(imu.dv.front().size());
+  Plot& p = r.figure.panel();
+  p.set_x_axis({"averaging time tau [s]", Scale::kLog10});
+  p.set_y_axis({"Allan deviation [m/s²]", Scale::kLog10});
+  const char* axes[] = {"x", "y"};
+  for (std::size_t a = 0; a < imu.dv.size() && a < 2; ++a) {
+    r.curves.push_back(verification::overlapping_allan(imu.dv[a], imu.dt, factors));
+    const auto& c = r.curves.back();
+    std::vector<double> tau, adev, low, high, line;
+    for (const auto& q : c.points) {
+      tau.push_back(q.tau);
+      adev.push_back(q.adev);
+      low.push_back(q.low);
+      high.push_back(q.high);
+      line.push_back(c.N / std::sqrt(q.tau));
+    }
+    p.add_band(tau, low, high, {.legend = ""});
+    p.add_line(tau, adev, {.legend = fmt::format("axis {}", axes[a])});
+    p.add_line(tau, line,
+               {.legend = fmt::format("N/√τ, axis {} (N² = {:.4g} m²/s³)", axes[a], c.N * c.N),
+                .dash = Dash::kDashed,
+                .width = 1.0});
+  }
+  r.figure.set_caption(
+      "Overlapping Allan deviation of each accelerometer axis of the recording's IMU file with "
+      "its 95% interval, and the -1/2 line fitted to its white-noise region (`cmkf allan`): N² is "
+      "comparable with the estimate S_v. On a moving recording the curve is that of the motion, "
+      "not of the sensor: only a static recording gives the sensor's N.");
+  return r;
+}
+
 std::string number(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : "—"; }
 
-Document build(const RecordingInputs& in, const std::vector<FigureBlock>& figures) {
+Document build(const RecordingInputs& in, const std::vector<FigureBlock>& figures,
+               const std::optional<AllanResult>& allan_result) {
   Document doc;
   const auto& e = in.evidence;
   const auto& j = in.estimate;
@@ -258,6 +301,17 @@ Document build(const RecordingInputs& in, const std::vector<FigureBlock>& figure
       row(fmt::format("S_v{} [m²/s³]", a ? "y" : "x"),
           fmt::format("{} ± {} (1σ)", number(j["S_v"][a].get<double>()),
                       number(j["S_v_sd"][a].get<double>())));
+  if (allan_result) {
+    for (std::size_t a = 0; a < allan_result->curves.size(); ++a) {
+      const auto& c = allan_result->curves[a];
+      row(fmt::format("Allan N² axis {} [m²/s³]", a ? "y" : "x"),
+          fmt::format("{} [{}, {}] (95%)", number(c.N * c.N), number(c.N_low * c.N_low),
+                      number(c.N_high * c.N_high)));
+    }
+  } else {
+    row("Allan deviation", fmt::format("not computed: the IMU file {} was not available",
+                                       j.value("imu", std::string())));
+  }
   doc.blocks.push_back(cfg);
 
   doc.blocks.push_back(Heading{2, "traceability", "Requirements, checks and results"});
@@ -305,11 +359,21 @@ ReportResult write_recording_report(const fs::path& dir, const ReportOptions& op
                        : (in.evidence.alpha_family > 0.0 && in.evidence.alpha_family < 1.0)
                            ? in.evidence.alpha_family
                            : 0.01;
-  const std::vector<std::pair<std::string, Figure>> figs{
-      {"Innovations", innovations_figure(in)},
-      {"NIS", nis_figure(in, alpha)},
-      {"Whiteness", autocorrelation_figure(in, alpha)},
-      {"Parameter estimate", estimate_figure(in)}};
+  std::vector<std::pair<std::string, Figure>> figs{{"Innovations", innovations_figure(in)},
+                                                   {"NIS", nis_figure(in, alpha)},
+                                                   {"Whiteness", autocorrelation_figure(in, alpha)},
+                                                   {"Parameter estimate", estimate_figure(in)}};
+  std::optional<AllanResult> allan_result;
+  if (options.imu) {
+    if (options.imu->sha256 != in.estimate.value("imu_sha256", std::string()))
+      throw io::InputError(options.imu->path, 0,
+                           "differs from the IMU file the estimate was made from (its SHA-256 "
+                           "is not estimate.json's imu_sha256)");
+    if (options.imu->dv.empty() || options.imu->dv.front().size() < 3)
+      throw io::InputError(options.imu->path, 0, "too few IMU rows for an Allan deviation");
+    allan_result = allan(*options.imu);
+    figs.emplace_back("Allan deviation", allan_result->figure);
+  }
   std::vector<FigureBlock> blocks;
   for (std::size_t i = 0; i < figs.size(); ++i) {
     RenderOptions ro;
@@ -318,7 +382,7 @@ ReportResult write_recording_report(const fs::path& dir, const ReportOptions& op
                                   result.render_warnings));
     result.figures.push_back(blocks.back().id);
   }
-  const Document doc = build(in, blocks);
+  const Document doc = build(in, blocks, allan_result);
   const std::string html = to_html(doc);
   const std::string md = to_markdown(doc);
   std::map<std::string, std::string> manifest;
@@ -326,6 +390,7 @@ ReportResult write_recording_report(const fs::path& dir, const ReportOptions& op
     manifest[name] = hash;
     result.inputs.push_back(name);
   }
+  if (options.imu) result.inputs.push_back(options.imu->path);
   for (const auto& fb : blocks) manifest[fb.md_path] = io::sha256_hex(fb.svg);
   manifest["report.html"] = io::sha256_hex(html);
   manifest["report.md"] = io::sha256_hex(md);

@@ -23,6 +23,7 @@
 #include <cstddef>
 #include <filesystem>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,15 @@ struct ReportOptions {
   /// whiteness bounds, window regions). When NaN, evidence.json's alpha_family, or 0.01 if that
   /// is not recorded. Must otherwise lie in (0, 1).
   double band_alpha = std::numeric_limits<double>::quiet_NaN();
+  /// A recording's IMU samples, for the Allan deviation beside the estimate in its report: read
+  /// by the caller from estimate.json's `imu` and checked against its `imu_sha256`. Without
+  /// them the report says that the IMU file was not available.
+  struct ImuSamples {
+    std::string path, sha256;
+    double dt = 0.0;
+    std::vector<std::vector<double>> dv;  ///< per axis (x, y), m/s
+  };
+  std::optional<ImuSamples> imu;
 };
 
 struct ReportResult {
