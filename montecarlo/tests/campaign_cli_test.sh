@@ -235,8 +235,10 @@ done
 # SIGINT and SIGTERM during `cmkf report` and `cmkf verify` (which have no checkpoints): one
 # line, exit 130, and the campaign folder exactly as it was (no partial file, no figures/ left);
 # or, if the command finished first, exit 0/1 with its outputs complete.
+# Every step of 20 raw runs (not the default tenth): report and verify then take long enough
+# (about 1.5 s and 0.3 s) for the signals below to land while they work.
 "$CMKF" campaign "${long[@]}" --no-verify --no-report --quiet --set campaign.raw_runs=20 \
-  --out "$work/rep" || bad "campaign for the report signals"
+  --set campaign.raw_every=1 --out "$work/rep" || bad "campaign for the report signals"
 folder_state() { (cd "$1" && find . -printf '%y %p\n' | LC_ALL=C sort && find . -type f -print0 \
   | LC_ALL=C sort -z | xargs -0 -r sha256sum); }
 stopped=0
