@@ -7,6 +7,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "allan_figure.hpp"
 #include "cmkf/format/csv.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/format/output_dir.hpp"
@@ -24,27 +25,7 @@ nlohmann::json optional_number(const std::optional<double>& v) {
 }
 
 std::string figure_svg(const AllanCommandOptions& o, const std::vector<AllanCurve>& curves) {
-  Figure fig("allan");
-  Plot& p = fig.panel();
-  p.set_x_axis({"averaging time tau [s]", Scale::kLog10});
-  p.set_y_axis({"Allan deviation [m/s²]", Scale::kLog10});
-  for (std::size_t a = 0; a < curves.size(); ++a) {
-    std::vector<double> tau, adev, low, high, line;
-    for (const auto& q : curves[a].points) {
-      tau.push_back(q.tau);
-      adev.push_back(q.adev);
-      low.push_back(q.low);
-      high.push_back(q.high);
-      line.push_back(curves[a].N / std::sqrt(q.tau));
-    }
-    p.add_band(tau, low, high, {.legend = ""});
-    p.add_line(tau, adev, {.legend = fmt::format("axis {}", o.axes[a])});
-    p.add_line(tau, line,
-               {.legend = fmt::format("N/√τ, axis {} (N² = {:.4g} m²/s³)", o.axes[a],
-                                      curves[a].N * curves[a].N),
-                .dash = Dash::kDashed,
-                .width = 1.0});
-  }
+  Figure fig = detail::allan_figure("allan", curves, o.axes);
   fig.set_caption(fmt::format(
       "Overlapping Allan deviation of each accelerometer axis of {} (dt = {} s) with its {:g}% "
       "chi-square interval (equivalent degrees of freedom for white noise), and the -1/2 line "
@@ -55,6 +36,32 @@ std::string figure_svg(const AllanCommandOptions& o, const std::vector<AllanCurv
 }
 
 }  // namespace
+
+Figure detail::allan_figure(std::string id, const std::vector<AllanCurve>& curves,
+                            const std::vector<std::string>& axes) {
+  Figure fig(std::move(id));
+  Plot& p = fig.panel();
+  p.set_x_axis({"averaging time tau [s]", Scale::kLog10});
+  p.set_y_axis({"Allan deviation [m/s²]", Scale::kLog10});
+  for (std::size_t a = 0; a < curves.size() && a < axes.size(); ++a) {
+    std::vector<double> tau, adev, low, high, line;
+    for (const auto& q : curves[a].points) {
+      tau.push_back(q.tau);
+      adev.push_back(q.adev);
+      low.push_back(q.low);
+      high.push_back(q.high);
+      line.push_back(curves[a].N / std::sqrt(q.tau));
+    }
+    p.add_band(tau, low, high, {.legend = ""});
+    p.add_line(tau, adev, {.legend = fmt::format("axis {}", axes[a])});
+    p.add_line(tau, line,
+               {.legend = fmt::format("N/√τ, axis {} (N² = {:.4g} m²/s³)", axes[a],
+                                      curves[a].N * curves[a].N),
+                .dash = Dash::kDashed,
+                .width = 1.0});
+  }
+  return fig;
+}
 
 int run_allan(const AllanCommandOptions& o) {
   if (!(o.confidence > 0.0 && o.confidence < 1.0))

@@ -13,6 +13,7 @@
 #include <map>
 #include <optional>
 
+#include "allan_figure.hpp"
 #include "cmkf/format/campaign_format.hpp"
 #include "cmkf/format/csv.hpp"
 #include "cmkf/format/estimate_format.hpp"
@@ -233,28 +234,9 @@ struct AllanResult {
 AllanResult allan(const ReportOptions::ImuSamples& imu) {
   AllanResult r;
   const auto factors = verification::allan_factors(imu.dv.front().size());
-  Plot& p = r.figure.panel();
-  p.set_x_axis({"averaging time tau [s]", Scale::kLog10});
-  p.set_y_axis({"Allan deviation [m/s²]", Scale::kLog10});
-  const char* axes[] = {"x", "y"};
-  for (std::size_t a = 0; a < imu.dv.size() && a < 2; ++a) {
-    r.curves.push_back(verification::overlapping_allan(imu.dv[a], imu.dt, factors));
-    const auto& c = r.curves.back();
-    std::vector<double> tau, adev, low, high, line;
-    for (const auto& q : c.points) {
-      tau.push_back(q.tau);
-      adev.push_back(q.adev);
-      low.push_back(q.low);
-      high.push_back(q.high);
-      line.push_back(c.N / std::sqrt(q.tau));
-    }
-    p.add_band(tau, low, high, {.legend = ""});
-    p.add_line(tau, adev, {.legend = fmt::format("axis {}", axes[a])});
-    p.add_line(tau, line,
-               {.legend = fmt::format("N/√τ, axis {} (N² = {:.4g} m²/s³)", axes[a], c.N * c.N),
-                .dash = Dash::kDashed,
-                .width = 1.0});
-  }
+  for (const auto& dv : imu.dv)
+    r.curves.push_back(verification::overlapping_allan(dv, imu.dt, factors));
+  r.figure = allan_figure("recording_allan", r.curves, {"x", "y"});
   r.figure.set_caption(
       "Overlapping Allan deviation of each accelerometer axis of the recording's IMU file with "
       "its 95% interval, and the -1/2 line fitted to its white-noise region (`cmkf allan`): N² is "

@@ -77,7 +77,12 @@ RecordingData read_recording(const fs::path& dir, io::Evidence& ev) {
     throw io::InputError(where, 0, "\"measurement_names\", \"t0\" or \"duration\" is invalid");
   ev.estimator = required<std::string>(j, "estimator", where);
   d.adaptive = ev.estimator != "fixed";
-  if (const auto h = j.find("halves"); h != j.end() && h->contains("second")) {
+  // `cmkf estimate` always writes "halves" (null for a record too short to halve): a missing or
+  // half-written entry is an altered file, never a reason to skip the stability check.
+  const auto h = j.find("halves");
+  if (h == j.end() || !(h->is_null() || (h->is_object() && h->contains("second"))))
+    throw io::InputError(where, 0, "\"halves\" is missing or incomplete");
+  if (!h->is_null()) {
     try {
       d.split_t = h->at("split_t").get<double>();
       d.first = h->at("first").at("S_v").get<std::vector<double>>();

@@ -76,7 +76,7 @@ void write_folder(const fs::path& dir, double duration, const Departure& how, st
   nlohmann::json j;
   j["format"] = cmkf::io::kEstimateFormat;
   j["estimator"] = halves.is_null() ? "fixed" : "ml";
-  if (!halves.is_null()) j["halves"] = halves;
+  j["halves"] = halves;
   j["t0"] = 100.0;
   j["duration"] = duration;
   j["measurement_names"] = names;
@@ -172,6 +172,15 @@ TEST(RecordingVerify, MissingAlteredOrForeignFilesAreRefused) {
   }
   write_folder(f.dir, 1200.0, {}, 5);
   std::ofstream(f.dir / cmkf::io::files::kEstimateJson) << "{\"estimator\": \"seed\"}\n";
+  EXPECT_THROW((void)cmkf::verification::verify_recording(f.dir), InputError);
+  // The halves' entry removed: an altered estimate.json, not a stability check skipped.
+  write_folder(f.dir, 1200.0, {}, 5);
+  {
+    const auto path = f.dir / cmkf::io::files::kEstimateJson;
+    nlohmann::json j = nlohmann::json::parse(std::ifstream(path));
+    j.erase("halves");
+    std::ofstream(path) << j.dump(2) << "\n";
+  }
   EXPECT_THROW((void)cmkf::verification::verify_recording(f.dir), InputError);
 }
 
