@@ -116,6 +116,15 @@ RecordingData read_recording(const fs::path& dir, io::Evidence& ev) {
     for (std::size_t k = 0; k < m; ++k) d.w[k].push_back(c[2 + k]);
   }
   if (d.t.empty()) throw io::InputError(path, 1, "no innovations: the recording had no update");
+  // The innovations must be the whole record estimate.json describes: a shortened file (or a
+  // duration edited upward) would leave windows empty, and an empty window is not applicable.
+  const double updates = required<double>(j, "measurements", where);
+  if (static_cast<double>(d.t.size()) != updates ||
+      std::abs(d.t.back() - d.duration) > 1e-6 * d.duration)
+    throw io::InputError(path, r.line(),
+                         fmt::format("{} updates ending at t = {} s after the first fix; "
+                                     "estimate.json records {} updates over {} s",
+                                     d.t.size(), d.t.back(), updates, d.duration));
   return d;
 }
 

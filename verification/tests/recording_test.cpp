@@ -79,6 +79,7 @@ void write_folder(const fs::path& dir, double duration, const Departure& how, st
   j["halves"] = halves;
   j["t0"] = 100.0;
   j["duration"] = duration;
+  j["measurements"] = std::lround(duration / 0.1);
   j["measurement_names"] = names;
   j["files"] = cmkf::io::file_records_json(
       {cmkf::io::record_file(dir, std::string(cmkf::io::files::kHistoryCsv)),
@@ -172,6 +173,15 @@ TEST(RecordingVerify, MissingAlteredOrForeignFilesAreRefused) {
   }
   write_folder(f.dir, 1200.0, {}, 5);
   std::ofstream(f.dir / cmkf::io::files::kEstimateJson) << "{\"estimator\": \"seed\"}\n";
+  EXPECT_THROW((void)cmkf::verification::verify_recording(f.dir), InputError);
+  // A duration edited upward: the innovations no longer cover it (windows would fall empty).
+  write_folder(f.dir, 1200.0, {}, 5);
+  {
+    const auto path = f.dir / cmkf::io::files::kEstimateJson;
+    nlohmann::json j = nlohmann::json::parse(std::ifstream(path));
+    j["duration"] = 3600.0;
+    std::ofstream(path) << j.dump(2) << "\n";
+  }
   EXPECT_THROW((void)cmkf::verification::verify_recording(f.dir), InputError);
   // The halves' entry removed: an altered estimate.json, not a stability check skipped.
   write_folder(f.dir, 1200.0, {}, 5);
