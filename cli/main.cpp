@@ -204,6 +204,10 @@ int main(int argc, char** argv) {
                 "--fix-every 10 for a 100 Hz IMU with 10 Hz fixes)")
       ->capture_default_str()
       ->check(whole_number_in(1, 1000000));
+  s->add_option("--drop-fixes", sim.drop_fixes,
+                "Leave each fix but the first and last out with probability P (dropouts; "
+                "0 <= P < 1)")
+      ->capture_default_str();
   s->add_option("--out", sim.out,
                 "Output directory (imu.csv, fixes.csv, truth.csv, "
                 "simulation.json)")
@@ -217,6 +221,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   e->add_option("--set", est.sets, "Override a key: KEY=VALUE with a TOML value");
   e->add_option("--out", est.out, "Output directory (estimate.json, history.csv)")->required();
+  e->add_option("--gate", est.gate,
+                "Innovation gate: edit a fix whose NIS exceeds the chi-square quantile 1 - P "
+                "(0 < P < 1; default: no gate)");
   e->add_flag("--quiet", est.quiet, "Print nothing on success");
 
   auto* show = app.add_subcommand("show-scenario", "Print the built-in seed scenario (TOML)");

@@ -68,7 +68,7 @@ target_include_directories(cmkf_montecarlo
   PRIVATE "${_cmkf_gen}")
 target_link_libraries(cmkf_montecarlo
   PUBLIC cmkf::core cmkf::format nlohmann_json::nlohmann_json
-  PRIVATE tomlplusplus::tomlplusplus cmkf::verification Threads::Threads)
+  PRIVATE tomlplusplus::tomlplusplus cmkf::verification Threads::Threads Boost::headers)
 cmkf_target_warnings(cmkf_montecarlo)
 cmkf_target_fp_strict(cmkf_montecarlo)
 # errno is never read; without it sqrt vectorises in the batched normal generator. The SIMD

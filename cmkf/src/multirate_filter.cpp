@@ -224,4 +224,23 @@ void MultirateAdaptiveFilter::update(const VectorX& z) {
   lifted_input_.reset();
 }
 
+bool MultirateAdaptiveFilter::handles_missing_measurements() const {
+  return std::visit([](const auto& e) { return e.handles_missing_measurements(); }, *prototype_);
+}
+
+void MultirateAdaptiveFilter::skip() {
+  CMKF_ENSURE(started_ && first_update_done_, "skip() before start() and update(z_0)");
+  auto& est = estimator_mut();
+  CMKF_ENSURE(est.handles_missing_measurements(),
+              "estimator \"{}\" cannot run with missing or edited measurements", estimator_name_);
+  // The free response still advances one epoch (the shifted data of the next update refer to
+  // it).
+  if (shift_) {
+    xbar_next_.noalias() = lifted_.F() * xbar_;
+    xbar_.swap(xbar_next_);
+  }
+  est.skip(lifted_input_.value());
+  lifted_input_.reset();
+}
+
 }  // namespace cmkf

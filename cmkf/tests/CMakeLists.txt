@@ -12,6 +12,7 @@ cmkf_add_gtest(cmkf_unit_tests
     seed_model_test.cpp
     simulator_test.cpp
     fisher_test.cpp
+    missing_measurements_test.cpp
   LIBS cmkf::core Boost::headers
   LABELS unit)
 target_include_directories(cmkf_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -8,6 +8,7 @@ std::vector<std::string> innovations_header(const std::vector<std::string>& meas
   std::vector<std::string> h{"t", "nis"};
   for (const char* prefix : {"w_", "nu_", "nu_sd_"})
     for (const auto& j : measurements) h.push_back(prefix + j);
+  h.emplace_back("edited");
   return h;
 }
 

@@ -272,6 +272,11 @@ nlohmann::json Evidence::to_json() const {
                       {"consistent_from", opt(consistency.consistent_from)},
                       {"note", consistency.note},
                       {"windows", cw}};
+  if (model_kind == "recording")
+    j["editing"] = {{"missing_fixes", editing.missing_fixes},
+                    {"gate_probability", editing.gate_probability},
+                    {"edited_fixes", editing.edited_t.size()},
+                    {"edited_t", editing.edited_t}};
   return j;
 }
 
@@ -302,6 +307,21 @@ Evidence evidence_from_json(const nlohmann::json& j, const std::string& file) {
     rd.fail(fmt::format("'model_kind' must be \"seed\", \"model\" or \"recording\", got \"{}\"",
                         e.model_kind));
   e.failed_requirements = rd.texts(j, "failed_requirements", "");
+  if (e.model_kind == "recording") {
+    const auto& ed = rd.at(j, "editing", "");
+    const auto& missing = rd.at(ed, "missing_fixes", "editing.");
+    if (!missing.is_number_integer() || missing.get<std::int64_t>() < 0)
+      rd.fail("'editing.missing_fixes' must be a non-negative integer");
+    e.editing.missing_fixes = missing.get<std::int64_t>();
+    e.editing.gate_probability = rd.number(ed, "gate_probability", "editing.", false);
+    if (!(e.editing.gate_probability >= 0.0 && e.editing.gate_probability < 1.0))
+      rd.fail("'editing.gate_probability' must be in [0, 1)");
+    e.editing.edited_t = rd.numbers(ed, "edited_t", "editing.", false);
+    const auto& count = rd.at(ed, "edited_fixes", "editing.");
+    if (!count.is_number_integer() ||
+        count.get<std::int64_t>() != static_cast<std::int64_t>(e.editing.edited_t.size()))
+      rd.fail("'editing.edited_fixes' must be the number of 'editing.edited_t' entries");
+  }
 
   const auto& reqs = rd.array(j, "requirements", "");
   for (std::size_t i = 0; i < reqs.size(); ++i)

@@ -14,10 +14,17 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
        {"fixes.csv", cmkf::fuzz::count_lines(parts[1])}},
       [&] {
         const auto d = cmkf::mc::parse_recorded_data(parts[0], "imu.csv", parts[1], "fixes.csv");
-        if (!(d.dt > 0.0) || d.measure_every < 1 || d.z.size() < 2 ||
-            d.u.size() != (d.z.size() - 1) * static_cast<std::size_t>(d.measure_every) ||
+        // The fixes sit at increasing epochs of the grid, the first at 0; the IMU rows used
+        // are the last fix's epoch times k.
+        bool epochs_increase = !d.epoch.empty() && d.epoch.front() == 0;
+        for (std::size_t i = 1; epochs_increase && i < d.epoch.size(); ++i)
+          epochs_increase = d.epoch[i] > d.epoch[i - 1];
+        if (!(d.dt > 0.0) || d.measure_every < 1 || d.z.size() < 2 || !epochs_increase ||
+            d.epoch.size() != d.z.size() ||
+            d.u.size() != static_cast<std::size_t>(d.epoch.back()) *
+                              static_cast<std::size_t>(d.measure_every) ||
             d.t.size() != d.z.size())
-          cmkf::fuzz::fail("accepted an inconsistent recording", "sizes or dt");
+          cmkf::fuzz::fail("accepted an inconsistent recording", "sizes, epochs or dt");
       });
   return 0;
 }

@@ -5,6 +5,7 @@
 #include <fmt/ranges.h>
 
 #include <Eigen/Cholesky>
+#include <boost/math/distributions/chi_squared.hpp>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -16,6 +17,7 @@
 #include "cmkf/format/output_dir.hpp"
 #include "cmkf/montecarlo/recorded_data.hpp"
 #include "cmkf/montecarlo/scenario.hpp"
+#include "cmkf/random.hpp"
 #include "cmkf/simulator.hpp"
 #include "estimate_uncertainty.hpp"
 #include "recording_filter.hpp"
@@ -36,6 +38,9 @@ void refuse_model_file(const Scenario& s, const std::string& source, const char*
 }
 
 std::string time_text(double t) { return fmt::format("{:.12g}", t); }
+
+// `cmkf simulate --drop-fixes`' stream of (seed, run); the truth simulator uses 0 and 1.
+constexpr std::uint64_t kFixDropStream = 2;
 
 }  // namespace
 
@@ -63,7 +68,13 @@ int run_simulate(const SimulateOptions& o) {
                          fmt::format("--fix-every {} must be >= 1 and divide the {} IMU steps of "
                                      "the duration",
                                      o.fix_every, K));
+  if (!(o.drop_fixes >= 0.0 && o.drop_fixes < 1.0))
+    throw io::InputError("<command line>", 0,
+                         fmt::format("--drop-fixes {} must lie in [0, 1)", o.drop_fixes));
   seed::TruthSimulator sim(s.truth, o.seed, o.run);
+  // The dropouts' own stream: the truth uses streams 0 and 1 of (seed, run), so a recording
+  // with dropouts has the same truth and the same fixes as the one without.
+  RandomStream drops({o.seed, o.run, kFixDropStream});
   io::OutputDir out(o.out);
   auto& imu = out.open("imu.csv");
   auto& fixes = out.open("fixes.csv");
@@ -71,12 +82,18 @@ int run_simulate(const SimulateOptions& o) {
   imu << "t,dv_x,dv_y\n";
   fixes << "t,r_x,v_x,r_y,v_y\n";
   truth << "t,r_x,v_x,b_x,r_y,v_y,b_y\n";
-  auto write_state = [&]() {
+  std::int64_t dropped = 0;
+  auto write_state = [&](bool droppable) {
     const auto& z = sim.fix();
     const auto& x = sim.state();
     const std::string t = time_text(sim.time());
-    fmt::print(fixes, "{},{},{},{},{}\n", t, io::format_double(z(0)), io::format_double(z(1)),
-               io::format_double(z(2)), io::format_double(z(3)));
+    // One draw per droppable fix, whether or not P is 0: the pattern depends on (seed, run) only.
+    if (droppable && drops.uniform() < o.drop_fixes) {
+      ++dropped;
+    } else {
+      fmt::print(fixes, "{},{},{},{},{}\n", t, io::format_double(z(0)), io::format_double(z(1)),
+                 io::format_double(z(2)), io::format_double(z(3)));
+    }
     fmt::print(truth, "{},{},{},{},{},{},{}\n", t, io::format_double(x(0)), io::format_double(x(1)),
                io::format_double(x(2)), io::format_double(x(3)), io::format_double(x(4)),
                io::format_double(x(5)));
@@ -84,12 +101,12 @@ int run_simulate(const SimulateOptions& o) {
   // The simulator draws a fix at every step (its random stream does not depend on which are
   // written): a multi-rate recording keeps every k-th, so it shares its truth with the
   // same-rate one.
-  write_state();
+  write_state(false);
   for (std::int64_t k = 0; k < K; ++k) {
     const std::string t = time_text(sim.time());
     const Eigen::Vector2d u = sim.advance();
     fmt::print(imu, "{},{},{}\n", t, io::format_double(u(0)), io::format_double(u(1)));
-    if ((k + 1) % o.fix_every == 0) write_state();
+    if ((k + 1) % o.fix_every == 0) write_state(k + 1 < K);
   }
   nlohmann::json j;
   j["command"] = "simulate";
@@ -97,6 +114,8 @@ int run_simulate(const SimulateOptions& o) {
   j["run"] = o.run;
   j["steps"] = K;
   j["fix_every"] = o.fix_every;
+  j["drop_fixes"] = o.drop_fixes;
+  j["dropped_fixes"] = dropped;
   j["scenario"] = to_json(s);
   out.open("simulation.json") << j.dump(2) << "\n";
   out.commit();
@@ -118,14 +137,43 @@ int run_estimate(const EstimateOptions& o) {
   Scenario s = load_scenario(o.config, sets);
   refuse_model_file(s, o.config, "cmkf estimate");
   s.overrides = o.sets;  // record what the user gave, not the injected dt
-  const auto filter = detail::RecordingFilter::make(s, L.measure_every, L.first_fix);
+  const std::vector<std::string> fix_components = detail::seed_layout().measurements;
+  // The innovation gate: the NIS of a consistent filter's innovation is chi2(m), so P is the
+  // rate at which it edits fixes of a correct filter (docs/math.md, "Missing and edited
+  // measurements").
+  detail::RecordingFilter::Options fo;
+  fo.measure_every = L.measure_every;
+  if (o.gate) {
+    if (!(*o.gate > 0.0 && *o.gate < 1.0))
+      throw io::InputError("<command line>", 0,
+                           fmt::format("--gate {} must lie strictly between 0 and 1", *o.gate));
+    fo.gate_threshold = boost::math::quantile(boost::math::complement(
+        boost::math::chi_squared(static_cast<double>(fix_components.size())), *o.gate));
+  }
+  fo.skips_epochs = L.missing_fixes > 0 || o.gate.has_value();
+  const auto make_filter = [&](const Eigen::Vector4d& z0) {
+    auto f = detail::RecordingFilter::make(s, fo, z0);
+    if (fo.skips_epochs && !f->handles_missing()) {
+      const std::string why = fmt::format(
+          "filter.estimator = \"{}\" cannot skip an epoch without an update (README, "
+          "\"Missing and edited fixes\", lists the estimators that can)",
+          s.filter.estimator);
+      if (L.missing_fixes > 0)
+        throw io::InputError(o.fixes, L.first_gap_line,
+                             fmt::format("the fix at t = {} is missing (the fixes' grid is every "
+                                         "{} IMU rows): {}",
+                                         time_text(L.first_gap_t), L.measure_every, why));
+      throw io::InputError("<command line>", 0, "--gate: " + why);
+    }
+    return f;
+  };
+  const auto filter = make_filter(L.first_fix);
 
   io::OutputDir out(o.out);
   io::RecordedWriter hist(out.open(std::string(io::files::kHistoryCsv)),
                           std::string(io::files::kHistoryCsv));
   io::RecordedWriter innov(out.open(std::string(io::files::kInnovationsCsv)),
                            std::string(io::files::kInnovationsCsv));
-  const std::vector<std::string> fix_components = detail::seed_layout().measurements;
   hist.write(
       "t,S_vx,S_vy,admissible,r_x,v_x,b_x,r_y,v_y,b_y,"
       "sd_r_x,sd_v_x,sd_b_x,sd_r_y,sd_v_y,sd_b_y,nis,sd_S_vx,sd_S_vy\n");
@@ -167,13 +215,16 @@ int run_estimate(const EstimateOptions& o) {
     for (int i = 0; i < 4; ++i) cell(w(i));
     for (int i = 0; i < 4; ++i) cell(inn.nu(i));
     for (int i = 0; i < 4; ++i) cell(std::sqrt(inn.S(i, i)));
-    line += '\n';
+    line += inn.edited ? ",1\n" : ",0\n";
     innov.write(line);
   };
   // The record's halves (`cmkf verify`'s stability check): the first half's estimate is the
   // whole filter's at the middle fix; the second half's comes from a second filter started
   // from that fix, fed only what follows it.
-  const std::int64_t split = (L.fixes - 1) / 2;
+  // The split is the first fix at or after the middle epoch (the middle fix without gaps).
+  const std::int64_t split = (L.epochs - 1) / 2;
+  std::int64_t updates = 0, first_half_updates = 0;
+  std::vector<double> edited_t;
   std::unique_ptr<detail::RecordingFilter> second;
   nlohmann::json halves;
   const auto half = [&](const detail::RecordingFilter& f, double fixes_used) {
@@ -191,21 +242,37 @@ int run_estimate(const EstimateOptions& o) {
                   return;
                 }
                 const auto inn = filter->fix(z);
+                ++updates;
+                if (inn.edited) edited_t.push_back(t);
                 write_row(t, inn.nis);
                 write_innovation(t, inn);
                 if (second) (void)second->fix(z);
-                if (j == split && split >= 1) {
+                if (j >= split && split >= 1 && !halves.contains("split_t")) {
+                  first_half_updates = updates;
                   halves["split_t"] = t - L.t0;
-                  halves["first"] = half(*filter, static_cast<double>(split));
-                  second = detail::RecordingFilter::make(s, L.measure_every, z);
+                  halves["first"] = half(*filter, static_cast<double>(updates));
+                  second = make_filter(z);
                 }
               },
               [&](const Eigen::Vector2d& dv) {
                 filter->imu(dv);
                 if (second) second->imu(dv);
+              },
+              [&](std::int64_t, double) {
+                filter->missing();
+                if (second) second->missing();
               }});
-  if (second) halves["second"] = half(*second, static_cast<double>(L.fixes - 1 - split));
+  if (second) halves["second"] = half(*second, static_cast<double>(updates - first_half_updates));
   const auto& e = filter->estimate();
+  // Gaps can leave covariance matching without a single window of consecutive fixes: its
+  // estimate would be the initial guess, which must not be written as a result.
+  if (L.missing_fixes > 0 && e.samples == 0 && filter->name() != "fixed")
+    throw io::InputError(o.fixes, L.first_gap_line,
+                         fmt::format("with {} of the {} epochs of the fixes' grid missing, "
+                                     "filter.estimator = \"{}\" formed no sample (covariance "
+                                     "matching needs runs of consecutive fixes; \"ml\" uses "
+                                     "every fix)",
+                                     L.missing_fixes, L.epochs, filter->name()));
   nlohmann::json j;
   j["format"] = io::kEstimateFormat;
   j["estimator"] = std::string(filter->name());
@@ -220,10 +287,11 @@ int run_estimate(const EstimateOptions& o) {
   // The estimate's standard error and 95% interval (normal asymptotics) from the estimator's
   // theory at the estimate, on the model it works on (lifted for a fix every k > 1 IMU rows),
   // and the Cramer-Rao bound at this record length.
+  // (The updates, innovations.csv's rows; the bound counts the fixes the filter used.)
   const auto measurements = static_cast<double>(L.fixes - 1);
-  const auto unc = detail::estimate_uncertainty(filter->estimator_model(), filter->name(),
-                                                e.theta, static_cast<double>(e.samples),
-                                                measurements);
+  const auto unc = detail::estimate_uncertainty(
+      filter->estimator_model(), filter->name(), e.theta, static_cast<double>(e.samples),
+      measurements - static_cast<double>(edited_t.size()));
   const auto vec = [](const std::optional<VectorX>& v) {
     return v ? nlohmann::json(std::vector<double>(v->begin(), v->end())) : nlohmann::json();
   };
@@ -238,6 +306,13 @@ int run_estimate(const EstimateOptions& o) {
   j["halves"] = halves;
   if (!unc.note.empty()) j["uncertainty_note"] = unc.note;
   j["measurements"] = measurements;
+  // Data editing: the grid's epochs without a fix, and the fixes the gate edited (listed in
+  // innovations.csv's `edited` column too).
+  j["missing_fixes"] = L.missing_fixes;
+  j["gate"] = o.gate ? nlohmann::json{{"probability", *o.gate}, {"threshold", fo.gate_threshold}}
+                     : nlohmann::json();
+  j["edited_fixes"] = edited_t.size();
+  j["edited_t"] = edited_t;
   j["dt"] = L.dt;
   j["measure_every"] = L.measure_every;
   j["steps"] = L.steps;

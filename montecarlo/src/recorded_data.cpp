@@ -6,9 +6,11 @@
 
 #include <cmath>
 #include <memory>
+#include <numeric>
 #include <sstream>
 #include <utility>
 
+#include "cmkf/error.hpp"
 #include "cmkf/format/csv.hpp"
 #include "cmkf/format/csv_reader.hpp"
 #include "cmkf/format/input_error.hpp"
@@ -22,10 +24,6 @@ namespace {
 
 const std::vector<std::string> kImuHeader{"t", "dv_x", "dv_y"};
 const std::vector<std::string> kFixHeader{"t", "r_x", "v_x", "r_y", "v_y"};
-
-// The most IMU rows per fix (the lifted model of k steps is built once, docs/math.md,
-// "Multi-rate: the lifted system"; the model files' measure_every has the same bound).
-constexpr std::int64_t kMaxMeasureEvery = 1000000;
 
 // Magnitude bounds of the recorded columns (README, "What is validated"): far beyond any
 // accelerometer or fix receiver of the seed's kind, and small enough that the filter's squares
@@ -170,67 +168,100 @@ void Recording::validate() {
   L.imu_rows = si.rows;
   L.fixes = sf.rows;
 
-  // The fix period: the first interval (pass 2 holds every later fix to it, so that a gap is
-  // found where it is), which the second must repeat (else the first fix is the odd one), a
-  // whole multiple of the IMU period.
-  const double dt_fix = sf.t1 - sf.t0;
-  if (sf.rows >= 3 && std::abs((sf.t2 - sf.t1) - dt_fix) > kTimeTolerance * L.dt)
-    throw io::InputError(fixes_path_, sf.first_line,
-                         fmt::format("fix time {} is {} s before the next fix, which is {} s "
-                                     "before the one after it: the fixes are not periodic",
-                                     sf.t0, dt_fix, sf.t2 - sf.t1));
-  const double ratio = dt_fix / L.dt;
-  const double k = std::round(ratio);
-  if (!(k >= 1.0 && k <= static_cast<double>(kMaxMeasureEvery) &&
-        std::abs(dt_fix - k * L.dt) <= kTimeTolerance * L.dt))
-    throw io::InputError(
-        fixes_path_, sf.first_line,
-        fmt::format("fix period {} s is not a whole multiple (1 to {}) of the IMU period {} s "
-                    "(ratio {}): fixes must come at every k-th IMU time",
-                    dt_fix, kMaxMeasureEvery, L.dt, ratio));
-  L.measure_every = static_cast<int>(k);
-
-  // Pass 2: uniform IMU times, and every fix on the IMU grid.
+  // Pass 2: uniform IMU times, and every fix on the IMU grid. Fix i lies at IMU step n_i; the
+  // grid of fix epochs is every k-th step with k the greatest common divisor of the n_i, so
+  // that periodic fixes give their period and a gap leaves epochs without a fix (missing).
   io::CsvReader imu2 = imu();
   check_uniform(imu_path_, si, rows_of(imu2));
   expect_same(imu2, L.imu_sha256);
   io::CsvReader fix2 = fix();
-  std::int64_t j = 0;
-  for (Row r; rows_of(fix2)(r); ++j) {
+  std::int64_t i = 0, n_previous = 0, k = 0;
+  for (Row r; rows_of(fix2)(r); ++i) {
     const std::vector<double>& c = *r.cells;
-    if (j == 0) L.first_fix = Eigen::Vector4d(c[1], c[2], c[3], c[4]);
     const double t = c[0];
-    const double expected = L.t0 + static_cast<double>(j) * k * L.dt;
-    if (j == 0 && std::abs(t - expected) > kTimeTolerance * L.dt)  // the files do not line up
-      throw io::InputError(imu_path_, si.first_line,
-                           fmt::format("IMU time {} has no fix at the same time ({}:{} has {}): "
-                                       "a recording starts with a fix at its first IMU row",
-                                       L.t0, fixes_path_, r.line, t));
-    if (std::abs(t - expected) > kTimeTolerance * L.dt)
+    const double steps = std::round((t - L.t0) / L.dt);
+    if (i == 0) {
+      L.first_fix = Eigen::Vector4d(c[1], c[2], c[3], c[4]);
+      // The files do not line up. If the next fix is on the IMU grid, the first fix is the odd
+      // one (the fix file's defect); otherwise every fix is off the IMU times, and the message
+      // names the IMU row without a fix.
+      const double next = std::round((sf.t1 - L.t0) / L.dt);
+      const bool next_on_grid = std::abs(sf.t1 - (L.t0 + next * L.dt)) <= kTimeTolerance * L.dt;
+      if (next_on_grid && std::abs(t - L.t0) > kTimeTolerance * L.dt)
+        throw io::InputError(fixes_path_, r.line,
+                             fmt::format("the first fix (t = {}) is not at the first IMU time {} "
+                                         "({}:{}), though the next fix is on the IMU times: a "
+                                         "recording starts with a fix at its first IMU row",
+                                         t, L.t0, imu_path_, si.first_line));
+      if (std::abs(t - L.t0) > kTimeTolerance * L.dt)
+        throw io::InputError(imu_path_, si.first_line,
+                             fmt::format("IMU time {} has no fix at the same time ({}:{} has {}): "
+                                         "a recording starts with a fix at its first IMU row",
+                                         L.t0, fixes_path_, r.line, t));
+      continue;
+    }
+    const double on_grid = L.t0 + steps * L.dt;
+    if (std::abs(t - on_grid) > kTimeTolerance * L.dt)
+      throw io::InputError(fixes_path_, r.line,
+                           fmt::format("fix time {} is not at an IMU time (nearest {}; IMU dt = "
+                                       "{} s, tolerance {:.1e} dt): fixes are matched to IMU "
+                                       "times",
+                                       t, on_grid, L.dt, kTimeTolerance));
+    // A fix at step n closes the IMU rows before it: at most one past the last row.
+    if (steps > static_cast<double>(L.imu_rows))
       throw io::InputError(
           fixes_path_, r.line,
-          fmt::format("fix time {} is not at the IMU time {} of a fix every {} IMU rows from "
-                      "t = {} (tolerance {:.1e} dt; IMU dt = {} s): a missing fix or irregular "
-                      "fixes are not supported",
-                      t, expected, L.measure_every, L.t0, kTimeTolerance, L.dt));
+          fmt::format("fix time {} is beyond the {} IMU rows (they end at {}): "
+                      "a fix closes the IMU rows before it",
+                      t, L.imu_rows, L.t0 + static_cast<double>(L.imu_rows) * L.dt));
+    const auto n = static_cast<std::int64_t>(steps);
+    if (n == n_previous)
+      throw io::InputError(fixes_path_, r.line,
+                           fmt::format("fix time {} is at the same IMU time {} as the fix before "
+                                       "it",
+                                       t, on_grid));
+    if (n - n_previous > kMaxMeasureEvery)
+      throw io::InputError(fixes_path_, r.line,
+                           fmt::format("fix time {} follows the fix before it by {} IMU rows; "
+                                       "at most {} are supported",
+                                       t, n - n_previous, kMaxMeasureEvery));
+    k = std::gcd(k, n);
+    n_previous = n;
   }
   expect_same(fix2, L.fixes_sha256);
+  L.measure_every = static_cast<int>(k);
+  const std::int64_t E = n_previous / k;  // the last fix's epoch
+  L.epochs = E + 1;
+  L.missing_fixes = L.epochs - L.fixes;
 
-  // The fixes cover the IMU rows: J k rows used, at most k after the last fix.
-  const std::int64_t J = L.fixes - 1, ke = L.measure_every;
-  if (J * ke > L.imu_rows || L.imu_rows - J * ke > ke) {
-    const std::int64_t lo = (L.imu_rows - ke + ke - 1) / ke, hi = L.imu_rows / ke;
+  // The fixes cover the IMU rows: E k rows used, at most k after the last fix.
+  if (L.imu_rows - E * k > k) {
+    const std::int64_t expected = (L.imu_rows + k - 1) / k;  // the last epoch a fix should close
     throw io::InputError(
         fixes_path_, sf.last_line,
-        fmt::format("{} fixes for {} IMU rows: with a fix every {} IMU rows expected {}{} "
-                    "fixes (the fixes cover the IMU rows)",
-                    L.fixes, L.imu_rows, ke, std::max<std::int64_t>(lo, 1) + 1,
-                    hi > std::max<std::int64_t>(lo, 1) ? fmt::format(" to {}", hi + 1) : ""));
+        fmt::format("the last fix is at IMU row {} of {}: with fixes on a grid of {} IMU rows "
+                    "the last one is expected at row {} or later (the fixes cover the IMU rows)",
+                    E * k, L.imu_rows, k, std::max<std::int64_t>(expected - 1, 1) * k));
   }
-  L.steps = J * ke;
+  L.steps = E * k;
   // The base step from the fix times' span (the same as the IMU times' to the tolerance): for
   // k = 1 the value the estimates have always used, so that they do not move by rounding.
-  L.dt = (sf.t_last - sf.t0) / static_cast<double>(J * ke);
+  L.dt = (sf.t_last - sf.t0) / static_cast<double>(E * k);
+
+  // Pass 3, only for a recording with gaps: where the first one is (for messages).
+  if (L.missing_fixes > 0) {
+    io::CsvReader fix3 = fix();
+    std::int64_t expected_epoch = 0;
+    for (Row r; rows_of(fix3)(r); ++expected_epoch) {
+      const auto e = static_cast<std::int64_t>(
+          std::round(((*r.cells)[0] - L.t0) / (L.dt * static_cast<double>(k))));
+      if (e != expected_epoch) {
+        L.first_gap_line = r.line;
+        L.first_gap_t = L.t0 + static_cast<double>(expected_epoch * k) * L.dt;
+        break;
+      }
+    }
+  }
 }
 
 void Recording::replay(const RecordingVisitor& v) const {
@@ -241,18 +272,34 @@ void Recording::replay(const RecordingVisitor& v) const {
                           "the file changed while it was being read (fewer rows than "
                           "validated)");
   };
-  const auto next_fix = [&](std::int64_t j) {
+  // The epoch of each fix on the grid; the reader is one fix ahead of the replay.
+  const double epoch_dt = layout_.dt * static_cast<double>(layout_.measure_every);
+  std::int64_t next_epoch = 0;
+  const auto read_fix = [&] {
     if (!fix.next()) throw changed(fix);
-    const auto& c = fix.row();
-    v.fix(j, c[0], Eigen::Vector4d(c[1], c[2], c[3], c[4]));
+    next_epoch = static_cast<std::int64_t>(std::round((fix.row()[0] - layout_.t0) / epoch_dt));
   };
-  next_fix(0);
-  for (std::int64_t j = 1; j < layout_.fixes; ++j) {
+  const auto deliver = [&](std::int64_t e) {
+    const auto& c = fix.row();
+    v.fix(e, c[0], Eigen::Vector4d(c[1], c[2], c[3], c[4]));
+  };
+  read_fix();
+  deliver(0);
+  if (layout_.epochs > 1) read_fix();
+  for (std::int64_t e = 1; e < layout_.epochs; ++e) {
     for (int i = 0; i < layout_.measure_every; ++i) {
       if (!imu.next()) throw changed(imu);
       v.imu(Eigen::Vector2d(imu.row()[1], imu.row()[2]));
     }
-    next_fix(j);
+    if (e < next_epoch) {
+      CMKF_ENSURE(static_cast<bool>(v.missing),
+                  "replay() of a recording with missing fixes "
+                  "needs a missing() callback");
+      v.missing(e, layout_.t0 + static_cast<double>(e) * epoch_dt);
+      continue;
+    }
+    deliver(e);
+    if (e + 1 < layout_.epochs) read_fix();
   }
   while (imu.next()) {
   }
@@ -270,12 +317,14 @@ RecordedData collect(const Recording& rec) {
   d.measure_every = rec.layout().measure_every;
   d.t.reserve(static_cast<std::size_t>(rec.layout().fixes));
   d.z.reserve(static_cast<std::size_t>(rec.layout().fixes));
+  d.epoch.reserve(static_cast<std::size_t>(rec.layout().fixes));
   d.u.reserve(static_cast<std::size_t>(rec.layout().steps));
-  rec.replay({[&](std::int64_t, double t, const Eigen::Vector4d& z) {
+  rec.replay({[&](std::int64_t e, double t, const Eigen::Vector4d& z) {
+                d.epoch.push_back(e);
                 d.t.push_back(t);
                 d.z.push_back(z);
               },
-              [&](const Eigen::Vector2d& dv) { d.u.push_back(dv); }});
+              [&](const Eigen::Vector2d& dv) { d.u.push_back(dv); }, [](std::int64_t, double) {}});
   return d;
 }
 

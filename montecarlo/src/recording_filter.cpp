@@ -3,6 +3,7 @@
 
 #include <fmt/format.h>
 #include <Eigen/Cholesky>
+#include <cmath>
 
 #include "cmkf/adaptive_filter.hpp"
 #include "cmkf/error.hpp"
@@ -29,6 +30,10 @@ class SameRateFilter final : public RecordingFilter {
     const auto& inn = akf_.step(u_, z);
     return {inn.nu, inn.S, inn.nis};
   }
+  void missing() override {
+    CMKF_ENSURE(false, "the same-rate filter runs only on recordings without missing fixes");
+  }
+  bool handles_missing() const override { return false; }
   std::string_view name() const override { return akf_.estimator().name(); }
   const NoiseEstimate& estimate() const override { return akf_.estimator().estimate(); }
   VectorX state() const override { return akf_.filter().x(); }
@@ -50,8 +55,9 @@ constexpr double kVaguePrior = 1e6;
 // A fix every k > 1 IMU rows: the library's multi-rate filter.
 class MultiRateFilter final : public RecordingFilter {
  public:
-  MultiRateFilter(const Scenario& s, const seed::Model& model, int k,
-                  const seed::InitialState& init, const Eigen::Vector4d& z0) {
+  MultiRateFilter(const Scenario& s, const seed::Model& model, int k, double gate,
+                  const seed::InitialState& init, const Eigen::Vector4d& z0)
+      : gate_(gate) {
     const VectorX theta0 = Eigen::Vector2d(s.filter.S_v0[0], s.filter.S_v0[1]);
     MatrixX P0 = init.P;
     for (int i : {0, 1, 3, 4}) P0(i, i) *= kVaguePrior;
@@ -74,13 +80,26 @@ class MultiRateFilter final : public RecordingFilter {
   }
   Innovation fix(const Eigen::Vector4d& z) override {
     z_ = z;
+    if (std::isfinite(gate_)) {
+      // The innovation of the prediction, before the gate decides (docs/math.md, "Missing and
+      // edited measurements").
+      const DynamicModel& m = filter_->model();
+      Innovation inn{z - m.H() * filter_->state(),
+                     m.H() * filter_->covariance() * m.H().transpose() + m.R(), 0.0};
+      inn.nis = nis_of(inn);
+      if (inn.nis > gate_) {
+        filter_->skip();
+        inn.edited = true;
+        return inn;
+      }
+    }
     filter_->update(z_);
     Innovation inn{filter_->innovation(), filter_->innovation_covariance(), 0.0};
-    const Eigen::LLT<Eigen::Matrix4d> llt(inn.S);
-    CMKF_ENSURE(llt.info() == Eigen::Success, "the innovation covariance is not positive definite");
-    inn.nis = inn.nu.dot(llt.solve(inn.nu));
+    inn.nis = nis_of(inn);
     return inn;
   }
+  void missing() override { filter_->skip(); }
+  bool handles_missing() const override { return filter_->handles_missing_measurements(); }
   std::string_view name() const override { return filter_->name(); }
   const NoiseEstimate& estimate() const override { return filter_->estimate(); }
   VectorX state() const override { return filter_->state(); }
@@ -88,14 +107,22 @@ class MultiRateFilter final : public RecordingFilter {
   const DynamicModel& estimator_model() const override { return filter_->lifted_model(); }
 
  private:
+  static double nis_of(const Innovation& inn) {
+    const Eigen::LLT<Eigen::Matrix4d> llt(inn.S);
+    CMKF_ENSURE(llt.info() == Eigen::Success, "the innovation covariance is not positive definite");
+    return inn.nu.dot(llt.solve(inn.nu));
+  }
+
+  double gate_;
   std::optional<MultirateAdaptiveFilter> filter_;
   VectorX u_, z_;
 };
 
 }  // namespace
 
-std::unique_ptr<RecordingFilter> RecordingFilter::make(const Scenario& s, int measure_every,
+std::unique_ptr<RecordingFilter> RecordingFilter::make(const Scenario& s, const Options& o,
                                                        const Eigen::Vector4d& z0) {
+  const int measure_every = o.measure_every;
   if (s.filter.estimators.size() > 1)
     throw io::InputError(
         "<configuration>", 0,
@@ -105,11 +132,11 @@ std::unique_ptr<RecordingFilter> RecordingFilter::make(const Scenario& s, int me
   const seed::FilterParameters fp = s.filter_parameters();
   const seed::Model model = seed::make_model(fp);
   const seed::InitialState init = seed::initial_state_from_fix(fp, z0);
-  if (measure_every == 1)
+  if (measure_every == 1 && !o.skips_epochs && !std::isfinite(o.gate_threshold))
     return std::make_unique<SameRateFilter>(
         model, clone_seed_estimator(make_seed_estimator(s, s.filter.estimator)), init, z0);
   try {
-    return std::make_unique<MultiRateFilter>(s, model, measure_every, init, z0);
+    return std::make_unique<MultiRateFilter>(s, model, measure_every, o.gate_threshold, init, z0);
   } catch (const cmkf::Error& e) {
     throw io::InputError("<configuration>", 0,
                          fmt::format("filter.estimator = \"{}\" cannot run with a fix every {} "

@@ -4,6 +4,7 @@
 // scenario's campaigns); with a fix every k > 1 IMU rows, the library's multi-rate filter, which
 // propagates at the IMU rate and whose estimator works on the lifted system seen at the fixes
 // (docs/math.md, "Multi-rate: the lifted system").
+#include <limits>
 #include <memory>
 #include <string_view>
 
@@ -18,10 +19,22 @@ class RecordingFilter {
  public:
   virtual ~RecordingFilter() = default;
 
+  /// How the recording is fed: the fixes' grid, and whether epochs go without an update
+  /// (missing fixes, or an innovation gate that edits fixes).
+  struct Options {
+    int measure_every = 1;
+    bool skips_epochs = false;
+    /// A fix whose NIS exceeds this is edited: the filter and the estimator skip it
+    /// (docs/math.md, "Missing and edited measurements"). Infinite: no gate.
+    double gate_threshold = std::numeric_limits<double>::infinity();
+  };
+
   /// The filter of scenario `s` (dt the IMU period) started from the first fix z0: x0 = G z0
-  /// and the seed's initial covariance (seed::initial_state_from_fix).
+  /// and the seed's initial covariance (seed::initial_state_from_fix). With a fix at every IMU
+  /// row and no skipped epoch, the seed's adaptive filter; otherwise the multi-rate filter on
+  /// the fixes' grid.
   /// @throws io::InputError `<configuration>:0` for a configuration the filter cannot run.
-  static std::unique_ptr<RecordingFilter> make(const Scenario& s, int measure_every,
+  static std::unique_ptr<RecordingFilter> make(const Scenario& s, const Options& options,
                                                const Eigen::Vector4d& z0);
 
   /// Propagates over one IMU interval with its delta-v.
@@ -31,9 +44,15 @@ class RecordingFilter {
     Eigen::Vector4d nu = Eigen::Vector4d::Zero();
     Eigen::Matrix4d S = Eigen::Matrix4d::Identity();
     double nis = 0.0;
+    bool edited = false;
   };
-  /// Updates with the fix that closes the interval.
+  /// Updates with the fix that closes the interval, unless the gate edits it (edited: the
+  /// innovation is that of the prediction, and the epoch is skipped).
   virtual Innovation fix(const Eigen::Vector4d& z) = 0;
+  /// The epoch that closes the interval has no fix. @pre handles_missing().
+  virtual void missing() = 0;
+  /// Whether the estimator can skip an epoch (NoiseEstimator::skip).
+  virtual bool handles_missing() const = 0;
 
   virtual std::string_view name() const = 0;
   virtual const NoiseEstimate& estimate() const = 0;

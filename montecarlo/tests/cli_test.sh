@@ -96,10 +96,83 @@ for f in innovations recording_nis recording_whiteness recording_estimate record
 done
 (cd "$work/rec_bad" && sha256sum --quiet -c manifest.sha256) && ok || bad "recording manifest"
 grep -q 'Allan N² axis x' "$work/rec_bad/report.html" && ok || bad "recording report: Allan N^2"
+# Missing fixes (docs/math.md, "Missing and edited measurements"): the multi-rate recording
+# without fix 3 and fixes 198..207 keeps its grid of 10 IMU rows with 11 epochs missing; the
+# estimators that skip an epoch run through the gaps.
 mkdir -p "$work/gap"
 cp "$work/mr/imu.csv" "$work/gap/"
-sed '5d' "$work/mr/fixes.csv" > "$work/gap/fixes.csv"
-expect_gap() { "$CMKF" estimate --imu "$work/gap/imu.csv" --fixes "$work/gap/fixes.csv" --out "$work/out"; }
+sed '5d;200,209d' "$work/mr/fixes.csv" > "$work/gap/fixes.csv"
+for e in seed ml; do
+  "$CMKF" estimate --imu "$work/gap/imu.csv" --fixes "$work/gap/fixes.csv" --out "$work/gap_$e" \
+    --set "filter.estimator=\"$e\"" --quiet || bad "estimate with gaps: $e"
+done
+python3 - "$work/gap_ml/estimate.json" "$work/gap_seed/estimate.json" <<'PY' && ok || bad "estimate with gaps"
+import json, sys
+for p in sys.argv[1:]:
+    j = json.load(open(p))
+    assert j["missing_fixes"] == 11 and j["measurements"] == 589, (p, j["missing_fixes"])
+    assert j["measure_every"] == 10 and j["steps"] == 6000, p
+    assert j["edited_fixes"] == 0 and j["gate"] is None, p
+    assert j["samples"] > 0, p
+PY
+# Dropouts drawn by `cmkf simulate --drop-fixes`: the same IMU rows and truth, the fixes a
+# subset of those without dropouts (first and last kept), about 20% of the others left out.
+"$CMKF" simulate --seed 7 --duration 60 --set dt=0.01 --fix-every 10 --drop-fixes 0.2 \
+  --out "$work/mr_drop" > /dev/null || bad "simulate --drop-fixes"
+cmp -s "$work/mr/imu.csv" "$work/mr_drop/imu.csv" && cmp -s "$work/mr/truth.csv" "$work/mr_drop/truth.csv" \
+  && ok || bad "--drop-fixes changed the IMU rows or the truth"
+python3 - "$work/mr/fixes.csv" "$work/mr_drop/fixes.csv" <<'PY' && ok || bad "--drop-fixes: the fixes kept"
+import sys
+full, kept = (open(p).read().splitlines() for p in sys.argv[1:])
+assert kept[:2] == full[:2] and kept[-1] == full[-1], "first or last fix dropped"
+assert set(kept) <= set(full) and kept == sorted(kept, key=full.index), "not a subset in order"
+# 599 droppable fixes, each kept with probability 0.8: 479 +- 9.8; +-5 sd.
+assert 430 <= len(kept) - 3 <= 530, len(kept)
+PY
+"$CMKF" estimate --imu "$work/mr_drop/imu.csv" --fixes "$work/mr_drop/fixes.csv" \
+  --set 'filter.estimator="ml"' --out "$work/mr_drop_ml" --quiet || bad "estimate with dropouts"
+python3 - "$work/mr_drop_ml/estimate.json" "$work/mr_drop/fixes.csv" <<'PY' && ok || bad "dropouts: missing_fixes"
+import json, sys
+j = json.load(open(sys.argv[1]))
+kept = len(open(sys.argv[2]).read().splitlines()) - 1
+assert j["missing_fixes"] == 601 - kept and j["measurements"] == kept - 1, (j["missing_fixes"], kept)
+PY
+expect_gap() {
+  "$CMKF" estimate --imu "$work/gap/imu.csv" --fixes "$work/gap/fixes.csv" --out "$work/out" \
+    --set 'filter.estimator="gls"'
+}
+# The same-rate 1200-s recording with fixes removed (a grid of one IMU row): the correct filter
+# still passes `cmkf verify`, which records the gaps in its evidence.
+mkdir -p "$work/rec_gap"
+cp "$work/rec/imu.csv" "$work/rec_gap/"
+sed '300d;5000,5020d;9000d' "$work/rec/fixes.csv" > "$work/rec_gap/fixes.csv"
+"$CMKF" estimate --imu "$work/rec_gap/imu.csv" --fixes "$work/rec_gap/fixes.csv" "${fixed[@]}" \
+  --out "$work/rec_gap_ok" --quiet || bad "estimate same-rate with gaps"
+"$CMKF" verify "$work/rec_gap_ok" --quiet && ok || bad "verify: correct filter with gaps"
+grep -q '"missing_fixes": 23' "$work/rec_gap_ok/evidence.json" && ok || bad "evidence: missing fixes"
+# The innovation gate: one fix 1 m off (its sd is 1e-4 m) is edited, listed in innovations.csv,
+# estimate.json and the evidence, and shown in the report; the verdict still sees it (exit 1: at 800 s it lies in the requirements' windows).
+mkdir -p "$work/rec_outlier"
+cp "$work/rec/imu.csv" "$work/rec_outlier/"
+awk -F, -v OFS=, -v OFMT=%.17g 'NR == 8001 { $2 = $2 + 1.0 } { print }' "$work/rec/fixes.csv" \
+  > "$work/rec_outlier/fixes.csv"
+"$CMKF" estimate --imu "$work/rec_outlier/imu.csv" --fixes "$work/rec_outlier/fixes.csv" \
+  "${fixed[@]}" --gate 1e-6 --out "$work/rec_gate" --quiet || bad "estimate with a gate"
+python3 - "$work/rec_gate" <<'PY' && ok || bad "gate: the edited fix"
+import csv, json, sys
+d = sys.argv[1]
+j = json.load(open(d + "/estimate.json"))
+assert j["edited_fixes"] == 1 and abs(j["edited_t"][0] - 799.9) < 1e-9, j["edited_t"]
+assert j["gate"]["probability"] == 1e-6 and j["gate"]["threshold"] > 30, j["gate"]
+rows = [r for r in csv.DictReader(open(d + "/innovations.csv")) if r["edited"] == "1"]
+assert len(rows) == 1 and abs(float(rows[0]["t"]) - 799.9) < 1e-9 and float(rows[0]["nis"]) > 1e6, rows
+PY
+"$CMKF" verify "$work/rec_gate" --quiet
+[ $? -eq 1 ] && ok || bad "verify: an outlier edited by the gate is still a finding"
+grep -q '"edited_fixes": 1' "$work/rec_gate/evidence.json" && ok || bad "evidence: edited fixes"
+"$CMKF" report "$work/rec_gate" --quiet || bad "report with an edited fix"
+grep -q 'Missing and edited fixes' "$work/rec_gate/report.html" && grep -q '799.9' "$work/rec_gate/report.html" \
+  && ok || bad "report: the edited fix is not listed"
 
 # --- bad input --------------------------------------------------------------------------
 mk() { mkdir -p "$work/in"; cp "$work/sim/imu.csv" "$work/sim/fixes.csv" "$work/in/"; }
@@ -120,7 +193,12 @@ expect_error() {  # name, expected FILE:LINE prefix regex, command...
   ok
 }
 est() { "$CMKF" estimate --imu "$work/in/imu.csv" --fixes "$work/in/fixes.csv" --out "$work/out" "$@"; }
-expect_error "multi-rate: a missing fix" ".*/gap/fixes.csv:5" expect_gap
+expect_error "gaps: an estimator that cannot skip an epoch" ".*/gap/fixes.csv:5" expect_gap
+expect_error "--gate out of range" "<command line>:0" \
+  "$CMKF" estimate --imu "$work/rec/imu.csv" --fixes "$work/rec/fixes.csv" --gate 0 --out "$work/out"
+expect_error "--gate with an estimator that cannot skip" "<command line>:0" \
+  "$CMKF" estimate --imu "$work/rec/imu.csv" --fixes "$work/rec/fixes.csv" --gate 1e-3 \
+  --set 'filter.estimator="als"' --out "$work/out"
 # The IMU file the estimate was made from, changed since: refused at that file.
 cp -r "$work/rec_bad" "$work/rec_imu" && cp -r "$work/rec" "$work/rec_moved"
 sed -i "s|$work/rec/imu.csv|$work/rec_moved/imu.csv|" "$work/rec_imu/estimate.json"

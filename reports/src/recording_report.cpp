@@ -41,6 +41,8 @@ using namespace detail;
 constexpr double kZ95 = 1.959963984540054;
 // The NIS is drawn as its moving average over this many updates, with that average's region.
 constexpr std::size_t kNisAverage = 600;
+// The edited fixes listed in the report's table (innovations.csv marks all of them).
+constexpr std::size_t kEditedListed = 200;
 // Lags of the autocorrelation figure (the checks test 1..5; the figure shows the longer run).
 constexpr int kFigureLags = 50;
 
@@ -96,11 +98,21 @@ std::vector<std::string> measurement_names(const RecordingInputs& in) {
   return in.estimate.at("measurement_names").get<std::vector<std::string>>();
 }
 
+// The rows of the fixes the innovation gate edited.
+std::vector<std::size_t> edited_rows(const RecordingInputs& in) {
+  const auto edited = column_of(in.innovations, "edited");
+  std::vector<std::size_t> rows;
+  for (std::size_t i = 0; i < edited.size(); ++i)
+    if (edited[i] != 0.0) rows.push_back(i);
+  return rows;
+}
+
 Figure innovations_figure(const RecordingInputs& in) {
   const auto names = measurement_names(in);
   const std::size_t rows = (names.size() + 1) / 2;
   Figure fig("innovations", rows, 2);
   const auto t = column_of(in.innovations, "t");
+  const auto edited = edited_rows(in);
   for (std::size_t k = 0; k < names.size(); ++k) {
     const auto nu = column_of(in.innovations, "nu_" + names[k]);
     const auto sd = column_of(in.innovations, "nu_sd_" + names[k]);
@@ -115,10 +127,20 @@ Figure innovations_figure(const RecordingInputs& in) {
     p.set_y_axis({names[k]});
     p.add_band(t, lo, hi, {.legend = "±3σ (the filter's S)"});
     p.add_line(t, nu, {.legend = "ν", .width = 0.8});
+    if (!edited.empty()) {
+      std::vector<double> et, ev;
+      for (std::size_t i : edited) {
+        et.push_back(t[i]);
+        ev.push_back(nu[i]);
+      }
+      p.add_markers(et, ev, {.legend = "edited by the gate", .color = Color::kVermillion});
+    }
   }
   fig.set_caption(
       "Each fix component's innovation ν = z − H x⁻ against time, with the ±3√S_jj band the "
-      "filter predicts. A consistent filter keeps about 99.7% of the points inside.");
+      "filter predicts. A consistent filter keeps about 99.7% of the points inside. Fixes the "
+      "innovation gate edited, if any, are marked: their innovation is the prediction's, and "
+      "the filter did not use them.");
   return fig;
 }
 
@@ -276,6 +298,13 @@ Document build(const RecordingInputs& in, const std::vector<FigureBlock>& figure
   row("IMU period dt [s]", number(j.value("dt", NAN)));
   row("IMU rows per fix", fmt::format("{}", j.value("measure_every", 1)));
   row("updates", fmt::format("{}", in.innovations.rows.size()));
+  row("fixes missing from the grid", fmt::format("{}", e.editing.missing_fixes));
+  row("innovation gate",
+      e.editing.gate_probability > 0.0
+          ? fmt::format("on: a fix is edited when its NIS exceeds the chi-square quantile 1 − {:g}",
+                        e.editing.gate_probability)
+          : std::string("off"));
+  row("fixes edited by the gate", fmt::format("{}", e.editing.edited_t.size()));
   row("duration [s]", number(j.value("duration", NAN)));
   row("estimator", j.value("estimator", std::string()));
   if (j.contains("S_v") && j.contains("S_v_sd") && j["S_v_sd"].is_array())
@@ -312,6 +341,38 @@ Document build(const RecordingInputs& in, const std::vector<FigureBlock>& figure
                        cell(c.applicable ? result : result + ": " + c.note, cls)});
   }
   doc.blocks.push_back(tr);
+
+  doc.blocks.push_back(Heading{2, "editing", "Missing and edited fixes"});
+  doc.blocks.push_back(Paragraph{
+      {text(fmt::format(
+          "{} epochs of the fixes' grid had no fix: the filter and the estimator predicted "
+          "through them. {} fixes were edited by the innovation gate{}. Every check above uses "
+          "every innovation, an edited fix's included (its innovation was formed before the gate "
+          "decided), so editing never hides an inconsistency from the verdict.",
+          e.editing.missing_fixes, e.editing.edited_t.size(),
+          e.editing.gate_probability > 0.0
+              ? fmt::format(" (a correct filter's fixes are edited at the rate {:g})",
+                            e.editing.gate_probability)
+              : std::string(" (the gate was off)")))},
+      {}});
+  const auto edited = edited_rows(in);
+  if (!edited.empty()) {
+    TableBlock et;
+    et.header = {"edited fix", "t [s]", "NIS"};
+    const auto t = column_of(in.innovations, "t");
+    const auto nis = column_of(in.innovations, "nis");
+    for (std::size_t i = 0; i < edited.size() && i < kEditedListed; ++i)
+      et.rows.push_back({cell(fmt::format("{}", i + 1), "num"),
+                         cell(fmt::format("{:.12g}", t[edited[i]]), "num"),
+                         cell(number(nis[edited[i]]), "num")});
+    doc.blocks.push_back(et);
+    if (edited.size() > kEditedListed)
+      doc.blocks.push_back(Paragraph{
+          {text(fmt::format("The first {} of {} are listed; innovations.csv's edited column "
+                            "marks every one.",
+                            kEditedListed, edited.size()))},
+          {}});
+  }
 
   doc.blocks.push_back(Heading{2, "figures", "Figures"});
   for (const auto& f : figures) doc.blocks.push_back(f);

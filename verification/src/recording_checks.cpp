@@ -114,6 +114,10 @@ RecordingData read_recording(const fs::path& dir, io::Evidence& ev) {
     d.t.push_back(t);
     d.nis.push_back(c[1]);
     for (std::size_t k = 0; k < m; ++k) d.w[k].push_back(c[2 + k]);
+    const double edited = c[2 + 3 * m];
+    if (edited != 0.0 && edited != 1.0)
+      throw io::InputError(path, r.line(), "edited must be 0 or 1");
+    if (edited == 1.0) ev.editing.edited_t.push_back(t);
   }
   if (d.t.empty()) throw io::InputError(path, 1, "no innovations: the recording had no update");
   // The innovations must be the whole record estimate.json describes: a shortened file (or a
@@ -125,6 +129,31 @@ RecordingData read_recording(const fs::path& dir, io::Evidence& ev) {
                          fmt::format("{} updates ending at t = {} s after the first fix; "
                                      "estimate.json records {} updates over {} s",
                                      d.t.size(), d.t.back(), updates, d.duration));
+  // The editing estimate.json records must be the one the innovations show: an edited fix is
+  // counted and listed, never dropped.
+  const auto edited_t = required<std::vector<double>>(j, "edited_t", where);
+  const auto edited = required<std::int64_t>(j, "edited_fixes", where);
+  bool same = edited == static_cast<std::int64_t>(ev.editing.edited_t.size()) &&
+              edited_t.size() == ev.editing.edited_t.size();
+  for (std::size_t i = 0; same && i < edited_t.size(); ++i)
+    same = std::abs(edited_t[i] - t0 - ev.editing.edited_t[i]) <= 1e-9 * std::max(1.0, d.duration);
+  if (!same)
+    throw io::InputError(path, r.line(),
+                         fmt::format("{} fixes marked edited; estimate.json records {}",
+                                     ev.editing.edited_t.size(), edited));
+  ev.editing.missing_fixes = required<std::int64_t>(j, "missing_fixes", where);
+  const auto gate = j.find("gate");
+  if (gate == j.end() || !(gate->is_null() || gate->is_object()))
+    throw io::InputError(where, 0, "\"gate\" is missing or malformed");
+  if (gate->is_object()) {
+    ev.editing.gate_probability = required<double>(*gate, "probability", where);
+    if (!(ev.editing.gate_probability > 0.0 && ev.editing.gate_probability < 1.0))
+      throw io::InputError(where, 0, "\"gate\".\"probability\" must lie in (0, 1)");
+  } else if (edited > 0) {
+    throw io::InputError(where, 0, "fixes are edited but \"gate\" is null");
+  }
+  if (ev.editing.missing_fixes < 0)
+    throw io::InputError(where, 0, "\"missing_fixes\" must be >= 0");
   return d;
 }
 
@@ -344,6 +373,9 @@ io::Evidence verify_recording(const fs::path& dir, const VerifyOptions& options)
     ev.message =
         "fail: no applicable check (the recording is shorter than every requirement's "
         "window); nothing was verified";
+  if (ev.editing.missing_fixes > 0 || !ev.editing.edited_t.empty())
+    ev.message += fmt::format(" ({} fixes missing from the recording, {} edited by the gate)",
+                              ev.editing.missing_fixes, ev.editing.edited_t.size());
   return ev;
 }
 

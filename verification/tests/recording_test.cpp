@@ -4,7 +4,9 @@
 // that need the truth are not applicable, never passed; a missing, altered or foreign file is
 // refused; a recording shorter than every window verifies nothing and fails.
 #include <gtest/gtest.h>
+
 #include <unistd.h>
+#include <functional>
 
 #include <algorithm>
 #include <cmath>
@@ -40,8 +42,10 @@ struct Departure {
 };
 
 // The folder of a 10 Hz recording of `duration` s (an update every 0.1 s after t0 = 100 s).
+// `edited`: the updates (1-based) the innovation gate edited; `missing`: fixes missing.
 void write_folder(const fs::path& dir, double duration, const Departure& how, std::uint64_t seed,
-                  const nlohmann::json& halves = nullptr) {
+                  const nlohmann::json& halves = nullptr, const std::vector<int>& edited = {},
+                  std::int64_t missing = 0) {
   const std::vector<std::string> names{"r_x", "v_x", "r_y", "v_y"};
   cmkf::NormalStream rng({seed, 0, 0});
   std::ofstream innov(dir / cmkf::io::files::kInnovationsCsv);
@@ -69,7 +73,7 @@ void write_folder(const fs::path& dir, double duration, const Departure& how, st
     for (double x : w) innov << "," << how.scale * x;
     for (int rep = 0; rep < 2; ++rep)
       for (double x : w) innov << "," << (rep ? 1.0 : how.scale * x);  // nu = w, sd 1
-    innov << "\n";
+    innov << (std::find(edited.begin(), edited.end(), k) != edited.end() ? ",1\n" : ",0\n");
   }
   innov.close();
   std::ofstream(dir / cmkf::io::files::kHistoryCsv) << "t,S_vx\n100,1e-6\n";
@@ -81,6 +85,11 @@ void write_folder(const fs::path& dir, double duration, const Departure& how, st
   j["duration"] = duration;
   j["measurements"] = std::lround(duration / 0.1);
   j["measurement_names"] = names;
+  j["missing_fixes"] = missing;
+  j["gate"] = edited.empty() ? nlohmann::json() : nlohmann::json{{"probability", 1e-4}};
+  j["edited_fixes"] = edited.size();
+  j["edited_t"] = nlohmann::json::array();
+  for (int k : edited) j["edited_t"].push_back(100.0 + 0.1 * k);
   j["files"] = cmkf::io::file_records_json(
       {cmkf::io::record_file(dir, std::string(cmkf::io::files::kHistoryCsv)),
        cmkf::io::record_file(dir, std::string(cmkf::io::files::kInnovationsCsv))});
@@ -191,6 +200,45 @@ TEST(RecordingVerify, MissingAlteredOrForeignFilesAreRefused) {
     j.erase("halves");
     std::ofstream(path) << j.dump(2) << "\n";
   }
+  EXPECT_THROW((void)cmkf::verification::verify_recording(f.dir), InputError);
+}
+
+// Missing and edited fixes are counted in the evidence; the edited ones are those
+// innovations.csv marks, and estimate.json must say the same (docs/math.md, "Missing and
+// edited measurements").
+TEST(RecordingVerify, EditedAndMissingFixesAreCountedAndCrossChecked) {
+  Folder f;
+  write_folder(f.dir, 1200.0, {}, 8, nullptr, {2000, 7000}, 3);
+  const auto ev = cmkf::verification::verify_recording(f.dir);
+  EXPECT_EQ(ev.editing.missing_fixes, 3);
+  EXPECT_DOUBLE_EQ(ev.editing.gate_probability, 1e-4);
+  ASSERT_EQ(ev.editing.edited_t.size(), 2u);
+  EXPECT_NEAR(ev.editing.edited_t[0], 200.0, 1e-9);  // s after the first fix
+  EXPECT_NE(ev.message.find("3 fixes missing from the recording, 2 edited by the gate"),
+            std::string::npos)
+      << ev.message;
+  const auto j = ev.to_json();
+  EXPECT_EQ(j.at("editing").at("edited_fixes"), 2);
+  EXPECT_EQ(cmkf::io::evidence_from_json(j, "evidence.json").editing.edited_t, ev.editing.edited_t);
+  const auto edit_json = [&](const std::function<void(nlohmann::json&)>& change) {
+    const auto path = f.dir / cmkf::io::files::kEstimateJson;
+    nlohmann::json e = nlohmann::json::parse(std::ifstream(path));
+    change(e);
+    std::ofstream(path) << e.dump(2) << "\n";
+  };
+  // estimate.json counting one edited fix fewer than innovations.csv marks.
+  edit_json([](nlohmann::json& e) {
+    e["edited_fixes"] = 1;
+    e["edited_t"].erase(1);
+  });
+  EXPECT_THROW((void)cmkf::verification::verify_recording(f.dir), InputError);
+  // Edited fixes without a gate.
+  write_folder(f.dir, 1200.0, {}, 8, nullptr, {2000, 7000}, 3);
+  edit_json([](nlohmann::json& e) { e["gate"] = nullptr; });
+  EXPECT_THROW((void)cmkf::verification::verify_recording(f.dir), InputError);
+  // The editing keys removed.
+  write_folder(f.dir, 1200.0, {}, 8, nullptr, {2000, 7000}, 3);
+  edit_json([](nlohmann::json& e) { e.erase("missing_fixes"); });
   EXPECT_THROW((void)cmkf::verification::verify_recording(f.dir), InputError);
 }
 

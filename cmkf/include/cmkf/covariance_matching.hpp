@@ -11,6 +11,10 @@
 ///       "Admissibility"; the seed's eqs. (29)-(35) as corrected in "Corrections to the paper".
 /// The first Z is formed as soon as the window and one step are filled (z_0 .. z_l, u_0 ..
 /// u_{l-1}); every later step adds one. This exact convention is the one called "seed".
+/// A missing measurement (skip) breaks the window: the pseudo-state needs l consecutive fixes
+/// and Z_k two consecutive pseudo-states, so after a gap the next Z is formed once l + 1
+/// consecutive fixes are in again. Every Z formed has the distribution it has without gaps, so
+/// C_k still matches K0 + sum theta_i D_i (docs/math.md, "Missing and edited measurements").
 #include <Eigen/Eigenvalues>
 #include <limits>
 #include <vector>
@@ -95,6 +99,16 @@ class CovarianceMatchingEstimator final : public NoiseEstimator<N, M, U> {
   }
 
   const NoiseEstimate& estimate() const override { return est_; }
+  bool handles_missing_measurements() const override { return true; }
+  /// The input is kept (the pseudo-states after the gap need it); the fix slot is taken by a
+  /// placeholder that no window uses, since the run of consecutive fixes restarts at zero.
+  void skip(const InputVector& u_prev) override {
+    CMKF_ENSURE(fixes_ > 0, "skip() before start()");
+    push_input(u_prev);
+    z_[static_cast<std::size_t>(z_head_)].setZero();
+    z_head_ = wrap(z_head_ + 1);
+    run_ = 0;
+  }
 
   /// The newest residual Z_k (valid once samples > 0).
   const Vector<N>& last_residual() const { return Z_last_; }
@@ -120,11 +134,11 @@ class CovarianceMatchingEstimator final : public NoiseEstimator<N, M, U> {
   }
 
  private:
-  // Forms the newest pseudo-state once l fixes are in, and Z_k once two consecutive
+  // Forms the newest pseudo-state once l consecutive fixes are in, and Z_k once two consecutive
   // pseudo-states exist (for l = 1 the first pseudo-state comes from z_0 alone).
   void advance_window() {
     const int l = ma_.window;
-    if (fixes_ < l) return;
+    if (run_ < l) return;
     // xbar_{k-l+1} = sum_j P_j z_{k-l+1+j} - sum_i W_i u_{k-l+1+i}.
     // Members, not locals: no allocation per step for dynamic sizes. The products are small:
     // coefficient-based (lazyProduct, what Eigen picks for small fixed sizes anyway) rather
@@ -134,7 +148,7 @@ class CovarianceMatchingEstimator final : public NoiseEstimator<N, M, U> {
       xbar_.noalias() += Pz_[static_cast<std::size_t>(j)].lazyProduct(fix(j));
     for (int i = 0; i + 1 < l; ++i)
       xbar_.noalias() -= Wu_[static_cast<std::size_t>(i)].lazyProduct(input(i + 1));
-    if (fixes_ > l) {
+    if (run_ > l) {
       // Z_k = xbar_{k-l+1} - F xbar_{k-l} - B u_{k-l}; input(0) is u_{k-l}.
       Z_last_ = xbar_;
       Z_last_.noalias() -= model_.F().lazyProduct(xbar_prev_);
@@ -171,6 +185,7 @@ class CovarianceMatchingEstimator final : public NoiseEstimator<N, M, U> {
     z_[static_cast<std::size_t>(z_head_)] = z;
     z_head_ = wrap(z_head_ + 1);
     ++fixes_;
+    ++run_;
   }
   void push_input(const InputVector& u) {
     detail::ensure_input(u, model_.inputs());
@@ -199,7 +214,8 @@ class CovarianceMatchingEstimator final : public NoiseEstimator<N, M, U> {
   std::vector<InputVector> u_;
   std::int64_t fixes_ = 0;
   std::int64_t inputs_ = 0;
-  int z_head_ = 0, u_head_ = 0;  ///< fixes_ and inputs_ modulo l
+  std::int64_t run_ = 0;         ///< consecutive fixes since the last skip (fixes_ without one)
+  int z_head_ = 0, u_head_ = 0;  ///< epochs and inputs_ modulo l
   Covariance<N> S_;
   Vector<N> xbar_, xbar_prev_;
   Vector<N> Z_last_;

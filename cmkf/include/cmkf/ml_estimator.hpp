@@ -175,20 +175,9 @@ class MlEstimator final : public NoiseEstimator<N, M, U> {
     detail::ensure_input(u_prev, model_.inputs());
     detail::ensure_fix(z, model_.measurements());
     const int n = model_.states(), p = model_.parameters();
-    const auto& F = model_.F();
     const auto& H = model_.H();
     const auto pz = static_cast<std::size_t>(p);
-    // Prediction at the running estimate, and (S1).
-    x_ = F * x_ + model_.B() * u_prev;
-    Q_ = model_.Q0();
-    for (std::size_t i = 0; i < pz; ++i) Q_ += theta_(static_cast<int>(i)) * model_.Phi()[i];
-    P_ = F * P_ * F.transpose() + Q_;
-    P_ = 0.5 * (P_ + P_.transpose()).eval();
-    for (std::size_t i = 0; i < pz; ++i) {
-      dx_[i] = F * dx_[i];
-      dP_[i] = F * dP_[i] * F.transpose() + model_.Phi()[i];
-      dP_[i] = 0.5 * (dP_[i] + dP_[i].transpose()).eval();
-    }
+    predict(u_prev);
     // Innovation and (S2).
     const Matrix<N, M> PHt = P_ * H.transpose();
     const Covariance<M> S = H * PHt + model_.R();
@@ -254,6 +243,21 @@ class MlEstimator final : public NoiseEstimator<N, M, U> {
 
   const NoiseEstimate& estimate() const override { return est_; }
 
+  bool handles_missing_measurements() const override { return true; }
+  /// An epoch without a measurement adds no term to (L): the internal filter and its
+  /// sensitivities only predict ((S1)); the score, the information and theta are unchanged.
+  void skip(const InputVector& u_prev) override {
+    CMKF_ENSURE(started_, "skip() before start()");
+    detail::ensure_input(u_prev, model_.inputs());
+    predict(u_prev);
+    bool finite = x_.allFinite() && P_.allFinite();
+    for (std::size_t i = 0; i < dx_.size(); ++i)
+      finite = finite && dx_[i].allFinite() && dP_[i].allFinite();
+    CMKF_ENSURE(finite,
+                "the internal filter overflowed while predicting over a missing "
+                "measurement");
+  }
+
   /// ML point estimate theta_hat (the filter is given estimate().theta).
   const VectorX& theta_hat() const { return theta_; }
   /// sum_k g_k (G): with adapt = false, the gradient of (L) at theta0.
@@ -272,6 +276,22 @@ class MlEstimator final : public NoiseEstimator<N, M, U> {
   std::int64_t restarts() const { return restarts_; }
 
  private:
+  // Prediction at the running estimate, and (S1).
+  void predict(const InputVector& u_prev) {
+    const auto& F = model_.F();
+    const auto pz = static_cast<std::size_t>(model_.parameters());
+    x_ = F * x_ + model_.B() * u_prev;
+    Q_ = model_.Q0();
+    for (std::size_t i = 0; i < pz; ++i) Q_ += theta_(static_cast<int>(i)) * model_.Phi()[i];
+    P_ = F * P_ * F.transpose() + Q_;
+    P_ = 0.5 * (P_ + P_.transpose()).eval();
+    for (std::size_t i = 0; i < pz; ++i) {
+      dx_[i] = F * dx_[i];
+      dP_[i] = F * dP_[i] * F.transpose() + model_.Phi()[i];
+      dP_[i] = 0.5 * (dP_[i] + dP_[i].transpose()).eval();
+    }
+  }
+
   void restart(const MeasurementVector& z) {
     x_ = G_ * z;
     P_ = P0_;

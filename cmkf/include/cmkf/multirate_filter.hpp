@@ -14,6 +14,10 @@
 ///   update(z)        Kalman update (Joseph form), then the estimator takes (u'_j, z): the
 ///                    theta it publishes is used from the next prediction on (as in
 ///                    AdaptiveKalmanFilter: data up to the current measurement)
+///   skip()           instead of update(z) at an epoch whose measurement is missing or was
+///                    edited: the filter keeps its prediction, the estimator skips the epoch
+///                    with u'_j (NoiseEstimator::skip; docs/math.md, "Missing and edited
+///                    measurements")
 /// For k = 1 the lifted model is the base model itself, so the filter is AdaptiveKalmanFilter
 /// step for step.
 ///
@@ -78,6 +82,11 @@ class MultirateAdaptiveFilter final : public FilterUnderTest {
   void start(const FilterContext& context) override;
   void predict(const VectorX& u) override;
   void update(const VectorX& z) override;
+  /// The epoch closing the current interval has no measurement.
+  /// @pre handles_missing_measurements(), update(z_0) done. @throws cmkf::Error otherwise.
+  void skip();
+  /// Whether the estimator can skip an epoch (see NoiseEstimator::skip).
+  bool handles_missing_measurements() const;
   const VectorX& state() const override { return kf_->x(); }
   const MatrixX& covariance() const override { return kf_->P(); }
   const VectorX& innovation() const override { return kf_->last_innovation().nu; }

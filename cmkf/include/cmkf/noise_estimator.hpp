@@ -6,7 +6,11 @@
 ///
 /// Data order: start(z_0), then update(u_{k-1}, z_k) for k = 1, 2, ... The estimate in force
 /// after update(u_{k-1}, z_k) uses data up to z_k and is what the filter propagates with from
-/// step k to k+1.
+/// step k to k+1. An epoch without a measurement (a fix missing from a recording, or one the
+/// innovation gate edited) is skip(u_{k-1}) instead of update: the input is carried, nothing is
+/// learned from the epoch, and the estimate in force does not change (docs/math.md, "Missing
+/// and edited measurements"). Estimators that cannot do this say so through
+/// handles_missing_measurements().
 #include <cstdint>
 #include <string_view>
 
@@ -57,6 +61,15 @@ class NoiseEstimator {
   virtual void start(const MeasurementVector& z0) = 0;
   virtual void update(const InputVector& u_prev, const MeasurementVector& z) = 0;
   virtual const NoiseEstimate& estimate() const = 0;
+  /// Whether skip() is implemented. An estimator that returns false is refused on data with
+  /// missing or edited measurements, before any work.
+  virtual bool handles_missing_measurements() const { return false; }
+  /// Epoch k has no measurement: u_{k-1} is carried to the next epoch.
+  /// @pre handles_missing_measurements(), start() called. @throws cmkf::Error otherwise.
+  virtual void skip(const InputVector& u_prev) {
+    (void)u_prev;
+    CMKF_ENSURE(false, "estimator \"{}\" cannot skip a missing measurement", name());
+  }
 };
 
 /// Holds theta at a given value: the non-adaptive reference filter (`estimator = "fixed"`).
@@ -76,6 +89,8 @@ class FixedEstimator final : public NoiseEstimator<N, M, U> {
   void start(const MeasurementVector&) override {}
   void update(const InputVector&, const MeasurementVector&) override { ++est_.samples; }
   const NoiseEstimate& estimate() const override { return est_; }
+  bool handles_missing_measurements() const override { return true; }
+  void skip(const InputVector&) override {}
 
  private:
   NoiseEstimate est_;

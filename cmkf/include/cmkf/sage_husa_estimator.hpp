@@ -116,6 +116,16 @@ class SageHusaEstimator final : public NoiseEstimator<N, M, U> {
 
   const NoiseEstimate& estimate() const override { return est_; }
 
+  bool handles_missing_measurements() const override { return true; }
+  /// Prediction only with the Q_k in force; (SH1)-(SH2) take no step.
+  void skip(const InputVector& u_prev) override {
+    CMKF_ENSURE(started_, "skip() before start()");
+    detail::ensure_input(u_prev, model_.inputs());
+    x_ = model_.F() * x_ + model_.B() * u_prev;
+    const StateCovariance Pm = model_.F() * P_ * model_.F().transpose() + Q_;
+    P_ = 0.5 * (Pm + Pm.transpose());
+  }
+
   /// Q_k of (SH2), raw (possibly indefinite).
   const StateCovariance& Q_estimate() const { return Q_; }
   /// Steps at which Q_k was not PSD.

@@ -165,6 +165,17 @@ class VbEstimator final : public NoiseEstimator<N, M, U> {
 
   const NoiseEstimate& estimate() const override { return est_; }
 
+  bool handles_missing_measurements() const override { return true; }
+  /// Prediction only (as when S is not positive definite): the posteriors of P and R and the
+  /// running means take no step.
+  void skip(const InputVector& u_prev) override {
+    CMKF_ENSURE(started_, "skip() before start()");
+    detail::ensure_input(u_prev, model_.inputs());
+    x_ = model_.F() * x_ + model_.B() * u_prev;
+    const StateCovariance Pm = model_.F() * P_ * model_.F().transpose() + Qn_;
+    P_ = 0.5 * (Pm + Pm.transpose());
+  }
+
   /// The running mean of Qhat_k (theta_latest is its basis fit).
   const StateCovariance& Q_mean() const { return Qmean_; }
   /// The running mean of R_k over the steps so far.

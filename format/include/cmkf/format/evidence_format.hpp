@@ -85,6 +85,16 @@ struct ConsistencyOnset {
   std::vector<Window> windows;
 };
 
+/// A recording's data editing (`cmkf verify ESTIMATE_DIR`): the epochs of the fixes' grid
+/// without a fix, and the fixes the innovation gate edited (their times relative to the first
+/// fix). The checks use every innovation, edited or not (docs/math.md, "Missing and edited
+/// measurements").
+struct RecordingEditing {
+  std::int64_t missing_fixes = 0;
+  double gate_probability = 0.0;  ///< 0: no gate
+  std::vector<double> edited_t;   ///< s after the first fix
+};
+
 struct Evidence {
   bool pass = false;
   double alpha_family = 0.01;
@@ -103,6 +113,7 @@ struct Evidence {
   std::vector<double> checkpoints;
   std::vector<ParameterConvergence> convergence;
   ConsistencyOnset consistency;
+  RecordingEditing editing;  ///< model_kind "recording" only (written and read only there)
 
   /// evidence.json. For the seed model (model_kind "seed") `estimates` also carries the
   /// S_v_* keys of format 1 (the same values as the theta_* arrays).

@@ -17,6 +17,10 @@ struct SimulateOptions {
   std::uint64_t run = 0;
   std::optional<double> duration;
   int fix_every = 1;  ///< a fix (and a truth row) every k-th IMU row
+  /// Each fix but the first and the last is left out of fixes.csv with this probability (a
+  /// recording with dropouts; truth.csv keeps every row), drawn from its own stream of
+  /// (seed, run). 0 <= drop_fixes < 1.
+  double drop_fixes = 0.0;
   std::string out;
 };
 /// Writes DIR/imu.csv, DIR/fixes.csv, DIR/truth.csv and DIR/simulation.json.
@@ -29,6 +33,9 @@ struct EstimateOptions {
   std::vector<std::string> sets;
   std::string out;
   bool quiet = false;
+  /// The innovation gate (README, "Missing and edited fixes"): a fix whose NIS exceeds the
+  /// chi-square(m) quantile 1 - gate is edited (0 < gate < 1); unset: no gate.
+  std::optional<double> gate;
 };
 /// Writes DIR/history.csv and DIR/estimate.json; prints the final estimate unless quiet.
 int run_estimate(const EstimateOptions& o);

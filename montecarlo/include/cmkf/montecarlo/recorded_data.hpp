@@ -4,12 +4,14 @@
 ///   imu.csv    t,dv_x,dv_y          delta-v accumulated over [t, t+dt), m/s
 ///   fixes.csv  t,r_x,v_x,r_y,v_y    position/velocity fix at t, m and m/s
 /// IMU times strictly increasing and uniform: |t_i - (t_0 + i dt)| <= kTimeTolerance * dt with
-/// dt = (t_last - t_0)/(rows - 1). Fixes at every k-th IMU time: the fix
-/// period (the first two fix times' interval) is a whole multiple k >= 1 of dt, and fix j lies at
-/// t_0 + j k dt (the same tolerance; the first fix at the first IMU row). The fixes cover the
-/// IMU rows: at most k rows follow the last fix's time (for k = 1: as many fixes as IMU rows or
-/// one more). Fix j closes the IMU rows (j - 1) k .. j k - 1. The filter's base step is the fix
-/// times' span over the IMU rows they cover, (t_J - t_0) / (J k).
+/// dt = (t_last - t_0)/(rows - 1). Fixes at any IMU times, matched by time (the same
+/// tolerance), the first at the first IMU row, strictly increasing, at most
+/// kMaxMeasureEvery rows apart. With n_i the IMU step of fix i, the fixes' grid is every k-th
+/// IMU time, k = gcd(n_i): periodic fixes give their period, and an epoch of the grid without a
+/// fix is a missing fix (a gap, or irregular fixes). The fixes cover the IMU rows: at most k
+/// rows follow the last fix's time. The epoch e closes the IMU rows (e - 1) k .. e k - 1. The
+/// filter's base step is the fix times' span over the IMU rows they cover, (t_last - t_0) /
+/// (E k) with E the last fix's epoch.
 ///
 /// A Recording is validated completely, in streaming passes over both files, before any of its
 /// values is used, and replayed in a further pass: memory does not grow with the number of rows.
@@ -22,26 +24,37 @@
 
 namespace cmkf::mc {
 
+/// The most IMU rows between two fixes (the lifted model of k steps is built once, docs/math.md,
+/// "Multi-rate: the lifted system"; the model files' measure_every has the same bound).
+inline constexpr std::int64_t kMaxMeasureEvery = 1000000;
+
 /// Relative tolerance on timestamps (1e-6 of dt: 0.1 us at 10 Hz; generous for printed times).
 inline constexpr double kTimeTolerance = 1e-6;
 
 /// What validation found.
 struct RecordingLayout {
   double dt = 0.0;        ///< the filter's base step, (t_J - t_0) / (J k), s
-  int measure_every = 1;  ///< k: a fix every k-th IMU time
+  int measure_every = 1;  ///< k: the fixes' grid is every k-th IMU time (gcd of their steps)
   double t0 = 0.0;        ///< time of the first IMU row and of the first fix, s
   std::int64_t imu_rows = 0;
-  std::int64_t fixes = 0;                               ///< fixes used, z_0 .. z_J
-  std::int64_t steps = 0;                               ///< IMU rows used, J k
+  std::int64_t fixes = 0;          ///< fixes present (all used), z_0 first
+  std::int64_t epochs = 0;         ///< epochs of the grid, 0 .. E: fixes + missing_fixes
+  std::int64_t missing_fixes = 0;  ///< epochs of the grid without a fix
+  long first_gap_line = 0;         ///< the fix after the first missing one (0: no gap)
+  double first_gap_t = 0.0;        ///< the first missing fix's time, s
+  std::int64_t steps = 0;          ///< IMU rows used, E k
   Eigen::Vector4d first_fix = Eigen::Vector4d::Zero();  ///< z_0 (the filter starts from it)
   std::string imu_sha256, fixes_sha256;                 ///< of the files' bytes
 };
 
-/// What a replay delivers, in time order: fix(0, t_0, z_0), then for j = 1..J the k IMU rows
-/// imu(dv) of the interval, then fix(j, t_j, z_j).
+/// What a replay delivers, in time order: fix(0, t_0, z_0), then for each epoch e = 1..E the k
+/// IMU rows imu(dv) of its interval, then fix(e, t_e, z_e), or missing(e, t_e) for an epoch
+/// without a fix (t_e its grid time).
 struct RecordingVisitor {
-  std::function<void(std::int64_t j, double t, const Eigen::Vector4d& z)> fix;
+  std::function<void(std::int64_t e, double t, const Eigen::Vector4d& z)> fix;
   std::function<void(const Eigen::Vector2d& dv)> imu;
+  /// Required when the layout has missing fixes (replay throws at the gap otherwise).
+  std::function<void(std::int64_t e, double t)> missing;
 };
 
 class Recording {
@@ -75,9 +88,10 @@ class Recording {
 struct RecordedData {
   double dt = 0.0;                 ///< IMU period, s
   int measure_every = 1;           ///< k
-  std::vector<double> t;           ///< fix times t_0 .. t_J
-  std::vector<Eigen::Vector2d> u;  ///< IMU rows 0 .. J k - 1
-  std::vector<Eigen::Vector4d> z;  ///< z_0 .. z_J
+  std::vector<double> t;           ///< the fixes' times
+  std::vector<std::int64_t> epoch;  ///< the fixes' epochs on the grid (0 first)
+  std::vector<Eigen::Vector2d> u;   ///< IMU rows 0 .. E k - 1
+  std::vector<Eigen::Vector4d> z;   ///< the fixes
 };
 RecordedData read_recorded_data(const std::string& imu_path, const std::string& fixes_path);
 RecordedData parse_recorded_data(const std::string& imu_text, const std::string& imu_path,
