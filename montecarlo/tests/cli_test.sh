@@ -194,6 +194,8 @@ expect_error() {  # name, expected FILE:LINE prefix regex, command...
 }
 est() { "$CMKF" estimate --imu "$work/in/imu.csv" --fixes "$work/in/fixes.csv" --out "$work/out" "$@"; }
 expect_error "gaps: an estimator that cannot skip an epoch" ".*/gap/fixes.csv:5" expect_gap
+expect_error "--drop-fixes out of range" "<command line>:0" \
+  "$CMKF" simulate --seed 1 --duration 10 --drop-fixes 1 --out "$work/out"
 expect_error "--gate out of range" "<command line>:0" \
   "$CMKF" estimate --imu "$work/rec/imu.csv" --fixes "$work/rec/fixes.csv" --gate 0 --out "$work/out"
 expect_error "--gate with an estimator that cannot skip" "<command line>:0" \

@@ -38,6 +38,7 @@ struct RecordingData {
   // The halves' estimates and standard errors (empty without a theory of the spread).
   std::vector<double> first, first_sd, second, second_sd;
   double split_t = 0.0;
+  std::int64_t missing_fixes = 0;  ///< estimate.json's (also in the evidence)
 
   // The rows with t in (a, b].
   std::pair<std::size_t, std::size_t> rows(double a, double b) const {
@@ -142,6 +143,7 @@ RecordingData read_recording(const fs::path& dir, io::Evidence& ev) {
                          fmt::format("{} fixes marked edited; estimate.json records {}",
                                      ev.editing.edited_t.size(), edited));
   ev.editing.missing_fixes = required<std::int64_t>(j, "missing_fixes", where);
+  d.missing_fixes = ev.editing.missing_fixes;
   const auto gate = j.find("gate");
   if (gate == j.end() || !(gate->is_null() || gate->is_object()))
     throw io::InputError(where, 0, "\"gate\" is missing or malformed");
@@ -159,6 +161,31 @@ RecordingData read_recording(const fs::path& dir, io::Evidence& ev) {
 
 // ---- the checks on one run ---------------------------------------------------------------
 
+// A window inside the record with too few updates for its test. On a recording without
+// missing fixes that is a method reason (not applicable); where fixes are missing it may be
+// the gaps that took the updates, and missing data never lets a verdict pass: the check fails,
+// saying why (docs/math.md, "Missing and edited measurements").
+void too_few_updates(const io::Requirement& r, std::string id, const Window& w,
+                     std::string_view figure, std::size_t updates, const RecordingData& d,
+                     const std::string& why, CheckSink& out) {
+  if (d.missing_fixes == 0) {
+    out.not_applicable(r, std::move(id), w.text, why);
+    return;
+  }
+  out.test(r, std::move(id), w.text, figure, [why, updates, missing = d.missing_fixes](double) {
+    TestResult t;
+    t.name = "window without enough updates";
+    t.statistic = static_cast<double>(updates);
+    t.p_value = 0.0;
+    t.passed = false;
+    t.note = fmt::format(
+        "{}, and {} fixes are missing from the recording: the requirement "
+        "cannot be verified in this window",
+        why, missing);
+    return t;
+  });
+}
+
 using RecordingCheck = void (*)(const io::Requirement&, const Window&, const RecordingData&,
                                 CheckSink&);
 
@@ -167,7 +194,8 @@ using RecordingCheck = void (*)(const io::Requirement&, const Window&, const Rec
 void nis_window(const io::Requirement& r, const Window& w, const RecordingData& d, CheckSink& out) {
   const auto [lo, hi] = d.rows(w.start, w.end);
   if (lo == hi) {
-    out.not_applicable(r, r.id + "." + w.id, w.text, "no update inside the window");
+    too_few_updates(r, r.id + "." + w.id, w, io::figure::kNis, 0, d, "no update inside the window",
+                    out);
     return;
   }
   const std::vector<double> q(d.nis.begin() + static_cast<std::ptrdiff_t>(lo),
@@ -205,9 +233,9 @@ void whiteness(const io::Requirement& r, const Window& w, const RecordingData& d
     const std::vector<double> v = window_values(d, k, w);
     const std::string& j = d.components[k];
     if (static_cast<int>(v.size()) <= 4 * kLags) {
-      out.not_applicable(
-          r, fmt::format("{}.{}", r.id, j), w.text,
-          fmt::format("{} updates in the window: too few for lags 1..{}", v.size(), kLags));
+      too_few_updates(
+          r, fmt::format("{}.{}", r.id, j), w, io::figure::kWhiteness, v.size(), d,
+          fmt::format("{} updates in the window: too few for lags 1..{}", v.size(), kLags), out);
       continue;
     }
     for (int L = 1; L <= kLags; ++L)
@@ -254,9 +282,9 @@ void kurtosis(const io::Requirement& r, const Window& w, const RecordingData& d,
     const std::string id = fmt::format("{}.{}", r.id, d.components[k]);
     // Jarque-Bera's size reaches its design only with several hundred values (single_run.hpp).
     if (v.size() < 500) {
-      out.not_applicable(
-          r, id, w.text,
-          fmt::format("{} updates in the window: Jarque-Bera needs >= 500", v.size()));
+      too_few_updates(r, id, w, io::figure::kWhiteness, v.size(), d,
+                      fmt::format("{} updates in the window: Jarque-Bera needs >= 500", v.size()),
+                      out);
       continue;
     }
     out.test(r, id, w.text, io::figure::kWhiteness, [v](double alpha) {

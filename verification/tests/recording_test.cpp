@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <utility>
 
 #include "cmkf/format/estimate_format.hpp"
 #include "cmkf/format/file_records.hpp"
@@ -45,7 +46,7 @@ struct Departure {
 // `edited`: the updates (1-based) the innovation gate edited; `missing`: fixes missing.
 void write_folder(const fs::path& dir, double duration, const Departure& how, std::uint64_t seed,
                   const nlohmann::json& halves = nullptr, const std::vector<int>& edited = {},
-                  std::int64_t missing = 0) {
+                  std::int64_t missing = 0, std::pair<int, int> gap = {0, 0}) {
   const std::vector<std::string> names{"r_x", "v_x", "r_y", "v_y"};
   cmkf::NormalStream rng({seed, 0, 0});
   std::ofstream innov(dir / cmkf::io::files::kInnovationsCsv);
@@ -69,6 +70,7 @@ void write_folder(const fs::path& dir, double duration, const Departure& how, st
       x = how.ar * x + std::sqrt(1.0 - how.ar * how.ar) * draw();
       nis += (how.scale * x) * (how.scale * x);
     }
+    if (k >= gap.first && k < gap.second) continue;  // updates a gap took
     innov << fmt::format("{},{}", 100.0 + 0.1 * k, nis);
     for (double x : w) innov << "," << how.scale * x;
     for (int rep = 0; rep < 2; ++rep)
@@ -83,7 +85,7 @@ void write_folder(const fs::path& dir, double duration, const Departure& how, st
   j["halves"] = halves;
   j["t0"] = 100.0;
   j["duration"] = duration;
-  j["measurements"] = std::lround(duration / 0.1);
+  j["measurements"] = std::lround(duration / 0.1) - (gap.second - gap.first);
   j["measurement_names"] = names;
   j["missing_fixes"] = missing;
   j["gate"] = edited.empty() ? nlohmann::json() : nlohmann::json{{"probability", 1e-4}};
@@ -240,6 +242,20 @@ TEST(RecordingVerify, EditedAndMissingFixesAreCountedAndCrossChecked) {
   write_folder(f.dir, 1200.0, {}, 8, nullptr, {2000, 7000}, 3);
   edit_json([](nlohmann::json& e) { e.erase("missing_fixes"); });
   EXPECT_THROW((void)cmkf::verification::verify_recording(f.dir), InputError);
+}
+
+// A gap that leaves a window with too few updates fails the window's checks: missing fixes
+// never make a check not applicable (which would let the rest of the family pass).
+TEST(RecordingVerify, AGapThatEmptiesAWindowFailsItsChecks) {
+  Folder f;
+  // Updates 6000 .. 11999 missing: the window (600, 1200] s keeps only its last update.
+  write_folder(f.dir, 1200.0, {}, 9, nullptr, {}, 6000, {6000, 12000});
+  const auto ev = cmkf::verification::verify_recording(f.dir);
+  EXPECT_FALSE(ev.pass);
+  const auto& c = check(ev, "REQ-WHITE-01.r_x");
+  EXPECT_TRUE(c.applicable);
+  EXPECT_FALSE(c.passed);
+  EXPECT_NE(c.note.find("cannot be verified in this window"), std::string::npos) << c.note;
 }
 
 TEST(RecordingVerify, ARecordingShorterThanEveryWindowVerifiesNothingAndFails) {
