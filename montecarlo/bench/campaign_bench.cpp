@@ -2,6 +2,9 @@
 //
 //   cmkf_bench --benchmark_filter=Pipeline     the full per-run pipeline (what campaigns pay)
 //   BM_Pipeline/threads:2                       two threads, each on its own runs (real time)
+//   BM_Chunks/{seed,fixed,ml}/W                 whole chunks through the campaign's RunKernel,
+//                                               W runs per SIMD batch (0: what the CPU picks,
+//                                               the campaign's default); threads:2 as above
 //   BM_KernelOnly/{fixed,seed,ml,gls,als,sage_husa,vb}
 //                                               truth + filter + estimator, no accumulators
 //   BM_Normals                                  the batched normal generator (8 per step)
@@ -62,6 +65,49 @@ void BM_Pipeline(benchmark::State& state) {
   set_counters(state, static_cast<double>(plan.K + 1));
 }
 BENCHMARK(BM_Pipeline)->Unit(benchmark::kMillisecond)->UseRealTime()->Threads(1)->Threads(2);
+
+// The campaign's own path: SeedRunKernel::run_chunk over whole chunks, W runs per batch.
+void BM_Chunks(benchmark::State& state, const char* estimator) {
+  Scenario s = bench_scenario();
+  s.filter.estimator = estimator;
+  s.filter.estimators = {estimator};
+  const detail::Plan plan = detail::make_plan(s);
+  const detail::SeedRunKernel kernel(plan.scenario);
+  detail::set_seed_batch_runs(static_cast<int>(state.range(0)));
+  detail::ChunkData chunk(plan);
+  std::atomic<std::int64_t> done{0};
+  std::int64_t c = state.thread_index();
+  std::int64_t runs = 0;
+  for (auto _ : state) {
+    const std::int64_t index = c % plan.chunks;
+    chunk.reset(index);
+    kernel.run_chunk(plan, chunk, plan.first_run(index), plan.chunk_size(index), nullptr, done);
+    chunk.finish();
+    benchmark::DoNotOptimize(chunk.runs_text().data());
+    runs += plan.chunk_size(index);
+    ++c;
+  }
+  detail::set_seed_batch_runs(0);
+  set_counters(state, static_cast<double>(plan.K + 1) * static_cast<double>(runs) /
+                          static_cast<double>(state.iterations()));
+}
+#define CMKF_BENCH_CHUNKS(name)             \
+  BENCHMARK_CAPTURE(BM_Chunks, name, #name) \
+      ->Arg(1)                              \
+      ->Arg(2)                              \
+      ->Arg(4)                              \
+      ->Arg(0)                              \
+      ->Unit(benchmark::kMillisecond)       \
+      ->UseRealTime()                       \
+      ->Threads(1);                         \
+  BENCHMARK_CAPTURE(BM_Chunks, name, #name) \
+      ->Arg(0)                              \
+      ->Unit(benchmark::kMillisecond)       \
+      ->UseRealTime()                       \
+      ->Threads(2)
+CMKF_BENCH_CHUNKS(seed);
+CMKF_BENCH_CHUNKS(fixed);
+CMKF_BENCH_CHUNKS(ml);
 
 struct NullSink {
   double acc = 0.0;

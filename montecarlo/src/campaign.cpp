@@ -563,22 +563,28 @@ int run_campaign(const CampaignOptions& o) {
   for (std::int64_t i = owned.lo; i < owned.hi; ++i) files.push_back(chunks_dir / chunk_name(i));
   nlohmann::json run = run_record(o.command, start_time);
   const double run_steps = static_cast<double>(computed_runs) * static_cast<double>(plan.K);
+  const int batch = kernel->runs_per_batch();
   run["throughput"] = {{"runs_computed", computed_runs},
                        {"run_steps_computed", run_steps},
                        {"seconds", seconds},
                        {"run_steps_per_second", seconds > 0 ? run_steps / seconds : 0.0},
                        {"threads", o.threads},
-                       {"processes", ranks}};
+                       {"processes", ranks},
+                       {"runs_per_simd_batch", batch}};
+  const auto fold_start = Clock::now();
   finalize(plan, files, dir, campaign_meta(plan, shard), std::move(run));
   std::error_code ec;
   if (shard == nullptr) fs::remove_all(chunks_dir, ec);  // shards keep them for `cmkf merge`
   if (!o.quiet) {
     const double per = run_steps > 0 ? seconds * 1e9 * o.threads * ranks / run_steps : 0.0;
+    const double fold = std::chrono::duration<double>(Clock::now() - fold_start).count();
     fmt::print(
         "campaign: {} runs x {} steps computed in {:.3g} s: {:.3g} run-steps/s ({} "
-        "thread{} x {} process{}, {:.0f} ns per run-step per thread); outputs in {}\n",
+        "thread{} x {} process{}, {} run{} per SIMD batch, {:.0f} ns per run-step per "
+        "thread); outputs folded and written in {:.3g} s to {}\n",
         computed_runs, plan.K, seconds, seconds > 0 ? run_steps / seconds : 0.0, o.threads,
-        o.threads == 1 ? "" : "s", ranks, ranks == 1 ? "" : "es", per, o.out);
+        o.threads == 1 ? "" : "s", ranks, ranks == 1 ? "" : "es", batch, batch == 1 ? "" : "s", per,
+        fold, o.out);
   }
   return 0;
 }

@@ -95,6 +95,28 @@ std::uint64_t fnv1a(const void* data, std::size_t n, std::uint64_t h) {
   return h;
 }
 
+std::uint64_t chunk_checksum(const void* data, std::size_t n) {
+  // Four interleaved FNV-1a chains over 64-bit words (little-endian loads), then the tail
+  // bytes: any change of one word changes its chain (xor, then a multiplication by an odd
+  // number, is a bijection), at a quarter of a multiplication per 8 bytes instead of one per
+  // byte, which dominated the fold of a campaign's chunks.
+  constexpr std::uint64_t kPrime = 1099511628211ULL;
+  std::uint64_t h[4] = {1469598103934665603ULL, 0x9e3779b97f4a7c15ULL, 0xc2b2ae3d27d4eb4fULL,
+                        0x165667b19e3779f9ULL};
+  const auto* p = static_cast<const unsigned char*>(data);
+  std::size_t i = 0;
+  for (; i + 32 <= n; i += 32) {
+    for (int c = 0; c < 4; ++c) {
+      std::uint64_t w = 0;
+      std::memcpy(&w, p + i + 8 * static_cast<std::size_t>(c), sizeof w);
+      h[c] = (h[c] ^ w) * kPrime;
+    }
+  }
+  std::uint64_t out = fnv1a(p + i, n - i, h[0]);
+  for (int c = 1; c < 4; ++c) out = (out ^ h[c]) * kPrime;
+  return (out ^ static_cast<std::uint64_t>(n)) * kPrime;
+}
+
 std::int32_t theta_bin(double v) {
   // 100 bins per decade: bin b holds [10^(b/100), 10^((b+1)/100)). Non-positive values (a
   // model's theta may be zero or negative where the admissibility rule lets it) share the
@@ -214,7 +236,7 @@ std::string ChunkData::serialize(const Plan& plan) const {
     w.pod<std::int64_t>(run);
     w.str(text);
   }
-  const std::uint64_t sum = fnv1a(w.data().data(), w.data().size());
+  const std::uint64_t sum = chunk_checksum(w.data().data(), w.data().size());
   w.pod<std::uint64_t>(sum);
   return std::move(w.data());
 }
@@ -225,7 +247,8 @@ ChunkData ChunkData::parse(const std::string& blob, const Plan& plan, const std:
   if (blob.size() < sizeof kChunkMagic + sizeof(std::uint64_t)) r.fail("too short");
   std::uint64_t stored_sum = 0;
   std::memcpy(&stored_sum, blob.data() + blob.size() - sizeof stored_sum, sizeof stored_sum);
-  if (fnv1a(blob.data(), blob.size() - sizeof stored_sum) != stored_sum) r.fail("bad checksum");
+  if (chunk_checksum(blob.data(), blob.size() - sizeof stored_sum) != stored_sum)
+    r.fail("bad checksum");
   char magic[sizeof kChunkMagic];
   r.bytes(magic, sizeof magic);
   if (std::memcmp(magic, kChunkMagic, sizeof magic) != 0) r.fail("not a chunk file");
@@ -290,6 +313,7 @@ Totals::Totals(const Plan& plan) : plan_(plan), np_(static_cast<std::size_t>(pla
   min_.assign(cells, kInf);
   max_.assign(cells, -kInf);
   hist_.resize(cells);
+  pending_.resize(cells);
 }
 
 void Totals::add(const ChunkData& c) {
@@ -304,27 +328,47 @@ void Totals::add(const ChunkData& c) {
       adm_[i] += c.admissible(rec, param);
       min_[i] = std::min(min_[i], c.theta_min(rec, param));
       max_[i] = std::max(max_[i], c.theta_max(rec, param));
-      // Merge of two increasing run-length lists (integer counts: exact in any order).
+      // The chunk's run-length list waits in pending_ until kMaxPending entries have come;
+      // then they are sorted and merged in one pass (integer counts: exact in any order).
+      // Merging each chunk as it comes costs the whole merged list per chunk.
       const auto [h, nh] = c.histogram(rec, param);
-      auto& dst = hist_[i];
-      std::vector<std::pair<std::int32_t, std::uint64_t>> merged;
-      merged.reserve(dst.size() + nh);
-      std::size_t x = 0, y = 0;
-      while (x < dst.size() || y < nh) {
-        if (y == nh || (x < dst.size() && dst[x].first < h[y].first)) {
-          merged.push_back(dst[x++]);
-        } else if (x == dst.size() || h[y].first < dst[x].first) {
-          merged.emplace_back(h[y].first, h[y].second);
-          ++y;
-        } else {
-          merged.emplace_back(dst[x].first, dst[x].second + h[y].second);
-          ++x;
-          ++y;
-        }
-      }
-      dst.swap(merged);
+      auto& pending = pending_[i];
+      pending.insert(pending.end(), h, h + nh);
+      if (pending.size() >= kMaxPending) compact(i);
     }
   }
+}
+
+void Totals::compact(std::size_t i) {
+  auto& pending = pending_[i];
+  std::sort(pending.begin(), pending.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+  auto& dst = hist_[i];
+  auto& merged = merged_;
+  merged.clear();
+  merged.reserve(dst.size() + pending.size());
+  std::size_t x = 0, y = 0;
+  while (x < dst.size() || y < pending.size()) {
+    std::pair<std::int32_t, std::uint64_t> next;
+    if (y == pending.size() || (x < dst.size() && dst[x].first <= pending[y].first)) {
+      next = dst[x++];
+    } else {
+      next = {pending[y].first, pending[y].second};
+      ++y;
+    }
+    if (!merged.empty() && merged.back().first == next.first) {
+      merged.back().second += next.second;
+    } else {
+      merged.push_back(next);
+    }
+  }
+  dst.swap(merged);
+  pending.clear();
+}
+
+void Totals::compact_all() {
+  for (std::size_t i = 0; i < pending_.size(); ++i)
+    if (!pending_[i].empty()) compact(i);
 }
 
 double Totals::quantile(std::size_t i, double q) const {
@@ -348,7 +392,8 @@ double Totals::quantile(std::size_t i, double q) const {
   return max_[i];
 }
 
-void Totals::write_ensemble(std::ostream& out) const {
+void Totals::write_ensemble(std::ostream& out) {
+  compact_all();
   out << io::ensemble_header(plan_.layout) << '\n';
   std::string s;
   const double n = static_cast<double>(runs_);

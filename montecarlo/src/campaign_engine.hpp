@@ -29,8 +29,9 @@
 namespace cmkf::mc::detail {
 
 /// Version of the checkpoint format and of the numerics behind it: chunks written by another
-/// version are refused on --resume and by merge (3: generic layout, theta per parameter).
-inline constexpr int kChunkFormatVersion = 3;
+/// version are refused on --resume and by merge (3: generic layout, theta per parameter; 4:
+/// the word-wise checksum, chunk_checksum).
+inline constexpr int kChunkFormatVersion = 4;
 
 /// Sums kept per recorded step for n states: nees, nis, then per state err, err^2, sd, e^2/P.
 inline std::size_t sums_per_step(int n) { return 2 + 4 * static_cast<std::size_t>(n); }
@@ -118,6 +119,10 @@ UserFilterInfo probe_user_filter(const Scenario& s, const CampaignOptions& o);
 
 /// 64-bit FNV-1a (checksums and fingerprints; not cryptographic).
 std::uint64_t fnv1a(const void* data, std::size_t n, std::uint64_t h = 1469598103934665603ULL);
+
+/// Checksum of a checkpoint file's bytes (detects corruption, not tampering): word-wise FNV-1a
+/// in four chains, about 30 times faster than fnv1a on the megabytes of a chunk.
+std::uint64_t chunk_checksum(const void* data, std::size_t n);
 
 /// The histogram bin of a positive value: floor(log10(v) * kThetaBinsPerDecade), computed with
 /// the deterministic log.
@@ -226,6 +231,8 @@ class RunKernel {
   virtual bool run_chunk(const Plan& plan, ChunkData& chunk, std::int64_t first_run,
                          std::int64_t count, const std::atomic<bool>* stop,
                          std::atomic<std::int64_t>& runs_done) const = 0;
+  /// Runs computed together in SIMD lanes (the throughput line and run.json report it).
+  virtual int runs_per_batch() const { return 1; }
 };
 
 /// The seed scenario's kernel (plan.scenario.model null).
@@ -237,11 +244,15 @@ class Totals {
   explicit Totals(const Plan& plan);
   void add(const ChunkData& c);
   std::int64_t runs() const { return runs_; }
-  /// ensemble.csv (header and rows).
-  void write_ensemble(std::ostream& out) const;
+  /// ensemble.csv (header and rows), after the last add().
+  void write_ensemble(std::ostream& out);
 
  private:
+  /// Histogram entries a cell keeps unmerged (memory: 8 bytes each per cell).
+  static constexpr std::size_t kMaxPending = 8;
   double quantile(std::size_t i, double q) const;
+  void compact(std::size_t i);  ///< merges pending_[i] into hist_[i]
+  void compact_all();
 
   const Plan& plan_;
   std::size_t np_ = 0;
@@ -251,6 +262,11 @@ class Totals {
   std::vector<std::uint64_t> adm_;
   std::vector<double> min_, max_;
   std::vector<std::vector<std::pair<std::int32_t, std::uint64_t>>> hist_;
+  /// add()'s merge buffer, swapped with each merged histogram: capacities are reused, so the
+  /// fold allocates only while histograms grow.
+  std::vector<std::pair<std::int32_t, std::uint64_t>> merged_;
+  /// Per cell: chunks' run-length lists not yet merged, in arrival order.
+  std::vector<std::vector<std::pair<std::int32_t, std::uint32_t>>> pending_;
 };
 
 /// Runs of chunk range [first, last) as text "a-b" for messages.

@@ -176,6 +176,12 @@ SeedKernel::SeedKernel(const Scenario& s) {
   }
 }
 
+[[gnu::noinline]] SeedEstimator* SeedKernel::new_estimator(
+    std::optional<SeedEstimators>& slot) const {
+  slot.emplace(*library_prototype_);
+  return &as_seed_estimator(*slot);
+}
+
 }  // namespace detail
 
 namespace {

@@ -1,6 +1,7 @@
 #pragma once
 // The campaign's fast path for the seed scenario: truth, filter and estimator of both axes in
-// the two lanes of one SIMD vector (lane 0 = x axis, lane 1 = y axis).
+// the two lanes of one SIMD vector (lane 0 = x axis, lane 1 = y axis), and of W runs at once in
+// 2 W lanes (lanes 2j, 2j + 1 = run j's axes; docs/architecture.md, "SIMD across runs").
 //
 // Why it is exact: the two axes are decoupled (the note, section 1): every matrix of the 6-state
 // model is block diagonal, the filter covariance stays block diagonal (exact zeros), and the
@@ -11,12 +12,20 @@
 // applied jointly here. seed_kernel_test checks NEES, NIS, estimates, covariances and S_v
 // against cmkf::AdaptiveKalmanFilter<6, 4, 2> to rounding.
 //
+// Why a batch of runs gives the same bits as one run at a time: every lane does the IEEE
+// operations of the one-run code in the same order (the same template, W = 1 being the
+// one-run path), runs never mix (each has its own normal streams, estimator and admissibility
+// decision), and nothing is contracted into FMA (-ffp-contract=off) whatever instruction set
+// the batch is compiled for. seed_kernel_test compares batch and single runs bit for bit.
+//
 // The truth is cmkf::seed::TruthSimulator's, bit for bit (same streams, same operations in the
 // same order; the normals come from NormalStream): `cmkf simulate --seed S --run r`
 // reproduces run r of a campaign with seed S. The filter reads only the fixes and the IMU.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <optional>
 #include <vector>
@@ -36,6 +45,28 @@ namespace cmkf::mc::detail {
 /// operation is the IEEE operation per lane, exactly as scalar code would do it).
 using d2 = double __attribute__((vector_size(16)));
 
+/// Runs per batch the kernel is instantiated for (1: one run at a time).
+inline constexpr int kMaxBatchRuns = 4;
+
+/// W runs' axes: lanes 2j (x) and 2j + 1 (y) are run j's; W = 1 is d2. (Specialised one by
+/// one: GCC drops a vector_size that depends on a template parameter in an alias.)
+template <int W>
+struct BatchVector;
+template <>
+struct BatchVector<1> {
+  using type = d2;
+};
+template <>
+struct BatchVector<2> {
+  using type = double __attribute__((vector_size(32)));
+};
+template <>
+struct BatchVector<4> {
+  using type = double __attribute__((vector_size(64)));
+};
+template <int W>
+using dbatch = typename BatchVector<W>::type;
+
 inline d2 splat(double a) { return d2{a, a}; }
 inline d2 lanes(double x, double y) { return d2{x, y}; }
 inline d2 vsqrt(d2 a) {
@@ -44,6 +75,43 @@ inline d2 vsqrt(d2 a) {
 #else
   return d2{std::sqrt(a[0]), std::sqrt(a[1])};
 #endif
+}
+
+/// `a` in every lane.
+template <int W>
+inline dbatch<W> bsplat(double a) {
+  dbatch<W> v;
+  for (int l = 0; l < 2 * W; ++l) v[l] = a;
+  return v;
+}
+/// The per-axis pair `a` repeated for each run.
+template <int W>
+inline dbatch<W> brep(d2 a) {
+  dbatch<W> v;
+  for (int j = 0; j < W; ++j) {
+    v[2 * j] = a[0];
+    v[2 * j + 1] = a[1];
+  }
+  return v;
+}
+/// Run j's pair of lanes.
+template <int W>
+inline d2 bpick(dbatch<W> v, int j) {
+  if constexpr (W == 1) {
+    return v;
+  } else {
+    return d2{v[2 * j], v[2 * j + 1]};
+  }
+}
+/// Lane-wise square root (correctly rounded, like std::sqrt).
+template <int W>
+inline dbatch<W> bsqrt(dbatch<W> a) {
+  if constexpr (W == 1) {
+    return vsqrt(a);
+  } else {
+    for (int l = 0; l < 2 * W; ++l) a[l] = __builtin_sqrt(a[l]);
+    return a;
+  }
 }
 
 /// What one step of one run gives the accumulators. Values are after the measurement update
@@ -95,26 +163,41 @@ class SeedKernel {
   std::int64_t steps() const { return K_; }
   double dt() const { return T_; }
   bool adaptive() const { return estimator_ != KernelEstimator::Fixed; }
+  /// Whether the estimator is written out in the lanes ("fixed", "seed"), not the library's.
+  bool vectorised() const { return estimator_ != KernelEstimator::Library; }
 
   /// Runs one campaign run; calls sink(view) for k = 0 .. steps(), in order.
   template <class Sink>
   void run(std::uint64_t seed, std::uint64_t run, Sink& sink) const {
+    Sink* sinks[1] = {&sink};
+    run_batch<1>(seed, run, sinks);
+  }
+
+  /// Runs first_run .. first_run + W - 1 in lock-step; for each k = 0 .. steps() in order,
+  /// calls sinks[j](view) for j = 0 .. W - 1 in order with run first_run + j's view. Each run's
+  /// views are bit-identical to run()'s.
+  template <int W, class Sink>
+  void run_batch(std::uint64_t seed, std::uint64_t first_run, Sink* const* sinks) const {
+    static_assert(W >= 1 && W <= kMaxBatchRuns && (W & (W - 1)) == 0);
     switch (estimator_) {
       case KernelEstimator::Fixed:
-        run_impl<KernelEstimator::Fixed>(seed, run, sink);
+        run_impl<KernelEstimator::Fixed, W>(seed, first_run, sinks);
         break;
       case KernelEstimator::Seed:
-        run_impl<KernelEstimator::Seed>(seed, run, sink);
+        run_impl<KernelEstimator::Seed, W>(seed, first_run, sinks);
         break;
       case KernelEstimator::Library:
-        run_impl<KernelEstimator::Library>(seed, run, sink);
+        run_impl<KernelEstimator::Library, W>(seed, first_run, sinks);
         break;
     }
   }
 
  private:
-  template <KernelEstimator kEstimator, class Sink>
-  void run_impl(std::uint64_t seed, std::uint64_t run, Sink& sink) const;
+  template <KernelEstimator kEstimator, int W, class Sink>
+  void run_impl(std::uint64_t seed, std::uint64_t first_run, Sink* const* sinks) const;
+  /// Library: a copy of the prototype in `slot`, not started. Out of line, so that the batch
+  /// kernels compiled for wider vectors (seed_recorder.cpp) do not inline the estimators.
+  SeedEstimator* new_estimator(std::optional<SeedEstimators>& slot) const;
 
   std::int64_t K_ = 0;
   double T_ = 0.0;
@@ -138,201 +221,271 @@ class SeedKernel {
   d2 pa_[3][2]{}, pb_[3][2]{}, wu_[3]{}, eF_[3][3]{}, eB_[3]{}, g_[6]{}, offset_{};
 };
 
-template <KernelEstimator kEstimator, class Sink>
-void SeedKernel::run_impl(std::uint64_t seed, std::uint64_t run, Sink& sink) const {
-  NormalStream nx({seed, run, 0}), ny({seed, run, 1});
-  const d2 T = splat(T_);
-  const d2 hTT = splat(hTT_);
+template <KernelEstimator kEstimator, int W, class Sink>
+void SeedKernel::run_impl(std::uint64_t seed, std::uint64_t first_run, Sink* const* sinks) const {
+  using V = dbatch<W>;
+  // Run j draws from its own two streams, exactly as a run on its own does.
+  std::array<std::optional<NormalStream>, W> nx, ny;
+  for (int j = 0; j < W; ++j) {
+    nx[j].emplace(StreamKey{seed, first_run + static_cast<std::uint64_t>(j), 0});
+    ny[j].emplace(StreamKey{seed, first_run + static_cast<std::uint64_t>(j), 1});
+  }
+  const auto draw = [&]() {
+    V n;
+    for (int j = 0; j < W; ++j) {
+      n[2 * j] = nx[j]->normal();
+      n[2 * j + 1] = ny[j]->normal();
+    }
+    return n;
+  };
+  const V T = bsplat<W>(T_);
+  const V hTT = bsplat<W>(hTT_);
+  const V zero = bsplat<W>(0.0);
+  // Constants, repeated for each run.
+  const V t_phi = brep<W>(t_phi_), t_sd_w = brep<W>(t_sd_w_), t_sd_nu = brep<W>(t_sd_nu_),
+          t_sd_r = brep<W>(t_sd_r_), t_sd_v = brep<W>(t_sd_v_);
+  const V f_T = brep<W>(f_T_), f_02 = brep<W>(f_02_), f_12 = brep<W>(f_12_),
+          f_phi = brep<W>(f_phi_), f_b0 = brep<W>(f_b0_), f_b1 = brep<W>(f_b1_);
+  const V q_00 = brep<W>(q_00_), q_01 = brep<W>(q_01_), q_11 = brep<W>(q_11_),
+          q_bb = brep<W>(q_bb_), R_r = brep<W>(R_r_), R_v = brep<W>(R_v_);
+  V pa[3][2], pb[3][2], wu[3], eF[3][3], eB[3], g[6];
+  for (int i = 0; i < 3; ++i) {
+    for (int c = 0; c < 2; ++c) {
+      pa[i][c] = brep<W>(pa_[i][c]);
+      pb[i][c] = brep<W>(pb_[i][c]);
+    }
+    wu[i] = brep<W>(wu_[i]);
+    for (int c = 0; c < 3; ++c) eF[i][c] = brep<W>(eF_[i][c]);
+    eB[i] = brep<W>(eB_[i]);
+  }
+  for (int i = 0; i < 6; ++i) g[i] = brep<W>(g_[i]);
+  const V offset = brep<W>(offset_);
   // Truth at k = 0 (TruthSimulator's constructor: b_0, then the fix noise r, v per axis).
-  d2 b = t_sigma_ * lanes(nx.normal(), ny.normal());
-  d2 r = t_r0_, v = t_v0_;
-  d2 zr = r + t_sd_r_ * lanes(nx.normal(), ny.normal());
-  d2 zv = v + t_sd_v_ * lanes(nx.normal(), ny.normal());
-  // Fault injection, as TruthSimulator::draw_fix: a delay line of the drawn fixes.
+  V b = brep<W>(t_sigma_) * draw();
+  V r = brep<W>(t_r0_), v = brep<W>(t_v0_);
+  V zr = r + t_sd_r * draw();
+  V zv = v + t_sd_v * draw();
+  // Fault injection, as TruthSimulator::draw_fix: a delay line of the drawn fixes. Kept as
+  // plain doubles (copied in and out): heap storage of a 64-byte vector type is not
+  // guaranteed its alignment in every instruction-set build of this code.
   const auto delay_len = static_cast<std::size_t>(fix_delay_) + 1;
-  std::vector<d2> line_r, line_v;
+  std::vector<double> line_r, line_v;
+  const auto store = [](std::vector<double>& line, std::size_t i, const V& x) {
+    std::memcpy(line.data() + i * (2 * W), &x, sizeof x);
+  };
+  const auto load = [](const std::vector<double>& line, std::size_t i) {
+    V x;
+    std::memcpy(&x, line.data() + i * (2 * W), sizeof x);
+    return x;
+  };
   if (fix_delay_ > 0) {
-    line_r.assign(delay_len, zr);
-    line_v.assign(delay_len, zv);
+    line_r.resize(delay_len * 2 * W);
+    line_v.resize(delay_len * 2 * W);
+    for (std::size_t i = 0; i < delay_len; ++i) {
+      store(line_r, i, zr);
+      store(line_v, i, zv);
+    }
   }
   const int per_step = student_ ? 8 : 4;
   // Filter initialised from the first fix (seed::initial_state_from_fix).
-  d2 xr = zr, xv = zv, xb = splat(0.0);
-  d2 p00 = R_r_, p01 = splat(0.0), p02 = splat(0.0), p11 = R_v_, p12 = splat(0.0), p22 = P0_bb_;
+  V xr = zr, xv = zv, xb = zero;
+  V p00 = R_r, p01 = zero, p02 = zero, p11 = R_v, p12 = zero, p22 = brep<W>(P0_bb_);
   // Estimator.
-  d2 theta = theta0_;
+  V theta = brep<W>(theta0_);
   // The covariance-matching estimate is undefined before its first sample; "fixed" has its
   // value; a library estimator says what it has after start().
-  d2 raw = kEstimator == KernelEstimator::Seed ? splat(std::numeric_limits<double>::quiet_NaN())
-                                               : theta0_;
+  V raw = kEstimator == KernelEstimator::Seed ? bsplat<W>(std::numeric_limits<double>::quiet_NaN())
+                                              : brep<W>(theta0_);
   // Library: one estimator per run, started from the first fix like the filter.
-  std::optional<SeedEstimators> library;
-  SeedEstimator* est = nullptr;
+  std::array<std::optional<SeedEstimators>, W> library;
+  std::array<SeedEstimator*, W> est{};
   if constexpr (kEstimator == KernelEstimator::Library) {
-    library.emplace(*library_prototype_);
-    est = &as_seed_estimator(*library);
-    est->start(Vector<4>(zr[0], zv[0], zr[1], zv[1]));
-    const NoiseEstimate& e = est->estimate();
-    theta = lanes(e.theta(0), e.theta(1));
-    raw = lanes(e.theta_latest(0), e.theta_latest(1));
+    for (int j = 0; j < W; ++j) {
+      est[j] = new_estimator(library[j]);
+      est[j]->start(Vector<4>(zr[2 * j], zv[2 * j], zr[2 * j + 1], zv[2 * j + 1]));
+      const NoiseEstimate& e = est[j]->estimate();
+      theta[2 * j] = e.theta(0);
+      theta[2 * j + 1] = e.theta(1);
+      raw[2 * j] = e.theta_latest(0);
+      raw[2 * j + 1] = e.theta_latest(1);
+    }
   }
-  d2 zr_prev = zr, zv_prev = zv, u_prev = splat(0.0);
-  d2 xbp0 = splat(0.0), xbp1 = splat(0.0), xbp2 = splat(0.0);
-  d2 s00 = splat(0.0), s01 = splat(0.0), s02 = splat(0.0), s11 = splat(0.0), s12 = splat(0.0),
-     s22 = splat(0.0);
+  V zr_prev = zr, zv_prev = zv, u_prev = zero;
+  V xbp0 = zero, xbp1 = zero, xbp2 = zero;
+  V s00 = zero, s01 = zero, s02 = zero, s11 = zero, s12 = zero, s22 = zero;
   double samples = 0.0;
-  std::int64_t inadmissible = 0;
+  std::array<std::int64_t, W> inadmissible{};
+  V nis = zero, w_r = zero, w_v = zero, u = zero, acc = zero;
 
   StepView view;
   const auto emit = [&](std::int64_t k) {
-    view.k = k;
-    view.x_r = r;
-    view.x_v = v;
-    view.x_b = b;
-    view.xh_r = xr;
-    view.xh_v = xv;
-    view.xh_b = xb;
-    view.e_r = xr - r;
-    view.e_v = xv - v;
-    view.e_b = xb - b;
-    view.p_rr = p00;
-    view.p_vv = p11;
-    view.p_bb = p22;
+    const V e_r = xr - r, e_v = xv - v, e_b = xb - b;
     // NEES e^T P^-1 e through P = L D L^T (no square roots).
-    const d2 id0 = 1.0 / p00;
-    const d2 l10 = p01 * id0, l20 = p02 * id0;
-    const d2 d1 = p11 - l10 * p01;
-    const d2 t12 = p12 - l20 * p01;
-    const d2 id1 = 1.0 / d1;
-    const d2 l21 = t12 * id1;
-    const d2 dd2 = p22 - l20 * p02 - l21 * t12;
-    const d2 y0 = view.e_r;
-    const d2 y1 = view.e_v - l10 * y0;
-    const d2 y2 = view.e_b - l20 * y0 - l21 * y1;
-    view.nees = y0 * y0 * id0 + y1 * y1 * id1 + y2 * y2 / dd2;
+    const V id0 = 1.0 / p00;
+    const V l10 = p01 * id0, l20 = p02 * id0;
+    const V d1 = p11 - l10 * p01;
+    const V t12 = p12 - l20 * p01;
+    const V id1 = 1.0 / d1;
+    const V l21 = t12 * id1;
+    const V dd2 = p22 - l20 * p02 - l21 * t12;
+    const V y0 = e_r;
+    const V y1 = e_v - l10 * y0;
+    const V y2 = e_b - l20 * y0 - l21 * y1;
+    const V nees = y0 * y0 * id0 + y1 * y1 * id1 + y2 * y2 / dd2;
     // Reciprocals: multiplications are cheaper than divisions on this path (rounding only).
-    view.nc_r = view.e_r * view.e_r * id0;
-    view.nc_v = view.e_v * view.e_v * (1.0 / p11);
-    view.nc_b = view.e_b * view.e_b * (1.0 / p22);
-    view.theta = theta;
-    view.raw = raw;
-    view.inadmissible_steps = inadmissible;
-    sink(view);
+    const V nc_r = e_r * e_r * id0;
+    const V nc_v = e_v * e_v * (1.0 / p11);
+    const V nc_b = e_b * e_b * (1.0 / p22);
+    view.k = k;
+    for (int j = 0; j < W; ++j) {
+      view.x_r = bpick<W>(r, j);
+      view.x_v = bpick<W>(v, j);
+      view.x_b = bpick<W>(b, j);
+      view.xh_r = bpick<W>(xr, j);
+      view.xh_v = bpick<W>(xv, j);
+      view.xh_b = bpick<W>(xb, j);
+      view.e_r = bpick<W>(e_r, j);
+      view.e_v = bpick<W>(e_v, j);
+      view.e_b = bpick<W>(e_b, j);
+      view.p_rr = bpick<W>(p00, j);
+      view.p_vv = bpick<W>(p11, j);
+      view.p_bb = bpick<W>(p22, j);
+      view.nc_r = bpick<W>(nc_r, j);
+      view.nc_v = bpick<W>(nc_v, j);
+      view.nc_b = bpick<W>(nc_b, j);
+      view.nees = bpick<W>(nees, j);
+      view.nis = bpick<W>(nis, j);
+      view.w_r = bpick<W>(w_r, j);
+      view.w_v = bpick<W>(w_v, j);
+      view.theta = bpick<W>(theta, j);
+      view.raw = bpick<W>(raw, j);
+      view.u = bpick<W>(u, j);
+      view.acc = bpick<W>(acc, j);
+      view.inadmissible_steps = inadmissible[static_cast<std::size_t>(j)];
+      (*sinks[j])(view);
+    }
   };
   emit(0);
 
   for (std::int64_t k = 1; k <= K_; ++k) {
     // --- truth, t_{k-1} -> t_k (TruthSimulator::advance: nu, w, then the fix noise) -------
-    const d2 acc = acc_[static_cast<std::size_t>(k - 1)];
-    const double* nxp = nx.take(per_step);
-    const double* nyp = ny.take(per_step);
-    d2 vrw = lanes(nxp[0], nyp[0]);
+    acc = brep<W>(acc_[static_cast<std::size_t>(k - 1)]);
+    std::array<const double*, W> nxp, nyp;
+    for (int j = 0; j < W; ++j) {
+      nxp[j] = nx[j]->take(per_step);
+      nyp[j] = ny[j]->take(per_step);
+    }
+    const auto at = [&](int i) {
+      V n;
+      for (int j = 0; j < W; ++j) {
+        n[2 * j] = nxp[j][i];
+        n[2 * j + 1] = nyp[j][i];
+      }
+      return n;
+    };
+    V vrw = at(0);
+    int next = 1;
     if (student_) {
       // TruthSimulator::vrw_sample: g / sqrt(V / 4) / sqrt(2), V the sum of four squares.
-      d2 chi = splat(0.0);
+      V chi = zero;
       for (int i = 1; i <= 4; ++i) {
-        const d2 n = lanes(nxp[i], nyp[i]);
+        const V n = at(i);
         chi = chi + n * n;
       }
-      vrw = vrw / vsqrt(chi / 4.0) / std::sqrt(2.0);
-      nxp += 4;
-      nyp += 4;
+      vrw = vrw / bsqrt<W>(chi / 4.0) / std::sqrt(2.0);
+      next = 5;
     }
-    const d2 u = (T * acc + T * b) + t_sd_nu_ * vrw;
+    u = (T * acc + T * b) + t_sd_nu * vrw;
     r = r + (T * v + hTT * acc);
     v = v + T * acc;
-    b = t_phi_ * b + t_sd_w_ * lanes(nxp[1], nyp[1]);
-    zr = r + t_sd_r_ * lanes(nxp[2], nyp[2]);
-    zv = v + t_sd_v_ * lanes(nxp[3], nyp[3]);
+    b = t_phi * b + t_sd_w * at(next);
+    zr = r + t_sd_r * at(next + 1);
+    zv = v + t_sd_v * at(next + 2);
     if (fix_delay_ > 0) {
-      line_r[static_cast<std::size_t>(k) % delay_len] = zr;
-      line_v[static_cast<std::size_t>(k) % delay_len] = zv;
+      store(line_r, static_cast<std::size_t>(k) % delay_len, zr);
+      store(line_v, static_cast<std::size_t>(k) % delay_len, zv);
       const auto src = static_cast<std::size_t>(std::max<std::int64_t>(0, k - fix_delay_));
-      zr = line_r[src % delay_len];
-      zv = line_v[src % delay_len];
+      zr = load(line_r, src % delay_len);
+      zv = load(line_v, src % delay_len);
     }
 
     // --- filter prediction with the S_v in force (data up to z_{k-1}) -------------------
-    xr = xr + f_T_ * xv + f_02_ * xb + f_b0_ * u;
-    xv = xv + f_12_ * xb + f_b1_ * u;
-    xb = f_phi_ * xb;
+    xr = xr + f_T * xv + f_02 * xb + f_b0 * u;
+    xv = xv + f_12 * xb + f_b1 * u;
+    xb = f_phi * xb;
     {
       // P^- = F P F^T + Q0 + theta Phi, written out for F's pattern (upper triangle).
-      const d2 a00 = p00 + f_T_ * p01 + f_02_ * p02;
-      const d2 a01 = p01 + f_T_ * p11 + f_02_ * p12;
-      const d2 a02 = p02 + f_T_ * p12 + f_02_ * p22;
-      const d2 a11 = p11 + f_12_ * p12;
-      const d2 a12 = p12 + f_12_ * p22;
-      const d2 a22 = f_phi_ * p22;
-      p00 = a00 + f_T_ * a01 + f_02_ * a02 + theta * q_00_;
-      p01 = a01 + f_12_ * a02 + theta * q_01_;
-      p02 = f_phi_ * a02;
-      p11 = a11 + f_12_ * a12 + theta * q_11_;
-      p12 = f_phi_ * a12;
-      p22 = f_phi_ * a22 + q_bb_;
+      const V a00 = p00 + f_T * p01 + f_02 * p02;
+      const V a01 = p01 + f_T * p11 + f_02 * p12;
+      const V a02 = p02 + f_T * p12 + f_02 * p22;
+      const V a11 = p11 + f_12 * p12;
+      const V a12 = p12 + f_12 * p22;
+      const V a22 = f_phi * p22;
+      p00 = a00 + f_T * a01 + f_02 * a02 + theta * q_00;
+      p01 = a01 + f_12 * a02 + theta * q_01;
+      p02 = f_phi * a02;
+      p11 = a11 + f_12 * a12 + theta * q_11;
+      p12 = f_phi * a12;
+      p22 = f_phi * a22 + q_bb;
     }
 
     // --- measurement update with z_k (Joseph form, seed eq. 27) -------------------------
-    const d2 S00 = p00 + R_r_, S01 = p01, S11 = p11 + R_v_;
-    const d2 nu_r = zr - xr, nu_v = zv - xv;
-    const d2 il00 = 1.0 / vsqrt(S00);
-    const d2 l10 = S01 * il00;
-    const d2 il11 = 1.0 / vsqrt(S11 - l10 * l10);
-    const d2 w_r = nu_r * il00;
-    const d2 w_v = (nu_v - l10 * w_r) * il11;
-    const d2 idet = 1.0 / (S00 * S11 - S01 * S01);
-    const d2 k00 = (p00 * S11 - p01 * S01) * idet, k01 = (p01 * S00 - p00 * S01) * idet;
-    const d2 k10 = (p01 * S11 - p11 * S01) * idet, k11 = (p11 * S00 - p01 * S01) * idet;
-    const d2 k20 = (p02 * S11 - p12 * S01) * idet, k21 = (p12 * S00 - p02 * S01) * idet;
+    const V S00 = p00 + R_r, S01 = p01, S11 = p11 + R_v;
+    const V nu_r = zr - xr, nu_v = zv - xv;
+    const V il00 = 1.0 / bsqrt<W>(S00);
+    const V l10 = S01 * il00;
+    const V il11 = 1.0 / bsqrt<W>(S11 - l10 * l10);
+    w_r = nu_r * il00;
+    w_v = (nu_v - l10 * w_r) * il11;
+    const V idet = 1.0 / (S00 * S11 - S01 * S01);
+    const V k00 = (p00 * S11 - p01 * S01) * idet, k01 = (p01 * S00 - p00 * S01) * idet;
+    const V k10 = (p01 * S11 - p11 * S01) * idet, k11 = (p11 * S00 - p01 * S01) * idet;
+    const V k20 = (p02 * S11 - p12 * S01) * idet, k21 = (p12 * S00 - p02 * S01) * idet;
     xr = xr + k00 * nu_r + k01 * nu_v;
     xv = xv + k10 * nu_r + k11 * nu_v;
     xb = xb + k20 * nu_r + k21 * nu_v;
     {
       // (I - KH) P (I - KH)^T + K R K^T with M = I - KH = [1-k00 -k01 0; -k10 1-k11 0;
       // -k20 -k21 1].
-      const d2 m00 = 1.0 - k00, m01 = -k01, m10 = -k10, m11 = 1.0 - k11, m20 = -k20, m21 = -k21;
-      const d2 b00 = m00 * p00 + m01 * p01, b01 = m00 * p01 + m01 * p11,
-               b02 = m00 * p02 + m01 * p12;
-      const d2 b10 = m10 * p00 + m11 * p01, b11 = m10 * p01 + m11 * p11,
-               b12 = m10 * p02 + m11 * p12;
-      const d2 b20 = m20 * p00 + m21 * p01 + p02, b21 = m20 * p01 + m21 * p11 + p12,
-               b22 = m20 * p02 + m21 * p12 + p22;
-      const d2 rk00 = R_r_ * k00, rk01 = R_v_ * k01, rk10 = R_r_ * k10, rk11 = R_v_ * k11;
+      const V m00 = 1.0 - k00, m01 = -k01, m10 = -k10, m11 = 1.0 - k11, m20 = -k20, m21 = -k21;
+      const V b00 = m00 * p00 + m01 * p01, b01 = m00 * p01 + m01 * p11, b02 = m00 * p02 + m01 * p12;
+      const V b10 = m10 * p00 + m11 * p01, b11 = m10 * p01 + m11 * p11, b12 = m10 * p02 + m11 * p12;
+      const V b20 = m20 * p00 + m21 * p01 + p02, b21 = m20 * p01 + m21 * p11 + p12,
+              b22 = m20 * p02 + m21 * p12 + p22;
+      const V rk00 = R_r * k00, rk01 = R_v * k01, rk10 = R_r * k10, rk11 = R_v * k11;
       p00 = b00 * m00 + b01 * m01 + (rk00 * k00 + rk01 * k01);
       p01 = b00 * m10 + b01 * m11 + (rk00 * k10 + rk01 * k11);
       p02 = b00 * m20 + b01 * m21 + b02 + (rk00 * k20 + rk01 * k21);
       p11 = b10 * m10 + b11 * m11 + (rk10 * k10 + rk11 * k11);
       p12 = b10 * m20 + b11 * m21 + b12 + (rk10 * k20 + rk11 * k21);
-      p22 = b20 * m20 + b21 * m21 + b22 + (R_r_ * k20 * k20 + R_v_ * k21 * k21);
+      p22 = b20 * m20 + b21 * m21 + b22 + (R_r * k20 * k20 + R_v * k21 * k21);
     }
-    view.nis = w_r * w_r + w_v * w_v;
-    view.w_r = w_r;
-    view.w_v = w_v;
-    view.u = u;
-    view.acc = acc;
+    nis = w_r * w_r + w_v * w_v;
 
     // --- estimator update with (u_{k-1}, z_k) ---------------------------------------------
     if constexpr (kEstimator == KernelEstimator::Library) {
-      est->update(Vector<2>(u[0], u[1]), Vector<4>(zr[0], zv[0], zr[1], zv[1]));
-      const NoiseEstimate& e = est->estimate();
-      theta = lanes(e.theta(0), e.theta(1));
-      raw = lanes(e.theta_latest(0), e.theta_latest(1));
-      inadmissible = e.inadmissible_steps;
+      for (int j = 0; j < W; ++j) {
+        est[j]->update(Vector<2>(u[2 * j], u[2 * j + 1]),
+                       Vector<4>(zr[2 * j], zv[2 * j], zr[2 * j + 1], zv[2 * j + 1]));
+        const NoiseEstimate& e = est[j]->estimate();
+        theta[2 * j] = e.theta(0);
+        theta[2 * j + 1] = e.theta(1);
+        raw[2 * j] = e.theta_latest(0);
+        raw[2 * j + 1] = e.theta_latest(1);
+        inadmissible[static_cast<std::size_t>(j)] = e.inadmissible_steps;
+      }
     }
     if constexpr (kEstimator == KernelEstimator::Seed) {
-      const d2 xb0 =
-          pa_[0][0] * zr_prev + pa_[0][1] * zv_prev + pb_[0][0] * zr + pb_[0][1] * zv - wu_[0] * u;
-      const d2 xb1 =
-          pa_[1][0] * zr_prev + pa_[1][1] * zv_prev + pb_[1][0] * zr + pb_[1][1] * zv - wu_[1] * u;
-      const d2 xb2 =
-          pa_[2][0] * zr_prev + pa_[2][1] * zv_prev + pb_[2][0] * zr + pb_[2][1] * zv - wu_[2] * u;
+      const V xb0 =
+          pa[0][0] * zr_prev + pa[0][1] * zv_prev + pb[0][0] * zr + pb[0][1] * zv - wu[0] * u;
+      const V xb1 =
+          pa[1][0] * zr_prev + pa[1][1] * zv_prev + pb[1][0] * zr + pb[1][1] * zv - wu[1] * u;
+      const V xb2 =
+          pa[2][0] * zr_prev + pa[2][1] * zv_prev + pb[2][0] * zr + pb[2][1] * zv - wu[2] * u;
       if (k >= 2) {
-        const d2 Z0 =
-            xb0 - (eF_[0][0] * xbp0 + eF_[0][1] * xbp1 + eF_[0][2] * xbp2) - eB_[0] * u_prev;
-        const d2 Z1 =
-            xb1 - (eF_[1][0] * xbp0 + eF_[1][1] * xbp1 + eF_[1][2] * xbp2) - eB_[1] * u_prev;
-        const d2 Z2 =
-            xb2 - (eF_[2][0] * xbp0 + eF_[2][1] * xbp1 + eF_[2][2] * xbp2) - eB_[2] * u_prev;
+        const V Z0 = xb0 - (eF[0][0] * xbp0 + eF[0][1] * xbp1 + eF[0][2] * xbp2) - eB[0] * u_prev;
+        const V Z1 = xb1 - (eF[1][0] * xbp0 + eF[1][1] * xbp1 + eF[1][2] * xbp2) - eB[1] * u_prev;
+        const V Z2 = xb2 - (eF[2][0] * xbp0 + eF[2][1] * xbp1 + eF[2][2] * xbp2) - eB[2] * u_prev;
         s00 = s00 + Z0 * Z0;
         s01 = s01 + Z0 * Z1;
         s02 = s02 + Z0 * Z2;
@@ -340,15 +493,19 @@ void SeedKernel::run_impl(std::uint64_t seed, std::uint64_t run, Sink& sink) con
         s12 = s12 + Z1 * Z2;
         s22 = s22 + Z2 * Z2;
         samples += 1.0;
-        const d2 inv_n = splat(1.0 / samples);
-        raw = (g_[0] * s00 + g_[1] * s01 + g_[2] * s02 + g_[3] * s11 + g_[4] * s12 + g_[5] * s22) *
-                  inv_n -
-              offset_;
-        // The seed's rule, jointly: the pair is used only when both values are positive.
-        if (raw[0] > 0.0 && raw[1] > 0.0) {
-          theta = raw;
-        } else {
-          ++inadmissible;
+        const V inv_n = bsplat<W>(1.0 / samples);
+        raw =
+            (g[0] * s00 + g[1] * s01 + g[2] * s02 + g[3] * s11 + g[4] * s12 + g[5] * s22) * inv_n -
+            offset;
+        // The seed's rule, jointly per run: the pair is used only when both values are
+        // positive.
+        for (int j = 0; j < W; ++j) {
+          if (raw[2 * j] > 0.0 && raw[2 * j + 1] > 0.0) {
+            theta[2 * j] = raw[2 * j];
+            theta[2 * j + 1] = raw[2 * j + 1];
+          } else {
+            ++inadmissible[static_cast<std::size_t>(j)];
+          }
         }
       }
       xbp0 = xb0;

@@ -22,7 +22,7 @@ RunRecorder::RunRecorder(const Plan& plan)
   ck_values_.assign(4 * plan.ck_steps.size(), kNaN);
 }
 
-void RunRecorder::begin(std::int64_t run, ChunkData& chunk) {
+[[gnu::noinline]] void RunRecorder::begin(std::int64_t run, ChunkData& chunk) {
   chunk_ = &chunk;
   run_ = run;
   slot_ = run - chunk.first_run();
@@ -42,20 +42,22 @@ void RunRecorder::begin(std::int64_t run, ChunkData& chunk) {
   }
   den_r_ = den_v_ = quad_r_ = quad_v_ = splat(0.0);
   white_n_ = 0;
+  white_head_ = 0;
   inadmissible_ = 0;
   have_pending_ = false;
-  raw_ = nullptr;
-  if (run < plan_.raw_runs) {
-    raw_ = &chunk.raw_text(run);
+  blocks_.clear();
+  raw_on_ = run < plan_.raw_runs;
+  raw_.clear();
+  if (raw_on_) {
     // About 550 bytes per row at full precision.
-    raw_->reserve(static_cast<std::size_t>(plan_.K / plan_.raw_every + 2) * 560);
-    *raw_ = raw_header_;
-    raw_->push_back('\n');
+    raw_.reserve(static_cast<std::size_t>(plan_.K / plan_.raw_every + 2) * 560);
+    raw_ = raw_header_;
+    raw_.push_back('\n');
   }
 }
 
-void RunRecorder::flush_block() {
-  std::string& s = chunk_->blocks_text();
+[[gnu::noinline]] void RunRecorder::flush_block() {
+  std::string& s = blocks_;
   const double n = static_cast<double>(blk_n_);
   fmt::format_to(std::back_inserter(s), "{},{},", run_, plan_.block_index[blk_]);
   cell(s, plan_.block_t0[blk_]);
@@ -82,19 +84,21 @@ void RunRecorder::whiteness(const StepView& v) {
   den_v_ += sq_v;
   quad_r_ += sq_r * sq_r;
   quad_v_ += sq_v * sq_v;
+  // The ring holds w(n - L) at (head - L) mod kLags, head = n mod kLags.
   const std::int64_t n = white_n_;
-  const std::int64_t lags = std::min<std::int64_t>(n, kLags);
-  for (std::int64_t L = 1; L <= lags; ++L) {
-    const auto j = static_cast<std::size_t>((n - L) % kLags);
+  const int lags = static_cast<int>(std::min<std::int64_t>(n, kLags));
+  for (int L = 1; L <= lags; ++L) {
+    const int j = white_head_ >= L ? white_head_ - L : white_head_ - L + kLags;
     num_r_[L - 1] += ring_r_[j] * v.w_r;
     num_v_[L - 1] += ring_v_[j] * v.w_v;
   }
-  ring_r_[n % kLags] = v.w_r;
-  ring_v_[n % kLags] = v.w_v;
+  ring_r_[white_head_] = v.w_r;
+  ring_v_[white_head_] = v.w_v;
+  white_head_ = white_head_ + 1 == kLags ? 0 : white_head_ + 1;
   ++white_n_;
 }
 
-void RunRecorder::record(const StepView& v) {
+[[gnu::noinline]] void RunRecorder::record(const StepView& v) {
   double* s = chunk_->sums(rec_);
   s[SumIndex::nees()] += v.nees[0] + v.nees[1];
   if (v.k > 0) s[SumIndex::nis()] += v.nis[0] + v.nis[1];
@@ -115,7 +119,7 @@ void RunRecorder::record(const StepView& v) {
   next_rec_ = rec_ < plan_.rec_steps.size() ? plan_.rec_steps[rec_] : -1;
 }
 
-void RunRecorder::checkpoint(const StepView& v) {
+[[gnu::noinline]] void RunRecorder::checkpoint(const StepView& v) {
   while (ck_ < plan_.ck_steps.size() && plan_.ck_steps[ck_] == v.k) {
     ck_values_[4 * ck_] = v.theta[0];
     ck_values_[4 * ck_ + 1] = v.theta[1];
@@ -126,7 +130,7 @@ void RunRecorder::checkpoint(const StepView& v) {
   next_ck_ = ck_ < plan_.ck_steps.size() ? plan_.ck_steps[ck_] : -1;
 }
 
-void RunRecorder::raw_step(const StepView& v) {
+[[gnu::noinline]] void RunRecorder::raw_step(const StepView& v) {
   if (have_pending_) {
     raw_row(pending_, &v);
     have_pending_ = false;
@@ -141,8 +145,8 @@ void RunRecorder::raw_step(const StepView& v) {
   }
 }
 
-void RunRecorder::raw_row(const StepView& row, const StepView* next) {
-  std::string& s = *raw_;
+[[gnu::noinline]] void RunRecorder::raw_row(const StepView& row, const StepView* next) {
+  std::string& s = raw_;
   time_cell(s, static_cast<double>(row.k) * plan_.dt);
   for (int a = 0; a < 2; ++a) {
     cell_sep(s, row.x_r[a]);
@@ -172,7 +176,7 @@ void RunRecorder::raw_row(const StepView& row, const StepView* next) {
   s.push_back('\n');
 }
 
-void RunRecorder::final_step(const StepView& v) {
+[[gnu::noinline]] void RunRecorder::final_step(const StepView& v) {
   for (int a = 0; a < 2; ++a) {
     final_err_[3 * a] = v.e_r[a];
     final_err_[3 * a + 1] = v.e_v[a];
@@ -184,7 +188,7 @@ void RunRecorder::final_step(const StepView& v) {
   inadmissible_ = v.inadmissible_steps;
 }
 
-void RunRecorder::end() {
+[[gnu::noinline]] void RunRecorder::end() {
   std::string& s = chunk_->runs_text();
   const double K = static_cast<double>(plan_.K);
   fmt::format_to(std::back_inserter(s), "{},{},{}", run_, plan_.seed, inadmissible_);
@@ -216,23 +220,143 @@ void RunRecorder::end() {
              white_n_ > 0 && den > 0.0 ? static_cast<double>(white_n_) * quad / (den * den) : kNaN);
   }
   s.push_back('\n');
+  chunk_->blocks_text() += blocks_;
+  if (raw_on_) chunk_->raw_text(run_) = std::move(raw_);
   chunk_->end_run();
 }
 
 // --- the seed kernel as a RunKernel -----------------------------------------------------------
 
-bool SeedRunKernel::run_chunk(const Plan& plan, ChunkData& chunk, std::int64_t first_run,
-                              std::int64_t count, const std::atomic<bool>* stop,
-                              std::atomic<std::int64_t>& runs_done) const {
-  RunRecorder rec(plan);
-  for (std::int64_t r = first_run; r < first_run + count; ++r) {
+namespace {
+
+using BatchFn = void (*)(const SeedKernel&, std::uint64_t, std::uint64_t, RunRecorder* const*);
+
+template <int W>
+void batch_baseline(const SeedKernel& kernel, std::uint64_t seed, std::uint64_t first_run,
+                    RunRecorder* const* sinks) {
+  kernel.run_batch<W>(seed, first_run, sinks);
+}
+
+// The batch compiled for wider vectors, chosen at run time (GCC on x86-64): the kernel and the
+// recorder's per-step dispatch are inlined into each (flatten; the recorder's helpers are
+// noinline, so the flattening stays small), so the lanes sit in 256- or 512-bit registers.
+// The bits are the baseline's: the same IEEE operations per lane, no FMA (-ffp-contract=off).
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define CMKF_BATCH_DISPATCH 1
+__attribute__((target("avx512f"), flatten)) void batch_avx512(const SeedKernel& kernel,
+                                                              std::uint64_t seed,
+                                                              std::uint64_t first_run,
+                                                              RunRecorder* const* sinks) {
+  kernel.run_batch<4>(seed, first_run, sinks);
+}
+__attribute__((target("avx2"), flatten)) void batch_avx2(const SeedKernel& kernel,
+                                                         std::uint64_t seed,
+                                                         std::uint64_t first_run,
+                                                         RunRecorder* const* sinks) {
+  kernel.run_batch<2>(seed, first_run, sinks);
+}
+#endif
+
+/// Runs `count` runs from `first_run`, W at a time in the kernel's lanes (`batch`) and the
+/// rest one at a time; each run's recorder ends in run order, so the chunk is the same
+/// whatever W.
+template <int W>
+bool run_runs(BatchFn batch, const SeedKernel& kernel, const Plan& plan, ChunkData& chunk,
+              std::int64_t first_run, std::int64_t count, const std::atomic<bool>* stop,
+              std::atomic<std::int64_t>& runs_done) {
+  std::vector<RunRecorder> recs(W, RunRecorder(plan));
+  RunRecorder* sinks[W];
+  for (int j = 0; j < W; ++j) sinks[j] = &recs[static_cast<std::size_t>(j)];
+  const std::int64_t end = first_run + count;
+  std::int64_t r = first_run;
+  for (; r + W <= end; r += W) {
     if (stop != nullptr && stop->load()) return false;
-    rec.begin(r, chunk);
-    kernel_.run(plan.seed, static_cast<std::uint64_t>(r), rec);
-    rec.end();
+    for (int j = 0; j < W; ++j) sinks[j]->begin(r + j, chunk);
+    batch(kernel, plan.seed, static_cast<std::uint64_t>(r), sinks);
+    for (int j = 0; j < W; ++j) sinks[j]->end();
+    runs_done.fetch_add(W);
+  }
+  for (; r < end; ++r) {
+    if (stop != nullptr && stop->load()) return false;
+    sinks[0]->begin(r, chunk);
+    kernel.run(plan.seed, static_cast<std::uint64_t>(r), *sinks[0]);
+    sinks[0]->end();
     runs_done.fetch_add(1);
   }
   return true;
+}
+
+int g_batch_override = 0;
+
+using RunRunsFn = bool (*)(BatchFn, const SeedKernel&, const Plan&, ChunkData&, std::int64_t,
+                           std::int64_t, const std::atomic<bool>*, std::atomic<std::int64_t>&);
+
+/// A batch width: its driver, its baseline build and, where compiled, its wide build with the
+/// CPU test that allows it.
+struct BatchWidth {
+  int runs;
+  RunRunsFn run;
+  BatchFn baseline;
+  BatchFn wide;       ///< null: none
+  bool (*cpu_has)();  ///< null: none
+};
+
+#ifdef CMKF_BATCH_DISPATCH
+bool has_avx512() { return __builtin_cpu_supports("avx512f") != 0; }
+bool has_avx2() { return __builtin_cpu_supports("avx2") != 0; }
+#endif
+
+/// Widest first.
+const BatchWidth kBatchWidths[] = {
+#ifdef CMKF_BATCH_DISPATCH
+    {4, &run_runs<4>, &batch_baseline<4>, &batch_avx512, &has_avx512},
+    {2, &run_runs<2>, &batch_baseline<2>, &batch_avx2, &has_avx2},
+#else
+    {4, &run_runs<4>, &batch_baseline<4>, nullptr, nullptr},
+    {2, &run_runs<2>, &batch_baseline<2>, nullptr, nullptr},
+#endif
+    {1, &run_runs<1>, &batch_baseline<1>, nullptr, nullptr},
+};
+
+bool wide_available(const BatchWidth& w) {
+  if (w.wide == nullptr) return false;
+  __builtin_cpu_init();
+  return w.cpu_has();
+}
+
+}  // namespace
+
+int seed_batch_runs() {
+  if (g_batch_override > 0) return g_batch_override;
+  for (const BatchWidth& w : kBatchWidths)
+    if (wide_available(w)) return w.runs;
+  return 1;
+}
+
+void set_seed_batch_runs(int runs) {
+  CMKF_ENSURE(runs == 0 || runs == 1 || runs == 2 || runs == 4,
+              "batch of {} runs: 0 (by the CPU), 1, 2 or 4", runs);
+  g_batch_override = runs;
+}
+
+int SeedRunKernel::runs_per_batch() const {
+  // The library's estimators (ml, gls, ...) cost most of a step and keep per-run state the
+  // lanes cannot share: batching them measured slower (cmkf_bench BM_Chunks/ml), so they run
+  // one at a time unless a test or benchmark chose.
+  return g_batch_override > 0 || kernel_.vectorised() ? seed_batch_runs() : 1;
+}
+
+bool SeedRunKernel::run_chunk(const Plan& plan, ChunkData& chunk, std::int64_t first_run,
+                              std::int64_t count, const std::atomic<bool>* stop,
+                              std::atomic<std::int64_t>& runs_done) const {
+  const int runs = runs_per_batch();
+  for (const BatchWidth& w : kBatchWidths) {
+    if (w.runs != runs) continue;
+    const BatchFn f = wide_available(w) ? w.wide : w.baseline;
+    return w.run(f, kernel_, plan, chunk, first_run, count, stop, runs_done);
+  }
+  CMKF_ENSURE(false, "no batch of {} runs", runs);
+  return false;
 }
 
 std::unique_ptr<RunKernel> make_seed_kernel(const Plan& plan) {

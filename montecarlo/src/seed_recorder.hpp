@@ -39,7 +39,7 @@ class RunRecorder {
     }
     if (k == next_rec_) record(v);
     if (k == next_ck_) checkpoint(v);
-    if (raw_ != nullptr) raw_step(v);
+    if (raw_on_) raw_step(v);
     if (k == plan_.K) final_step(v);
   }
 
@@ -73,17 +73,28 @@ class RunRecorder {
   // Whiteness: ring of the last kLags normalised innovations.
   d2 ring_r_[kLags]{}, ring_v_[kLags]{};
   std::int64_t white_n_ = 0;
+  int white_head_ = 0;  ///< white_n_ mod kLags
   d2 num_r_[kLags]{}, num_v_[kLags]{};
   d2 den_r_{}, den_v_{};
   d2 quad_r_{}, quad_v_{};  ///< sums of w^4 (kurtosis)
   // Final step and counters.
   std::int64_t inadmissible_ = 0;
   double final_err_[6]{}, final_sd_[6]{};
-  // Raw file of this run (nullptr if none): the row of step k waits for u_k.
-  std::string* raw_ = nullptr;
+  // This run's rows of blocks.csv and its raw file (if raw_on_), kept here and handed to the
+  // chunk by end(): the runs of a batch record side by side, the chunk takes them in run order.
+  std::string blocks_;
+  bool raw_on_ = false;
+  std::string raw_;  ///< the row of step k waits for u_k
   StepView pending_{};
   bool have_pending_ = false;
 };
+
+/// Runs per batch of the seed kernel in campaigns: 4 where the CPU has AVX-512, 2 with AVX2,
+/// else 1, unless set_seed_batch_runs chose (tests, benchmarks); a library estimator ("ml",
+/// ...) runs one at a time unless chosen. Outputs do not depend on it.
+int seed_batch_runs();
+/// 0: by the CPU (the default); 1, 2 or 4: that many. @throws cmkf::Error otherwise.
+void set_seed_batch_runs(int runs);
 
 /// The seed kernel as a campaign RunKernel (what make_seed_kernel returns).
 class SeedRunKernel final : public RunKernel {
@@ -93,6 +104,7 @@ class SeedRunKernel final : public RunKernel {
   bool run_chunk(const Plan& plan, ChunkData& chunk, std::int64_t first_run, std::int64_t count,
                  const std::atomic<bool>* stop,
                  std::atomic<std::int64_t>& runs_done) const override;
+  int runs_per_batch() const override;
 
  private:
   SeedKernel kernel_;

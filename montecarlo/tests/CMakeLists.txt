@@ -17,11 +17,11 @@ target_compile_definitions(model_spec_tests PRIVATE
   CMKF_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 
 # The campaign engine: bit-exact random numbers and truth, the per-axis fast path against the
-# 6-state filter, the accumulators against direct computation, and byte-identity across
+# 6-state filter, batches of runs against single runs, the accumulators against direct computation, and byte-identity across
 # threads, shards and interruptions.
 cmkf_add_gtest(campaign_tests
-  SOURCES seed_kernel_test.cpp campaign_test.cpp campaign_config_test.cpp campaign_model_test.cpp
-          model_kernel_test.cpp
+  SOURCES seed_kernel_test.cpp seed_batch_test.cpp campaign_test.cpp campaign_config_test.cpp
+          campaign_model_test.cpp model_kernel_test.cpp
   LIBS cmkf::montecarlo cmkf::verification
   LABELS unit)
 target_include_directories(campaign_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../src)
