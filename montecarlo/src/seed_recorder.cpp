@@ -286,7 +286,8 @@ bool run_runs(BatchFn batch, const SeedKernel& kernel, const Plan& plan, ChunkDa
   return true;
 }
 
-int g_batch_override = 0;
+/// set_seed_batch_runs's choice; atomic because benchmarks set it from several threads.
+std::atomic<int> g_batch_override{0};
 
 using RunRunsFn = bool (*)(BatchFn, const SeedKernel&, const Plan&, ChunkData&, std::int64_t,
                            std::int64_t, const std::atomic<bool>*, std::atomic<std::int64_t>&);
@@ -327,7 +328,7 @@ bool wide_available(const BatchWidth& w) {
 }  // namespace
 
 int seed_batch_runs() {
-  if (g_batch_override > 0) return g_batch_override;
+  if (const int chosen = g_batch_override.load(); chosen > 0) return chosen;
   for (const BatchWidth& w : kBatchWidths)
     if (wide_available(w)) return w.runs;
   return 1;
@@ -336,14 +337,14 @@ int seed_batch_runs() {
 void set_seed_batch_runs(int runs) {
   CMKF_ENSURE(runs == 0 || runs == 1 || runs == 2 || runs == 4,
               "batch of {} runs: 0 (by the CPU), 1, 2 or 4", runs);
-  g_batch_override = runs;
+  g_batch_override.store(runs);
 }
 
 int SeedRunKernel::runs_per_batch() const {
   // The library's estimators (ml, gls, ...) cost most of a step and keep per-run state the
   // lanes cannot share: batching them measured slower (cmkf_bench BM_Chunks/ml), so they run
   // one at a time unless a test or benchmark chose.
-  return g_batch_override > 0 || kernel_.vectorised() ? seed_batch_runs() : 1;
+  return g_batch_override.load() > 0 || kernel_.vectorised() ? seed_batch_runs() : 1;
 }
 
 bool SeedRunKernel::run_chunk(const Plan& plan, ChunkData& chunk, std::int64_t first_run,
