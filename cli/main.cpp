@@ -8,6 +8,9 @@
 #include <signal.h>
 #include <toml++/toml.h>
 #include <unistd.h>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 #include <algorithm>
 #include <atomic>
@@ -58,6 +61,21 @@ void install_sigint_handler() {
   sa.sa_flags = SA_RESETHAND;  // a second Ctrl-C ends the process at once
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);  // `kill`, a batch system's time limit: the same clean stop
+}
+
+// Fixed glibc malloc thresholds: a block of 4 MiB or more is mapped on its own and returned when
+// freed, and a heap whose free top passes 4 MiB is trimmed. By default glibc raises both after
+// the first large free (up to 32 and 64 MiB), and the megabyte blobs a campaign's workers free
+// then stay resident in their arenas, a third of a 1000-run campaign's peak memory
+// (docs/architecture.md, "Memory"). 1 MiB measured slower (strings growing past it are copied
+// by mmap); 4 MiB costs no time. An explicit MALLOC_MMAP_THRESHOLD_ / MALLOC_TRIM_THRESHOLD_
+// in the environment is left to rule.
+void tune_allocator() {
+#if defined(__GLIBC__)
+  constexpr int kThreshold = 4 << 20;
+  if (std::getenv("MALLOC_MMAP_THRESHOLD_") == nullptr) mallopt(M_MMAP_THRESHOLD, kThreshold);
+  if (std::getenv("MALLOC_TRIM_THRESHOLD_") == nullptr) mallopt(M_TRIM_THRESHOLD, kThreshold);
+#endif
 }
 
 // The default worker count of `cmkf campaign`: the CPUs this process may run on (its affinity
@@ -160,6 +178,7 @@ int report(const std::string& located) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  tune_allocator();
   hold_stop_signals();
 #ifdef CMKF_HAVE_MPI
   std::unique_ptr<cmkf::mc::MpiSession> mpi;

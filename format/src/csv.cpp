@@ -105,6 +105,7 @@ bool CsvReader::read_line(std::string_view& line, bool& newline) {
     const auto got = static_cast<std::size_t>(in_->gcount());
     buffer_.resize(old + got);
     hash_.update(std::string_view(buffer_).substr(old, got));
+    bytes_ += got;
     if (in_->bad()) throw InputError(source_, 0, "read error");
     if (got < kBlock) eof_ = true;
   }
@@ -186,17 +187,33 @@ std::string CsvReader::sha256_hex() {
 
 namespace {
 
-// parse_csv and parse_csv_any: the reader over the text, collecting its rows.
-CsvTable parse(const std::string& text, const std::string& source,
-               std::optional<std::vector<std::string>> expected) {
-  CsvReader reader(std::make_unique<std::istringstream>(text), source, std::move(expected));
+// Every reader's rows collected into a table.
+CsvTable collect(CsvReader& reader) {
   CsvTable t;
-  t.path = source;
+  t.path = reader.source();
   t.header = reader.header();
   while (reader.next()) {
     t.rows.push_back(reader.row());
     t.lines.push_back(reader.line());
   }
+  return t;
+}
+
+CsvTable parse(const std::string& text, const std::string& source,
+               std::optional<std::vector<std::string>> expected) {
+  CsvReader reader(std::make_unique<std::istringstream>(text), source, std::move(expected));
+  return collect(reader);
+}
+
+// A file is read as it is parsed, never held whole beside its table (blocks.csv of a
+// 1000-run campaign is 10 MB: docs/architecture.md, "Memory"); the size limit is
+// read_text_file's.
+CsvTable read(const std::string& path, std::optional<std::vector<std::string>> expected,
+              CsvDigest* digest = nullptr) {
+  check_file_size(path);
+  auto reader = CsvReader::open(path, std::move(expected));
+  CsvTable t = collect(reader);
+  if (digest != nullptr) *digest = {reader.sha256_hex(), reader.bytes()};
   return t;
 }
 
@@ -212,10 +229,14 @@ CsvTable parse_csv_any(const std::string& text, const std::string& source) {
 }
 
 CsvTable read_csv(const std::string& path, const std::vector<std::string>& expected_header) {
-  return parse_csv(read_text_file(path), path, expected_header);
+  return read(path, expected_header);
 }
 
-CsvTable read_csv_any(const std::string& path) { return parse_csv_any(read_text_file(path), path); }
+CsvTable read_csv_any(const std::string& path) { return read(path, std::nullopt); }
+
+CsvTable read_csv_any(const std::string& path, CsvDigest& digest) {
+  return read(path, std::nullopt, &digest);
+}
 
 std::size_t column(const CsvTable& t, const std::string& name) {
   for (std::size_t i = 0; i < t.header.size(); ++i)

@@ -19,6 +19,21 @@ std::unique_ptr<std::ifstream> open_input_file(const std::string& path) {
   return in;
 }
 
+namespace {
+
+InputError too_large(const std::string& path, std::size_t max_bytes) {
+  return InputError(
+      path, 0, fmt::format("larger than {} bytes, the most a file read whole may hold", max_bytes));
+}
+
+}  // namespace
+
+void check_file_size(const std::string& path, std::size_t max_bytes) {
+  std::error_code ec;
+  if (const auto n = std::filesystem::file_size(path, ec); !ec && n > max_bytes)
+    throw too_large(path, max_bytes);
+}
+
 std::string read_text_file(const std::string& path, std::size_t max_bytes) {
   const auto stream = open_input_file(path);
   std::ifstream& in = *stream;
@@ -30,10 +45,7 @@ std::string read_text_file(const std::string& path, std::size_t max_bytes) {
   while (in) {
     in.read(block.data(), static_cast<std::streamsize>(block.size()));
     const auto got = static_cast<std::size_t>(in.gcount());
-    if (text.size() + got > max_bytes)
-      throw InputError(
-          path, 0,
-          fmt::format("larger than {} bytes, the most a file read whole may hold", max_bytes));
+    if (text.size() + got > max_bytes) throw too_large(path, max_bytes);
     text.append(block.data(), got);
   }
   if (in.bad()) throw InputError(path, 0, "read error");

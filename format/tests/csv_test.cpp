@@ -1,6 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <memory>
 #include <sstream>
 
@@ -88,6 +92,41 @@ TEST(CsvReader, StreamsTheRowsAndHashesEveryByte) {
   }
   EXPECT_EQ(i, 20000u);
   EXPECT_EQ(r.sha256_hex(), io::sha256_hex(text));
+}
+
+TEST(Csv, AFileIsParsedAsReadWithTheDigestOfItsBytes) {
+  // read_csv_any streams the file (never its text beside the table): the same table as the
+  // parse of the text, the SHA-256 and size of the bytes, and a cut file still refused.
+  const auto p = std::filesystem::temp_directory_path() /
+                 ("cmkf_csv_digest_" + std::to_string(::getpid()) + ".csv");
+  std::string text = "t,a,b\n";
+  for (int i = 0; i < 30000; ++i) text += std::to_string(i) + ",," + std::to_string(i % 7) + "\n";
+  std::ofstream(p, std::ios::binary) << text;
+  io::CsvDigest digest;
+  const auto t = io::read_csv_any(p.string(), digest);
+  const auto want = io::parse_csv_any(text, p.string());
+  EXPECT_EQ(t.header, want.header);
+  ASSERT_EQ(t.rows.size(), 30000u);
+  EXPECT_EQ(t.rows[29999][2], want.rows[29999][2]);
+  EXPECT_TRUE(std::isnan(t.rows[5][1]));
+  EXPECT_EQ(t.lines, want.lines);
+  EXPECT_EQ(digest.sha256, io::sha256_hex(text));
+  EXPECT_EQ(digest.bytes, text.size());
+  try {
+    (void)io::read_csv(p.string(), kHeader);  // with a fixed header an empty cell is an error
+    FAIL() << "accepted an empty cell";
+  } catch (const io::InputError& e) {
+    EXPECT_EQ(e.line(), 2);
+  }
+  std::ofstream(p, std::ios::binary) << text.substr(0, text.size() - 1);  // no final newline
+  try {
+    (void)io::read_csv_any(p.string(), digest);
+    FAIL() << "accepted a cut file";
+  } catch (const io::InputError& e) {
+    EXPECT_EQ(e.line(), 30001);
+    EXPECT_NE(e.reason().find("cut short"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(p);
 }
 
 TEST(CsvReader, AFileWithoutLineBreaksIsRefusedAtItsFirstLine) {

@@ -26,6 +26,21 @@ TEST(TextFile, ReadsTheBytesAsTheyAre) {
   fs::remove(p);
 }
 
+TEST(TextFile, AFileAboveTheSizeBoundIsRefusedBeforeItIsRead) {
+  const fs::path p = fs::temp_directory_path() / ("cmkf_size_" + std::to_string(::getpid()));
+  std::ofstream(p, std::ios::binary) << std::string(2000, 'x');
+  EXPECT_NO_THROW(cmkf::io::check_file_size(p.string(), 2000));
+  try {
+    cmkf::io::check_file_size(p.string(), 1999);
+    FAIL() << "accepted 2000 bytes against a bound of 1999";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), p.string());
+    EXPECT_EQ(e.line(), 0);
+    EXPECT_NE(e.reason().find("larger than 1999 bytes"), std::string::npos) << e.what();
+  }
+  fs::remove(p);
+}
+
 TEST(TextFile, AnEndlessDeviceIsRefusedAtTheBound) {
   // /dev/zero never ends: a model file's `input.file` or a --scenario could name it.
   try {

@@ -3,6 +3,9 @@
 #include "cmkf/montecarlo/campaign.hpp"
 
 #include <unistd.h>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 #include <chrono>
 #include <condition_variable>
@@ -147,6 +150,15 @@ class ProgressLine {
 // --- computing chunks ----------------------------------------------------------------------
 
 using Deliver = std::function<void(std::int64_t chunk, std::string blob)>;
+
+// Gives the pages of freed memory back to the system between the phases of a campaign (the
+// workers' malloc arenas keep what the computation freed, and the fold and the verification
+// would add their own on top: docs/architecture.md, "Memory"). Changes no result.
+void release_free_memory() {
+#if defined(__GLIBC__)
+  malloc_trim(0);
+#endif
+}
 
 // Computes the chunks `mine` with `threads` workers, handing each finished chunk to `deliver`
 // (from the worker's thread). Returns false if `stop` interrupted it.
@@ -572,7 +584,9 @@ int run_campaign(const CampaignOptions& o) {
                        {"processes", ranks},
                        {"runs_per_simd_batch", batch}};
   const auto fold_start = Clock::now();
+  release_free_memory();
   finalize(plan, files, dir, campaign_meta(plan, shard), std::move(run));
+  release_free_memory();
   std::error_code ec;
   if (shard == nullptr) fs::remove_all(chunks_dir, ec);  // shards keep them for `cmkf merge`
   if (!o.quiet) {

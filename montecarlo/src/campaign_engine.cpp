@@ -197,8 +197,7 @@ void ChunkData::finish() {
   hist_offset_[cells] = static_cast<std::uint32_t>(hist_.size());
 }
 
-std::pair<const std::pair<std::int32_t, std::uint32_t>*, std::size_t> ChunkData::histogram(
-    std::size_t rec, int param) const {
+std::pair<const HistEntry*, std::size_t> ChunkData::histogram(std::size_t rec, int param) const {
   const std::size_t i = at(rec, param);
   return {hist_.data() + hist_offset_[i], hist_offset_[i + 1] - hist_offset_[i]};
 }
@@ -339,57 +338,66 @@ void Totals::add(const ChunkData& c) {
   }
 }
 
-void Totals::compact(std::size_t i) {
-  auto& pending = pending_[i];
-  std::sort(pending.begin(), pending.end(),
-            [](const auto& a, const auto& b) { return a.first < b.first; });
-  auto& dst = hist_[i];
-  auto& merged = merged_;
-  merged.clear();
-  merged.reserve(dst.size() + pending.size());
+void merge_histogram(std::vector<HistEntry>& dst, const std::vector<HistEntry>& add,
+                     std::vector<HistEntry>& scratch, std::uint32_t max_count) {
+  scratch.clear();
+  scratch.reserve(dst.size() + add.size());
   std::size_t x = 0, y = 0;
-  while (x < dst.size() || y < pending.size()) {
-    std::pair<std::int32_t, std::uint64_t> next;
-    if (y == pending.size() || (x < dst.size() && dst[x].first <= pending[y].first)) {
-      next = dst[x++];
-    } else {
-      next = {pending[y].first, pending[y].second};
-      ++y;
+  while (x < dst.size() || y < add.size()) {
+    const HistEntry next =
+        (y == add.size() || (x < dst.size() && dst[x].first <= add[y].first)) ? dst[x++] : add[y++];
+    // As much as the last entry of the same bin holds; the rest continues in new entries.
+    std::uint32_t left = next.second;
+    if (!scratch.empty() && scratch.back().first == next.first) {
+      const std::uint32_t moved = std::min(max_count - scratch.back().second, left);
+      scratch.back().second += moved;
+      left -= moved;
     }
-    if (!merged.empty() && merged.back().first == next.first) {
-      merged.back().second += next.second;
-    } else {
-      merged.push_back(next);
+    while (left > 0) {
+      const std::uint32_t piece = std::min(left, max_count);
+      scratch.emplace_back(next.first, piece);
+      left -= piece;
     }
   }
-  dst.swap(merged);
-  pending.clear();
+  dst.swap(scratch);
 }
 
-void Totals::compact_all() {
-  for (std::size_t i = 0; i < pending_.size(); ++i)
-    if (!pending_[i].empty()) compact(i);
-}
-
-double Totals::quantile(std::size_t i, double q) const {
-  const auto N = static_cast<std::uint64_t>(th_[i].count());
+double histogram_quantile(const std::vector<HistEntry>& h, std::uint64_t N, double q, double lo,
+                          double hi) {
   if (N == 0) return kNaN;
   // The ceil(q N)-th smallest value (q in percent, integer arithmetic), located within its bin
   // and interpolated geometrically by its rank inside the bin; clamped to the exact extremes.
   const auto pct = static_cast<std::uint64_t>(std::llround(q * 100.0));
   const std::uint64_t rank = std::max<std::uint64_t>(1, (pct * N + 99) / 100);
   std::uint64_t cum = 0;
-  for (const auto& [bin, count] : hist_[i]) {
+  for (std::size_t j = 0; j < h.size();) {
+    // A bin's count may continue over several entries (merge_histogram).
+    const std::int32_t bin = h[j].first;
+    std::uint64_t count = 0;
+    for (; j < h.size() && h[j].first == bin; ++j) count += h[j].second;
     if (cum + count >= rank) {
-      if (bin == kLowestBin) return min_[i];
+      if (bin == kLowestBin) return lo;
       const double within = (static_cast<double>(rank - cum) - 0.5) / static_cast<double>(count);
       const double v = det::exp((static_cast<double>(bin) + within) *
                                 (2.302585092994045684 / kThetaBinsPerDecade));
-      return std::clamp(v, min_[i], max_[i]);
+      return std::clamp(v, lo, hi);
     }
     cum += count;
   }
-  return max_[i];
+  return hi;
+}
+
+void Totals::compact(std::size_t i) {
+  auto& pending = pending_[i];
+  std::sort(pending.begin(), pending.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+  merge_histogram(hist_[i], pending, merged_);
+  pending.clear();
+}
+
+void Totals::compact_all() {
+  for (std::size_t i = 0; i < pending_.size(); ++i)
+    if (!pending_[i].empty()) compact(i);
 }
 
 void Totals::write_ensemble(std::ostream& out) {
@@ -421,9 +429,9 @@ void Totals::write_ensemble(std::ostream& out) {
       const auto& w = th_[i];
       cell_sep(s, w.count() > 0 ? w.mean() : kNaN);
       cell_sep(s, w.count() > 1 ? w.standard_deviation() : kNaN);
-      cell_sep(s, quantile(i, 0.05));
-      cell_sep(s, quantile(i, 0.50));
-      cell_sep(s, quantile(i, 0.95));
+      const auto N = static_cast<std::uint64_t>(w.count());
+      for (const double q : {0.05, 0.50, 0.95})
+        cell_sep(s, histogram_quantile(hist_[i], N, q, min_[i], max_[i]));
       cell_sep(s, w.count() > 0 ? static_cast<double>(adm_[i]) / static_cast<double>(w.count())
                                 : kNaN);
     }

@@ -128,6 +128,24 @@ std::uint64_t chunk_checksum(const void* data, std::size_t n);
 /// the deterministic log.
 std::int32_t theta_bin(double v);
 
+/// One entry of a run-length histogram: (bin, count), bins increasing. A bin whose count would
+/// pass kMaxHistCount continues in the next entry (same bin): 8 bytes an entry keep the fold's
+/// histograms at half the size of 64-bit counts (docs/architecture.md, "Memory").
+using HistEntry = std::pair<std::int32_t, std::uint32_t>;
+inline constexpr std::uint32_t kMaxHistCount = 0xFFFFFFFFu;
+
+/// Merges `add` (sorted by bin) into `dst` (a histogram), through `scratch` (swapped with dst,
+/// so capacities are reused): counts of equal bins add up exactly, to at most `max_count` an
+/// entry. @pre max_count > 0; every count of `add` is positive.
+void merge_histogram(std::vector<HistEntry>& dst, const std::vector<HistEntry>& add,
+                     std::vector<HistEntry>& scratch, std::uint32_t max_count = kMaxHistCount);
+
+/// The q-quantile (q in (0, 1)) of the N values of histogram `h`: the ceil(q N)-th smallest,
+/// located in its bin and interpolated geometrically by its rank inside the bin, clamped to the
+/// exact extremes [lo, hi]; the lowest bin (non-positive values) reports lo. NaN if N = 0.
+double histogram_quantile(const std::vector<HistEntry>& h, std::uint64_t N, double q, double lo,
+                          double hi);
+
 /// Appends a CSV cell: shortest round-trip text (io::format_double's, compiled format: the raw
 /// files format ~20 million numbers per hour-long campaign), or nothing (an empty cell) when
 /// not finite.
@@ -187,8 +205,7 @@ class ChunkData {
   double theta_min(std::size_t rec, int param) const { return min_[at(rec, param)]; }
   double theta_max(std::size_t rec, int param) const { return max_[at(rec, param)]; }
   /// Run-length histogram of (rec, param): pairs (bin, count), bins increasing.
-  std::pair<const std::pair<std::int32_t, std::uint32_t>*, std::size_t> histogram(
-      std::size_t rec, int param) const;
+  std::pair<const HistEntry*, std::size_t> histogram(std::size_t rec, int param) const;
   const std::string& runs_text() const { return runs_text_; }
   const std::string& blocks_text() const { return blocks_text_; }
   /// Raw files of a parsed chunk: views into the blob given to parse() (keep it alive).
@@ -211,7 +228,7 @@ class ChunkData {
   std::vector<double> min_, max_;
   std::vector<std::int32_t> bins_;  ///< [rec][param][slot] while filling
   std::vector<std::uint32_t> hist_offset_;
-  std::vector<std::pair<std::int32_t, std::uint32_t>> hist_;
+  std::vector<HistEntry> hist_;
   std::string runs_text_, blocks_text_;
   std::vector<std::pair<std::int64_t, std::string>> raw_;
   std::vector<std::pair<std::int64_t, std::string_view>> raw_view_;
@@ -250,7 +267,6 @@ class Totals {
  private:
   /// Histogram entries a cell keeps unmerged (memory: 8 bytes each per cell).
   static constexpr std::size_t kMaxPending = 8;
-  double quantile(std::size_t i, double q) const;
   void compact(std::size_t i);  ///< merges pending_[i] into hist_[i]
   void compact_all();
 
@@ -261,12 +277,12 @@ class Totals {
   std::vector<verification::Welford> th_;
   std::vector<std::uint64_t> adm_;
   std::vector<double> min_, max_;
-  std::vector<std::vector<std::pair<std::int32_t, std::uint64_t>>> hist_;
+  std::vector<std::vector<HistEntry>> hist_;
   /// add()'s merge buffer, swapped with each merged histogram: capacities are reused, so the
   /// fold allocates only while histograms grow.
-  std::vector<std::pair<std::int32_t, std::uint64_t>> merged_;
+  std::vector<HistEntry> merged_;
   /// Per cell: chunks' run-length lists not yet merged, in arrival order.
-  std::vector<std::vector<std::pair<std::int32_t, std::uint32_t>>> pending_;
+  std::vector<std::vector<HistEntry>> pending_;
 };
 
 /// Runs of chunk range [first, last) as text "a-b" for messages.

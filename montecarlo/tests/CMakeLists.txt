@@ -20,8 +20,8 @@ target_compile_definitions(model_spec_tests PRIVATE
 # 6-state filter, batches of runs against single runs, the accumulators against direct computation, and byte-identity across
 # threads, shards and interruptions.
 cmkf_add_gtest(campaign_tests
-  SOURCES seed_kernel_test.cpp seed_batch_test.cpp campaign_test.cpp campaign_config_test.cpp
-          campaign_model_test.cpp model_kernel_test.cpp
+  SOURCES seed_kernel_test.cpp seed_batch_test.cpp histogram_test.cpp campaign_test.cpp
+          campaign_config_test.cpp campaign_model_test.cpp model_kernel_test.cpp
   LIBS cmkf::montecarlo cmkf::verification
   LABELS unit)
 target_include_directories(campaign_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../src)

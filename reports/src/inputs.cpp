@@ -55,8 +55,12 @@ struct Reader {
     files->push_back({std::string(rel), io::sha256_hex(text), text.size()});
     return text;
   }
+  // Parsed as it is read and hashed, never held whole beside its table.
   Table csv(std::string_view rel) const {
-    return Table(io::parse_csv_any(read(rel), display(rel)));
+    io::CsvDigest digest;
+    Table t(io::read_csv_any(display(rel), digest));
+    files->push_back({std::string(rel), std::move(digest.sha256), digest.bytes});
+    return t;
   }
   std::shared_ptr<const JsonDoc> json(std::string_view rel) const {
     return parse_json(read(rel), display(rel));

@@ -2,6 +2,7 @@
 /// @file csv.hpp
 /// Strict numeric CSV: an exact header line, then rows of finite decimal numbers with exactly
 /// as many cells as the header. Anything else is an InputError at its file and line.
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -26,6 +27,16 @@ CsvTable parse_csv(const std::string& text, const std::string& source,
 /// reads as NaN (undefined), every other cell must be a finite number. Use column() to find a
 /// column by name. @throws InputError.
 CsvTable read_csv_any(const std::string& path);
+
+/// What read_csv_any hashed as it parsed: the bytes the table was read from.
+struct CsvDigest {
+  std::string sha256;  ///< 64 lowercase hex digits
+  std::uintmax_t bytes = 0;
+};
+/// read_csv_any, also giving the SHA-256 and size of the bytes parsed (one read of the file,
+/// so what is hashed is what the table holds). @throws InputError.
+CsvTable read_csv_any(const std::string& path, CsvDigest& digest);
+
 CsvTable parse_csv_any(const std::string& text, const std::string& source);
 
 /// Index of column `name` in t.header. @throws InputError (`path:1: missing column NAME`).

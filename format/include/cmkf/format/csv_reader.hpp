@@ -6,6 +6,7 @@
 /// finite numbers with as many cells as the header, only trailing empty lines, a final line
 /// break. Each violation is an InputError at its file and line.
 #include <cstddef>
+#include <cstdint>
 #include <iosfwd>
 #include <memory>
 #include <optional>
@@ -46,6 +47,8 @@ class CsvReader {
   const std::string& source() const { return source_; }
   /// SHA-256 of every byte of the file. @pre next() has returned false.
   std::string sha256_hex();
+  /// Bytes read so far (the file's size once next() has returned false).
+  std::uintmax_t bytes() const { return bytes_; }
 
  private:
   bool read_line(std::string_view& line, bool& newline);
@@ -60,6 +63,7 @@ class CsvReader {
   std::size_t pos_ = 0;
   bool eof_ = false, done_ = false, last_newline_ = true;
   long lineno_ = 0, row_line_ = 0;
+  std::uintmax_t bytes_ = 0;
   Sha256 hash_;
 };
 

@@ -19,6 +19,11 @@ inline constexpr std::size_t kMaxTextFileBytes = std::size_t{1} << 30;
 /// holds more than `max_bytes`.
 std::string read_text_file(const std::string& path, std::size_t max_bytes = kMaxTextFileBytes);
 
+/// For readers that stream a file into a structure as large as the file (csv.hpp's tables):
+/// read_text_file's limit checked on the file's size before reading. A size that cannot be
+/// known (a pipe) passes. @throws io::InputError `PATH:0: larger than ...`.
+void check_file_size(const std::string& path, std::size_t max_bytes = kMaxTextFileBytes);
+
 /// The file opened for reading in binary mode under the same rules (for readers that stream a
 /// file instead of holding it whole). @throws io::InputError `PATH:0: ...`.
 std::unique_ptr<std::ifstream> open_input_file(const std::string& path);
