@@ -61,18 +61,42 @@ void seed_model_matrices(const Scenario& s, io::ModelMatrices& truth, io::ModelM
   truth = matrices(seed::make_model(tp), s.truth.S_v);
 }
 
-SeedKernel::SeedKernel(const Scenario& s) {
+SeedKernel::SeedKernel(const Scenario& s, EstimatorPath path) {
   const seed::TruthParameters& tp = s.truth;
   seed::validate(tp);
   const seed::FilterParameters fp = s.filter_parameters();
   seed::validate(fp);
   K_ = s.steps();
   T_ = s.dt;
-  // "seed" and "fixed" are written out in the lanes; every other estimator is the library's.
+  // "seed" and "fixed" are written out in the lanes, "ml" runs the library's step in them;
+  // every other estimator is the library's object.
   if (s.filter.estimator == "fixed") {
     estimator_ = KernelEstimator::Fixed;
   } else if (s.filter.estimator == "seed") {
     estimator_ = KernelEstimator::Seed;
+  } else if (s.filter.estimator == "ml" && path == EstimatorPath::Lanes) {
+    estimator_ = KernelEstimator::Ml;
+    // The estimator as the library constructs it (models and options validated): the lanes
+    // start from its constants, bounds and scalars, so they are its recursion exactly.
+    const SeedEstimators proto = make_seed_estimator(s, s.filter.estimator);
+    const auto& ml = std::get<seed::SeedMlEstimator>(proto);
+    for (int a = 0; a < 2; ++a) {
+      const seed::MlAxisEstimator& axis = ml.axis(a);
+      const seed::MlAxisModel<double>& m = axis.constants();
+      for (int i = 0; i < 9; ++i) ml_model_.f[i][a] = m.f[i];
+      for (int i = 0; i < 3; ++i) ml_model_.b[i][a] = m.b[i];
+      for (int i = 0; i < 6; ++i) {
+        ml_model_.q0[i][a] = m.q0[i];
+        ml_model_.phi[i][a] = m.phi[i];
+        ml_p0_[i][a] = axis.initial_covariance()[i];
+      }
+      ml_model_.r00[a] = m.r00;
+      ml_model_.r01[a] = m.r01;
+      ml_model_.r11[a] = m.r11;
+      ml_bounds_[static_cast<std::size_t>(a)] = axis.bounds();
+      ml_start_[static_cast<std::size_t>(a)] = axis.scalars();
+      ml_options_ = axis.options();
+    }
   } else {
     estimator_ = KernelEstimator::Library;
     library_prototype_.emplace(make_seed_estimator(s, s.filter.estimator));

@@ -142,28 +142,35 @@ io::CampaignLayout seed_layout();
 /// form with the truth's tau, sigma_ss and R_diag and the physical Q_a (QaForm::Note), theta =
 /// the true S_v (the model the verification's predictions use; the truth simulator's own
 /// transition differs from the filter's by the bias feed-forward, seed eqs. (6) and (17)).
-void seed_model_matrices(const Scenario& s, io::ModelMatrices& truth,
-                         io::ModelMatrices& filter);
+void seed_model_matrices(const Scenario& s, io::ModelMatrices& truth, io::ModelMatrices& filter);
 
 /// Which estimator of S_v drives the filter (filter.estimator).
 enum class KernelEstimator {
   Fixed,  ///< "fixed": S_v0 held
   Seed,   ///< "seed": the seed's covariance matching, written out in the lanes below
-  /// Every other name: the library's estimator (seed_estimators.hpp: "ml", "gls", "als",
-  /// "sage_husa"), called per step with both axes' data.
+  /// "ml": the library's per-axis maximum likelihood (seed::MlAxisEstimator) in the lanes: its
+  /// step (ml_axis_step.hpp) in vector arithmetic, its Gauss-Newton update per lane.
+  Ml,
+  /// Every other name: the library's estimator (seed_estimators.hpp: "gls", "als",
+  /// "sage_husa", "vb"), called per step with both axes' data.
   Library,
 };
+
+/// Where an estimator the lanes can run ("ml") runs: in the lanes, or (the reference the
+/// lanes are tested against) as the library's object called per run.
+enum class EstimatorPath { Lanes, Library };
 
 class SeedKernel {
  public:
   /// @throws cmkf::Error if the configuration makes no valid model (validated parameters that
   ///         are still unusable, e.g. an unidentifiable estimator).
-  explicit SeedKernel(const Scenario& s);
+  explicit SeedKernel(const Scenario& s, EstimatorPath path = EstimatorPath::Lanes);
 
   std::int64_t steps() const { return K_; }
   double dt() const { return T_; }
   bool adaptive() const { return estimator_ != KernelEstimator::Fixed; }
-  /// Whether the estimator is written out in the lanes ("fixed", "seed"), not the library's.
+  /// Whether the estimator runs in the lanes ("fixed", "seed", "ml"), not as the library's
+  /// object per run.
   bool vectorised() const { return estimator_ != KernelEstimator::Library; }
 
   /// Runs one campaign run; calls sink(view) for k = 0 .. steps(), in order.
@@ -185,6 +192,9 @@ class SeedKernel {
         break;
       case KernelEstimator::Seed:
         run_impl<KernelEstimator::Seed, W>(seed, first_run, sinks);
+        break;
+      case KernelEstimator::Ml:
+        run_impl<KernelEstimator::Ml, W>(seed, first_run, sinks);
         break;
       case KernelEstimator::Library:
         run_impl<KernelEstimator::Library, W>(seed, first_run, sinks);
@@ -219,6 +229,13 @@ class SeedKernel {
   // Estimator: xbar_{k-1} = Pa z_{k-1} + Pb z_k - W u_{k-1}; Z = xbar_{k-1} - F xbar_{k-2} -
   // B u_{k-2}; raw = (g . vech S) / n - offset.
   d2 pa_[3][2]{}, pb_[3][2]{}, wu_[3]{}, eF_[3][3]{}, eB_[3]{}, g_[6]{}, offset_{};
+  // Ml: what the library's estimator as constructed holds, per axis (lane 0 x, lane 1 y):
+  // constants, P0, bounds and starting scalars; its options are the same for both axes.
+  seed::MlAxisModel<d2> ml_model_;
+  d2 ml_p0_[6]{};
+  std::array<seed::MlAxisBounds, 2> ml_bounds_{};
+  std::array<seed::MlAxisScalars, 2> ml_start_{};
+  MlEstimatorOptions ml_options_;
 };
 
 template <KernelEstimator kEstimator, int W, class Sink>
@@ -308,6 +325,34 @@ void SeedKernel::run_impl(std::uint64_t seed, std::uint64_t first_run, Sink* con
       theta[2 * j + 1] = e.theta(1);
       raw[2 * j] = e.theta_latest(0);
       raw[2 * j + 1] = e.theta_latest(1);
+    }
+  }
+  // Ml: the per-axis recursion in the lanes, started from the first fix like the library's
+  // (MlAxisEstimator::start: x = [z_r, z_v, 0], P = P0, sensitivities zero), and its scalars
+  // per lane. Its own filter runs at its estimate ml_theta; the kernel's at the value in force.
+  seed::MlAxisModel<V> mlm;
+  seed::MlAxisState<V> mls;
+  std::array<seed::MlAxisScalars, 2 * W> mlsc{};
+  V ml_theta = zero;
+  if constexpr (kEstimator == KernelEstimator::Ml) {
+    for (int i = 0; i < 9; ++i) mlm.f[i] = brep<W>(ml_model_.f[i]);
+    for (int i = 0; i < 3; ++i) mlm.b[i] = brep<W>(ml_model_.b[i]);
+    for (int i = 0; i < 6; ++i) {
+      mlm.q0[i] = brep<W>(ml_model_.q0[i]);
+      mlm.phi[i] = brep<W>(ml_model_.phi[i]);
+      mls.p[i] = brep<W>(ml_p0_[i]);
+    }
+    mlm.r00 = brep<W>(ml_model_.r00);
+    mlm.r01 = brep<W>(ml_model_.r01);
+    mlm.r11 = brep<W>(ml_model_.r11);
+    mls.x[0] = zr;
+    mls.x[1] = zv;
+    for (int l = 0; l < 2 * W; ++l) {
+      auto& sc = mlsc[static_cast<std::size_t>(l)];
+      sc = ml_start_[static_cast<std::size_t>(l % 2)];
+      ml_theta[l] = sc.theta;
+      theta[l] = sc.theta_used;
+      raw[l] = sc.theta;
     }
   }
   V zr_prev = zr, zv_prev = zv, u_prev = zero;
@@ -474,6 +519,38 @@ void SeedKernel::run_impl(std::uint64_t seed, std::uint64_t first_run, Sink* con
         raw[2 * j + 1] = e.theta_latest(1);
         inadmissible[static_cast<std::size_t>(j)] = e.inadmissible_steps;
       }
+    }
+    if constexpr (kEstimator == KernelEstimator::Ml) {
+      const auto step = seed::ml_axis_step<V>(mlm, mls, ml_theta, u, zr, zv);
+      // MlAxisEstimator::update's finiteness test of its filter, for all lanes at once: a
+      // non-finite entry times zero is NaN, a finite one is zero.
+      V bad = zero;
+      for (int i = 0; i < 3; ++i) bad = bad + (mls.x[i] * 0.0 + mls.dx[i] * 0.0);
+      for (int i = 0; i < 6; ++i) bad = bad + (mls.p[i] * 0.0 + mls.dp[i] * 0.0);
+      for (int l = 0; l < 2 * W; ++l) {
+        auto& sc = mlsc[static_cast<std::size_t>(l)];
+        seed::ml_gauss_newton(ml_options_, ml_bounds_[static_cast<std::size_t>(l % 2)], step.g[l],
+                              step.J[l], sc);
+        if (bad[l] != bad[l]) {
+          // Its restart (the internal filter overflowed): this lane only.
+          mls.x[0][l] = zr[l];
+          mls.x[1][l] = zv[l];
+          mls.x[2][l] = 0.0;
+          for (int i = 0; i < 3; ++i) mls.dx[i][l] = 0.0;
+          for (int i = 0; i < 6; ++i) {
+            mls.p[i][l] = ml_p0_[i][l % 2];
+            mls.dp[i][l] = 0.0;
+          }
+          ++sc.restarts;
+        }
+        ml_theta[l] = sc.theta;
+        theta[l] = sc.theta_used;
+        raw[l] = sc.theta;
+      }
+      for (int j = 0; j < W; ++j)
+        inadmissible[static_cast<std::size_t>(j)] =
+            mlsc[static_cast<std::size_t>(2 * j)].refused +
+            mlsc[static_cast<std::size_t>(2 * j + 1)].refused;
     }
     if constexpr (kEstimator == KernelEstimator::Seed) {
       const V xb0 =

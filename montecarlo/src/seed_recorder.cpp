@@ -341,9 +341,10 @@ void set_seed_batch_runs(int runs) {
 }
 
 int SeedRunKernel::runs_per_batch() const {
-  // The library's estimators (ml, gls, ...) cost most of a step and keep per-run state the
-  // lanes cannot share: batching them measured slower (cmkf_bench BM_Chunks/ml), so they run
-  // one at a time unless a test or benchmark chose.
+  // The library's estimator objects (gls, als, ...) cost most of a step and keep per-run state
+  // the lanes cannot share: batching them measured slower (the library "ml" object, 327 against
+  // 265 ns per run-step), so they run one at a time unless a test or benchmark chose. "ml"
+  // itself runs in the lanes (SeedKernel::vectorised).
   return g_batch_override.load() > 0 || kernel_.vectorised() ? seed_batch_runs() : 1;
 }
 

@@ -90,8 +90,9 @@ class RunRecorder {
 };
 
 /// Runs per batch of the seed kernel in campaigns: 4 where the CPU has AVX-512, 2 with AVX2,
-/// else 1, unless set_seed_batch_runs chose (tests, benchmarks); a library estimator ("ml",
-/// ...) runs one at a time unless chosen. Outputs do not depend on it.
+/// else 1, unless set_seed_batch_runs chose (tests, benchmarks); a library estimator object
+/// ("gls", "als", ...; "ml" runs in the lanes) runs one at a time unless chosen. Outputs do not
+/// depend on it.
 int seed_batch_runs();
 /// 0: by the CPU (the default); 1, 2 or 4: that many. @throws cmkf::Error otherwise.
 void set_seed_batch_runs(int runs);

@@ -52,16 +52,20 @@ bool same_bits(const d2& a, const d2& b) { return std::memcmp(&a, &b, sizeof a) 
   return ::testing::AssertionSuccess();
 }
 
+// Each run of a batch of W from `kernel` against the run alone from `reference` (by default
+// the same kernel), every field of every step bit for bit.
 template <int W>
 void expect_batch_equals_single(const SeedKernel& kernel, std::uint64_t seed,
-                                std::uint64_t first_run, const std::string& what) {
+                                std::uint64_t first_run, const std::string& what,
+                                const SeedKernel* reference = nullptr) {
   std::vector<Trace> batch(W);
   Trace* sinks[W];
   for (int j = 0; j < W; ++j) sinks[j] = &batch[static_cast<std::size_t>(j)];
   kernel.run_batch<W>(seed, first_run, sinks);
   for (int j = 0; j < W; ++j) {
     Trace single;
-    kernel.run(seed, first_run + static_cast<std::uint64_t>(j), single);
+    (reference != nullptr ? *reference : kernel)
+        .run(seed, first_run + static_cast<std::uint64_t>(j), single);
     const auto& got = batch[static_cast<std::size_t>(j)].steps;
     ASSERT_EQ(got.size(), single.steps.size()) << what;
     ASSERT_EQ(got.size(), static_cast<std::size_t>(kernel.steps() + 1)) << what;
@@ -93,6 +97,37 @@ TEST(SeedBatch, LibraryEstimatorsAndFaultsToo) {
   expect_all_widths({"filter.estimator=\"sage_husa\""}, "sage_husa");
   // Five normals per VRW sample and a delay line of fixes.
   expect_all_widths({"truth.vrw_shape=\"student_t4\"", "truth.fix_delay=3"}, "faults");
+}
+
+// "ml" runs its recursion in the lanes (ml_axis_step.hpp): every run of a batch of 1, 2 and 4
+// equals the library's SeedMlEstimator called per run (EstimatorPath::Library), bit for bit.
+template <int W>
+void expect_ml_lanes_equal_library(const std::vector<std::string>& sets, const std::string& what) {
+  std::vector<std::string> all{"duration=300.0", "filter.estimator=\"ml\""};
+  all.insert(all.end(), sets.begin(), sets.end());
+  const auto scenario = cmkf::mc::load_scenario("seed", all);
+  const SeedKernel lanes(scenario);
+  const SeedKernel library(scenario, cmkf::mc::detail::EstimatorPath::Library);
+  ASSERT_TRUE(lanes.vectorised());
+  ASSERT_FALSE(library.vectorised());
+  expect_batch_equals_single<W>(lanes, 21, 3, what, &library);
+  // The estimate moved: the comparison is of an adapting estimator, not of S_v0 held.
+  Trace one;
+  lanes.run(21, 3, one);
+  EXPECT_NE(one.steps.back().theta[0], one.steps.front().theta[0]) << what;
+}
+
+TEST(SeedBatch, MlInTheLanesIsTheLibraryEstimatorBitForBit) {
+  const std::vector<std::string> asymmetric{"truth.S_v=[4e-6,0.5e-6]", "filter.S_v0=[1e-6,3e-6]",
+                                            "filter.tau=[1000.0,7200.0]",
+                                            "filter.R_diag=[4e-8,1e-6,1e-8,9e-6]"};
+  expect_ml_lanes_equal_library<1>({}, "ml");
+  expect_ml_lanes_equal_library<2>({}, "ml");
+  expect_ml_lanes_equal_library<4>({}, "ml");
+  expect_ml_lanes_equal_library<2>(asymmetric, "ml, asymmetric axes");
+  expect_ml_lanes_equal_library<4>(asymmetric, "ml, asymmetric axes");
+  expect_ml_lanes_equal_library<4>({"truth.vrw_shape=\"student_t4\"", "truth.fix_delay=3"},
+                                   "ml, faults");
 }
 
 TEST(SeedBatch, TheBatchIsNotTheSameRunRepeated) {
@@ -137,6 +172,7 @@ void expect_width_independent(const std::vector<std::string>& extra, const std::
 TEST(SeedBatch, CampaignBytesDoNotDependOnTheBatchWidth) {
   expect_width_independent({}, "seed");
   expect_width_independent({"filter.estimator=\"fixed\"", "filter.S_v0=[1e-6,1e-6]"}, "fixed");
+  expect_width_independent({"filter.estimator=\"ml\""}, "ml");
   // The faults: a delay line of fixes and five normals per VRW sample.
   expect_width_independent({"truth.fix_delay=2", "truth.vrw_shape=\"student_t4\""}, "faults");
   EXPECT_THROW(cmkf::mc::detail::set_seed_batch_runs(3), cmkf::Error);

@@ -60,10 +60,12 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <vector>
 
 #include "cmkf/det_math.hpp"
+#include "cmkf/ml_axis_step.hpp"
 #include "cmkf/noise_estimator.hpp"
 #include "cmkf/seed_model.hpp"
 
@@ -371,11 +373,30 @@ namespace seed {
 MlEstimator<kStates, kMeasurements, kInputs> make_ml_estimator(
     const FilterParameters& p, const VectorX& theta0, const MlEstimatorOptions& options = {});
 
+/// The scalar state of the per-axis recursion besides its filter: the estimate, the value in
+/// force, the accumulated information in u = log theta, the forgetting factor and counters.
+struct MlAxisScalars {
+  double theta = 0, theta_used = 0, Ru = 0, forget = 0, score = 0;
+  std::int64_t samples = 0, refused = 0, restarts = 0;
+};
+
+/// Bounds of the estimate ([lo, hi] around theta0) and of the relative linear step.
+struct MlAxisBounds {
+  double lo = 0, hi = 0, step_lo = 0, step_hi = 0;
+};
+
+/// (GN) with the trust region in u = log theta, given a step's score `g` and information
+/// increment `J` (ml_axis_step.hpp); counts the sample, refuses non-finite g or J, and sets the
+/// value in force theta_used = theta exp(c sd(u)). The scalar half of a step, shared by
+/// MlAxisEstimator and the campaign's lanes.
+void ml_gauss_newton(const MlEstimatorOptions& o, const MlAxisBounds& b, double g, double J,
+                     MlAxisScalars& s);
+
 /// The fast per-axis path: one axis of the seed model (3 states [r v b], fixes [r v], scalar
 /// theta = S_v), plain doubles, the same recursions as MlEstimator<3, 2, 1> ((S1)-(S5), (G),
-/// (J), (GN)) written out for H = [I_2 0]; F, B, Q0, Phi, R general. It agrees with the generic
-/// class to rounding (ml_estimator_test). The internal filter uses P = P- - K H P- (equal to the
-/// Joseph form at the optimal gain).
+/// (J), (GN)) written out for H = [I_2 0] (ml_axis_step.hpp); F, B, Q0, Phi, R general. It
+/// agrees with the generic class to rounding (ml_estimator_test). The internal filter uses
+/// P = P- - K H P- (equal to the Joseph form at the optimal gain).
 class MlAxisEstimator {
  public:
   /// @pre model.H() == [I_2 0]; theta0 > 0 finite; P0 symmetric PSD; options valid.
@@ -386,34 +407,40 @@ class MlAxisEstimator {
   /// One step with u_{k-1} (delta-v) and z_k = (z_r, z_v). @pre finite values, started.
   void update(double u_prev, double z_r, double z_v);
 
-  double theta_hat() const { return theta_; }
+  double theta_hat() const { return sc_.theta; }
   /// Value in force: theta_hat exp(c sd(u)).
-  double theta() const { return theta_used_; }
+  double theta() const { return sc_.theta_used; }
   /// sd(u) = 1 / sqrt(R^u_k).
-  double sd_log() const { return 1.0 / std::sqrt(Ru_); }
-  double information_log() const { return Ru_; }
-  double score() const { return score_; }
+  double sd_log() const { return 1.0 / std::sqrt(sc_.Ru); }
+  double information_log() const { return sc_.Ru; }
+  double score() const { return sc_.score; }
   double log_likelihood() const { return loglik_; }
-  std::int64_t samples() const { return samples_; }
-  std::int64_t refused() const { return refused_; }
-  std::int64_t restarts() const { return restarts_; }
-  Vector<3> x() const { return Vector<3>(x_[0], x_[1], x_[2]); }
+  std::int64_t samples() const { return sc_.samples; }
+  std::int64_t refused() const { return sc_.refused; }
+  std::int64_t restarts() const { return sc_.restarts; }
+  Vector<3> x() const { return Vector<3>(s_.x[0], s_.x[1], s_.x[2]); }
   Covariance<3> P() const;
-  Vector<3> state_sensitivity() const { return Vector<3>(dx_[0], dx_[1], dx_[2]); }
+  Vector<3> state_sensitivity() const { return Vector<3>(s_.dx[0], s_.dx[1], s_.dx[2]); }
   Covariance<3> covariance_sensitivity() const;
+
+  /// What a copy of the recursion in other arithmetic (the campaign's lanes) starts from:
+  /// the constants, P0 ([00 01 02 11 12 22]), the bounds, the options and the scalars.
+  const MlAxisModel<double>& constants() const { return m_; }
+  const double* initial_covariance() const { return p0_; }
+  const MlAxisBounds& bounds() const { return bounds_; }
+  const MlEstimatorOptions& options() const { return opt_; }
+  const MlAxisScalars& scalars() const { return sc_; }
 
  private:
   void restart(double z_r, double z_v);
-  // Model (F row-major, symmetric matrices as [00 01 02 11 12 22]).
-  double f_[9]{}, b_[3]{}, q0_[6]{}, phi_[6]{}, r00_ = 0, r01_ = 0, r11_ = 0, p0_[6]{};
+  MlAxisModel<double> m_;
+  double p0_[6]{};
   MlEstimatorOptions opt_;
-  double lo_ = 0, hi_ = 0, step_lo_ = 0, step_hi_ = 0;
-  // State.
+  MlAxisBounds bounds_;
   bool started_ = false;
-  double x_[3]{}, p_[6]{}, dx_[3]{}, dp_[6]{};
-  double theta_ = 0, theta_used_ = 0, Ru_ = 0, forget_ = 0;
-  double score_ = 0, loglik_ = 0;
-  std::int64_t samples_ = 0, refused_ = 0, restarts_ = 0;
+  MlAxisState<double> s_;
+  MlAxisScalars sc_;
+  double loglik_ = 0;
 };
 
 /// The seed scenario's "ml" estimator on the fast path: two MlAxisEstimator (x, y), as a
