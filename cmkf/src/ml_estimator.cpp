@@ -93,14 +93,7 @@ MlAxisEstimator::MlAxisEstimator(const AxisModel& model, double theta0, const Co
   std::copy(p0_, p0_ + 6, s_.p);
 }
 
-void MlAxisEstimator::restart(double z_r, double z_v) {
-  s_.x[0] = z_r;
-  s_.x[1] = z_v;
-  s_.x[2] = 0.0;
-  std::copy(p0_, p0_ + 6, s_.p);
-  std::fill(s_.dx, s_.dx + 3, 0.0);
-  std::fill(s_.dp, s_.dp + 6, 0.0);
-}
+void MlAxisEstimator::restart(double z_r, double z_v) { ml_axis_restart(s_, p0_, z_r, z_v); }
 
 void MlAxisEstimator::start(double z_r, double z_v) {
   CMKF_ENSURE(!started_, "start() called twice");
@@ -145,10 +138,7 @@ void MlAxisEstimator::update(double u, double z_r, double z_v) {
   const MlAxisStepResult<double> r = ml_axis_step(m_, s_, sc_.theta, u, z_r, z_v);
   if (opt_.track_log_likelihood) loglik_ += -0.5 * (std::log(r.det) + r.quad);
   ml_gauss_newton(opt_, bounds_, r.g, r.J, sc_);
-  bool finite = true;
-  for (int i = 0; i < 3; ++i) finite = finite && std::isfinite(s_.x[i]) && std::isfinite(s_.dx[i]);
-  for (int k = 0; k < 6; ++k) finite = finite && std::isfinite(s_.p[k]) && std::isfinite(s_.dp[k]);
-  if (!finite) {
+  if (const double bad = ml_axis_nonfinite(s_); bad != bad) {
     restart(z_r, z_v);  // the internal filter overflowed (adversarial data): start it again
     ++sc_.restarts;
   }

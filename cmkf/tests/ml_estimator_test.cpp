@@ -331,6 +331,34 @@ TEST(MlEstimator, ThetaStaysPositiveAndFiniteUnderAdversarialInputs) {
   EXPECT_THROW(e.update(cmkf::Vector<2>::Zero(), cmkf::Vector<4>::Constant(INFINITY)), cmkf::Error);
 }
 
+TEST(MlAxisStep, TheOverflowTestFlagsOnlyTheLaneThatOverflowedAndRestartClearsIt) {
+  // ml_axis_step.hpp's helpers in two lanes (as the campaign's seed kernel runs them) and in
+  // double (as MlAxisEstimator does).
+  using d2 = double __attribute__((vector_size(16)));
+  const d2 p0[6] = {{1, 2}, {0, 0}, {0, 0}, {3, 4}, {0, 0}, {5, 6}};
+  cmkf::seed::MlAxisState<d2> s;
+  cmkf::seed::ml_axis_restart<d2>(s, p0, d2{7, 8}, d2{9, 10});
+  EXPECT_EQ(s.x[0][1], 8.0);
+  EXPECT_EQ(s.x[1][0], 9.0);
+  EXPECT_EQ(s.p[5][1], 6.0);
+  d2 bad = cmkf::seed::ml_axis_nonfinite(s);
+  EXPECT_EQ(bad[0], 0.0);
+  EXPECT_EQ(bad[1], 0.0);
+  s.dp[3][1] = INFINITY;
+  bad = cmkf::seed::ml_axis_nonfinite(s);
+  EXPECT_EQ(bad[0], 0.0);
+  EXPECT_TRUE(std::isnan(bad[1]));
+  s.x[2][0] = NAN;
+  bad = cmkf::seed::ml_axis_nonfinite(s);
+  EXPECT_TRUE(std::isnan(bad[0]));
+  cmkf::seed::MlAxisState<double> one;
+  const double p0_one[6] = {1, 0, 0, 1, 0, 1};
+  cmkf::seed::ml_axis_restart(one, p0_one, 1.0, 2.0);
+  EXPECT_EQ(cmkf::seed::ml_axis_nonfinite(one), 0.0);
+  one.dx[2] = -INFINITY;
+  EXPECT_TRUE(std::isnan(cmkf::seed::ml_axis_nonfinite(one)));
+}
+
 TEST(MlEstimator, RejectsInvalidArguments) {
   const cmkf::seed::FilterParameters fp;
   EXPECT_THROW(cmkf::seed::SeedMlEstimator(fp, VectorX::Constant(2, -1.0)), cmkf::Error);

@@ -151,9 +151,9 @@ class ProgressLine {
 
 using Deliver = std::function<void(std::int64_t chunk, std::string blob)>;
 
-// Gives the pages of freed memory back to the system between the phases of a campaign (the
-// workers' malloc arenas keep what the computation freed, and the fold and the verification
-// would add their own on top: docs/architecture.md, "Memory"). Changes no result.
+// Gives the pages of freed memory back to the system after the fold, before the verification
+// in the same process adds its own on top (36.8 -> 14 MB measured at 1000 runs; before the fold
+// it released nothing: docs/architecture.md, "Memory"). Changes no result.
 void release_free_memory() {
 #if defined(__GLIBC__)
   malloc_trim(0);
@@ -584,7 +584,6 @@ int run_campaign(const CampaignOptions& o) {
                        {"processes", ranks},
                        {"runs_per_simd_batch", batch}};
   const auto fold_start = Clock::now();
-  release_free_memory();
   finalize(plan, files, dir, campaign_meta(plan, shard), std::move(run));
   release_free_memory();
   std::error_code ec;

@@ -278,8 +278,8 @@ class Totals {
   std::vector<std::uint64_t> adm_;
   std::vector<double> min_, max_;
   std::vector<std::vector<HistEntry>> hist_;
-  /// add()'s merge buffer, swapped with each merged histogram: capacities are reused, so the
-  /// fold allocates only while histograms grow.
+  /// compact()'s merge buffer, swapped with each merged histogram: capacities are reused, so
+  /// the fold allocates only while histograms grow.
   std::vector<HistEntry> merged_;
   /// Per cell: chunks' run-length lists not yet merged, in arrival order.
   std::vector<std::vector<HistEntry>> pending_;

@@ -332,6 +332,7 @@ void SeedKernel::run_impl(std::uint64_t seed, std::uint64_t first_run, Sink* con
   // per lane. Its own filter runs at its estimate ml_theta; the kernel's at the value in force.
   seed::MlAxisModel<V> mlm;
   seed::MlAxisState<V> mls;
+  V ml_p0[6]{};
   std::array<seed::MlAxisScalars, 2 * W> mlsc{};
   V ml_theta = zero;
   if constexpr (kEstimator == KernelEstimator::Ml) {
@@ -340,13 +341,12 @@ void SeedKernel::run_impl(std::uint64_t seed, std::uint64_t first_run, Sink* con
     for (int i = 0; i < 6; ++i) {
       mlm.q0[i] = brep<W>(ml_model_.q0[i]);
       mlm.phi[i] = brep<W>(ml_model_.phi[i]);
-      mls.p[i] = brep<W>(ml_p0_[i]);
+      ml_p0[i] = brep<W>(ml_p0_[i]);
     }
     mlm.r00 = brep<W>(ml_model_.r00);
     mlm.r01 = brep<W>(ml_model_.r01);
     mlm.r11 = brep<W>(ml_model_.r11);
-    mls.x[0] = zr;
-    mls.x[1] = zv;
+    seed::ml_axis_restart<V>(mls, ml_p0, zr, zv);
     for (int l = 0; l < 2 * W; ++l) {
       auto& sc = mlsc[static_cast<std::size_t>(l)];
       sc = ml_start_[static_cast<std::size_t>(l % 2)];
@@ -522,30 +522,35 @@ void SeedKernel::run_impl(std::uint64_t seed, std::uint64_t first_run, Sink* con
     }
     if constexpr (kEstimator == KernelEstimator::Ml) {
       const auto step = seed::ml_axis_step<V>(mlm, mls, ml_theta, u, zr, zv);
-      // MlAxisEstimator::update's finiteness test of its filter, for all lanes at once: a
-      // non-finite entry times zero is NaN, a finite one is zero.
-      V bad = zero;
-      for (int i = 0; i < 3; ++i) bad = bad + (mls.x[i] * 0.0 + mls.dx[i] * 0.0);
-      for (int i = 0; i < 6; ++i) bad = bad + (mls.p[i] * 0.0 + mls.dp[i] * 0.0);
+      const V bad = seed::ml_axis_nonfinite(mls);
+      bool restart = false;
       for (int l = 0; l < 2 * W; ++l) {
         auto& sc = mlsc[static_cast<std::size_t>(l)];
         seed::ml_gauss_newton(ml_options_, ml_bounds_[static_cast<std::size_t>(l % 2)], step.g[l],
                               step.J[l], sc);
         if (bad[l] != bad[l]) {
-          // Its restart (the internal filter overflowed): this lane only.
-          mls.x[0][l] = zr[l];
-          mls.x[1][l] = zv[l];
-          mls.x[2][l] = 0.0;
-          for (int i = 0; i < 3; ++i) mls.dx[i][l] = 0.0;
-          for (int i = 0; i < 6; ++i) {
-            mls.p[i][l] = ml_p0_[i][l % 2];
-            mls.dp[i][l] = 0.0;
-          }
-          ++sc.restarts;
+          ++sc.restarts;  // the internal filter overflowed in this lane
+          restart = true;
         }
         ml_theta[l] = sc.theta;
         theta[l] = sc.theta_used;
         raw[l] = sc.theta;
+      }
+      if (restart) {
+        // MlAxisEstimator's restart, in the lanes that overflowed only.
+        seed::MlAxisState<V> fresh;
+        seed::ml_axis_restart<V>(fresh, ml_p0, zr, zv);
+        for (int l = 0; l < 2 * W; ++l) {
+          if (bad[l] == bad[l]) continue;
+          for (int i = 0; i < 3; ++i) {
+            mls.x[i][l] = fresh.x[i][l];
+            mls.dx[i][l] = fresh.dx[i][l];
+          }
+          for (int i = 0; i < 6; ++i) {
+            mls.p[i][l] = fresh.p[i][l];
+            mls.dp[i][l] = fresh.dp[i][l];
+          }
+        }
       }
       for (int j = 0; j < W; ++j)
         inadmissible[static_cast<std::size_t>(j)] =

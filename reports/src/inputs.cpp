@@ -50,12 +50,11 @@ struct Reader {
 
   // Reads and hashes one file; the text is what gets parsed.
   std::string read(std::string_view rel) const {
-    const fs::path p = dir / fs::path(rel);
-    std::string text = io::read_text_file(p.string());
+    std::string text = io::read_text_file(display(rel));
     files->push_back({std::string(rel), io::sha256_hex(text), text.size()});
     return text;
   }
-  // Parsed as it is read and hashed, never held whole beside its table.
+  // Parsed as it is read and hashed (the same bytes), never held whole beside its table.
   Table csv(std::string_view rel) const {
     io::CsvDigest digest;
     Table t(io::read_csv_any(display(rel), digest));

@@ -119,4 +119,29 @@ MlAxisStepResult<T> ml_axis_step(const MlAxisModel<T>& m, MlAxisState<T>& s, con
   return r;
 }
 
+/// The state started from the fix z = (z_r, z_v): x = [z_r, z_v, 0], P = P0 (`p0`, six
+/// entries), sensitivities zero (MlAxisEstimator::start, and its restart after an overflow).
+template <class T>
+void ml_axis_restart(MlAxisState<T>& s, const T* p0, const T& z_r, const T& z_v) {
+  s.x[0] = z_r;
+  s.x[1] = z_v;
+  s.x[2] = T{};
+  for (int i = 0; i < 3; ++i) s.dx[i] = T{};
+  for (int k = 0; k < 6; ++k) {
+    s.p[k] = p0[k];
+    s.dp[k] = T{};
+  }
+}
+
+/// Zero where every entry of `s` is finite, NaN where one is not (a non-finite entry times
+/// zero is NaN, a finite one is zero): the overflow test of the internal filter, for one value
+/// or for all lanes at once.
+template <class T>
+T ml_axis_nonfinite(const MlAxisState<T>& s) {
+  T bad{};
+  for (int i = 0; i < 3; ++i) bad = bad + (s.x[i] * 0.0 + s.dx[i] * 0.0);
+  for (int k = 0; k < 6; ++k) bad = bad + (s.p[k] * 0.0 + s.dp[k] * 0.0);
+  return bad;
+}
+
 }  // namespace cmkf::seed
