@@ -58,6 +58,7 @@ add_library(cmkf_montecarlo
   src/model_kernel.cpp
   src/campaign_engine.cpp
   src/campaign.cpp
+  src/campaign_fold.cpp
   src/provenance.cpp)
 add_library(cmkf::montecarlo ALIAS cmkf_montecarlo)
 add_dependencies(cmkf_montecarlo cmkf_git_info)

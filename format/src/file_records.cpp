@@ -4,6 +4,7 @@
 #include <array>
 #include <fstream>
 #include <system_error>
+#include <utility>
 
 #include "cmkf/format/campaign_format.hpp"
 #include "cmkf/format/input_error.hpp"
@@ -35,22 +36,29 @@ FileRecord record_file(const fs::path& dir, const std::string& name) {
   const fs::path path = dir / fs::path(name);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(display(dir, name), 0, "cannot read the file");
-  FileRecord r;
-  r.name = name;
-  Sha256 hash;
+  FileRecorder r(name);
   std::array<char, 1 << 16> buf{};
   while (in) {
     in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
     const auto got = static_cast<std::size_t>(in.gcount());
     if (got == 0) break;
-    const std::string_view chunk(buf.data(), got);
-    hash.update(chunk);
-    r.bytes += got;
-    r.lines += static_cast<std::uintmax_t>(std::count(chunk.begin(), chunk.end(), '\n'));
+    r.add(std::string_view(buf.data(), got));
   }
   if (in.bad()) throw InputError(display(dir, name), 0, "read error");
-  r.sha256 = hash.hex_digest();
-  return r;
+  return r.finish();
+}
+
+FileRecorder::FileRecorder(std::string name) { record_.name = std::move(name); }
+
+void FileRecorder::add(std::string_view bytes) {
+  hash_.update(bytes);
+  record_.bytes += bytes.size();
+  record_.lines += static_cast<std::uintmax_t>(std::count(bytes.begin(), bytes.end(), '\n'));
+}
+
+FileRecord FileRecorder::finish() {
+  record_.sha256 = hash_.hex_digest();
+  return std::move(record_);
 }
 
 nlohmann::json file_records_json(const std::vector<FileRecord>& records) {

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "cmkf/format/campaign_format.hpp"
 #include "cmkf/format/input_error.hpp"
@@ -58,6 +59,20 @@ TEST_F(FileRecords, RecordMeasuresBytesLinesAndSha256) {
   EXPECT_EQ(cmkf::io::record_file(dir_, "ensemble.csv").lines, 2u);
   EXPECT_NE(error_of([&] { (void)cmkf::io::record_file(dir_, "nope.csv"); }).find("nope.csv:0:"),
             std::string::npos);
+}
+
+TEST_F(FileRecords, BytesRecordedAsWrittenAreRecordedAsReadBack) {
+  const std::string text = "a,b\n1,2\n" + std::string(100000, 'x') + "\nend";
+  cmkf::io::FileRecorder recorder("piece.csv");
+  for (std::size_t at = 0; at < text.size(); at += 7777)
+    recorder.add(std::string_view(text).substr(at, 7777));
+  write("piece.csv", text);
+  EXPECT_EQ(cmkf::io::file_records_json({recorder.finish()}),
+            cmkf::io::file_records_json({cmkf::io::record_file(dir_, "piece.csv")}));
+  cmkf::io::FileRecorder empty("empty.csv");
+  write("empty.csv", "");
+  EXPECT_EQ(cmkf::io::file_records_json({empty.finish()}),
+            cmkf::io::file_records_json({cmkf::io::record_file(dir_, "empty.csv")}));
 }
 
 TEST_F(FileRecords, MatchingFolderPassesAndEveryDifferenceIsLocated) {

@@ -1,5 +1,5 @@
 // `cmkf campaign` and `cmkf merge`: who computes which chunk, checkpoints, resume, threads,
-// shards, MPI ranks, and the final fold of the chunk partials in chunk order.
+// shards, MPI ranks; the fold of the chunk partials in chunk order is campaign_fold.hpp.
 #include "cmkf/montecarlo/campaign.hpp"
 
 #include <unistd.h>
@@ -21,6 +21,7 @@
 
 #include "campaign_dir.hpp"
 #include "campaign_engine.hpp"
+#include "campaign_fold.hpp"
 #include "cmkf/error.hpp"
 #include "cmkf/format/campaign_format.hpp"
 #include "cmkf/format/file_records.hpp"
@@ -149,7 +150,8 @@ class ProgressLine {
 
 // --- computing chunks ----------------------------------------------------------------------
 
-using Deliver = std::function<void(std::int64_t chunk, std::string blob)>;
+/// A finished chunk: its index, its data and its serialised form (what is checkpointed).
+using Deliver = std::function<void(std::int64_t chunk, const ChunkData& data, std::string blob)>;
 
 // Gives the pages of freed memory back to the system after the fold, before the verification
 // in the same process adds its own on top (36.8 -> 14 MB measured at 1000 runs; before the fold
@@ -184,7 +186,7 @@ bool compute_chunks(const Plan& plan, const detail::RunKernel& kernel,
           return;
         }
         chunk.finish();
-        deliver(c, chunk.serialize(plan));
+        deliver(c, chunk, chunk.serialize(plan));
       }
     } catch (...) {
       std::lock_guard<std::mutex> lock(error_mutex);
@@ -199,55 +201,6 @@ bool compute_chunks(const Plan& plan, const detail::RunKernel& kernel,
   for (auto& t : pool) t.join();
   if (error) std::rethrow_exception(error);
   return !stopped.load();
-}
-
-// Folds chunk files (in chunk order) into the outputs in `dir`; campaign.json and run.json
-// last. `meta` is campaign.json's deterministic content, `execution` this run's record.
-void finalize(const Plan& plan, const std::vector<fs::path>& files, const fs::path& dir,
-              nlohmann::json meta, nlohmann::json execution) {
-  detail::Totals totals(plan);
-  io::OutputDir out(dir);
-  auto& runs = out.open(std::string(io::files::kRunsCsv));
-  auto& blocks = out.open(std::string(io::files::kBlocksCsv));
-  runs << io::runs_header(plan.layout, plan.scenario.campaign.checkpoints) << '\n';
-  blocks << io::blocks_header(plan.layout) << '\n';
-  std::vector<std::string> names{std::string(io::files::kEnsembleCsv),
-                                 std::string(io::files::kRunsCsv),
-                                 std::string(io::files::kBlocksCsv)};
-  std::unique_ptr<io::OutputDir> raw;
-  for (const fs::path& f : files) {
-    const std::string blob = read_file(f);
-    const ChunkData c = ChunkData::parse(blob, plan, f.string());
-    totals.add(c);
-    runs << c.runs_text();
-    blocks << c.blocks_text();
-    for (const auto& [run, text] : c.raw()) {
-      if (!raw) raw = std::make_unique<io::OutputDir>(dir / io::files::kRawDir);
-      const std::string name = io::files::raw_file_name(run);
-      raw->open(name).write(text.data(), static_cast<std::streamsize>(text.size()));
-      std::string listed(io::files::kRawDir);
-      listed.push_back('/');
-      listed += name;
-      names.push_back(std::move(listed));
-    }
-  }
-  auto& ens = out.open(std::string(io::files::kEnsembleCsv));
-  totals.write_ensemble(ens);
-  if (raw) raw->commit();
-  out.commit();
-  meta["runs_in_outputs"] = totals.runs();
-  // Integrity records of what is now on disk (docs/architecture.md, "Integrity").
-  std::vector<io::FileRecord> records;
-  records.reserve(names.size());
-  for (const std::string& n : names) records.push_back(io::record_file(dir, n));
-  meta["files"] = io::file_records_json(records);
-  const std::string campaign_text = meta.dump(2) + "\n";
-  execution["end_time"] = detail::utc_now();
-  execution["campaign_json_sha256"] = io::sha256_hex(campaign_text);
-  io::OutputDir json(dir);
-  json.open(std::string(io::files::kCampaignJson)) << campaign_text;
-  json.open(std::string(io::files::kRunJson)) << execution.dump(2) << '\n';
-  json.commit();
 }
 
 // campaign.json: what the outputs depend on (configuration, model, build, seed, sizes), the
@@ -517,7 +470,8 @@ int run_campaign(const CampaignOptions& o) {
       try {
         compute_chunks(
             plan, *kernel, mine, o.threads, nullptr,
-            [&](std::int64_t, std::string blob) { queue.push(std::move(blob)); }, progress);
+            [&](std::int64_t, const ChunkData&, std::string blob) { queue.push(std::move(blob)); },
+            progress);
       } catch (...) {
         err = std::current_exception();
       }
@@ -529,10 +483,27 @@ int run_campaign(const CampaignOptions& o) {
     if (err) std::rethrow_exception(err);
     return 0;
   }
+  // The fold runs beside the computation: each chunk is folded, in chunk order, by the worker
+  // (or, for another rank's chunk, the receiving thread) that finds it next in line
+  // (docs/architecture.md, "The fold"). Chunks kept from an interrupted process are ready
+  // from the start. Until complete() no output is in place; an interruption or error discards
+  // what was folded.
+  std::vector<fs::path> files;
+  for (std::int64_t i = owned.lo; i < owned.hi; ++i) files.push_back(chunks_dir / chunk_name(i));
+  detail::ChunkFold fold(plan, files, dir);
+  {
+    std::vector<bool> to_compute(files.size(), false);
+    for (const std::int64_t c : todo) to_compute[static_cast<std::size_t>(c - owned.lo)] = true;
+    for (std::size_t j = 0; j < files.size(); ++j)
+      if (!to_compute[j]) fold.mark_ready(j, nullptr, false);
+  }
+  const auto fold_index = [&](std::int64_t c) { return static_cast<std::size_t>(c - owned.lo); };
   {
     ProgressLine line(progress, o.progress && !o.quiet);
-    const Deliver to_file = [&](std::int64_t c, std::string blob) {
+    const Deliver to_file = [&](std::int64_t c, const ChunkData& data, std::string blob) {
       write_atomic(chunks_dir / chunk_name(c), blob);
+      blob = std::string();  // its memory is not needed while this thread folds
+      fold.mark_ready(fold_index(c), &data);
     };
     std::exception_ptr err;
     std::thread compute([&] {
@@ -549,6 +520,7 @@ int run_campaign(const CampaignOptions& o) {
         const ChunkData c = ChunkData::parse(blob, plan, "<mpi>");
         write_atomic(chunks_dir / chunk_name(c.index()), blob);
         progress.runs_done.fetch_add(c.runs());
+        fold.mark_ready(fold_index(c.index()), &c);
       }
     } catch (...) {
       compute.join();
@@ -570,34 +542,37 @@ int run_campaign(const CampaignOptions& o) {
     return kExitInterrupted;
   }
 
-  // 4. Fold the chunks in chunk order into the outputs.
-  std::vector<fs::path> files;
-  for (std::int64_t i = owned.lo; i < owned.hi; ++i) files.push_back(chunks_dir / chunk_name(i));
+  // 4. The rest of the fold, then the outputs into place.
+  const double fold_seconds = fold.fold_seconds();
   nlohmann::json run = run_record(o.command, start_time);
   const double run_steps = static_cast<double>(computed_runs) * static_cast<double>(plan.K);
   const int batch = kernel->runs_per_batch();
   run["throughput"] = {{"runs_computed", computed_runs},
                        {"run_steps_computed", run_steps},
                        {"seconds", seconds},
+                       {"fold_seconds_during_computation", fold_seconds},
                        {"run_steps_per_second", seconds > 0 ? run_steps / seconds : 0.0},
                        {"threads", o.threads},
                        {"processes", ranks},
                        {"runs_per_simd_batch", batch}};
   const auto fold_start = Clock::now();
-  finalize(plan, files, dir, campaign_meta(plan, shard), std::move(run));
+  fold.complete(campaign_meta(plan, shard), std::move(run));
   release_free_memory();
   std::error_code ec;
   if (shard == nullptr) fs::remove_all(chunks_dir, ec);  // shards keep them for `cmkf merge`
   if (!o.quiet) {
-    const double per = run_steps > 0 ? seconds * 1e9 * o.threads * ranks / run_steps : 0.0;
-    const double fold = std::chrono::duration<double>(Clock::now() - fold_start).count();
+    // Per run-step: the threads' time not spent folding (the fold's time is given apart).
+    const double per =
+        run_steps > 0 ? (seconds * o.threads * ranks - fold_seconds) * 1e9 / run_steps : 0.0;
+    const double tail = std::chrono::duration<double>(Clock::now() - fold_start).count();
     fmt::print(
         "campaign: {} runs x {} steps computed in {:.3g} s: {:.3g} run-steps/s ({} "
         "thread{} x {} process{}, {} run{} per SIMD batch, {:.0f} ns per run-step per "
-        "thread); outputs folded and written in {:.3g} s to {}\n",
+        "thread); {:.3g} s of thread time folding meanwhile; outputs completed and written in "
+        "{:.3g} s to {}\n",
         computed_runs, plan.K, seconds, seconds > 0 ? run_steps / seconds : 0.0, o.threads,
         o.threads == 1 ? "" : "s", ranks, ranks == 1 ? "" : "es", batch, batch == 1 ? "" : "s", per,
-        fold, o.out);
+        fold_seconds, tail, o.out);
   }
   return 0;
 }
@@ -676,7 +651,7 @@ int run_merge(const MergeOptions& o) {
     from.push_back(e);
   }
   run["merged_from"] = from;
-  finalize(plan, files, out, campaign_meta(plan, nullptr), std::move(run));
+  detail::fold_chunk_files(plan, files, out, campaign_meta(plan, nullptr), std::move(run));
   if (!o.quiet)
     fmt::print("merge: {} chunks ({} runs) from {} director{} into {}\n", plan.chunks, plan.runs,
                o.inputs.size(), o.inputs.size() == 1 ? "y" : "ies", o.out);

@@ -177,6 +177,9 @@ std::string& ChunkData::raw_text(std::int64_t run) {
 }
 
 void ChunkData::finish() {
+  // raw() reads the same whether the chunk was filled here or parsed from a blob.
+  raw_view_.clear();
+  for (const auto& [run, text] : raw_) raw_view_.emplace_back(run, text);
   const std::size_t cells = np_ * nrec_;
   hist_offset_.assign(cells + 1, 0);
   hist_.clear();
@@ -311,6 +314,7 @@ Totals::Totals(const Plan& plan) : plan_(plan), np_(static_cast<std::size_t>(pla
   adm_.assign(cells, 0);
   min_.assign(cells, kInf);
   max_.assign(cells, -kInf);
+  window_.assign(cells, BinWindow(kWindowBins));
   hist_.resize(cells);
   pending_.resize(cells);
 }
@@ -327,13 +331,16 @@ void Totals::add(const ChunkData& c) {
       adm_[i] += c.admissible(rec, param);
       min_[i] = std::min(min_[i], c.theta_min(rec, param));
       max_[i] = std::max(max_[i], c.theta_max(rec, param));
-      // The chunk's run-length list waits in pending_ until kMaxPending entries have come;
-      // then they are sorted and merged in one pass (integer counts: exact in any order).
-      // Merging each chunk as it comes costs the whole merged list per chunk.
+      // The chunk's bins go to the cell's window; what it cannot take (and what a full bin of
+      // the window lets go) waits in pending_
+      // until kMaxPending entries have come, then they are sorted and merged in one pass
+      // (integer counts: exact in any order). Merging every chunk into one run-length list
+      // cost the list's length per chunk (0.3 s of the default campaign's 0.35 s fold).
       const auto [h, nh] = c.histogram(rec, param);
       auto& pending = pending_[i];
-      pending.insert(pending.end(), h, h + nh);
-      if (pending.size() >= kMaxPending) compact(i);
+      for (std::size_t e = 0; e < nh; ++e)
+        if (!window_[i].add(h[e].first, h[e].second, pending)) pending.push_back(h[e]);
+      if (pending.size() >= kMaxPending) compact(i, merged_);
     }
   }
 }
@@ -362,6 +369,46 @@ void merge_histogram(std::vector<HistEntry>& dst, const std::vector<HistEntry>& 
   dst.swap(scratch);
 }
 
+bool BinWindow::add(std::int32_t bin, std::uint32_t count, std::vector<HistEntry>& spill) {
+  if (bin == kLowestBin || count == 0) return false;
+  const std::int64_t b = bin;
+  const auto size = static_cast<std::int64_t>(counts_.size());
+  if (size == 0) {
+    lo_ = b;
+    counts_.assign(1, 0);
+  } else if (b < lo_ || b >= lo_ + size) {
+    // Widen to include b, with a quarter of the span as room on that side (fewer widenings
+    // for little memory), within max_bins_ in all.
+    const std::int64_t need = b < lo_ ? lo_ - b : b - (lo_ + size) + 1;
+    if (size + need > max_bins_) return false;
+    const std::int64_t grow = std::min<std::int64_t>(need + size / 4, max_bins_ - size);
+    if (b < lo_) {
+      counts_.insert(counts_.begin(), static_cast<std::size_t>(grow), 0);
+      lo_ -= grow;
+    } else {
+      counts_.resize(static_cast<std::size_t>(size + grow), 0);
+    }
+  }
+  std::uint16_t& c = counts_[static_cast<std::size_t>(b - lo_)];
+  if (count > kMaxWindowCount - c) {
+    // The bin's count so far leaves as one entry; a count too large for the window, too.
+    if (c > 0) spill.emplace_back(bin, c);
+    c = 0;
+    if (count > kMaxWindowCount) {
+      spill.emplace_back(bin, count);
+      return true;
+    }
+  }
+  c = static_cast<std::uint16_t>(c + count);
+  return true;
+}
+
+void BinWindow::append_entries(std::vector<HistEntry>& out) const {
+  for (std::size_t j = 0; j < counts_.size(); ++j)
+    if (counts_[j] > 0)
+      out.emplace_back(static_cast<std::int32_t>(lo_ + static_cast<std::int64_t>(j)), counts_[j]);
+}
+
 double histogram_quantile(const std::vector<HistEntry>& h, std::uint64_t N, double q, double lo,
                           double hi) {
   if (N == 0) return kNaN;
@@ -387,28 +434,47 @@ double histogram_quantile(const std::vector<HistEntry>& h, std::uint64_t N, doub
   return hi;
 }
 
-void Totals::compact(std::size_t i) {
+void Totals::compact(std::size_t i, std::vector<HistEntry>& scratch) {
   auto& pending = pending_[i];
   std::sort(pending.begin(), pending.end(),
             [](const auto& a, const auto& b) { return a.first < b.first; });
-  merge_histogram(hist_[i], pending, merged_);
+  merge_histogram(hist_[i], pending, scratch);
   pending.clear();
 }
 
-void Totals::compact_all() {
-  for (std::size_t i = 0; i < pending_.size(); ++i)
-    if (!pending_[i].empty()) compact(i);
+void Totals::finish_histograms(std::size_t rec_begin, std::size_t rec_end) {
+  std::vector<HistEntry> entries, scratch;
+  for (std::size_t i = rec_begin * np_; i < rec_end * np_; ++i) {
+    if (!pending_[i].empty()) compact(i, scratch);
+    entries.clear();
+    window_[i].append_entries(entries);
+    merge_histogram(hist_[i], entries, scratch);
+    window_[i] = BinWindow(kWindowBins);
+  }
 }
 
-void Totals::write_ensemble(std::ostream& out) {
-  compact_all();
-  out << io::ensemble_header(plan_.layout) << '\n';
+void Totals::write_ensemble(std::ostream& out, io::FileRecorder& record) {
+  const std::size_t nrec = plan_.rec_steps.size();
+  finish_histograms(0, nrec);
+  const auto put = [&](const std::string& text) {
+    out.write(text.data(), static_cast<std::streamsize>(text.size()));
+    record.add(text);
+  };
+  put(io::ensemble_header(plan_.layout) + '\n');
+  // A few hundred rows at a time: the text is never held whole.
+  constexpr std::size_t kRows = 256;
+  for (std::size_t lo = 0; lo < nrec; lo += kRows)
+    put(ensemble_rows(lo, std::min(nrec, lo + kRows)));
+}
+
+std::string Totals::ensemble_rows(std::size_t rec_begin, std::size_t rec_end) const {
+  std::string rows;
   std::string s;
   const double n = static_cast<double>(runs_);
   const int ns = plan_.layout.n();
   const SumIndex ix{ns};
   const std::size_t per = sums_per_step(ns);
-  for (std::size_t rec = 0; rec < plan_.rec_steps.size(); ++rec) {
+  for (std::size_t rec = rec_begin; rec < rec_end; ++rec) {
     s.clear();
     const std::int64_t k = plan_.rec_steps[rec];
     const double* S = sums_.data() + rec * per;
@@ -441,8 +507,9 @@ void Totals::write_ensemble(std::ostream& out) {
       cell_sep(s, th_[i].count() > 0 ? max_[i] : kNaN);
     }
     s.push_back('\n');
-    out << s;
+    rows += s;
   }
+  return rows;
 }
 
 }  // namespace cmkf::mc::detail

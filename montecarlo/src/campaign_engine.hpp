@@ -22,6 +22,7 @@
 #include <fmt/format.h>
 
 #include "cmkf/format/campaign_format.hpp"
+#include "cmkf/format/file_records.hpp"
 #include "cmkf/montecarlo/campaign.hpp"
 #include "cmkf/montecarlo/scenario.hpp"
 #include "cmkf/verification/streaming.hpp"
@@ -140,6 +141,32 @@ inline constexpr std::uint32_t kMaxHistCount = 0xFFFFFFFFu;
 void merge_histogram(std::vector<HistEntry>& dst, const std::vector<HistEntry>& add,
                      std::vector<HistEntry>& scratch, std::uint32_t max_count = kMaxHistCount);
 
+/// Counts of consecutive bins in a window of at most `max_bins` bins, placed where the first
+/// values fall and widened as later ones need: adding a value is an index, where a run-length
+/// list costs a sort and a merge. The fold keeps one per cell for the bulk of the values and a
+/// run-length list for what falls outside (docs/architecture.md, "Memory").
+class BinWindow {
+ public:
+  /// A bin's count in the window (16 bits: the window's bins are mostly sparse).
+  static constexpr std::uint32_t kMaxWindowCount = 0xFFFFu;
+  explicit BinWindow(std::int32_t max_bins) : max_bins_(max_bins) {}
+  /// Adds `count` to `bin` and returns true, unless the bin lies outside the widest window the
+  /// values so far allow or is the lowest bin (non-positive values): then returns false and
+  /// changes nothing (the caller keeps the value elsewhere). A bin whose count would pass
+  /// kMaxWindowCount first appends what it holds to `spill` as an entry (a count larger than
+  /// that goes to `spill` whole), so window and spill together hold every value.
+  bool add(std::int32_t bin, std::uint32_t count, std::vector<HistEntry>& spill);
+  /// Appends the non-empty bins, increasing, as run-length entries.
+  void append_entries(std::vector<HistEntry>& out) const;
+  /// Bins the window spans now (memory: 2 bytes each).
+  std::size_t span() const { return counts_.size(); }
+
+ private:
+  std::int32_t max_bins_;
+  std::int64_t lo_ = 0;  ///< bin of counts_[0]
+  std::vector<std::uint16_t> counts_;
+};
+
 /// The q-quantile (q in (0, 1)) of the N values of histogram `h`: the ceil(q N)-th smallest,
 /// located in its bin and interpolated geometrically by its rank inside the bin, clamped to the
 /// exact extremes [lo, hi]; the lowest bin (non-positive values) reports lo. NaN if N = 0.
@@ -191,7 +218,7 @@ class ChunkData {
   std::string& raw_text(std::int64_t run);  ///< a new raw file's text (header included by caller)
   void end_run() { ++runs_; }
 
-  /// Sorts the histogram bins; call once all runs are in.
+  /// Sorts the histogram bins and lists the raw files for raw(); call once all runs are in.
   void finish();
   /// Checkpoint file contents (after finish()).
   std::string serialize(const Plan& plan) const;
@@ -208,7 +235,8 @@ class ChunkData {
   std::pair<const HistEntry*, std::size_t> histogram(std::size_t rec, int param) const;
   const std::string& runs_text() const { return runs_text_; }
   const std::string& blocks_text() const { return blocks_text_; }
-  /// Raw files of a parsed chunk: views into the blob given to parse() (keep it alive).
+  /// Raw files: views into raw_text()'s strings after finish(), or, of a parsed chunk, into
+  /// the blob given to parse() (keep it alive).
   const std::vector<std::pair<std::int64_t, std::string_view>>& raw() const { return raw_view_; }
 
  private:
@@ -261,14 +289,22 @@ class Totals {
   explicit Totals(const Plan& plan);
   void add(const ChunkData& c);
   std::int64_t runs() const { return runs_; }
-  /// ensemble.csv (header and rows), after the last add().
-  void write_ensemble(std::ostream& out);
+  /// ensemble.csv (header and rows), after the last add(), also added to `record` as written.
+  /// Call once.
+  void write_ensemble(std::ostream& out, io::FileRecorder& record);
 
  private:
   /// Histogram entries a cell keeps unmerged (memory: 8 bytes each per cell).
   static constexpr std::size_t kMaxPending = 8;
-  void compact(std::size_t i);  ///< merges pending_[i] into hist_[i]
-  void compact_all();
+  /// Width of a cell's BinWindow: 5.12 decades of theta at most, 1 KB.
+  static constexpr std::int32_t kWindowBins = 512;
+  /// Merges pending_[i] into hist_[i] through `scratch`.
+  void compact(std::size_t i, std::vector<HistEntry>& scratch);
+  /// Merges pending_ and the windows into hist_ for the cells of recorded steps
+  /// [rec_begin, rec_end) (once, before the quantiles).
+  void finish_histograms(std::size_t rec_begin, std::size_t rec_end);
+  /// ensemble.csv's rows of recorded steps [rec_begin, rec_end), after finish_histograms.
+  std::string ensemble_rows(std::size_t rec_begin, std::size_t rec_end) const;
 
   const Plan& plan_;
   std::size_t np_ = 0;
@@ -277,7 +313,8 @@ class Totals {
   std::vector<verification::Welford> th_;
   std::vector<std::uint64_t> adm_;
   std::vector<double> min_, max_;
-  std::vector<std::vector<HistEntry>> hist_;
+  std::vector<BinWindow> window_;             ///< per cell, most of its values
+  std::vector<std::vector<HistEntry>> hist_;  ///< per cell, the values outside its window
   /// compact()'s merge buffer, swapped with each merged histogram: capacities are reused, so
   /// the fold allocates only while histograms grow.
   std::vector<HistEntry> merged_;

@@ -156,6 +156,18 @@ TEST(Campaign, MergeRefusesOverlapsGapsAndForeignShards) {
   expect_error({(d / "a0").string(), (d / "b1").string()}, "filter.S_v0");
 }
 
+// What an interrupted or failed campaign left in DIR besides its checkpoints (the fold runs
+// during the computation: none of its partial files may stay).
+std::vector<std::string> left_besides_checkpoints(const fs::path& dir) {
+  std::vector<std::string> left;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    const fs::path rel = fs::relative(e.path(), dir);
+    if (*rel.begin() != ".chunks") left.push_back(rel.string());
+  }
+  std::sort(left.begin(), left.end());
+  return left;
+}
+
 TEST(Campaign, InterruptedThenResumedGivesIdenticalBytes) {
   TempDir d("cmkf_campaign_", "resume");
   ASSERT_EQ(campaign(d / "ref", {}, 1), 0);
@@ -179,6 +191,7 @@ TEST(Campaign, InterruptedThenResumedGivesIdenticalBytes) {
     t.join();
     EXPECT_TRUE(rc == 0 || rc == cmkf::mc::kExitInterrupted) << rc;
     if (rc != 0) {
+      EXPECT_EQ(left_besides_checkpoints(out), std::vector<std::string>{}) << out;
       EXPECT_EQ(campaign(out, {}, 2, "", true), 0);
     }
     expect_same_outputs(d / "ref", out, 3);
@@ -186,6 +199,31 @@ TEST(Campaign, InterruptedThenResumedGivesIdenticalBytes) {
   // Resuming a complete campaign is a no-op.
   EXPECT_EQ(campaign(d / "a", {}, 1, "", true), 0);
   expect_same_outputs(d / "ref", d / "a", 3);
+}
+
+// A kept checkpoint whose body was altered is found when the fold reaches it, by whichever
+// thread folds it while the other chunks are computed: an error naming the file, and no
+// output left behind.
+TEST(Campaign, AnAlteredKeptChunkStopsTheFoldAndLeavesNoOutputs) {
+  TempDir d("cmkf_campaign_", "altered_chunk");
+  ASSERT_EQ(campaign(d / "whole", {}, 1, "0/2"), 0);  // a shard keeps its checkpoints
+  const std::string name = cmkf::mc::detail::chunk_name(2);
+  std::string bytes = slurp(d / "whole" / ".chunks" / name);
+  ASSERT_GT(bytes.size(), 1000u);
+  bytes[bytes.size() / 2] = static_cast<char>(bytes[bytes.size() / 2] ^ 0x10);
+  for (const int threads : {1, 2}) {
+    const fs::path out = d / fmt::format("t{}", threads);
+    std::atomic<bool> stop{true};
+    ASSERT_EQ(campaign(out, {}, threads, "0/2", false, &stop), cmkf::mc::kExitInterrupted);
+    std::ofstream(out / ".chunks" / name, std::ios::binary) << bytes;
+    try {
+      campaign(out, {}, threads, "0/2", true);
+      ADD_FAILURE() << "an altered checkpoint was folded";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(left_besides_checkpoints(out), std::vector<std::string>{}) << out;
+  }
 }
 
 TEST(Campaign, ConfigurationMismatchesAreErrors) {

@@ -22,7 +22,8 @@ using cmkf::mc::RunStep;
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
 TEST(NormalStream, ReproducesRandomStreamBitForBit) {
-  // Mixed single draws and blocks of four, as the kernel consumes them, over several keys.
+  // Mixed single draws, blocks of four as the kernel consumes them and blocks of 1-16 (the
+  // largest leaves the most behind at a refill), over several keys.
   std::mt19937_64 pattern(20240613);
   for (std::uint64_t run = 0; run < 20; ++run) {
     const cmkf::StreamKey key{run * 7919 + 3, run, run % 3};
@@ -35,8 +36,9 @@ TEST(NormalStream, ReproducesRandomStreamBitForBit) {
         ASSERT_TRUE(same_bits(got, want))
             << "run " << run << " draw " << i << ": " << got << " vs " << want;
       } else {
-        const double* got = fast.take4();
-        for (int j = 0; j < 4; ++j) {
+        const int n = pattern() % 3 == 0 ? static_cast<int>(pattern() % 16) + 1 : 4;
+        const double* got = n == 4 ? fast.take4() : fast.take(n);
+        for (int j = 0; j < n; ++j) {
           const double want = ref.normal();
           ASSERT_TRUE(same_bits(got[j], want))
               << "run " << run << " block " << i << "." << j << ": " << got[j] << " vs " << want;
@@ -44,6 +46,13 @@ TEST(NormalStream, ReproducesRandomStreamBitForBit) {
       }
     }
   }
+}
+
+TEST(NormalStream, TakesAtMostItsCapacityAtATime) {
+  cmkf::NormalStream stream({1, 2, 3});
+  EXPECT_NE(stream.take(cmkf::NormalStream::kMaxTake), nullptr);
+  EXPECT_THROW(stream.take(cmkf::NormalStream::kMaxTake + 1), cmkf::Error);
+  EXPECT_THROW(stream.take(-1), cmkf::Error);
 }
 
 TEST(NormalStream, PolarLogIsDetLogBitForBit) {

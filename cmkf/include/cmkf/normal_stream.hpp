@@ -16,6 +16,7 @@
 #include <cstring>
 #include <limits>
 
+#include "cmkf/error.hpp"
 #include "cmkf/random.hpp"
 
 namespace cmkf {
@@ -83,13 +84,17 @@ inline double polar_log(double x) {
   return dk * kLn2Hi - ((hfsq - (s * (hfsq + R) + dk * kLn2Lo)) - f);
 }
 
-/// The vector part of a refill: candidate pairs from 2 kPairs words and their polar factor
-/// -2 log(s) / s. Compiled for AVX2 as well as the baseline where the compiler supports
-/// function multi-versioning: the same IEEE operations either way (no FMA contraction, the
-/// library is built with -ffp-contract=off), hence the same bits.
+/// The vector part of a refill: candidate pairs from 2 kPairs words, their polar factor
+/// g = sqrt(-2 log(s) / s), the two normals (v1 g, v2 g) each would give and whether it is
+/// accepted, so that what is left to do in order is a copy per candidate. Compiled for AVX2 as well
+/// as the baseline where the compiler supports function multi-versioning: the same IEEE operations
+/// either way (no FMA contraction, the library is built with -ffp-contract=off), hence the same
+/// bits.
 template <int kPairs>
 struct PolarCandidates {
-  std::array<double, kPairs> v1, v2, s, g;  ///< g = sqrt(-2 log(s) / s)
+  std::array<double, kPairs> v1, v2, g;
+  std::array<double, 2 * kPairs> normals;      ///< (v1 g, v2 g) of candidate c at 2c, 2c + 1
+  std::array<std::uint64_t, kPairs> accepted;  ///< 1 where s is in (0, 1), else 0
 };
 
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
@@ -105,7 +110,10 @@ class NormalStream {
   /// Blocks of four words generated per refill: 64 blocks give 128 candidate pairs, about 100
   /// accepted, about 200 normals.
   static constexpr int kBlocks = 64;
-  static constexpr int kCapacity = 2 * 2 * kBlocks + 8;  // a refill adds <= 4 kBlocks
+  /// Room for what take(16) can leave (15) and a refill in which every candidate is accepted
+  /// (4 kBlocks normals; the copy of the last pair then ends at 15 + 4 kBlocks).
+  static constexpr int kMaxTake = 16;
+  static constexpr int kCapacity = 4 * kBlocks + kMaxTake;
 
   explicit NormalStream(const StreamKey& key) {
     key_[0] = key.seed;
@@ -124,8 +132,10 @@ class NormalStream {
 
   /// Pointer to the next four normals (consumed).
   const double* take4() { return take(4); }
-  /// Pointer to the next n <= 16 normals (consumed).
+  /// Pointer to the next n normals (consumed). Precondition: 0 <= n <= kMaxTake.
   const double* take(int n) {
+    CMKF_ENSURE(n >= 0 && n <= kMaxTake, "NormalStream::take({}): at most {} normals at a time", n,
+                kMaxTake);
     if (len_ - pos_ < n) refill();
     const double* p = buf_.data() + pos_;
     pos_ += n;
@@ -149,16 +159,14 @@ class NormalStream {
       for (int i = 0; i < 4; ++i) words[static_cast<std::size_t>(4 * b + i)] = out[i];
     }
     // Candidate pairs (v1, v2) from consecutive words, as RandomStream::uniform() makes them,
-    // then the accepted ones (s in (0, 1)) in order.
+    // then the accepted ones (s in (0, 1)) in order: every candidate's pair is copied, and
+    // only an accepted one advances the end (no branch to mispredict).
     polar_candidates(words.data(), cand_);
     int n = 0;
     for (int c = 0; c < 2 * kBlocks; ++c) {
       const auto i = static_cast<std::size_t>(c);
-      const double ss = cand_.s[i];
-      const double fj = cand_.g[i];
-      buf_[static_cast<std::size_t>(len_ + 2 * n)] = cand_.v1[i] * fj;
-      buf_[static_cast<std::size_t>(len_ + 2 * n + 1)] = cand_.v2[i] * fj;
-      n += (ss < 1.0 && ss != 0.0) ? 1 : 0;
+      std::memcpy(buf_.data() + len_ + 2 * n, cand_.normals.data() + 2 * i, 2 * sizeof(double));
+      n += static_cast<int>(cand_.accepted[i]);
     }
     len_ += 2 * n;
   }
@@ -231,11 +239,16 @@ class NormalStream {
       const v4d g = -2.0 * lg / ss;
       std::memcpy(out.v1.data() + i, &a, sizeof a);
       std::memcpy(out.v2.data() + i, &b, sizeof b);
-      std::memcpy(out.s.data() + i, &ss, sizeof ss);
+      const v4u accepted = static_cast<v4u>((ss < 1.0) & (ss != 0.0)) & 1;
+      std::memcpy(out.accepted.data() + i, &accepted, sizeof accepted);
       std::memcpy(out.g.data() + i, &g, sizeof g);
     }
     // Correctly rounded in vector and scalar form alike (vectorises with -fno-math-errno).
     for (auto& g : out.g) g = std::sqrt(g);
+    for (std::size_t c = 0; c < out.g.size(); ++c) {
+      out.normals[2 * c] = out.v1[c] * out.g[c];
+      out.normals[2 * c + 1] = out.v2[c] * out.g[c];
+    }
   }
 
   detail::PolarCandidates<2 * kBlocks> cand_{};

@@ -11,6 +11,9 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
+#include <string_view>
+
+#include "cmkf/format/sha256.hpp"
 
 namespace cmkf::io {
 
@@ -24,6 +27,20 @@ struct FileRecord {
 /// The record of DIR/name as it is on disk now.
 /// @throws InputError located at DIR/name if the file cannot be read.
 FileRecord record_file(const std::filesystem::path& dir, const std::string& name);
+
+/// The record of a file's bytes taken as they are written, piece by piece: what record_file
+/// measures of the file once it is on disk, without reading it back.
+class FileRecorder {
+ public:
+  explicit FileRecorder(std::string name);
+  void add(std::string_view bytes);
+  /// The record of everything added. Call once.
+  FileRecord finish();
+
+ private:
+  FileRecord record_;
+  Sha256 hash_;
+};
 
 /// {"name", "bytes", "lines", "sha256"} per file, in the given order.
 nlohmann::json file_records_json(const std::vector<FileRecord>& records);
