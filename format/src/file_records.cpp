@@ -61,6 +61,12 @@ FileRecord FileRecorder::finish() {
   return std::move(record_);
 }
 
+RecordedWriter& RecordedWriter::write(std::string_view text) {
+  out_.write(text.data(), static_cast<std::streamsize>(text.size()));
+  record_.add(text);
+  return *this;
+}
+
 nlohmann::json file_records_json(const std::vector<FileRecord>& records) {
   nlohmann::json a = nlohmann::json::array();
   for (const auto& r : records)

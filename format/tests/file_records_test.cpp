@@ -61,17 +61,24 @@ TEST_F(FileRecords, RecordMeasuresBytesLinesAndSha256) {
             std::string::npos);
 }
 
-TEST_F(FileRecords, BytesRecordedAsWrittenAreRecordedAsReadBack) {
+TEST_F(FileRecords, AFileRecordedAsWrittenIsRecordedAsReadBack) {
   const std::string text = "a,b\n1,2\n" + std::string(100000, 'x') + "\nend";
-  cmkf::io::FileRecorder recorder("piece.csv");
-  for (std::size_t at = 0; at < text.size(); at += 7777)
-    recorder.add(std::string_view(text).substr(at, 7777));
-  write("piece.csv", text);
-  EXPECT_EQ(cmkf::io::file_records_json({recorder.finish()}),
+  cmkf::io::FileRecord written;
+  {
+    std::ofstream out(dir_ / "piece.csv", std::ios::binary);
+    cmkf::io::RecordedWriter writer(out, "piece.csv");
+    for (std::size_t at = 0; at < text.size(); at += 7777)
+      writer.write(std::string_view(text).substr(at, 7777));
+    written = writer.record();
+  }
+  EXPECT_EQ(cmkf::io::file_records_json({written}),
             cmkf::io::file_records_json({cmkf::io::record_file(dir_, "piece.csv")}));
-  cmkf::io::FileRecorder empty("empty.csv");
-  write("empty.csv", "");
-  EXPECT_EQ(cmkf::io::file_records_json({empty.finish()}),
+  EXPECT_EQ(written.bytes, text.size());
+  EXPECT_EQ(written.lines, 3u);
+  std::ofstream empty_out(dir_ / "empty.csv", std::ios::binary);
+  const cmkf::io::FileRecord empty = cmkf::io::RecordedWriter(empty_out, "empty.csv").record();
+  empty_out.close();
+  EXPECT_EQ(cmkf::io::file_records_json({empty}),
             cmkf::io::file_records_json({cmkf::io::record_file(dir_, "empty.csv")}));
 }
 

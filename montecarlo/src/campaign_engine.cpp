@@ -332,10 +332,10 @@ void Totals::add(const ChunkData& c) {
       min_[i] = std::min(min_[i], c.theta_min(rec, param));
       max_[i] = std::max(max_[i], c.theta_max(rec, param));
       // The chunk's bins go to the cell's window; what it cannot take (and what a full bin of
-      // the window lets go) waits in pending_
-      // until kMaxPending entries have come, then they are sorted and merged in one pass
-      // (integer counts: exact in any order). Merging every chunk into one run-length list
-      // cost the list's length per chunk (0.3 s of the default campaign's 0.35 s fold).
+      // the window lets go) waits in pending_ until kMaxPending entries have come, then they
+      // are sorted and merged in one pass (integer counts: exact in any order). Merging every
+      // chunk into one run-length list cost the list's length per chunk (0.3 s of the default
+      // campaign's 0.35 s fold).
       const auto [h, nh] = c.histogram(rec, param);
       auto& pending = pending_[i];
       for (std::size_t e = 0; e < nh; ++e)
@@ -442,29 +442,25 @@ void Totals::compact(std::size_t i, std::vector<HistEntry>& scratch) {
   pending.clear();
 }
 
-void Totals::finish_histograms(std::size_t rec_begin, std::size_t rec_end) {
-  std::vector<HistEntry> entries, scratch;
-  for (std::size_t i = rec_begin * np_; i < rec_end * np_; ++i) {
-    if (!pending_[i].empty()) compact(i, scratch);
+void Totals::finish_histograms() {
+  std::vector<HistEntry> entries;
+  for (std::size_t i = 0; i < window_.size(); ++i) {
+    if (!pending_[i].empty()) compact(i, merged_);
     entries.clear();
     window_[i].append_entries(entries);
-    merge_histogram(hist_[i], entries, scratch);
+    merge_histogram(hist_[i], entries, merged_);
     window_[i] = BinWindow(kWindowBins);
   }
 }
 
-void Totals::write_ensemble(std::ostream& out, io::FileRecorder& record) {
-  const std::size_t nrec = plan_.rec_steps.size();
-  finish_histograms(0, nrec);
-  const auto put = [&](const std::string& text) {
-    out.write(text.data(), static_cast<std::streamsize>(text.size()));
-    record.add(text);
-  };
-  put(io::ensemble_header(plan_.layout) + '\n');
+void Totals::write_ensemble(io::RecordedWriter& out) {
+  finish_histograms();
+  out.write(io::ensemble_header(plan_.layout) + '\n');
   // A few hundred rows at a time: the text is never held whole.
   constexpr std::size_t kRows = 256;
+  const std::size_t nrec = plan_.rec_steps.size();
   for (std::size_t lo = 0; lo < nrec; lo += kRows)
-    put(ensemble_rows(lo, std::min(nrec, lo + kRows)));
+    out.write(ensemble_rows(lo, std::min(nrec, lo + kRows)));
 }
 
 std::string Totals::ensemble_rows(std::size_t rec_begin, std::size_t rec_end) const {

@@ -289,9 +289,8 @@ class Totals {
   explicit Totals(const Plan& plan);
   void add(const ChunkData& c);
   std::int64_t runs() const { return runs_; }
-  /// ensemble.csv (header and rows), after the last add(), also added to `record` as written.
-  /// Call once.
-  void write_ensemble(std::ostream& out, io::FileRecorder& record);
+  /// ensemble.csv (header and rows), after the last add(). Call once.
+  void write_ensemble(io::RecordedWriter& out);
 
  private:
   /// Histogram entries a cell keeps unmerged (memory: 8 bytes each per cell).
@@ -300,9 +299,8 @@ class Totals {
   static constexpr std::int32_t kWindowBins = 512;
   /// Merges pending_[i] into hist_[i] through `scratch`.
   void compact(std::size_t i, std::vector<HistEntry>& scratch);
-  /// Merges pending_ and the windows into hist_ for the cells of recorded steps
-  /// [rec_begin, rec_end) (once, before the quantiles).
-  void finish_histograms(std::size_t rec_begin, std::size_t rec_end);
+  /// Merges pending_ and the windows into hist_ (once, before the quantiles).
+  void finish_histograms();
   /// ensemble.csv's rows of recorded steps [rec_begin, rec_end), after finish_histograms.
   std::string ensemble_rows(std::size_t rec_begin, std::size_t rec_end) const;
 

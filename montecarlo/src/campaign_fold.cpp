@@ -21,19 +21,11 @@ ChunkFold::ChunkFold(const Plan& plan, std::vector<fs::path> files, const fs::pa
       dir_(dir),
       totals_(plan),
       out_(dir),
-      runs_record_(std::string(io::files::kRunsCsv)),
-      blocks_record_(std::string(io::files::kBlocksCsv)),
+      runs_(out_.open(std::string(io::files::kRunsCsv)), std::string(io::files::kRunsCsv)),
+      blocks_(out_.open(std::string(io::files::kBlocksCsv)), std::string(io::files::kBlocksCsv)),
       ready_(files_.size(), false) {
-  runs_ = &out_.open(std::string(io::files::kRunsCsv));
-  blocks_ = &out_.open(std::string(io::files::kBlocksCsv));
-  write(*runs_, runs_record_,
-        io::runs_header(plan.layout, plan.scenario.campaign.checkpoints) + '\n');
-  write(*blocks_, blocks_record_, io::blocks_header(plan.layout) + '\n');
-}
-
-void ChunkFold::write(std::ofstream& out, io::FileRecorder& record, std::string_view text) {
-  out.write(text.data(), static_cast<std::streamsize>(text.size()));
-  record.add(text);
+  runs_.write(io::runs_header(plan.layout, plan.scenario.campaign.checkpoints) + '\n');
+  blocks_.write(io::blocks_header(plan.layout) + '\n');
 }
 
 ChunkFold::~ChunkFold() = default;
@@ -91,17 +83,16 @@ void ChunkFold::fold_file(std::size_t j) {
 
 void ChunkFold::fold(const ChunkData& c) {
   totals_.add(c);
-  write(*runs_, runs_record_, c.runs_text());
-  write(*blocks_, blocks_record_, c.blocks_text());
+  runs_.write(c.runs_text());
+  blocks_.write(c.blocks_text());
   for (const auto& [run, text] : c.raw()) {
     if (!raw_) raw_ = std::make_unique<io::OutputDir>(dir_ / io::files::kRawDir);
     const std::string name = io::files::raw_file_name(run);
     std::string listed(io::files::kRawDir);
     listed.push_back('/');
     listed += name;
-    io::FileRecorder record(std::move(listed));
-    write(raw_->open(name), record, text);
-    raw_records_.push_back(record.finish());
+    raw_records_.push_back(
+        io::RecordedWriter(raw_->open(name), std::move(listed)).write(text).record());
   }
 }
 
@@ -122,15 +113,15 @@ void ChunkFold::complete(nlohmann::json meta, nlohmann::json execution) {
     std::lock_guard<std::mutex> lock(state_);
     folding_ = false;
   }
-  io::FileRecorder ensemble_record(std::string(io::files::kEnsembleCsv));
-  totals_.write_ensemble(out_.open(std::string(io::files::kEnsembleCsv)), ensemble_record);
+  io::RecordedWriter ensemble(out_.open(std::string(io::files::kEnsembleCsv)),
+                              std::string(io::files::kEnsembleCsv));
+  totals_.write_ensemble(ensemble);
   if (raw_) raw_->commit();
   out_.commit();
   meta["runs_in_outputs"] = totals_.runs();
   // Integrity records of the files now on disk (docs/architecture.md, "Integrity"), hashed as
   // they were written (runs.csv, blocks.csv and the raw files beside the computation).
-  std::vector<io::FileRecord> records{ensemble_record.finish(), runs_record_.finish(),
-                                      blocks_record_.finish()};
+  std::vector<io::FileRecord> records{ensemble.record(), runs_.record(), blocks_.record()};
   records.insert(records.end(), raw_records_.begin(), raw_records_.end());
   meta["files"] = io::file_records_json(records);
   const std::string campaign_text = meta.dump(2) + "\n";

@@ -8,7 +8,6 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <string>
-#include <string_view>
 #include <vector>
 
 #include "campaign_engine.hpp"
@@ -52,8 +51,6 @@ class ChunkFold {
 
  private:
   void fold(const ChunkData& c);  ///< one chunk into the totals and the text outputs
-  /// Writes `text` to `out` and to its record (the outputs are hashed as they are written).
-  static void write(std::ofstream& out, io::FileRecorder& record, std::string_view text);
   void fold_file(std::size_t j);  ///< files[j], read and parsed, folded
 
   const Plan& plan_;
@@ -61,9 +58,7 @@ class ChunkFold {
   std::filesystem::path dir_;
   Totals totals_;
   io::OutputDir out_;
-  std::ofstream* runs_ = nullptr;
-  std::ofstream* blocks_ = nullptr;
-  io::FileRecorder runs_record_, blocks_record_;
+  io::RecordedWriter runs_, blocks_;  ///< the outputs are hashed as they are written
   std::unique_ptr<io::OutputDir> raw_;
   std::vector<io::FileRecord> raw_records_;
 

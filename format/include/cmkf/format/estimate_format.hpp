@@ -13,7 +13,6 @@
 #include <vector>
 
 #include "cmkf/format/file_records.hpp"
-#include "cmkf/format/sha256.hpp"
 
 namespace cmkf::io {
 
@@ -29,22 +28,5 @@ inline constexpr std::string_view kInnovationsCsv = "innovations.csv";
 /// t, nis, then w_<j> for each j, nu_<j> for each j, nu_sd_<j> for each j, then edited (1 for
 /// a fix the innovation gate edited: its innovation is the prediction's, and it was not used).
 std::vector<std::string> innovations_header(const std::vector<std::string>& measurements);
-
-/// A text file written through this writer keeps its record (size, lines, SHA-256) as it is
-/// written, for the folder's JSON to list (file_records.hpp) before the folder is committed.
-class RecordedWriter {
- public:
-  RecordedWriter(std::ostream& out, std::string name) : out_(out) {
-    record_.name = std::move(name);
-  }
-  RecordedWriter& write(std::string_view text);
-  /// The record of everything written. Call once, at the end.
-  FileRecord record();
-
- private:
-  std::ostream& out_;
-  Sha256 hash_;
-  FileRecord record_;
-};
 
 }  // namespace cmkf::io

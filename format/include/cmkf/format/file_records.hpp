@@ -7,11 +7,12 @@
 /// input error and never data a verdict could rest on (docs/architecture.md, "Integrity").
 #include <cstdint>
 #include <filesystem>
+#include <ostream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
-#include <string_view>
 
 #include "cmkf/format/sha256.hpp"
 
@@ -28,8 +29,8 @@ struct FileRecord {
 /// @throws InputError located at DIR/name if the file cannot be read.
 FileRecord record_file(const std::filesystem::path& dir, const std::string& name);
 
-/// The record of a file's bytes taken as they are written, piece by piece: what record_file
-/// measures of the file once it is on disk, without reading it back.
+/// The record of a file's bytes taken piece by piece (record_file reads them back through it;
+/// RecordedWriter takes them as they are written).
 class FileRecorder {
  public:
   explicit FileRecorder(std::string name);
@@ -40,6 +41,21 @@ class FileRecorder {
  private:
   FileRecord record_;
   Sha256 hash_;
+};
+
+/// A text file written through this writer keeps its record (size, lines, SHA-256) as it is
+/// written: what record_file would measure of it once on disk, for the folder's JSON to list
+/// before the folder is committed.
+class RecordedWriter {
+ public:
+  RecordedWriter(std::ostream& out, std::string name) : out_(out), record_(std::move(name)) {}
+  RecordedWriter& write(std::string_view text);
+  /// The record of everything written. Call once, at the end.
+  FileRecord record() { return record_.finish(); }
+
+ private:
+  std::ostream& out_;
+  FileRecorder record_;
 };
 
 /// {"name", "bytes", "lines", "sha256"} per file, in the given order.
