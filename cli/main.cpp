@@ -118,18 +118,21 @@ void release_stop_signals() {
 
 // Every command but `campaign` (whose workers stop at a chunk boundary): SIGINT and SIGTERM
 // are taken by a thread of their own, blocked in every other thread (the mask is set before
-// any other thread starts and is inherited), which ends the command with one line, exit code
-// 130 and no output that is not complete: a commit in progress finishes, partial files go
-// (io::abandon_outputs_and_exit; docs/robustness.md, "Signals").
+// any other thread starts and is inherited). Before the command puts an output in place, a stop
+// ends it with one line, exit code 130 and the folders as they were; after, the command
+// completes its outputs and ends with its own exit code (io::stop_on_signal;
+// docs/robustness.md, "Signals"). The thread keeps taking signals, so that a second one is
+// not left pending either.
 void stop_cleanly_on_signal() {
   const sigset_t set = stop_signals();
   std::thread([set] {
-    int sig = 0;
-    sigwait(&set, &sig);
-    cmkf::io::abandon_outputs_and_exit(
-        sig == SIGTERM ? "cmkf: terminated: outputs not yet complete were removed"
-                       : "cmkf: interrupted: outputs not yet complete were removed",
-        130);
+    for (;;) {
+      int sig = 0;
+      sigwait(&set, &sig);
+      cmkf::io::stop_on_signal(sig == SIGTERM
+                                   ? "cmkf: terminated: outputs not yet complete were removed"
+                                   : "cmkf: interrupted: outputs not yet complete were removed");
+    }
   }).detach();
 }
 

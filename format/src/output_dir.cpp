@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cstdio>
 #include <mutex>
 #include <vector>
@@ -14,12 +15,14 @@ namespace cmkf::io {
 
 namespace {
 
-// The OutputDirs alive in this process, for abandon_outputs_and_exit. The lock is also held
-// by commit() for its renames, which is what makes a stop wait for a commit in progress.
+// The OutputDirs alive in this process, for stop_on_signal. The lock is also held by
+// commit() for its renames, which is what makes a stop wait for a commit in progress.
 struct LiveOutputs {
   std::mutex lock;
   std::vector<OutputDir*> dirs;
+  bool any_committed = false;  ///< a commit() of this process has begun its renames
 };
+std::atomic<bool> g_stop_pending{false};
 LiveOutputs& live_outputs() {
   static LiveOutputs l;
   return l;
@@ -56,7 +59,7 @@ OutputDir::~OutputDir() {
   }
 }
 
-// Paths only: abandon_outputs_and_exit calls it while the owning thread may still be writing
+// Paths only: stop_on_signal calls it while the owning thread may still be writing
 // (removing an open file is harmless; closing its stream under the writer would not be).
 void OutputDir::discard() noexcept {
   for (auto& f : files_) {
@@ -88,6 +91,7 @@ void OutputDir::commit() {
     f.stream->close();
   }
   const std::lock_guard<std::mutex> guard(live_outputs().lock);
+  live_outputs().any_committed = true;
   for (auto& f : files_) {
     std::error_code ec;
     std::filesystem::rename(f.partial, dir_ / f.name, ec);
@@ -97,14 +101,20 @@ void OutputDir::commit() {
   committed_ = true;
 }
 
-void abandon_outputs_and_exit(const char* message, int code) {
-  // Never released: the process ends holding it, so no commit can begin in between.
+void stop_on_signal(const char* message) {
   live_outputs().lock.lock();
-  for (OutputDir* d : live_outputs().dirs)
-    if (!d->committed_) d->discard();
+  if (live_outputs().any_committed) {
+    g_stop_pending = true;
+    live_outputs().lock.unlock();
+    return;
+  }
+  // Otherwise never released: the process ends holding it, so no commit can begin in between.
+  for (OutputDir* d : live_outputs().dirs) d->discard();
   std::fprintf(stderr, "%s\n", message);
   std::fflush(stderr);
-  ::_exit(code);
+  ::_exit(kExitStopped);
 }
+
+bool stop_pending() { return g_stop_pending; }
 
 }  // namespace cmkf::io

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -65,25 +67,60 @@ TEST(OutputDir, EmptyNameIsACommandLineError) {
   }
 }
 
-// A stop (SIGINT/SIGTERM taken by the CLI's stop thread) leaves what a failure leaves: the
-// folders that were committed, complete, and nothing of the others.
-TEST(OutputDirDeathTest, AbandonRemovesWhatIsNotCommittedAndKeepsWhatIs) {
+// A stop (SIGINT/SIGTERM taken by the CLI's stop thread) before the command has put any output
+// in place leaves every folder as it was: no partial file, no directory it made; one line,
+// exit 130. Each stop test runs in a process of its own ("threadsafe" death tests re-run the
+// test in a fresh process), since whether a commit was made is the process's state; the
+// child checks the folder and reports by its exit code.
+TEST(OutputDirDeathTest, AStopBeforeAnyCommitLeavesTheFoldersAsTheyWere) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
   Scratch s;
-  fs::create_directories(s.dir);
+  // The child re-runs this test: it works in the parent's folder, named in the environment.
+  if (std::getenv("CMKF_STOP_TEST_DIR") == nullptr)
+    ::setenv("CMKF_STOP_TEST_DIR", s.dir.c_str(), 1);
+  const fs::path dir = std::getenv("CMKF_STOP_TEST_DIR");
+  fs::create_directories(dir / "kept");
   EXPECT_EXIT(
       {
-        cmkf::io::OutputDir done(s.dir / "done");
-        done.open("evidence.json") << "{}\n";
-        done.commit();
-        cmkf::io::OutputDir pending(s.dir / "report" / "figures");
-        pending.open("fig2.svg") << "<svg/>";
-        cmkf::io::abandon_outputs_and_exit("cmkf: interrupted: test", 130);
+        cmkf::io::OutputDir pending(dir / "kept");
+        pending.open("evidence.json") << "{}\n";
+        cmkf::io::OutputDir figures(dir / "report" / "figures");
+        figures.open("fig2.svg") << "<svg/>";
+        cmkf::io::stop_on_signal("cmkf: interrupted: test");
+        std::_Exit(3);  // not reached
       },
-      ::testing::ExitedWithCode(130), "cmkf: interrupted: test");
+      ::testing::ExitedWithCode(cmkf::io::kExitStopped), "cmkf: interrupted: test");
+  ::unsetenv("CMKF_STOP_TEST_DIR");
   std::string listing;
-  for (const auto& e : fs::recursive_directory_iterator(s.dir)) listing += e.path().string() + " ";
-  EXPECT_TRUE(fs::exists(s.dir / "done" / "evidence.json")) << "left: " << listing;
-  EXPECT_FALSE(fs::exists(s.dir / "report")) << "left: " << listing;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) listing += e.path().string() + " ";
+  EXPECT_TRUE(fs::is_empty(dir / "kept")) << "left: " << listing;
+  EXPECT_FALSE(fs::exists(dir / "report")) << "left: " << listing;
+}
+
+// After the command's first commit its outputs are being put in place (commits are a command's
+// last acts): a stop then returns and lets the command complete them and end with its own exit
+// code, instead of exiting 130 beside complete outputs.
+TEST(OutputDirDeathTest, AStopAfterACommitLetsTheCommandCompleteItsOutputs) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_EXIT(
+      {
+        Scratch s;
+        cmkf::io::OutputDir figures(s.dir / "figures");
+        figures.open("fig2.svg") << "<svg/>";
+        cmkf::io::OutputDir documents(s.dir);
+        documents.open("report.html") << "<html/>";
+        figures.commit();
+        const bool before = cmkf::io::stop_pending();
+        cmkf::io::stop_on_signal("cmkf: interrupted: test");  // returns
+        documents.commit();
+        const bool ok = !before && cmkf::io::stop_pending() &&
+                        fs::exists(s.dir / "figures" / "fig2.svg") &&
+                        fs::exists(s.dir / "report.html");
+        std::fprintf(stderr, "completed %d\n", ok ? 1 : 0);
+        fs::remove_all(s.dir);
+        std::exit(ok ? 0 : 1);
+      },
+      ::testing::ExitedWithCode(0), "completed 1");
 }
 
 }  // namespace

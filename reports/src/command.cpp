@@ -19,6 +19,7 @@
 #include "cmkf/format/campaign_format.hpp"
 #include "cmkf/format/estimate_format.hpp"
 #include "cmkf/format/input_error.hpp"
+#include "cmkf/format/output_dir.hpp"
 #include "cmkf/reports/report.hpp"
 
 extern char** environ;
@@ -133,6 +134,12 @@ std::string print_pdf(const std::string& chromium, const fs::path& html, const f
     const pid_t w = ::waitpid(pid, &status, WNOHANG);
     if (w == pid) break;
     if (w < 0 && errno != EINTR) return fmt::format("waitpid failed: {}", std::strerror(errno));
+    if (io::stop_pending()) {  // report.html is in place; the PDF is given up (io::stop_on_signal)
+      ::kill(-pid, SIGKILL);
+      ::waitpid(pid, &status, 0);
+      fs::remove(partial, ec);
+      return "stopped by a signal";
+    }
     if (std::chrono::steady_clock::now() > deadline) {
       timed_out = true;
       ::kill(-pid, SIGKILL);
@@ -189,6 +196,11 @@ int run_report(const ReportCommandOptions& o) {
   }
   const fs::path pdf = fs::path(o.dir) / "report.pdf";
   const std::string err = print_pdf(o.chromium, r.html, pdf, o.pdf_timeout_s);
+  if (!err.empty() && io::stop_pending()) {
+    std::fprintf(stderr, "cmkf: interrupted: %s was not made (%s is complete)\n",
+                 pdf.string().c_str(), r.html.string().c_str());
+    return io::kExitStopped;
+  }
   if (!err.empty()) {
     std::fprintf(stderr, "cmkf: error: %s:0: printing the PDF failed: %s\n", pdf.string().c_str(),
                  err.c_str());

@@ -6,8 +6,11 @@
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <signal.h>
 #include <unistd.h>
 
+#include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -20,10 +23,12 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
-#include "cmkf/format/input_error.hpp"
 #include "cmkf/format/file_records.hpp"
+#include "cmkf/format/input_error.hpp"
+#include "cmkf/format/output_dir.hpp"
 #include "cmkf/format/sha256.hpp"
 #include "cmkf/reports/svg_plot.hpp"
 #include "figures.hpp"
@@ -604,6 +609,45 @@ TEST_F(ReportTest, RunReportPdfWithoutChromiumExitsWithTwoAfterWritingHtml) {
   EXPECT_EQ(cmkf::reports::run_report(o), 0);
   o.dir.clear();
   EXPECT_THROW((void)cmkf::reports::run_report(o), InputError);
+}
+
+// A stop while Chromium prints (after report.html is committed, so the stop thread returns:
+// io::stop_on_signal) ends Chromium's process group and removes the partial PDF; the command
+// ends with 130 and says what was not made. In a process of its own, since the stop state is
+// the process's; the "Chromium" is a script that would wait a minute.
+TEST_F(ReportTest, AStopWhilePrintingThePdfEndsChromiumAndLeavesNoPartialFile) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_EXIT(
+      {
+        write_campaign(dir_, seed_campaign());
+        const fs::path fake = dir_ / "fake-chromium";
+        const fs::path pid_file = dir_ / "fake.pid";
+        std::ofstream(fake) << "#!/bin/sh\necho $$ > '" << pid_file.string() << ".tmp' && mv '"
+                            << pid_file.string() << ".tmp' '" << pid_file.string()
+                            << "'\nexec sleep 60\n";
+        fs::permissions(fake, fs::perms::owner_all);
+        std::thread stopper([&] {
+          while (!fs::exists(pid_file)) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+          cmkf::io::stop_on_signal("cmkf: interrupted: test");  // returns: a commit was made
+        });
+        cmkf::reports::ReportCommandOptions o;
+        o.dir = dir_.string();
+        o.pdf = true;
+        o.quiet = true;
+        o.chromium = fake.string();
+        o.pdf_timeout_s = 120.0;
+        const int rc = cmkf::reports::run_report(o);
+        stopper.join();
+        long pid = 0;
+        std::ifstream(pid_file) >> pid;
+        const bool gone = pid > 0 && ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH;
+        const bool ok = rc == cmkf::io::kExitStopped && cmkf::io::stop_pending() && gone &&
+                        fs::exists(dir_ / "report.html") && !fs::exists(dir_ / "report.pdf") &&
+                        !fs::exists(dir_ / ".report.pdf.partial");
+        std::fprintf(stderr, "rc %d, chromium gone %d\n", rc, gone ? 1 : 0);
+        std::exit(ok ? 0 : 1);
+      },
+      ::testing::ExitedWithCode(0), "cmkf: interrupted: .*report.pdf was not made");
 }
 
 TEST(ReportOptions, BandAlphaOutsideTheUnitIntervalIsRejected) {

@@ -31,5 +31,7 @@ class InputError : public std::runtime_error {
 
 /// Exit code for bad input (usage errors included).
 inline constexpr int kExitInputError = 2;
+/// Exit code of a command ended by SIGINT or SIGTERM: 128 + SIGINT, as shells report it.
+inline constexpr int kExitStopped = 130;
 
 }  // namespace cmkf::io

@@ -12,12 +12,21 @@
 
 namespace cmkf::io {
 
-/// A command stopped by a signal (SIGINT, SIGTERM), called from an ordinary thread that waits
-/// for it, never from a signal handler: waits for a commit() in progress, so that each
-/// folder's outputs are all in place or none is; removes the partial files and created
-/// directories of every OutputDir of the process not yet committed; prints `message` and a
-/// line break to stderr and ends the process with `code` (no commit starts after it).
-[[noreturn]] void abandon_outputs_and_exit(const char* message, int code);
+/// A stop (SIGINT, SIGTERM), called from an ordinary thread that waits for it, never from a
+/// signal handler (docs/robustness.md, "Signals").
+/// - Before this process has put any output in place: waits for a commit() in progress, so
+///   that each folder's outputs are all in place or none is; removes the partial files and
+///   created directories of every OutputDir not yet committed; prints `message` and a line
+///   break to stderr and ends the process with kExitStopped (input_error.hpp; no commit starts
+///   after it). The folders are then exactly as they were before the command.
+/// - After: returns, with stop_pending() true. The command has begun to put its outputs in
+///   place (commits are its last acts), so it finishes them and ends with its own exit code;
+///   ending it here would report a stop beside outputs that are complete. Work that still
+///   takes time after a commit (printing report.pdf) polls stop_pending() and gives up.
+void stop_on_signal(const char* message);
+
+/// True once stop_on_signal has returned (a stop arrived after this process's first commit).
+bool stop_pending();
 
 class OutputDir {
  public:
@@ -31,12 +40,12 @@ class OutputDir {
   /// Opens DIR/.name.partial for writing; the stream stays valid until commit().
   std::ofstream& open(const std::string& name);
   /// Flushes, checks and renames every file into place. @throws InputError on an I/O failure.
-  /// Atomic with respect to abandon_outputs_and_exit: a stop waits for it to finish.
+  /// Atomic with respect to stop_on_signal: a stop waits for it to finish.
   void commit();
   const std::filesystem::path& path() const { return dir_; }
 
  private:
-  friend void abandon_outputs_and_exit(const char* message, int code);
+  friend void stop_on_signal(const char* message);
   /// Removes the partial files and the (empty) directories made here (by path; the streams
   /// are left to their owner).
   void discard() noexcept;

@@ -31,12 +31,13 @@
 
 #include "cmkf/filter_under_test.hpp"
 #include "cmkf/format/campaign_format.hpp"
+#include "cmkf/format/input_error.hpp"
 #include "cmkf/montecarlo/scenario.hpp"
 
 namespace cmkf::mc {
 
-/// Exit code after SIGINT (128 + 2): checkpoints are intact, --resume finishes the campaign.
-inline constexpr int kExitInterrupted = 130;
+/// Exit code after SIGINT or SIGTERM: checkpoints are intact, --resume finishes the campaign.
+inline constexpr int kExitInterrupted = io::kExitStopped;
 
 /// `--shard K/M`: shard K (0-based) of M. Shard K computes chunks [K n / M, (K+1) n / M) of the
 /// campaign's n chunks.

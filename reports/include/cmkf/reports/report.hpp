@@ -99,6 +99,7 @@ int run_report(const ReportCommandOptions& options);
 /// Prints `html` to `pdf` with headless Chromium (private profile under a fresh temporary
 /// folder, no network services, no sandbox, no GPU). Writes to a partial file and renames it on
 /// success. Returns an empty string on success, else a one-line description of the failure.
+/// A stop (io::stop_pending()) ends Chromium and its helpers and removes the partial file.
 std::string print_pdf(const std::string& chromium, const std::filesystem::path& html,
                       const std::filesystem::path& pdf, double timeout_s);
 
