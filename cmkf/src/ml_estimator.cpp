@@ -108,24 +108,9 @@ Covariance<3> MlAxisEstimator::covariance_sensitivity() const { return to_matrix
 void ml_gauss_newton(const MlEstimatorOptions& o, const MlAxisBounds& b, double g, double J,
                      MlAxisScalars& s) {
   ++s.samples;
-  if (std::isfinite(g) && std::isfinite(J)) {
-    s.score += g;
-    // (GN) with the trust region in u = log theta.
-    const double lambda = 1.0 - s.forget;
-    s.forget *= o.forgetting_rate;
-    s.Ru = lambda * s.Ru + s.theta * J * s.theta;
-    if (o.adapt) {
-      const double r = s.theta * g / s.Ru;
-      if (o.step_space == MlStepSpace::Log) {
-        s.theta =
-            std::clamp(s.theta * det::exp(std::clamp(r, -o.max_step, o.max_step)), b.lo, b.hi);
-      } else {
-        s.theta = std::clamp(s.theta * (1.0 + std::clamp(r, b.step_lo, b.step_hi)), b.lo, b.hi);
-      }
-    }
-  } else {
+  if (!ml_gauss_newton_step(o, b, g, J, s.theta, s.Ru, s.forget, s.score,
+                            [](double x) { return det::exp(x); }))
     ++s.refused;
-  }
   s.theta_used = s.theta;
   if (o.conservative_sigmas != 0.0)
     s.theta_used = s.theta * det::exp(o.conservative_sigmas * (1.0 / std::sqrt(s.Ru)));

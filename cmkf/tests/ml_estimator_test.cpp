@@ -7,15 +7,18 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/SVD>
+#include <array>
 #include <boost/math/distributions/chi_squared.hpp>
 #include <boost/math/distributions/normal.hpp>
 #include <boost/math/distributions/students_t.hpp>
 #include <cmath>
+#include <cstring>
 #include <functional>
 #include <memory>
 #include <vector>
 
 #include "cmkf/adaptive_filter.hpp"
+#include "cmkf/det_math.hpp"
 #include "cmkf/ml_estimator.hpp"
 #include "cmkf/random.hpp"
 #include "cmkf/seed_model.hpp"
@@ -357,6 +360,69 @@ TEST(MlAxisStep, TheOverflowTestFlagsOnlyTheLaneThatOverflowedAndRestartClearsIt
   EXPECT_EQ(cmkf::seed::ml_axis_nonfinite(one), 0.0);
   one.dx[2] = -INFINITY;
   EXPECT_TRUE(std::isnan(cmkf::seed::ml_axis_nonfinite(one)));
+}
+
+// (GN) in four lanes (as the campaign's seed kernel runs it) equals seed::ml_gauss_newton per
+// lane bit for bit: both step spaces, with and without forgetting and adaptation, and lanes
+// whose score or information is NaN or infinite at some steps (refused there, and only there).
+TEST(MlGaussNewton, TheStepInLanesIsTheScalarStepBitForBit) {
+  using d4 = double __attribute__((vector_size(32)));
+  const auto same_bits = [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; };
+  for (const auto space : {cmkf::MlStepSpace::Linear, cmkf::MlStepSpace::Log})
+    for (const double forgetting : {0.0, 0.3})
+      for (const bool adapt : {true, false}) {
+        cmkf::MlEstimatorOptions o;
+        o.step_space = space;
+        o.forgetting_initial = forgetting;
+        o.adapt = adapt;
+        const cmkf::seed::MlAxisBounds b{2e-7, 2e-3, std::expm1(-o.max_step),
+                                         std::expm1(o.max_step)};
+        cmkf::seed::MlStepBounds<d4> bl;
+        std::array<cmkf::seed::MlAxisScalars, 4> one{};
+        d4 theta{}, Ru{}, forget{}, score{}, refused{};
+        for (int l = 0; l < 4; ++l) {
+          bl.lo[l] = b.lo;
+          bl.hi[l] = b.hi;
+          bl.step_lo[l] = b.step_lo;
+          bl.step_hi[l] = b.step_hi;
+          one[l].theta = one[l].theta_used = theta[l] = 1e-6 * (1 + l);
+          one[l].Ru = Ru[l] = o.prior_information;
+          one[l].forget = forget[l] = o.forgetting_initial;
+        }
+        const auto lanes_exp = [](d4 x) {
+          for (int l = 0; l < 4; ++l) x[l] = cmkf::det::exp(x[l]);
+          return x;
+        };
+        for (int k = 0; k < 400; ++k) {
+          d4 g{}, J{};
+          for (int l = 0; l < 4; ++l) {
+            // Scores on both sides and of every size, so that both clamps bind at times.
+            g[l] = std::sin(0.37 * k + l) * std::pow(10.0, 5.0 + (k + l) % 4);
+            J[l] = 1e10 * (1.1 + std::cos(0.11 * k * (l + 1)));
+          }
+          if (k % 7 == 3) g[k % 4] = NAN;
+          if (k % 11 == 5) J[(k + 1) % 4] = INFINITY;
+          if (k % 13 == 8) g[(k + 2) % 4] = -INFINITY;
+          const auto used = cmkf::seed::ml_gauss_newton_step<d4>(o, bl, g, J, theta, Ru, forget,
+                                                                 score, lanes_exp);
+          refused = used ? refused : refused + 1.0;
+          for (int l = 0; l < 4; ++l) {
+            cmkf::seed::ml_gauss_newton(o, b, g[l], J[l], one[l]);
+            ASSERT_TRUE(same_bits(theta[l], one[l].theta) && same_bits(Ru[l], one[l].Ru) &&
+                        same_bits(forget[l], one[l].forget) && same_bits(score[l], one[l].score))
+                << "step " << k << ", lane " << l << ": theta " << theta[l] << " vs "
+                << one[l].theta;
+            ASSERT_EQ(static_cast<std::int64_t>(refused[l]), one[l].refused);
+          }
+        }
+        // The comparison is of steps that moved theta and of refused inputs.
+        for (int l = 0; l < 4; ++l) {
+          EXPECT_GT(one[l].refused, 0);
+          if (adapt) {
+            EXPECT_NE(one[l].theta, 1e-6 * (1 + l));
+          }
+        }
+      }
 }
 
 TEST(MlEstimator, RejectsInvalidArguments) {

@@ -34,6 +34,7 @@
 #include <emmintrin.h>
 #endif
 
+#include "cmkf/det_math.hpp"
 #include "cmkf/format/campaign_format.hpp"
 #include "cmkf/montecarlo/scenario.hpp"
 #include "cmkf/normal_stream.hpp"
@@ -330,11 +331,27 @@ void SeedKernel::run_impl(std::uint64_t seed, std::uint64_t first_run, Sink* con
   // Ml: the per-axis recursion in the lanes, started from the first fix like the library's
   // (MlAxisEstimator::start: x = [z_r, z_v, 0], P = P0, sensitivities zero), and its scalars
   // per lane. Its own filter runs at its estimate ml_theta; the kernel's at the value in force.
+  // Its Gauss-Newton step (GN) runs in the lanes too (seed::ml_gauss_newton_step, the template
+  // of seed::ml_gauss_newton): theta, R^u, the forgetting factor and the score per lane, the
+  // refused steps counted as doubles (exact far beyond any run's length).
   seed::MlAxisModel<V> mlm;
   seed::MlAxisState<V> mls;
   V ml_p0[6]{};
-  std::array<seed::MlAxisScalars, 2 * W> mlsc{};
-  V ml_theta = zero;
+  seed::MlStepBounds<V> gn_bounds;
+  V ml_theta = zero, gn_Ru = zero, gn_forget = zero, gn_score = zero, gn_refused = zero;
+  [[maybe_unused]] const auto lanes_exp = [](V x) {
+    for (int l = 0; l < 2 * W; ++l) x[l] = det::exp(x[l]);
+    return x;
+  };
+  // The value in force, theta_used = theta exp(c sd(u)) (seed::ml_gauss_newton).
+  [[maybe_unused]] const auto ml_in_force = [&] {
+    if (ml_options_.conservative_sigmas == 0.0) return ml_theta;
+    V used = ml_theta;
+    for (int l = 0; l < 2 * W; ++l)
+      used[l] =
+          ml_theta[l] * det::exp(ml_options_.conservative_sigmas * (1.0 / std::sqrt(gn_Ru[l])));
+    return used;
+  };
   if constexpr (kEstimator == KernelEstimator::Ml) {
     for (int i = 0; i < 9; ++i) mlm.f[i] = brep<W>(ml_model_.f[i]);
     for (int i = 0; i < 3; ++i) mlm.b[i] = brep<W>(ml_model_.b[i]);
@@ -348,11 +365,18 @@ void SeedKernel::run_impl(std::uint64_t seed, std::uint64_t first_run, Sink* con
     mlm.r11 = brep<W>(ml_model_.r11);
     seed::ml_axis_restart<V>(mls, ml_p0, zr, zv);
     for (int l = 0; l < 2 * W; ++l) {
-      auto& sc = mlsc[static_cast<std::size_t>(l)];
-      sc = ml_start_[static_cast<std::size_t>(l % 2)];
+      const auto axis = static_cast<std::size_t>(l % 2);
+      const seed::MlAxisScalars& sc = ml_start_[axis];
       ml_theta[l] = sc.theta;
+      gn_Ru[l] = sc.Ru;
+      gn_forget[l] = sc.forget;
+      gn_score[l] = sc.score;
       theta[l] = sc.theta_used;
       raw[l] = sc.theta;
+      gn_bounds.lo[l] = ml_bounds_[axis].lo;
+      gn_bounds.hi[l] = ml_bounds_[axis].hi;
+      gn_bounds.step_lo[l] = ml_bounds_[axis].step_lo;
+      gn_bounds.step_hi[l] = ml_bounds_[axis].step_hi;
     }
   }
   V zr_prev = zr, zv_prev = zv, u_prev = zero;
@@ -523,19 +547,13 @@ void SeedKernel::run_impl(std::uint64_t seed, std::uint64_t first_run, Sink* con
     if constexpr (kEstimator == KernelEstimator::Ml) {
       const auto step = seed::ml_axis_step<V>(mlm, mls, ml_theta, u, zr, zv);
       const V bad = seed::ml_axis_nonfinite(mls);
+      const auto used = seed::ml_gauss_newton_step<V>(
+          ml_options_, gn_bounds, step.g, step.J, ml_theta, gn_Ru, gn_forget, gn_score, lanes_exp);
+      gn_refused = used ? gn_refused : gn_refused + 1.0;
+      theta = ml_in_force();
+      raw = ml_theta;
       bool restart = false;
-      for (int l = 0; l < 2 * W; ++l) {
-        auto& sc = mlsc[static_cast<std::size_t>(l)];
-        seed::ml_gauss_newton(ml_options_, ml_bounds_[static_cast<std::size_t>(l % 2)], step.g[l],
-                              step.J[l], sc);
-        if (bad[l] != bad[l]) {
-          ++sc.restarts;  // the internal filter overflowed in this lane
-          restart = true;
-        }
-        ml_theta[l] = sc.theta;
-        theta[l] = sc.theta_used;
-        raw[l] = sc.theta;
-      }
+      for (int l = 0; l < 2 * W; ++l) restart = restart || bad[l] != bad[l];
       if (restart) {
         // MlAxisEstimator's restart, in the lanes that overflowed only.
         seed::MlAxisState<V> fresh;
@@ -554,8 +572,8 @@ void SeedKernel::run_impl(std::uint64_t seed, std::uint64_t first_run, Sink* con
       }
       for (int j = 0; j < W; ++j)
         inadmissible[static_cast<std::size_t>(j)] =
-            mlsc[static_cast<std::size_t>(2 * j)].refused +
-            mlsc[static_cast<std::size_t>(2 * j + 1)].refused;
+            static_cast<std::int64_t>(gn_refused[2 * j]) +
+            static_cast<std::int64_t>(gn_refused[2 * j + 1]);
     }
     if constexpr (kEstimator == KernelEstimator::Seed) {
       const V xb0 =

@@ -380,15 +380,64 @@ struct MlAxisScalars {
   std::int64_t samples = 0, refused = 0, restarts = 0;
 };
 
-/// Bounds of the estimate ([lo, hi] around theta0) and of the relative linear step.
-struct MlAxisBounds {
-  double lo = 0, hi = 0, step_lo = 0, step_hi = 0;
+/// Bounds of the estimate ([lo, hi] around theta0) and of the relative linear step, for one
+/// value (MlAxisBounds) or one per lane of a vector type.
+template <class T>
+struct MlStepBounds {
+  T lo{}, hi{}, step_lo{}, step_hi{};
 };
+using MlAxisBounds = MlStepBounds<double>;
+
+namespace ml_detail {
+
+// std::clamp's definition, (v < lo) ? lo : (hi < v) ? hi : v, for a value or for lanes (a NaN
+// v stays NaN, as with std::clamp).
+template <class T>
+T clamp(const T& v, const T& lo, const T& hi) {
+  return v < lo ? lo : (hi < v ? hi : v);
+}
+
+}  // namespace ml_detail
+
+/// The arithmetic of (GN) with the trust region in u = log theta, for one value (`double`) or
+/// for lanes (a GCC vector type: the campaign's seed kernel): where the step's score `g` and
+/// information increment `J` are finite, score += g, Ru = (1 - forget) Ru + theta J theta,
+/// forget *= forgetting_rate and, if `adapt`, theta moves by r = theta g / Ru: to
+/// clamp(theta (1 + clamp(r, step_lo, step_hi)), lo, hi) (Linear) or to
+/// clamp(theta exp(clamp(r, -max_step, max_step)), lo, hi) (Log; `exp` is det::exp applied to
+/// each lane). Where g or J is not finite nothing changes. Returns the mask "g and J finite"
+/// (a bool for a value). Each lane does the value's operations in the same order, and the
+/// build contracts nothing into FMA, so a lane equals the double computation bit for bit.
+template <class T, class Exp>
+auto ml_gauss_newton_step(const MlEstimatorOptions& o, const MlStepBounds<T>& b, const T& g,
+                          const T& J, T& theta, T& Ru, T& forget, T& score, const Exp& exp) {
+  // x - x is 0 for a finite x and NaN for an infinite or NaN one.
+  const auto used = ((g - g) == (g - g)) & ((J - J) == (J - J));
+  score = used ? score + g : score;
+  const T lambda = 1.0 - forget;
+  forget = used ? forget * o.forgetting_rate : forget;
+  const T Ru_next = lambda * Ru + theta * J * theta;
+  if (o.adapt) {
+    const T r = theta * g / Ru_next;
+    T next;
+    if (o.step_space == MlStepSpace::Log) {
+      const T max_step = T{} + o.max_step;
+      next =
+          ml_detail::clamp<T>(theta * exp(ml_detail::clamp<T>(r, -max_step, max_step)), b.lo, b.hi);
+    } else {
+      next = ml_detail::clamp<T>(theta * (1.0 + ml_detail::clamp<T>(r, b.step_lo, b.step_hi)), b.lo,
+                                 b.hi);
+    }
+    theta = used ? next : theta;
+  }
+  Ru = used ? Ru_next : Ru;
+  return used;
+}
 
 /// (GN) with the trust region in u = log theta, given a step's score `g` and information
 /// increment `J` (ml_axis_step.hpp); counts the sample, refuses non-finite g or J, and sets the
-/// value in force theta_used = theta exp(c sd(u)). The scalar half of a step, shared by
-/// MlAxisEstimator and the campaign's lanes.
+/// value in force theta_used = theta exp(c sd(u)): ml_gauss_newton_step for one value, used by
+/// MlAxisEstimator (the campaign's lanes use the same template on vectors).
 void ml_gauss_newton(const MlEstimatorOptions& o, const MlAxisBounds& b, double g, double J,
                      MlAxisScalars& s);
 
