@@ -89,7 +89,7 @@ MlAxisEstimator::MlAxisEstimator(const AxisModel& model, double theta0, const Co
   bounds_.step_lo = det::expm1(-opt_.max_step);
   bounds_.step_hi = det::expm1(opt_.max_step);
   if (opt_.conservative_sigmas != 0.0)
-    sc_.theta_used = sc_.theta * det::exp(opt_.conservative_sigmas * sd_log());
+    sc_.theta_used = ml_conservative_value(opt_.conservative_sigmas, sc_.theta, sc_.Ru);
   std::copy(p0_, p0_ + 6, s_.p);
 }
 
@@ -113,7 +113,7 @@ void ml_gauss_newton(const MlEstimatorOptions& o, const MlAxisBounds& b, double 
     ++s.refused;
   s.theta_used = s.theta;
   if (o.conservative_sigmas != 0.0)
-    s.theta_used = s.theta * det::exp(o.conservative_sigmas * (1.0 / std::sqrt(s.Ru)));
+    s.theta_used = ml_conservative_value(o.conservative_sigmas, s.theta, s.Ru);
 }
 
 void MlAxisEstimator::update(double u, double z_r, double z_v) {

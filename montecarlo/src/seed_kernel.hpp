@@ -348,8 +348,7 @@ void SeedKernel::run_impl(std::uint64_t seed, std::uint64_t first_run, Sink* con
     if (ml_options_.conservative_sigmas == 0.0) return ml_theta;
     V used = ml_theta;
     for (int l = 0; l < 2 * W; ++l)
-      used[l] =
-          ml_theta[l] * det::exp(ml_options_.conservative_sigmas * (1.0 / std::sqrt(gn_Ru[l])));
+      used[l] = seed::ml_conservative_value(ml_options_.conservative_sigmas, ml_theta[l], gn_Ru[l]);
     return used;
   };
   if constexpr (kEstimator == KernelEstimator::Ml) {

@@ -434,6 +434,12 @@ auto ml_gauss_newton_step(const MlEstimatorOptions& o, const MlStepBounds<T>& b,
   return used;
 }
 
+/// The value in force theta exp(c sd(u)), sd(u) = 1 / sqrt(Ru), for c = conservative_sigmas
+/// != 0 (with c = 0 the value in force is theta itself).
+inline double ml_conservative_value(double c, double theta, double Ru) {
+  return theta * det::exp(c * (1.0 / std::sqrt(Ru)));
+}
+
 /// (GN) with the trust region in u = log theta, given a step's score `g` and information
 /// increment `J` (ml_axis_step.hpp); counts the sample, refuses non-finite g or J, and sets the
 /// value in force theta_used = theta exp(c sd(u)): ml_gauss_newton_step for one value, used by
