@@ -68,6 +68,12 @@ if(CMKF_BUILD_TESTS AND PROJECT_IS_TOP_LEVEL)
     COMMAND bash ${_ex}/run.sh ${PROJECT_BINARY_DIR} ${_ex} ${PROJECT_BINARY_DIR}/examples-work/user-filter
             ${_ex}/tracking.toml)
   set_tests_properties(examples.user_filter PROPERTIES LABELS "install;example" TIMEOUT 900)
+  # The Debian package (ci/package) unpacked into a scratch root: the program, a shipped model,
+  # and the consumer and the plug-in example built against it.
+  add_test(NAME package.deb
+    COMMAND bash ${PROJECT_SOURCE_DIR}/cmake/tests/package_test.sh ${PROJECT_BINARY_DIR}
+            ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/package-test ${PROJECT_VERSION})
+  set_tests_properties(package.deb PROPERTIES LABELS "install;package" TIMEOUT 900)
 endif()
 if(CMKF_BUILD_TESTS AND CMKF_BUILD_PROPERTY_TESTS)
   add_subdirectory(property_tests)

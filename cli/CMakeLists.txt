@@ -22,6 +22,17 @@ if(CMKF_BUILD_TESTS)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/model_pipeline_test.sh $<TARGET_FILE:cmkf_cli>
             ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/model-pipeline)
   set_tests_properties(models.pipeline PROPERTIES LABELS "integration" TIMEOUT 900)
+  # `--junit`: the JUnit file of a failing campaign, a passing verify and a paired campaign
+  # against evidence.json and docs/schemas/junit.xsd; bad paths refused with nothing left.
+  add_test(NAME cli.junit
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/junit_test.sh $<TARGET_FILE:cmkf_cli>
+            ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/junit)
+  set_tests_properties(cli.junit PROPERTIES LABELS "integration" TIMEOUT 600)
+  # Integrity: evidence bound to the data it judged and recomputed by every report; every root
+  # file tied to its run.json; rewriting a folder's data removes the evidence and report.
+  add_test(NAME cli.integrity
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/integrity_test.sh $<TARGET_FILE:cmkf_cli>)
+  set_tests_properties(cli.integrity PROPERTIES LABELS "integration" TIMEOUT 600)
   add_test(NAME cli.version COMMAND $<TARGET_FILE:cmkf_cli> --version)
   set_tests_properties(cli.version PROPERTIES PASS_REGULAR_EXPRESSION "^cmkf [0-9]+\\.[0-9]+\\.[0-9]+ \\(commit [0-9a-f]+")
 endif()

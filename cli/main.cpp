@@ -37,6 +37,7 @@
 #include "cmkf/reports/comparison.hpp"
 #include "cmkf/reports/report.hpp"
 #include "cmkf/verification/evidence.hpp"
+#include "cmkf/verification/junit.hpp"
 #include "cmkf/verification/plan.hpp"
 #include "cmkf/verification/power.hpp"
 #include "version.hpp"
@@ -46,22 +47,11 @@
 
 namespace {
 
-// Set by SIGINT or SIGTERM during a campaign. The CLI's one piece of global state: a signal
-// handler can reach nothing else. The campaign polls it between runs and stops with its checkpoints
-// intact.
+// Set by the stop thread (stop_cleanly_on_signal) at SIGINT or SIGTERM, before it calls
+// io::stop_on_signal. A campaign polls it within its runs and stops with its checkpoints
+// intact; the commands a campaign runs after its commit (verify, report) are not begun once
+// it is set.
 std::atomic<bool> g_interrupted{false};
-static_assert(std::atomic<bool>::is_always_lock_free, "the SIGINT flag must be lock-free");
-
-extern "C" void on_sigint(int) { g_interrupted.store(true); }
-
-void install_sigint_handler() {
-  struct sigaction sa {};
-  sa.sa_handler = on_sigint;
-  sigemptyset(&sa.sa_mask);
-  sa.sa_flags = SA_RESETHAND;  // a second Ctrl-C ends the process at once
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);  // `kill`, a batch system's time limit: the same clean stop
-}
 
 // Fixed glibc malloc thresholds: a block of 4 MiB or more is mapped on its own and returned when
 // freed, and a heap whose free top passes 4 MiB is trimmed. By default glibc raises both after
@@ -116,19 +106,22 @@ void release_stop_signals() {
   pthread_sigmask(SIG_UNBLOCK, &set, nullptr);
 }
 
-// Every command but `campaign` (whose workers stop at a chunk boundary): SIGINT and SIGTERM
-// are taken by a thread of their own, blocked in every other thread (the mask is set before
-// any other thread starts and is inherited). Before the command puts an output in place, a stop
+// Every command outside MPI: SIGINT and SIGTERM are taken by a thread of their own, blocked in
+// every other thread (the mask is set before any other thread starts and is inherited), from
+// before the command reads its first input. Before the command puts an output in place, a stop
 // ends it with one line, exit code 130 and the folders as they were; after, the command
 // completes its outputs and ends with its own exit code (io::stop_on_signal;
-// docs/robustness.md, "Signals"). The thread keeps taking signals, so that a second one is
-// not left pending either.
+// docs/robustness.md, "Signals"). A campaign's computation takes the stop itself
+// (io::StopsTakenByWork): g_interrupted ends its runs within milliseconds, its checkpoints
+// kept. The thread keeps taking signals, so that a second one is not left pending either (it
+// ends the process at once).
 void stop_cleanly_on_signal() {
   const sigset_t set = stop_signals();
   std::thread([set] {
     for (;;) {
       int sig = 0;
       sigwait(&set, &sig);
+      g_interrupted.store(true);
       cmkf::io::stop_on_signal(sig == SIGTERM
                                    ? "cmkf: terminated: outputs not yet complete were removed"
                                    : "cmkf: interrupted: outputs not yet complete were removed");
@@ -280,11 +273,17 @@ int main(int argc, char** argv) {
   c->add_flag("--no-verify", camp_no_verify,
               "Do not run `cmkf verify` (and the report) on the finished campaign");
   c->add_flag("--no-report", camp_no_report, "Do not write the auditor report");
+  std::string camp_junit;
+  c->add_option("--junit", camp_junit,
+                "Also write the verdict's checks as JUnit XML to FILE, outside --out (a suite "
+                "per requirement, and per estimator for a list of estimators)");
 
   cmkf::mc::MergeOptions mrg;
   auto* m = app.add_subcommand("merge", "Merge shard directories into one campaign's outputs");
   m->add_option("dirs", mrg.inputs, "Shard directories (campaigns run with --shard)")->required();
   m->add_option("--out", mrg.out, "Output directory")->required();
+  m->add_flag("--resume", mrg.resume,
+              "Complete an interrupted merge into --out (or start it; a complete one is left)");
   m->add_flag("--quiet", mrg.quiet, "Print nothing on success");
 
   cmkf::verification::VerifyCommandOptions ver;
@@ -302,6 +301,9 @@ int main(int argc, char** argv) {
   auto* v_alpha = v->add_option("--alpha", ver_alpha,
                                 "Family-wise false-alarm probability (default: the file's "
                                 "alpha_family, 0.01)");
+  v->add_option("--junit", ver.junit,
+                "Also write the checks as JUnit XML to FILE, outside DIR (a suite per "
+                "requirement, a test case per check)");
   v->add_flag("--quiet", ver.quiet, "Print nothing");
 
   cmkf::reports::CompareCommandOptions cmp;
@@ -406,12 +408,15 @@ int main(int argc, char** argv) {
 #else
     const bool under_mpi = false;
 #endif
-    if (!c->parsed() && !under_mpi)
+    if (!under_mpi)
       stop_cleanly_on_signal();
     else if (!c->parsed())
       release_stop_signals();
     if (s->parsed()) return cmkf::mc::run_simulate(sim);
-    if (e->parsed()) return cmkf::mc::run_estimate(est);
+    if (e->parsed()) {
+      est.command = command;
+      return cmkf::mc::run_estimate(est);
+    }
     if (show->parsed()) {
       std::fputs(cmkf::mc::seed_scenario_toml().c_str(), stdout);
       return 0;
@@ -425,20 +430,31 @@ int main(int argc, char** argv) {
       if (mpi) camp.transport = &mpi->transport();
 #endif
       if (camp.transport == nullptr) {
-        install_sigint_handler();
         camp.stop = &g_interrupted;
+      } else {
+        release_stop_signals();  // under MPI the launcher's signals end every rank
       }
-      release_stop_signals();  // one held since start reaches the handler now
-      // One campaign, then (unless told otherwise) its verdict and report.
-      const auto one = [&](const cmkf::mc::CampaignOptions& o) {
+      // One campaign, then (unless told otherwise) its verdict, JUnit file and report.
+      const auto one = [&](const cmkf::mc::CampaignOptions& o, const std::string& junit) {
         const int rc = cmkf::mc::run_campaign(o);
         const bool root_rank = o.transport == nullptr || o.transport->rank() == 0;
         if (rc != 0 || camp_no_verify || !o.shard.empty() || !root_rank) return rc;
+        // A stop after the campaign's outputs were put in place: they are complete, and what
+        // would follow them is not begun (verify or report it later).
+        const auto stopped = [&](const char* what) {
+          std::fprintf(stderr, "cmkf: interrupted: the campaign in %s is complete; %s\n",
+                       o.out.c_str(), what);
+          return cmkf::io::kExitStopped;
+        };
+        if (g_interrupted.load()) return stopped("`cmkf verify` was not run on it");
         // A whole campaign ends with its verdict (exit 0 pass, 1 fail).
         cmkf::verification::VerifyCommandOptions after;
         after.dir = o.out;
         after.quiet = o.quiet;
+        after.junit = junit;
         const int verdict = cmkf::verification::run_verify(after);
+        if (!camp_no_report && g_interrupted.load())
+          return stopped("its verdict is in evidence.json; `cmkf report` was not run on it");
         if (!camp_no_report) {
           cmkf::reports::ReportCommandOptions ro;
           ro.dir = o.out;
@@ -449,7 +465,17 @@ int main(int argc, char** argv) {
         return verdict;
       };
       const auto estimators = cmkf::mc::load_scenario(camp.scenario, camp.sets).filter.estimators;
-      if (estimators.size() == 1) return one(camp);
+      // The JUnit file holds the verdict: refused, before any run, where there is none or it
+      // cannot be written.
+      if (!camp_junit.empty()) {
+        if (camp_no_verify || !camp.shard.empty())
+          throw cmkf::io::InputError(
+              "<command line>", 0,
+              "--junit writes the verdict's checks; a campaign run with --no-verify or --shard "
+              "has no verdict");
+        cmkf::verification::check_junit_path(camp_junit, camp.out);
+      }
+      if (estimators.size() == 1) return one(camp, camp_junit);
       // A list of estimators: a paired comparison. Each estimator runs the same campaign (same
       // seed, so the same truth, IMU and fixes in every run) into OUT/<estimator>; the
       // comparison of their evidence goes into OUT.
@@ -465,7 +491,7 @@ int main(int argc, char** argv) {
         o.sets.push_back(fmt::format("filter.estimator=\"{}\"", name));
         o.out = (std::filesystem::path(camp.out) / name).string();
         if (!camp.quiet) fmt::print("estimator \"{}\": campaign in {}\n", name, o.out);
-        const int rc = one(o);
+        const int rc = one(o, {});
         if (rc != 0 && rc != 1) return rc;
         worst = std::max(worst, rc);
         dirs.push_back(o.out);
@@ -478,6 +504,18 @@ int main(int argc, char** argv) {
         const int crc = cmkf::reports::run_compare(co);
         if (crc != 0) return crc;
       }
+      // One JUnit file for the comparison: a suite per estimator and requirement.
+      if (!camp_junit.empty()) {
+        std::vector<cmkf::verification::JunitSource> sources;
+        for (std::size_t i = 0; i < dirs.size(); ++i)
+          sources.push_back(cmkf::verification::junit_source(
+              dirs[i],
+              cmkf::io::read_evidence(
+                  (dirs[i] / std::string(cmkf::io::files::kEvidenceJson)).string()),
+              estimators[i]));
+        cmkf::verification::write_junit(camp_junit, sources);
+        if (!camp.quiet) fmt::print("junit: {}\n", camp_junit);
+      }
       return worst;
     }
     if (r->parsed()) {
@@ -485,8 +523,7 @@ int main(int argc, char** argv) {
       // from, when that file is still where estimate.json says (its hash is checked).
       const std::filesystem::path dir(rep.dir);
       std::error_code ec;
-      if (!std::filesystem::exists(dir / cmkf::io::files::kCampaignJson, ec) &&
-          std::filesystem::exists(dir / cmkf::io::files::kEstimateJson, ec)) {
+      if (cmkf::io::is_estimate_folder(dir)) {
         const std::string where = (dir / cmkf::io::files::kEstimateJson).string();
         const nlohmann::json recorded = cmkf::io::read_json_file(where);
         const std::string imu =
@@ -527,9 +564,6 @@ int main(int argc, char** argv) {
       return cmkf::reports::run_allan(aln);
     }
     if (pw->parsed()) {
-      if (!(pw_alpha > 0.0 && pw_alpha < 0.5))
-        throw cmkf::io::InputError("<command line>", 0,
-                                   fmt::format("--alpha must be in (0, 0.5), got {}", pw_alpha));
       return cmkf::verification::run_power_summary(pw_in, pw_out, pw_alpha);
     }
     if (m->parsed()) {

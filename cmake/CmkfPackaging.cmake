@@ -33,6 +33,10 @@ foreach(dir cmkf format verification montecarlo reports)
 endforeach()
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/cmkf/models
         OPTIONAL)
+# The documentation the program and the package refer to (README.md and docs/), in the Debian
+# place for it: share/doc/cmkf.
+install(FILES ${PROJECT_SOURCE_DIR}/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(EXPORT cmkfTargets NAMESPACE cmkf:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cmkf)
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/cmkfConfig.cmake.in
   ${PROJECT_BINARY_DIR}/cmkfConfig.cmake
@@ -43,3 +47,5 @@ install(FILES ${PROJECT_BINARY_DIR}/cmkfConfig.cmake
               ${PROJECT_BINARY_DIR}/cmkfConfigVersion.cmake
               ${PROJECT_SOURCE_DIR}/cmake/FindSPQR.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cmkf)
+# The Debian package of all of the above (ci/package).
+include(CmkfCPack)

@@ -27,6 +27,7 @@ add_library(cmkf_reports
   src/report_sections.cpp
   src/report.cpp
   src/recording_report.cpp
+  src/recording_inputs.cpp
   src/command.cpp
   src/outputs.cpp
   src/comparison_data.cpp
@@ -45,18 +46,20 @@ target_include_directories(cmkf_reports
 target_compile_features(cmkf_reports PUBLIC cxx_std_20)
 # The report functions throw cmkf::io::InputError and read the campaign format (cmkf::format,
 # which also brings the CSV reader, OutputDir and nlohmann_json); the statistics (chi-square regions, window tests) come from
-# cmkf::verification; Boost.Math only for a normal quantile inside the sources.
+# cmkf::verification; the verdict a report shows is recomputed by cmkf::verify
+# (checked_evidence); Boost.Math only for a normal quantile inside the sources.
 target_link_libraries(cmkf_reports
   PUBLIC cmkf::format
-  PRIVATE cmkf::verification Boost::headers fmt::fmt)
+  PRIVATE cmkf::verification cmkf::verify Boost::headers fmt::fmt)
 cmkf_target_warnings(cmkf_reports)
 cmkf_target_fp_strict(cmkf_reports)
 
 if(CMKF_BUILD_TESTS)
   cmkf_add_gtest(reports_tests
-    SOURCES tests/svg_plot_test.cpp tests/report_test.cpp
+    SOURCES tests/svg_plot_test.cpp tests/report_test.cpp tests/outputs_test.cpp
             tests/comparison_synthetic_test.cpp tests/synthetic_campaign.cpp
-    LIBS cmkf::reports fmt::fmt nlohmann_json::nlohmann_json
+            tests/recording_inputs_test.cpp
+    LIBS cmkf::reports cmkf::verification cmkf::verify fmt::fmt nlohmann_json::nlohmann_json
     LABELS unit)
   target_include_directories(reports_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
   # The paired estimator comparison on small campaigns run in-process (campaign engine and

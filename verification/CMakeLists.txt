@@ -59,6 +59,8 @@ add_library(cmkf_verify
   src/checks.cpp
   src/diagnostics.cpp
   src/evidence.cpp
+  src/evidence_check.cpp
+  src/junit.cpp
   src/plan.cpp
   src/power.cpp
   src/predictions.cpp
@@ -76,9 +78,14 @@ cmkf_target_warnings(cmkf_verify)
 cmkf_target_fp_strict(cmkf_verify)
 if(CMKF_BUILD_TESTS)
   cmkf_add_gtest(verify_tests
-    SOURCES tests/evidence_test.cpp tests/power_test.cpp tests/recording_test.cpp
+    SOURCES tests/evidence_test.cpp tests/evidence_check_test.cpp tests/power_test.cpp
+            tests/recording_test.cpp
     LIBS cmkf::verify cmkf::core Boost::headers
     LABELS unit)
+  # The JUnit writer (`--junit`), against the schema docs/schemas/junit.xsd with xmllint.
+  cmkf_add_gtest(junit_tests SOURCES tests/junit_test.cpp LIBS cmkf::verify LABELS unit)
+  target_compile_definitions(junit_tests PRIVATE
+    CMKF_JUNIT_XSD="${PROJECT_SOURCE_DIR}/docs/schemas/junit.xsd")
 endif()
 
 # Fuzz harness of the requirements reader (cmake/CmkfFuzz.cmake).

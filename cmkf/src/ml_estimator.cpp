@@ -129,6 +129,16 @@ void MlAxisEstimator::update(double u, double z_r, double z_v) {
   }
 }
 
+void MlAxisEstimator::skip(double u) {
+  CMKF_ENSURE(started_, "skip() before start()");
+  CMKF_ENSURE(std::isfinite(u), "input must be finite");
+  // The internal filter predicts at theta_hat, as update's (S1) does.
+  ml_axis_skip(m_, s_, sc_.theta, u);
+  const double bad = ml_axis_nonfinite(s_);
+  CMKF_ENSURE(bad == bad,
+              "the internal filter overflowed while predicting over a missing measurement");
+}
+
 namespace {
 
 MlAxisEstimator make_axis(const FilterParameters& p, const VectorX& theta0, int a,
@@ -162,6 +172,12 @@ void SeedMlEstimator::start(const Vector<4>& z0) {
 void SeedMlEstimator::update(const Vector<2>& u_prev, const Vector<4>& z) {
   axes_[0].update(u_prev(0), z(0), z(1));
   axes_[1].update(u_prev(1), z(2), z(3));
+  publish();
+}
+
+void SeedMlEstimator::skip(const Vector<2>& u_prev) {
+  axes_[0].skip(u_prev(0));
+  axes_[1].skip(u_prev(1));
   publish();
 }
 

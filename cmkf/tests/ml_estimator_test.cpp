@@ -256,6 +256,39 @@ TEST(SeedMlEstimator, EqualsGenericClassOnSeedModel) {
   EXPECT_TRUE(fast.estimate().admissible);
 }
 
+// Epochs without a fix (missing, or edited by a gate): the fast axes skip as the generic class
+// does ((S1) alone; docs/math.md, "Missing and edited measurements"), to rounding, and a skip
+// is not an update (the estimate differs from the one that used every fix).
+TEST(SeedMlEstimator, SkipsAnEpochAsTheGenericClassDoes) {
+  const auto rec = seed_record(3000, 83, 0);
+  const cmkf::seed::FilterParameters fp;
+  cmkf::seed::SeedMlEstimator fast(fp, VectorX::Constant(2, kTheta0));
+  cmkf::seed::SeedMlEstimator every(fp, VectorX::Constant(2, kTheta0));
+  auto generic = cmkf::seed::make_ml_estimator(fp, VectorX::Constant(2, kTheta0));
+  EXPECT_TRUE(fast.handles_missing_measurements());
+  fast.start(rec.z[0]);
+  every.start(rec.z[0]);
+  generic.start(rec.z[0]);
+  std::int64_t skipped = 0;
+  for (std::size_t k = 0; k < rec.u.size(); ++k) {
+    every.update(rec.u[k], rec.z[k + 1]);
+    if (k % 7 == 3 || (k >= 1000 && k < 1040)) {
+      fast.skip(rec.u[k]);
+      generic.skip(rec.u[k]);
+      ++skipped;
+    } else {
+      fast.update(rec.u[k], rec.z[k + 1]);
+      generic.update(rec.u[k], rec.z[k + 1]);
+    }
+    ASSERT_TRUE(
+        cmkf::testing::MatrixNear(generic.estimate().theta, fast.estimate().theta, 0.0, 1e-9))
+        << k;
+    ASSERT_EQ(fast.estimate().samples, generic.estimate().samples);
+  }
+  EXPECT_EQ(fast.estimate().samples, 3000 - skipped);
+  EXPECT_NE(fast.estimate().theta(0), every.estimate().theta(0));
+}
+
 // The conservative value: theta in force = theta_hat exp(c sd(u)).
 TEST(SeedMlEstimator, ConservativeValueIsUpperConfidenceValue) {
   const auto rec = seed_record(600, 80, 0);

@@ -14,12 +14,19 @@
 #include "cmkf/format/csv.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/format/json_file.hpp"
+#include "cmkf/format/output_dir.hpp"
+#include "cmkf/format/text_file.hpp"
 
 namespace cmkf::io {
 
 std::int64_t step_at(double t, double dt) {
   const double x = t / dt;
   return static_cast<std::int64_t>(std::floor(x + 1e-9 * std::max(1.0, x)));
+}
+
+void supersede_judgement(OutputDir& out, bool evidence) {
+  if (evidence) out.remove_on_commit(std::string(files::kEvidenceJson));
+  for (const std::string_view name : files::kReportOutputs) out.remove_on_commit(std::string(name));
 }
 
 std::string files::raw_file_name(std::int64_t run) { return fmt::format("run_{:04d}.csv", run); }
@@ -331,11 +338,21 @@ CampaignInfo campaign_info_from_json(const nlohmann::json& j, const std::string&
   return c;
 }
 
-CampaignInfo read_campaign_info(const std::string& path) {
-  const nlohmann::json j = read_json_file(path);
+CampaignInfo read_campaign_info(const std::string& path, FileRecord* record) {
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  const std::string name = std::filesystem::path(path).filename().string();
+  // Hashed from the bytes that are parsed: the root record is checked against run.json's tie.
+  const std::string text = read_text_file(path);
+  const nlohmann::json j = parse_json_text(text, path);
+  FileRecorder recorder(name);
+  recorder.add(text);
+  const FileRecord own = recorder.finish();
   CampaignInfo c = campaign_info_from_json(j, path);
-  // Before any data file is read: every one the campaign wrote, as it wrote it.
-  check_file_records(std::filesystem::path(path).parent_path(), j, path);
+  // Before any data file is read: every one the campaign wrote, as it wrote it; and the
+  // records themselves (campaign.json) as the campaign wrote them.
+  check_file_records(dir, j, path);
+  check_run_tie(dir, "campaign_json_sha256", files::kCampaignJson, own.sha256);
+  if (record != nullptr) *record = own;
   return c;
 }
 

@@ -277,6 +277,10 @@ nlohmann::json Evidence::to_json() const {
                     {"gate_probability", editing.gate_probability},
                     {"edited_fixes", editing.edited_t.size()},
                     {"edited_t", editing.edited_t}};
+  j["judged"] = {{"files", file_records_json(judged)}};
+  j["requirements_applied"] = {{"source", requirements_source},
+                               {"sha256", requirements_sha256},
+                               {"toml", requirements_toml}};
   return j;
 }
 
@@ -392,6 +396,12 @@ Evidence evidence_from_json(const nlohmann::json& j, const std::string& file) {
     x.passed = rd.boolean(ws[i], "passed", w);
     e.consistency.windows.push_back(x);
   }
+  // What the verdict was computed from (checked against the folder by its readers).
+  e.judged = file_records_from_json(rd.at(j, "judged", ""), file);
+  const auto& applied = rd.at(j, "requirements_applied", "");
+  e.requirements_source = rd.text(applied, "source", "requirements_applied.");
+  e.requirements_sha256 = rd.text(applied, "sha256", "requirements_applied.");
+  e.requirements_toml = rd.text(applied, "toml", "requirements_applied.");
   return e;
 }
 

@@ -10,6 +10,7 @@
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/format/json_file.hpp"
 #include "cmkf/format/sha256.hpp"
+#include "cmkf/format/text_file.hpp"
 
 namespace cmkf::io {
 
@@ -104,34 +105,70 @@ std::vector<FileRecord> file_records_from_json(const nlohmann::json& campaign,
   return out;
 }
 
-void check_file_records(const fs::path& dir, const nlohmann::json& campaign,
-                        const std::string& where) {
-  const std::vector<FileRecord> records = file_records_from_json(campaign, where);
-  for (const std::string& name : data_files_present(dir))
-    if (std::none_of(records.begin(), records.end(),
-                     [&](const FileRecord& r) { return r.name == name; }))
-      throw InputError(display(dir, name), 0,
-                       "not recorded in campaign.json: the campaign did not write this data file");
+void check_records(const fs::path& dir, const std::vector<FileRecord>& records,
+                   const std::string& where, std::string_view what) {
+  // The file that holds the records, as messages name it (campaign.json, estimate.json,
+  // evidence.json).
+  const std::string holder = fs::path(where).filename().string();
   for (const FileRecord& want : records) {
     const fs::path path = dir / fs::path(want.name);
     std::error_code ec;
     if (!fs::is_regular_file(path, ec))
-      throw InputError(display(dir, want.name), 0,
-                       "missing: campaign.json records this data file (bytes " +
-                           std::to_string(want.bytes) + ")");
+      throw InputError(
+          display(dir, want.name), 0,
+          fmt::format("missing: {} records this data file (bytes {})", holder, want.bytes));
     const std::uintmax_t size = fs::file_size(path, ec);
     if (ec || size != want.bytes)
-      throw InputError(display(dir, want.name), 0,
-                       fmt::format("{} bytes, campaign.json records {}: the file was cut or "
-                                   "altered after the campaign wrote it",
-                                   ec ? 0 : size, want.bytes));
+      throw InputError(
+          display(dir, want.name), 0,
+          fmt::format("{} bytes, {} records {}: {}", ec ? 0 : size, holder, want.bytes, what));
     const FileRecord got = record_file(dir, want.name);
     if (got.sha256 != want.sha256 || got.lines != want.lines)
       throw InputError(display(dir, want.name), 0,
-                       fmt::format("SHA-256 {} does not match campaign.json's {}: the file was "
-                                   "altered after the campaign wrote it",
-                                   got.sha256, want.sha256));
+                       fmt::format("SHA-256 {} does not match {}'s {}: {}", got.sha256, holder,
+                                   want.sha256, what));
   }
+}
+
+void check_file_records(const fs::path& dir, const nlohmann::json& campaign,
+                        const std::string& where) {
+  const std::vector<FileRecord> records = file_records_from_json(campaign, where);
+  const std::string holder = fs::path(where).filename().string();
+  for (const std::string& name : data_files_present(dir))
+    if (std::none_of(records.begin(), records.end(),
+                     [&](const FileRecord& r) { return r.name == name; }))
+      throw InputError(display(dir, name), 0,
+                       fmt::format("not recorded in {}: the command that wrote this folder did "
+                                   "not write this data file",
+                                   holder));
+  check_records(dir, records, where,
+                holder == files::kCampaignJson
+                    ? "the file was cut or altered after the campaign wrote it"
+                    : "the file was cut or altered after cmkf estimate wrote it");
+}
+
+void check_run_tie(const fs::path& dir, std::string_view key, std::string_view root,
+                   const std::string& root_sha256) {
+  const fs::path path = dir / files::kRunJson;
+  const std::string text = read_text_file(path.string());
+  const nlohmann::json run = parse_json_text(text, path.string());
+  const std::string quoted = fmt::format("\"{}\"", key);
+  // The line of the key, for the message (1 when the key is absent).
+  const std::size_t at = text.find(quoted);
+  const auto line = static_cast<std::size_t>(
+      1 + std::count(text.begin(),
+                     text.begin() + static_cast<std::ptrdiff_t>(at == std::string::npos ? 0 : at),
+                     '\n'));
+  if (!run.is_object() || !run.contains(key) || !run.at(std::string(key)).is_string())
+    throw InputError(
+        path.string(), line,
+        fmt::format("no {} record: run.json ties the folder's {} by its SHA-256", quoted, root));
+  const std::string tie = run.at(std::string(key)).get<std::string>();
+  if (tie != root_sha256)
+    throw InputError(path.string(), line,
+                     fmt::format("this run.json belongs to another {} (it records SHA-256 {}, {} "
+                                 "has {}): {} was altered after it was written",
+                                 root, tie, root, root_sha256, root));
 }
 
 std::vector<std::string> data_files_present(const fs::path& dir) {
@@ -168,12 +205,18 @@ void seal_campaign_files(const fs::path& dir) {
   const std::string text = j.dump(2) + "\n";
   write_whole(json_path, text);
   const fs::path run_path = dir / files::kRunJson;
+  // A folder built without an execution gets the record of one, as readers require it.
+  nlohmann::json run = {{"format", kRunFormat},
+                        {"host", ""},
+                        {"start_time", nullptr},
+                        {"end_time", nullptr},
+                        {"command", "io::seal_campaign_files"}};
   if (fs::exists(run_path)) {
-    nlohmann::json run = read_json_file(run_path.string());
+    run = read_json_file(run_path.string());
     if (!run.is_object()) throw InputError(run_path.string(), 0, "expected a JSON object");
-    run["campaign_json_sha256"] = sha256_hex(text);
-    write_whole(run_path, run.dump(2) + "\n");
   }
+  run["campaign_json_sha256"] = sha256_hex(text);
+  write_whole(run_path, run.dump(2) + "\n");
 }
 
 }  // namespace cmkf::io

@@ -81,6 +81,10 @@ Evidence sample(const std::string& kind) {
   e.consistency.note = "NEES and NIS pass from 1200 s on";
   e.consistency.windows = {{0, 600, 9.0, 1e-5, 4.2, 0.3, false},
                            {600, 1200, 6.1, 0.4, 4.0, 0.9, true}};
+  e.judged = {{"campaign.json", 1234, 56, std::string(64, 'a')}};
+  e.requirements_source = "requirements/mine.toml";
+  e.requirements_toml = "alpha_family = 0.01\n";
+  e.requirements_sha256 = std::string(64, 'b');
   return e;
 }
 
@@ -137,8 +141,15 @@ TEST(EvidenceFormat, MalformedEvidenceIsRejectedNamingTheKey) {
       EXPECT_NE(std::string(e.what()).find("ev.json:0: " + what), std::string::npos) << e.what();
     }
   };
-  expect([](auto& j) { j["format"] = "cmkf-evidence-1"; },
-         "not evidence of format cmkf-evidence-2");
+  expect([](auto& j) { j["format"] = "cmkf-evidence-2"; },
+         "not evidence of format " + std::string(kEvidenceFormat));
+  // What the verdict was computed from is part of the evidence: without it a report could not
+  // tell evidence of this folder's data from another's.
+  expect([](auto& j) { j.erase("judged"); }, "missing key 'judged'");
+  expect([](auto& j) { j["judged"]["files"] = nlohmann::json::array(); }, "\"files\" must be");
+  expect([](auto& j) { j.erase("requirements_applied"); }, "missing key 'requirements_applied'");
+  expect([](auto& j) { j["requirements_applied"]["toml"] = 5; },
+         "'requirements_applied.toml' must be a string");
   expect([](auto& j) { j.erase("verdict"); }, "missing key 'verdict'");
   expect([](auto& j) { j["verdict"] = "maybe"; }, "'verdict' must be");
   expect([](auto& j) { j["runs"] = -1; }, "'runs' must be a non-negative integer");

@@ -97,6 +97,71 @@ TEST(OutputDirDeathTest, AStopBeforeAnyCommitLeavesTheFoldersAsTheyWere) {
   EXPECT_FALSE(fs::exists(dir / "report")) << "left: " << listing;
 }
 
+// A merge's layout: DIR made by one OutputDir (with a lock file it adopted), DIR/raw/ by another
+// made after it. A stop removes both folders: the files of every OutputDir first, then the
+// folders, the last made first (DIR was left behind, empty, when DIR's OutputDir tried first).
+TEST(OutputDirDeathTest, AStopRemovesNestedFoldersOfSeveralOutputDirsAndAdoptedFiles) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  Scratch s;
+  if (std::getenv("CMKF_STOP_TEST_DIR") == nullptr)
+    ::setenv("CMKF_STOP_TEST_DIR", s.dir.c_str(), 1);
+  const fs::path dir = std::getenv("CMKF_STOP_TEST_DIR");
+  fs::create_directories(dir);
+  EXPECT_EXIT(
+      {
+        cmkf::io::OutputDir work(dir / "merged");
+        fs::create_directory(dir / "merged" / ".chunks");
+        work.adopt(".chunks");
+        std::ofstream(dir / "merged" / ".chunks" / "lock") << "";
+        work.adopt(".chunks/lock");
+        cmkf::io::OutputDir outputs(dir / "merged");
+        outputs.open("runs.csv") << "run\n";
+        cmkf::io::OutputDir raw(dir / "merged" / "raw");
+        raw.open("run_0000.csv") << "t\n";
+        cmkf::io::stop_on_signal("cmkf: interrupted: test");
+        std::_Exit(3);  // not reached
+      },
+      ::testing::ExitedWithCode(cmkf::io::kExitStopped), "cmkf: interrupted: test");
+  ::unsetenv("CMKF_STOP_TEST_DIR");
+  EXPECT_FALSE(fs::exists(dir / "merged"));
+  EXPECT_TRUE(fs::exists(dir));  // existed before: kept
+}
+
+TEST(OutputDir, WithoutCommitRemovesTheFilesItAdopted) {
+  Scratch s;
+  {
+    cmkf::io::OutputDir work(s.dir / "m");
+    fs::create_directory(s.dir / "m" / ".chunks");
+    work.adopt(".chunks");
+    std::ofstream(s.dir / "m" / ".chunks" / "lock") << "";
+    work.adopt(".chunks/lock");
+    std::ofstream(s.dir / "m" / "kept") << "";  // not adopted: stays, and so does m/
+    // ... and the command fails: no commit.
+  }
+  EXPECT_FALSE(fs::exists(s.dir / "m" / ".chunks"));
+  EXPECT_TRUE(fs::exists(s.dir / "m" / "kept"));
+}
+
+// Work that stops at its own checkpoints (a campaign's runs): the first stop returns to it (its
+// own flag ends it); a second one ends the process as without the scope.
+TEST(OutputDirDeathTest, AStopDuringWorkThatTakesItReturnsAndASecondOneEndsTheProcess) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_EXIT(
+      {
+        Scratch s;
+        cmkf::io::OutputDir out(s.dir);
+        out.open("runs.csv") << "run\n";
+        {
+          cmkf::io::StopsTakenByWork work;
+          cmkf::io::stop_on_signal("cmkf: interrupted: first");  // returns
+          std::fprintf(stderr, "returned\n");
+          cmkf::io::stop_on_signal("cmkf: interrupted: second");
+        }
+        std::_Exit(3);  // not reached
+      },
+      ::testing::ExitedWithCode(cmkf::io::kExitStopped), "returned\ncmkf: interrupted: second");
+}
+
 // After the command's first commit its outputs are being put in place (commits are a command's
 // last acts): a stop then returns and lets the command complete them and end with its own exit
 // code, instead of exiting 130 beside complete outputs.

@@ -26,6 +26,7 @@
 #include "cmkf/format/campaign_format.hpp"
 #include "cmkf/format/file_records.hpp"
 #include "cmkf/format/input_error.hpp"
+#include "cmkf/format/input_paths.hpp"
 #include "cmkf/format/output_dir.hpp"
 #include "cmkf/format/sha256.hpp"
 #include "cmkf/montecarlo/model_spec.hpp"
@@ -252,16 +253,24 @@ struct Prepared {
   std::unique_ptr<DirLock> lock;
 };
 
-// Rank 0: checks and prepares DIR; returns the chunks still to compute.
-Prepared prepare_dir(const Plan& plan, const CampaignOptions& o, const Shard* shard,
-                     const Owned& owned) {
-  const fs::path dir = o.out;
+// .chunks/NAME, relative to the campaign directory.
+std::string in_chunks(const char* name) { return fmt::format("{}/{}", kChunksDir, name); }
+
+// Rank 0 of a campaign, and a merge: checks and prepares DIR, holding its lock; returns the
+// chunks still to compute. `work` (a merge's OutputDir at DIR) adopts .chunks/, its lock and
+// config.json when this makes them, so that a merge that fails or is stopped leaves no trace.
+Prepared prepare_dir(const Plan& plan, const fs::path& dir, bool resume, const Shard* shard,
+                     const Owned& owned, io::OutputDir* work = nullptr) {
   const fs::path chunks = dir / kChunksDir;
+  const fs::path lock_file = chunks / "lock";
   const nlohmann::json want = checkpoint_config(plan, shard);
   Prepared p;
   std::error_code ec;
-  if (!o.resume) check_no_campaign(dir);
-  if (o.resume && fs::exists(dir / io::files::kCampaignJson, ec)) {
+  // A folder another process is writing is refused as such, before what it holds is judged
+  // (its .chunks/ would read as a campaign to resume).
+  if (fs::exists(lock_file, ec)) p.lock = std::make_unique<DirLock>(lock_file);
+  if (!resume) check_no_campaign(dir);
+  if (resume && fs::exists(dir / io::files::kCampaignJson, ec)) {
     const nlohmann::json have = read_json(dir / io::files::kCampaignJson);
     if (required_text(have, "fingerprint", dir / io::files::kCampaignJson) != plan.fingerprint)
       throw io::InputError(
@@ -279,12 +288,18 @@ Prepared prepare_dir(const Plan& plan, const CampaignOptions& o, const Shard* sh
     p.state = DirState::Complete;
     return p;
   }
+  // Adopted before they are made (a stop in between leaves nothing), except the lock, which
+  // is this process's only once it holds it.
+  if (work != nullptr && !fs::exists(chunks, ec)) work->adopt(std::string(kChunksDir));
   fs::create_directories(chunks, ec);
   if (ec || !fs::is_directory(chunks))
     throw io::InputError(dir.string(), 0,
                      fmt::format("cannot create the campaign directory: {}",
                                  ec ? ec.message() : "not a directory"));
-  p.lock = std::make_unique<DirLock>(chunks / "lock");
+  if (!p.lock) {
+    p.lock = std::make_unique<DirLock>(lock_file);
+    if (work != nullptr) work->adopt(in_chunks("lock"));
+  }
   const fs::path cfg = chunks / "config.json";
   if (fs::exists(cfg, ec)) {
     const nlohmann::json have = read_json(cfg);
@@ -300,6 +315,7 @@ Prepared prepare_dir(const Plan& plan, const CampaignOptions& o, const Shard* sh
                        fmt::format("--resume with shard {} but the campaign was started with {}",
                                    shard_json(shard).dump(), have["shard"].dump()));
   } else {
+    if (work != nullptr) work->adopt(in_chunks("config.json"));
     write_atomic(cfg, want.dump(2) + "\n");
   }
   // Temporary files of an interrupted process.
@@ -418,12 +434,18 @@ int run_campaign(const CampaignOptions& o) {
   const Owned owned = owned_chunks(plan, shard);
   const fs::path dir = o.out;
 
+  // From here until the computation ends a stop is the campaign's own (`stop`, polled within
+  // runs): what is computed stays in .chunks/ for --resume. Before, there is nothing to keep,
+  // and a stop ends the process at once (io::stop_on_signal; docs/robustness.md, "Signals").
+  std::optional<io::StopsTakenByWork> stops_taken;
+  if (tr == nullptr && o.stop != nullptr) stops_taken.emplace();
+
   // 2. Directory state (rank 0), shared with the other ranks.
   Prepared prep;
   std::string status;
   if (rank == 0) {
     try {
-      prep = prepare_dir(plan, o, shard, owned);
+      prep = prepare_dir(plan, o.out, o.resume, shard, owned);
       status = todo_message(prep);
     } catch (...) {
       if (tr) tr->broadcast("ERROR");
@@ -530,6 +552,9 @@ int run_campaign(const CampaignOptions& o) {
     line.stop();
     if (err) std::rethrow_exception(err);
   }
+  // A stop that came as the last run ended, after the workers last looked, is taken here.
+  stops_taken.reset();
+  if (o.stop != nullptr && tr == nullptr && o.stop->load()) completed = false;
   const double seconds = std::chrono::duration<double>(Clock::now() - progress.start).count();
   const std::int64_t computed_runs = progress.runs_done.load();
   if (!completed) {
@@ -583,7 +608,7 @@ int run_merge(const MergeOptions& o) {
   if (o.out.empty()) throw io::InputError("<command line>", 0, "--out DIR is required");
   std::error_code ec;
   const fs::path out = o.out;
-  const fs::path out_abs = fs::weakly_canonical(fs::absolute(out), ec);
+  io::refuse_output_in_inputs(o.out, o.inputs);
   const auto config_path = [&](std::size_t i) {
     return fs::path(o.inputs[i]) / kChunksDir / "config.json";
   };
@@ -591,8 +616,6 @@ int run_merge(const MergeOptions& o) {
   for (std::size_t i = 0; i < o.inputs.size(); ++i) {
     const std::string& in = o.inputs[i];
     const fs::path cfg = config_path(i);
-    if (fs::weakly_canonical(fs::absolute(in), ec) == out_abs)
-      throw io::InputError("<command line>", 0, fmt::format("--out {} is one of the inputs", o.out));
     if (!fs::exists(cfg, ec))
       throw io::InputError(in, 0,
                        "holds no campaign checkpoints (.chunks/config.json): only campaigns run "
@@ -636,7 +659,16 @@ int run_merge(const MergeOptions& o) {
     check_chunk_header(it->second.second, plan, c);
     files.push_back(it->second.second);
   }
-  check_no_campaign(out);
+  // The folder is prepared as a campaign's is, under the same lock (.chunks/lock): a second
+  // merge into it is refused at once, and after kill -9 --resume completes it (or finds it
+  // complete). What this merge makes for itself, the folder included, is `work`'s: a merge
+  // that fails or is stopped before its commit removes it (docs/robustness.md, "Signals").
+  io::OutputDir work(out);
+  const Prepared prep = prepare_dir(plan, out, o.resume, nullptr, {0, plan.chunks}, &work);
+  if (prep.state == DirState::Complete) {
+    if (!o.quiet) fmt::print("merge in {} is already complete\n", o.out);
+    return 0;
+  }
   nlohmann::json run = run_record(o.command, start_time);
   nlohmann::json from = nlohmann::json::array();
   for (const auto& in : o.inputs) {
@@ -652,6 +684,7 @@ int run_merge(const MergeOptions& o) {
   }
   run["merged_from"] = from;
   detail::fold_chunk_files(plan, files, out, campaign_meta(plan, nullptr), std::move(run));
+  fs::remove_all(out / kChunksDir, ec);  // the lock and config.json of this merge
   if (!o.quiet)
     fmt::print("merge: {} chunks ({} runs) from {} director{} into {}\n", plan.chunks, plan.runs,
                o.inputs.size(), o.inputs.size() == 1 ? "y" : "ies", o.out);

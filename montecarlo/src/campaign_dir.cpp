@@ -141,7 +141,9 @@ DirLock::DirLock(const fs::path& file) {
     ::close(fd_);
     fd_ = -1;
     throw io::InputError(file.parent_path().parent_path().string(), 0,
-                         "the campaign directory is in use by another cmkf process");
+                         fmt::format("the campaign directory is in use by another cmkf process "
+                                     "(it holds the lock {})",
+                                     file.string()));
   }
 }
 

@@ -116,6 +116,8 @@ void ChunkFold::complete(nlohmann::json meta, nlohmann::json execution) {
   io::RecordedWriter ensemble(out_.open(std::string(io::files::kEnsembleCsv)),
                               std::string(io::files::kEnsembleCsv));
   totals_.write_ensemble(ensemble);
+  // Evidence and a report left in the folder judged other data.
+  io::supersede_judgement(out_, true);
   if (raw_) raw_->commit();
   out_.commit();
   meta["runs_in_outputs"] = totals_.runs();

@@ -15,11 +15,13 @@
 #include "cmkf/format/estimate_format.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/format/output_dir.hpp"
+#include "cmkf/format/sha256.hpp"
 #include "cmkf/montecarlo/recorded_data.hpp"
 #include "cmkf/montecarlo/scenario.hpp"
 #include "cmkf/random.hpp"
 #include "cmkf/simulator.hpp"
 #include "estimate_uncertainty.hpp"
+#include "provenance.hpp"
 #include "recording_filter.hpp"
 #include "seed_kernel.hpp"
 
@@ -126,6 +128,7 @@ int run_simulate(const SimulateOptions& o) {
 constexpr double kZ95 = 1.959963984540054;
 
 int run_estimate(const EstimateOptions& o) {
+  const std::string start_time = detail::utc_now();
   // The recording is validated completely (streaming passes) before anything is configured or
   // run; the estimation then streams it once more.
   const Recording rec = Recording::open(o.imu, o.fixes);
@@ -150,10 +153,11 @@ int run_estimate(const EstimateOptions& o) {
     fo.gate_threshold = boost::math::quantile(boost::math::complement(
         boost::math::chi_squared(static_cast<double>(fix_components.size())), *o.gate));
   }
-  fo.skips_epochs = L.missing_fixes > 0 || o.gate.has_value();
+  fo.skips_epochs = L.missing_fixes > 0;
   const auto make_filter = [&](const Eigen::Vector4d& z0) {
     auto f = detail::RecordingFilter::make(s, fo, z0);
-    if (fo.skips_epochs && !f->handles_missing()) {
+    // A gate may edit a fix: the estimator must be able to skip the epoch, as for a missing one.
+    if ((fo.skips_epochs || o.gate.has_value()) && !f->handles_missing()) {
       const std::string why = fmt::format(
           "filter.estimator = \"{}\" cannot skip an epoch without an update (README, "
           "\"Missing and edited fixes\", lists the estimators that can)",
@@ -227,14 +231,18 @@ int run_estimate(const EstimateOptions& o) {
   std::vector<double> edited_t;
   std::unique_ptr<detail::RecordingFilter> second;
   nlohmann::json halves;
-  const auto half = [&](const detail::RecordingFilter& f, double fixes_used) {
+  // Each half's filter applies the gate too; the fixes it edited are counted with its estimate
+  // (the second half's filter starts afresh and may edit fixes the whole filter did not).
+  std::int64_t second_edited = 0;
+  const auto half = [&](const detail::RecordingFilter& f, double fixes_used, std::int64_t edited) {
     const auto& h = f.estimate();
     const auto u = detail::estimate_uncertainty(f.estimator_model(), f.name(), h.theta,
                                                 static_cast<double>(h.samples), fixes_used);
     return nlohmann::json{
         {"S_v", {h.theta(0), h.theta(1)}},
         {"S_v_sd", u.sd ? nlohmann::json({(*u.sd)(0), (*u.sd)(1)}) : nlohmann::json()},
-        {"samples", h.samples}};
+        {"samples", h.samples},
+        {"edited_fixes", edited}};
   };
   rec.replay({[&](std::int64_t j, double t, const Eigen::Vector4d& z) {
                 if (j == 0) {
@@ -246,11 +254,12 @@ int run_estimate(const EstimateOptions& o) {
                 if (inn.edited) edited_t.push_back(t);
                 write_row(t, inn.nis);
                 write_innovation(t, inn);
-                if (second) (void)second->fix(z);
+                if (second && second->fix(z).edited) ++second_edited;
                 if (j >= split && split >= 1 && !halves.contains("split_t")) {
                   first_half_updates = updates;
                   halves["split_t"] = t - L.t0;
-                  halves["first"] = half(*filter, static_cast<double>(updates));
+                  halves["first"] = half(*filter, static_cast<double>(updates),
+                                         static_cast<std::int64_t>(edited_t.size()));
                   second = make_filter(z);
                 }
               },
@@ -262,7 +271,9 @@ int run_estimate(const EstimateOptions& o) {
                 filter->missing();
                 if (second) second->missing();
               }});
-  if (second) halves["second"] = half(*second, static_cast<double>(updates - first_half_updates));
+  if (second)
+    halves["second"] =
+        half(*second, static_cast<double>(updates - first_half_updates), second_edited);
   const auto& e = filter->estimate();
   // Gaps can leave covariance matching without a single window of consecutive fixes: its
   // estimate would be the initial guess, which must not be written as a result.
@@ -335,7 +346,18 @@ int run_estimate(const EstimateOptions& o) {
   }
   j["final_state"] = xs;
   j["final_sd"] = sd;
-  out.open(std::string(io::files::kEstimateJson)) << j.dump(2) << "\n";
+  const std::string estimate_text = j.dump(2) + "\n";
+  // The execution's record, tied to estimate.json's bytes (`cmkf verify` checks the tie).
+  const nlohmann::json run = {{"format", io::kEstimateRunFormat},
+                              {"host", detail::host_name()},
+                              {"start_time", start_time},
+                              {"end_time", detail::utc_now()},
+                              {"command", detail::shell_join(o.command)},
+                              {"estimate_json_sha256", io::sha256_hex(estimate_text)}};
+  out.open(std::string(io::files::kEstimateJson)) << estimate_text;
+  out.open(std::string(io::files::kRunJson)) << run.dump(2) << "\n";
+  // Evidence and a report of earlier data in this folder judged other data.
+  io::supersede_judgement(out, true);
   out.commit();
   if (!o.quiet) {
     fmt::print("estimator {}: S_v = [{:.10e}, {:.10e}] m^2/s^3 from {} samples ({} inadmissible)\n",

@@ -523,6 +523,8 @@ bool ModelKernel::run_chunk(const Plan& plan, ChunkData& chunk, std::int64_t fir
     const bool wants_acc = run < plan.raw_runs && !extras_.empty();
     recorder.step(0, true, tr, *filter);
     for (std::int64_t k = 1; k <= plan.K; ++k) {
+      // Every step (kStopPollSteps): a stop abandons the run, and its chunk is not written.
+      if (stop != nullptr && stop->load(std::memory_order_relaxed)) return false;
       const bool measured = plan.measured(k);
       truth_.advance(tr, measured, wants_acc);
       filter->predict(tr.u);

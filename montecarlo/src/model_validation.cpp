@@ -1,9 +1,11 @@
 // The checks of a model file that need the whole model (docs/model-files.md, "Validation"):
-// symmetric PSD Q0/Phi_i/P0 and PD R, the measurement interval against the duration, the input
-// file, and per estimator the observability or detectability of the lifted pair (F^k, H) and
-// the identifiability of theta. Each failure is an io::InputError at the offending key.
+// symmetric PSD Q0/Phi_i/P0 (the filter's P0 PD) and PD R, R against the measured signal's
+// scale ("Conditioning"), the measurement interval against the duration, the input file, and
+// per estimator the observability or detectability of the lifted pair (F^k, H) and the
+// identifiability of theta. Each failure is an io::InputError at the offending key.
 #include <algorithm>
 #include <cmath>
+#include <string_view>
 
 #include "cmkf/als_estimator.hpp"
 #include "cmkf/covariance_matching.hpp"
@@ -52,7 +54,49 @@ void check_side(const Context& c, const io::ModelMatrices& m, const MatrixX& P0,
     check_psd(c, m.Phi[i], at.Phi_i.empty() ? nullptr : at.Phi_i[i],
               b.Phi_i.empty() ? nullptr : b.Phi_i[i], side, fmt::format("Phi[{}]", i), false);
   check_psd(c, m.R, at.R, b.R, side, "R", true);
-  check_psd(c, P0, at.P0, b.P0, side, "P0", false);
+  // The filters refuse a P0 that is not positive definite (cmkf/kalman_filter.hpp,
+  // multirate_filter.cpp): refused here at its key, not at <configuration>:0 once the campaign
+  // starts. Definite to kPsdTolerance bounds its condition number by about 1e12. The truth
+  // only draws x0 from it and may start on a known state.
+  check_psd(c, P0, at.P0, b.P0, side, "P0", std::string_view(side) == "filter");
+}
+
+// ---- conditioning (docs/model-files.md, "Conditioning") ------------------------------------
+
+// The largest ratio of the measured signal's prior variance to R's smallest eigenvalue: the
+// first update computes P as a difference of terms that large, losing a relative eps times
+// the ratio (2.2e-4 at 1e12), and NEES = e^T P^-1 e reads the rounding of e, eps |x| per
+// component, against a P of R's size.
+constexpr double kMaxRatioToR = 1e12;
+
+void check_conditioning(const Context& c) {
+  const ModelSpec& spec = c.pm.spec;
+  DynamicModel lifted = [&]() -> DynamicModel {
+    try {
+      return lift_model(spec.filter_model(), spec.measure_every);
+    } catch (const cmkf::Error&) {
+      return spec.filter_model();  // the lift's own failure is reported by check_estimators
+    }
+  }();
+  const auto eigenvalues = [](const MatrixX& m) {
+    return Eigen::SelfAdjointEigenSolver<MatrixX>(0.5 * (m + m.transpose()), Eigen::EigenvaluesOnly)
+        .eigenvalues();
+  };
+  // The prior variance of what is measured: P0 and one measurement interval of the filter's
+  // process noise at theta0, seen through H.
+  const MatrixX& H = lifted.H();
+  const MatrixX signal = H * (spec.filter_P0 + lifted.Q(spec.filter.theta)) * H.transpose();
+  const double r_min = eigenvalues(spec.filter.R).minCoeff();
+  const double s_max = eigenvalues(signal).maxCoeff();
+  if (s_max > kMaxRatioToR * r_min)
+    fail_at_node(
+        c.pm.filter.R, c.model_table, c.src,
+        fmt::format("{}'s smallest eigenvalue {:.3g} is {:.3g} times below the largest eigenvalue "
+                    "{:.3g} of H (P0 + Q(theta0)) H^T, the measured signal's prior variance; "
+                    "beyond {:g} the filter's covariance update and NEES are rounding, not "
+                    "statistics (docs/model-files.md, \"Conditioning\")",
+                    key_name(c.pm.filter.R, c.pm.base.R, "filter", "R"), r_min, s_max / r_min,
+                    s_max, kMaxRatioToR));
 }
 
 // ---- duration and measurement interval -------------------------------------------------
@@ -282,6 +326,7 @@ void validate_model(ParsedModel& m, const Scenario& s) {
     check_side(c, m.spec.truth, m.spec.P0, m.truth, "truth");
   check_side(c, m.spec.filter, m.spec.filter_P0, m.filter, "filter");
   check_intervals(c);
+  check_conditioning(c);
   load_input_file(c);
   check_estimators(c);
 }

@@ -14,6 +14,7 @@
 #include "cmkf/format/csv.hpp"
 #include "cmkf/format/csv_reader.hpp"
 #include "cmkf/format/input_error.hpp"
+#include "cmkf/format/input_paths.hpp"
 #include "cmkf/format/sha256.hpp"
 #include "cmkf/format/text_file.hpp"
 #include "input_bounds.hpp"
@@ -114,6 +115,10 @@ auto rows_of(io::CsvReader& reader) {
 }  // namespace
 
 Recording Recording::open(const std::string& imu_path, const std::string& fixes_path) {
+  // validate() and the replay read each file several times: a pipe would be empty on the
+  // second pass and opening a FIFO blocks, so either is refused before it is opened.
+  io::require_regular_file(imu_path, "estimate");
+  io::require_regular_file(fixes_path, "estimate");
   Recording r;
   r.imu_path_ = imu_path;
   r.fixes_path_ = fixes_path;

@@ -18,22 +18,47 @@ namespace cmkf::mc::detail {
 
 namespace {
 
-// A fix at every IMU row: the seed's adaptive filter, stepped when the fix arrives.
+// The NIS nu^T S^-1 nu of an innovation.
+double nis_of(const RecordingFilter::Innovation& inn) {
+  const Eigen::LLT<Eigen::Matrix4d> llt(inn.S);
+  CMKF_ENSURE(llt.info() == Eigen::Success, "the innovation covariance is not positive definite");
+  return inn.nu.dot(llt.solve(inn.nu));
+}
+
+// A fix at every IMU row: the seed's adaptive filter, stepped when the fix arrives. With an
+// innovation gate the same filter decides between the update and the skip after its
+// prediction, so a gate that edits no fix changes no number (docs/math.md, "Missing and edited
+// measurements").
 class SameRateFilter final : public RecordingFilter {
  public:
-  SameRateFilter(const seed::Model& model, std::unique_ptr<SeedEstimator> estimator,
+  SameRateFilter(const seed::Model& model, std::unique_ptr<SeedEstimator> estimator, double gate,
                  const seed::InitialState& init, const Eigen::Vector4d& z0)
-      : akf_(model, std::move(estimator), init.x, init.P, z0), dyn_(to_dynamic(model)) {}
+      : akf_(model, std::move(estimator), init.x, init.P, z0),
+        dyn_(to_dynamic(model)),
+        gate_(gate) {}
 
   void imu(const Eigen::Vector2d& dv) override { u_ = dv; }
   Innovation fix(const Eigen::Vector4d& z) override {
-    const auto& inn = akf_.step(u_, z);
+    akf_.predict(u_);
+    if (std::isfinite(gate_)) {
+      // The innovation of the prediction, before the gate decides.
+      const auto& kf = akf_.filter();
+      const auto& m = kf.model();
+      Innovation inn{z - m.H() * kf.x(), m.H() * kf.P() * m.H().transpose() + m.R(), 0.0};
+      inn.nis = nis_of(inn);
+      if (inn.nis > gate_) {
+        akf_.skip(u_);
+        inn.edited = true;
+        return inn;
+      }
+    }
+    const auto& inn = akf_.update(u_, z);
     return {inn.nu, inn.S, inn.nis};
   }
   void missing() override {
     CMKF_ENSURE(false, "the same-rate filter runs only on recordings without missing fixes");
   }
-  bool handles_missing() const override { return false; }
+  bool handles_missing() const override { return akf_.estimator().handles_missing_measurements(); }
   std::string_view name() const override { return akf_.estimator().name(); }
   const NoiseEstimate& estimate() const override { return akf_.estimator().estimate(); }
   VectorX state() const override { return akf_.filter().x(); }
@@ -43,6 +68,7 @@ class SameRateFilter final : public RecordingFilter {
  private:
   AdaptiveKalmanFilter<6, 4, 2> akf_;
   DynamicModel dyn_;
+  double gate_;
   Eigen::Vector2d u_ = Eigen::Vector2d::Zero();
 };
 
@@ -107,12 +133,6 @@ class MultiRateFilter final : public RecordingFilter {
   const DynamicModel& estimator_model() const override { return filter_->lifted_model(); }
 
  private:
-  static double nis_of(const Innovation& inn) {
-    const Eigen::LLT<Eigen::Matrix4d> llt(inn.S);
-    CMKF_ENSURE(llt.info() == Eigen::Success, "the innovation covariance is not positive definite");
-    return inn.nu.dot(llt.solve(inn.nu));
-  }
-
   double gate_;
   std::optional<MultirateAdaptiveFilter> filter_;
   VectorX u_, z_;
@@ -132,9 +152,10 @@ std::unique_ptr<RecordingFilter> RecordingFilter::make(const Scenario& s, const 
   const seed::FilterParameters fp = s.filter_parameters();
   const seed::Model model = seed::make_model(fp);
   const seed::InitialState init = seed::initial_state_from_fix(fp, z0);
-  if (measure_every == 1 && !o.skips_epochs && !std::isfinite(o.gate_threshold))
+  if (measure_every == 1 && !o.skips_epochs)
     return std::make_unique<SameRateFilter>(
-        model, clone_seed_estimator(make_seed_estimator(s, s.filter.estimator)), init, z0);
+        model, clone_seed_estimator(make_seed_estimator(s, s.filter.estimator)), o.gate_threshold,
+        init, z0);
   try {
     return std::make_unique<MultiRateFilter>(s, model, measure_every, o.gate_threshold, init, z0);
   } catch (const cmkf::Error& e) {

@@ -19,8 +19,9 @@ class RecordingFilter {
  public:
   virtual ~RecordingFilter() = default;
 
-  /// How the recording is fed: the fixes' grid, and whether epochs go without an update
-  /// (missing fixes, or an innovation gate that edits fixes).
+  /// How the recording is fed: the fixes' grid, whether the grid has epochs without a fix, and
+  /// the innovation gate (which does not choose the filter: a gate that edits no fix changes
+  /// no number).
   struct Options {
     int measure_every = 1;
     bool skips_epochs = false;
@@ -31,8 +32,8 @@ class RecordingFilter {
 
   /// The filter of scenario `s` (dt the IMU period) started from the first fix z0: x0 = G z0
   /// and the seed's initial covariance (seed::initial_state_from_fix). With a fix at every IMU
-  /// row and no skipped epoch, the seed's adaptive filter; otherwise the multi-rate filter on
-  /// the fixes' grid.
+  /// row and none missing, the seed's adaptive filter; otherwise the multi-rate filter on the
+  /// fixes' grid. Either applies the gate after its prediction.
   /// @throws io::InputError `<configuration>:0` for a configuration the filter cannot run.
   static std::unique_ptr<RecordingFilter> make(const Scenario& s, const Options& options,
                                                const Eigen::Vector4d& z0);

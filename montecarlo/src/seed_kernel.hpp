@@ -23,6 +23,7 @@
 // reproduces run r of a campaign with seed S. The filter reads only the fixes and the IMU.
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -36,6 +37,7 @@
 
 #include "cmkf/det_math.hpp"
 #include "cmkf/format/campaign_format.hpp"
+#include "cmkf/montecarlo/campaign.hpp"
 #include "cmkf/montecarlo/scenario.hpp"
 #include "cmkf/normal_stream.hpp"
 #include "seed_estimators.hpp"
@@ -174,38 +176,39 @@ class SeedKernel {
   /// object per run.
   bool vectorised() const { return estimator_ != KernelEstimator::Library; }
 
-  /// Runs one campaign run; calls sink(view) for k = 0 .. steps(), in order.
+  /// Runs one campaign run; calls sink(view) for k = 0 .. steps(), in order. Looks at `stop`
+  /// (may be null) every kStopPollSteps steps: false if it was set (the run is abandoned).
   template <class Sink>
-  void run(std::uint64_t seed, std::uint64_t run, Sink& sink) const {
+  bool run(std::uint64_t seed, std::uint64_t run, Sink& sink,
+           const std::atomic<bool>* stop = nullptr) const {
     Sink* sinks[1] = {&sink};
-    run_batch<1>(seed, run, sinks);
+    return run_batch<1>(seed, run, sinks, stop);
   }
 
   /// Runs first_run .. first_run + W - 1 in lock-step; for each k = 0 .. steps() in order,
   /// calls sinks[j](view) for j = 0 .. W - 1 in order with run first_run + j's view. Each run's
-  /// views are bit-identical to run()'s.
+  /// views are bit-identical to run()'s. `stop` as for run().
   template <int W, class Sink>
-  void run_batch(std::uint64_t seed, std::uint64_t first_run, Sink* const* sinks) const {
+  bool run_batch(std::uint64_t seed, std::uint64_t first_run, Sink* const* sinks,
+                 const std::atomic<bool>* stop = nullptr) const {
     static_assert(W >= 1 && W <= kMaxBatchRuns && (W & (W - 1)) == 0);
     switch (estimator_) {
       case KernelEstimator::Fixed:
-        run_impl<KernelEstimator::Fixed, W>(seed, first_run, sinks);
-        break;
+        return run_impl<KernelEstimator::Fixed, W>(seed, first_run, sinks, stop);
       case KernelEstimator::Seed:
-        run_impl<KernelEstimator::Seed, W>(seed, first_run, sinks);
-        break;
+        return run_impl<KernelEstimator::Seed, W>(seed, first_run, sinks, stop);
       case KernelEstimator::Ml:
-        run_impl<KernelEstimator::Ml, W>(seed, first_run, sinks);
-        break;
+        return run_impl<KernelEstimator::Ml, W>(seed, first_run, sinks, stop);
       case KernelEstimator::Library:
-        run_impl<KernelEstimator::Library, W>(seed, first_run, sinks);
-        break;
+        return run_impl<KernelEstimator::Library, W>(seed, first_run, sinks, stop);
     }
+    return true;
   }
 
  private:
   template <KernelEstimator kEstimator, int W, class Sink>
-  void run_impl(std::uint64_t seed, std::uint64_t first_run, Sink* const* sinks) const;
+  bool run_impl(std::uint64_t seed, std::uint64_t first_run, Sink* const* sinks,
+                const std::atomic<bool>* stop) const;
   /// Library: a copy of the prototype in `slot`, not started. Out of line, so that the batch
   /// kernels compiled for wider vectors (seed_recorder.cpp) do not inline the estimators.
   SeedEstimator* new_estimator(std::optional<SeedEstimators>& slot) const;
@@ -240,7 +243,8 @@ class SeedKernel {
 };
 
 template <KernelEstimator kEstimator, int W, class Sink>
-void SeedKernel::run_impl(std::uint64_t seed, std::uint64_t first_run, Sink* const* sinks) const {
+bool SeedKernel::run_impl(std::uint64_t seed, std::uint64_t first_run, Sink* const* sinks,
+                          const std::atomic<bool>* stop) const {
   using V = dbatch<W>;
   // Run j draws from its own two streams, exactly as a run on its own does.
   std::array<std::optional<NormalStream>, W> nx, ny;
@@ -435,7 +439,11 @@ void SeedKernel::run_impl(std::uint64_t seed, std::uint64_t first_run, Sink* con
   };
   emit(0);
 
+  static_assert((kStopPollSteps & (kStopPollSteps - 1)) == 0);
   for (std::int64_t k = 1; k <= K_; ++k) {
+    // A stop (CampaignOptions::stop) abandons the run: its chunk is discarded, not written.
+    if ((k & (kStopPollSteps - 1)) == 0 && stop != nullptr && stop->load(std::memory_order_relaxed))
+      return false;
     // --- truth, t_{k-1} -> t_k (TruthSimulator::advance: nu, w, then the fix noise) -------
     acc = brep<W>(acc_[static_cast<std::size_t>(k - 1)]);
     std::array<const double*, W> nxp, nyp;
@@ -616,6 +624,7 @@ void SeedKernel::run_impl(std::uint64_t seed, std::uint64_t first_run, Sink* con
     }
     emit(k);
   }
+  return true;
 }
 
 }  // namespace cmkf::mc::detail

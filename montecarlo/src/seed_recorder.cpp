@@ -229,12 +229,13 @@ void RunRecorder::whiteness(const StepView& v) {
 
 namespace {
 
-using BatchFn = void (*)(const SeedKernel&, std::uint64_t, std::uint64_t, RunRecorder* const*);
+using BatchFn = bool (*)(const SeedKernel&, std::uint64_t, std::uint64_t, RunRecorder* const*,
+                         const std::atomic<bool>*);
 
 template <int W>
-void batch_baseline(const SeedKernel& kernel, std::uint64_t seed, std::uint64_t first_run,
-                    RunRecorder* const* sinks) {
-  kernel.run_batch<W>(seed, first_run, sinks);
+bool batch_baseline(const SeedKernel& kernel, std::uint64_t seed, std::uint64_t first_run,
+                    RunRecorder* const* sinks, const std::atomic<bool>* stop) {
+  return kernel.run_batch<W>(seed, first_run, sinks, stop);
 }
 
 // The batch compiled for wider vectors, chosen at run time (GCC on x86-64): the kernel and the
@@ -243,17 +244,19 @@ void batch_baseline(const SeedKernel& kernel, std::uint64_t seed, std::uint64_t 
 // The bits are the baseline's: the same IEEE operations per lane, no FMA (-ffp-contract=off).
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
 #define CMKF_BATCH_DISPATCH 1
-__attribute__((target("avx512f"), flatten)) void batch_avx512(const SeedKernel& kernel,
+__attribute__((target("avx512f"), flatten)) bool batch_avx512(const SeedKernel& kernel,
                                                               std::uint64_t seed,
                                                               std::uint64_t first_run,
-                                                              RunRecorder* const* sinks) {
-  kernel.run_batch<4>(seed, first_run, sinks);
+                                                              RunRecorder* const* sinks,
+                                                              const std::atomic<bool>* stop) {
+  return kernel.run_batch<4>(seed, first_run, sinks, stop);
 }
-__attribute__((target("avx2"), flatten)) void batch_avx2(const SeedKernel& kernel,
+__attribute__((target("avx2"), flatten)) bool batch_avx2(const SeedKernel& kernel,
                                                          std::uint64_t seed,
                                                          std::uint64_t first_run,
-                                                         RunRecorder* const* sinks) {
-  kernel.run_batch<2>(seed, first_run, sinks);
+                                                         RunRecorder* const* sinks,
+                                                         const std::atomic<bool>* stop) {
+  return kernel.run_batch<2>(seed, first_run, sinks, stop);
 }
 #endif
 
@@ -272,14 +275,14 @@ bool run_runs(BatchFn batch, const SeedKernel& kernel, const Plan& plan, ChunkDa
   for (; r + W <= end; r += W) {
     if (stop != nullptr && stop->load()) return false;
     for (int j = 0; j < W; ++j) sinks[j]->begin(r + j, chunk);
-    batch(kernel, plan.seed, static_cast<std::uint64_t>(r), sinks);
+    if (!batch(kernel, plan.seed, static_cast<std::uint64_t>(r), sinks, stop)) return false;
     for (int j = 0; j < W; ++j) sinks[j]->end();
     runs_done.fetch_add(W);
   }
   for (; r < end; ++r) {
     if (stop != nullptr && stop->load()) return false;
     sinks[0]->begin(r, chunk);
-    kernel.run(plan.seed, static_cast<std::uint64_t>(r), *sinks[0]);
+    if (!kernel.run(plan.seed, static_cast<std::uint64_t>(r), *sinks[0], stop)) return false;
     sinks[0]->end();
     runs_done.fetch_add(1);
   }

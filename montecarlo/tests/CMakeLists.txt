@@ -39,6 +39,23 @@ add_test(NAME cli.campaign
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/campaign_cli_test.sh $<TARGET_FILE:cmkf_cli>)
 set_tests_properties(cli.campaign PROPERTIES LABELS "cli" TIMEOUT 600)
 
+# `cmkf merge` into a folder: kill -9 then --resume, two merges at once (the lock), SIGINT and
+# SIGTERM (exit 130 within a second, no folder left).
+add_test(NAME cli.merge
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/merge_cli_test.sh $<TARGET_FILE:cmkf_cli>)
+set_tests_properties(cli.merge PROPERTIES LABELS "cli" TIMEOUT 300)
+
+# SIGINT and SIGTERM land within a second inside a campaign's runs (1e12 steps) and in a large
+# model's validation; a stop inside runs, then --resume, gives the uninterrupted bytes.
+add_test(NAME cli.stops
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/stop_cli_test.sh $<TARGET_FILE:cmkf_cli>)
+set_tests_properties(cli.stops PROPERTIES LABELS "cli" TIMEOUT 300)
+
+# `cmkf report` of a 300 000-fix recording: peak memory that does not grow with history.csv.
+add_test(NAME cli.report_long_recording
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/report_long_recording_test.sh $<TARGET_FILE:cmkf_cli>)
+set_tests_properties(cli.report_long_recording PROPERTIES LABELS "cli" TIMEOUT 300)
+
 # Robustness corpus (robustness/corpus.tsv): each hostile input exits 2, one located line, no output.
 add_test(NAME cli.robustness_corpus
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robustness/robustness_test.sh $<TARGET_FILE:cmkf_cli>

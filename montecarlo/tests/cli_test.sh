@@ -173,6 +173,31 @@ grep -q '"edited_fixes": 1' "$work/rec_gate/evidence.json" && ok || bad "evidenc
 "$CMKF" report "$work/rec_gate" --quiet || bad "report with an edited fix"
 grep -q 'Missing and edited fixes' "$work/rec_gate/report.html" && grep -q '799.9' "$work/rec_gate/report.html" \
   && ok || bad "report: the edited fix is not listed"
+# A gate that edits no fix changes no number: the same filter runs, gate or not (the estimate,
+# history.csv and innovations.csv the same bytes; estimate.json differs only in its gate entry).
+for e in seed ml; do
+  "$CMKF" estimate --imu "$work/rec/imu.csv" --fixes "$work/rec/fixes.csv" \
+    --set "filter.estimator=\"$e\"" --out "$work/nogate_$e" --quiet || bad "estimate $e"
+  "$CMKF" estimate --imu "$work/rec/imu.csv" --fixes "$work/rec/fixes.csv" \
+    --set "filter.estimator=\"$e\"" --gate 1e-12 --out "$work/gate_$e" --quiet || bad "gate $e"
+  cmp -s "$work/nogate_$e/innovations.csv" "$work/gate_$e/innovations.csv" \
+    && cmp -s "$work/nogate_$e/history.csv" "$work/gate_$e/history.csv" && ok \
+    || bad "$e: a gate that edited nothing changed the innovations or the history"
+  python3 - "$work/nogate_$e/estimate.json" "$work/gate_$e/estimate.json" <<'PY' && ok || bad "$e: gate changed the estimate"
+import json, sys
+a, b = (json.load(open(p)) for p in sys.argv[1:])
+assert b["edited_fixes"] == 0 and b["gate"]["probability"] == 1e-12, b["gate"]
+assert b["halves"]["first"]["edited_fixes"] == 0, b["halves"]["first"]
+# The second half's filter starts afresh from the middle fix and applies the gate too: the
+# fixes it edits are counted there, and only then may its estimate differ.
+if b["halves"]["second"]["edited_fixes"] > 0:
+    assert b["halves"]["second"]["samples"] < a["halves"]["second"]["samples"]
+    a["halves"].pop("second"), b["halves"].pop("second")
+for k in ("gate", "config", "files"):
+    a.pop(k), b.pop(k)
+assert a == b, [k for k in a if a[k] != b.get(k)]
+PY
+done
 
 # --- bad input --------------------------------------------------------------------------
 mk() { mkdir -p "$work/in"; cp "$work/sim/imu.csv" "$work/sim/fixes.csv" "$work/in/"; }
@@ -204,9 +229,22 @@ expect_error "--gate with an estimator that cannot skip" "<command line>:0" \
 # The IMU file the estimate was made from, changed since: refused at that file.
 cp -r "$work/rec_bad" "$work/rec_imu" && cp -r "$work/rec" "$work/rec_moved"
 sed -i "s|$work/rec/imu.csv|$work/rec_moved/imu.csv|" "$work/rec_imu/estimate.json"
+# (run.json tied to the edited estimate.json, and the evidence judging it, as a tool that moved
+# the IMU file and re-estimated would leave them, so that the check of the IMU file is reached)
+retie() {
+  python3 - "$1" <<'PY'
+import hashlib, json, sys
+d = sys.argv[1]
+r = json.load(open(d + "/run.json"))
+r["estimate_json_sha256"] = hashlib.sha256(open(d + "/estimate.json", "rb").read()).hexdigest()
+json.dump(r, open(d + "/run.json", "w"), indent=2)
+PY
+}
+retie "$work/rec_imu"
+"$CMKF" verify "$work/rec_imu" --quiet > /dev/null
 sed -i '50s/,\([0-9]\)/,1\1/; 50s/,-/,-1/' "$work/rec_moved/imu.csv"
 expect_error "report: the IMU file changed" ".*/rec_moved/imu.csv:0" "$CMKF" report "$work/rec_imu" --quiet
-mkdir -p "$work/rec_noev" && cp "$work/rec_ok"/{estimate.json,history.csv,innovations.csv} "$work/rec_noev/"
+mkdir -p "$work/rec_noev" && cp "$work/rec_ok"/{estimate.json,run.json,history.csv,innovations.csv} "$work/rec_noev/"
 expect_error "report: a recording not verified" ".*/rec_noev/evidence.json:0" \
   "$CMKF" report "$work/rec_noev" --quiet
 cp -r "$work/rec_ok" "$work/rec_altered"

@@ -31,6 +31,34 @@ TEST(ModelFileErrors, ShapesTypesAndValues) {
   expect_edit_error("theta = ", "theta = [-0.01]", "truth.theta[0] must be >= 0");
 }
 
+// R against the measured signal's prior variance H (P0 + Q(theta0)) H^T (here 1 + 0.02 / 3):
+// beyond a ratio of 1e12 the filter's covariance update and NEES are rounding
+// (docs/model-files.md, "Conditioning"). R = [[1e-300]] used to be accepted, and the correct
+// filter then failed its NEES requirement with NEES near 1e266.
+TEST(ModelFileErrors, RFarBelowTheMeasuredSignalsScaleIsRefused) {
+  expect_edit_error("R = ", "R = [[1e-300]]", "model.R's smallest eigenvalue 1e-300 is");
+  expect_edit_error("R = ", "R = [[1e-13]]", "beyond 1e+12 the filter's covariance update");
+  // A filter override, and through --set: located there, named filter.R.
+  expect_error(kBase, "case.toml", {"filter.R=[[1e-13]]"}, "--set[1]", 1,
+               "filter.R's smallest eigenvalue 1e-13 is");
+  // The prior can be the large side: P0 = 1e13 on the measured position (still located at R).
+  const std::string wide = edit("P0 = ", "P0 = [[1e13, 0], [0, 1e13]]");
+  expect_error(wide, "case.toml", {}, "case.toml", line_of(wide, "R = "),
+               "of H (P0 + Q(theta0)) H^T");
+  // The filter's P0 must be positive definite (the filters refuse it otherwise, which used to
+  // surface as <configuration>:0 when the campaign started); the truth's may be singular.
+  expect_edit_error("P0 = ", "P0 = [[1, 0], [0, 1e-20]]",
+                    "model.P0 must be positive definite, smallest eigenvalue is 1e-20");
+  expect_error(kBase, "case.toml", {"filter.P0=[[1, 0], [0, 0]]"}, "--set[1]", 1,
+               "filter.P0 must be positive definite");
+  EXPECT_NO_THROW(
+      (void)cmkf::mc::parse_scenario(kBase, "case.toml", {"truth.P0=[[1, 0], [0, 0]]"}));
+  // Within the bound: accepted.
+  EXPECT_NO_THROW((void)cmkf::mc::parse_scenario(edit("R = ", "R = [[1e-11]]"), "case.toml"));
+  // The truth's own R is not run through a filter: a tiny one is accepted.
+  EXPECT_NO_THROW((void)cmkf::mc::parse_scenario(kBase, "case.toml", {"truth.R=[[1e-300]]"}));
+}
+
 TEST(ModelFileErrors, KeysAndNames) {
   expect_edit_error("", "bogus = 1", "unknown key 'filter.bogus'");
   expect_edit_error("P0 = ", "P0x = [[1, 0], [0, 1]]", "unknown key 'model.P0x'");

@@ -1,6 +1,9 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -203,3 +206,39 @@ TEST(RecordedData, RejectsValuesBeyondTheirBounds) {
 }
 
 }  // namespace
+
+// The recording is read in several passes: a pipe is read to its end by the first and is empty
+// for the second, and opening a FIFO blocks until a writer appears. Both, and a character
+// device, are refused at PATH:0 before they are opened.
+TEST(RecordedData, AnInputThatCannotBeReadTwiceIsRefusedBeforeItIsOpened) {
+  Files f;
+  const std::string fix = f.write("fixes.csv", fixes(11));
+  const std::string frag =
+      "not a regular file (a pipe or FIFO cannot be read in the several passes estimate makes; "
+      "write it to a file first)";
+  const auto expect_refused = [&](const std::string& imu_path, const std::string& fix_path,
+                                  const std::string& where) {
+    try {
+      (void)cmkf::mc::read_recorded_data(imu_path, fix_path);
+      ADD_FAILURE() << "accepted " << where;
+    } catch (const cmkf::io::InputError& e) {
+      EXPECT_EQ(e.file(), where);
+      EXPECT_EQ(e.line(), 0);
+      EXPECT_EQ(e.reason(), frag) << e.what();
+    }
+  };
+  // A pipe holding a valid IMU file (as `<(cat imu.csv)` gives it): without the check, the
+  // second pass would read it as empty.
+  int fds[2];
+  ASSERT_EQ(::pipe(fds), 0);
+  const std::string text = imu(10);
+  ASSERT_EQ(::write(fds[1], text.data(), text.size()), static_cast<ssize_t>(text.size()));
+  ::close(fds[1]);
+  expect_refused(fmt::format("/dev/fd/{}", fds[0]), fix, fmt::format("/dev/fd/{}", fds[0]));
+  ::close(fds[0]);
+  // A FIFO: refused by its type, so the call returns instead of blocking in open().
+  const fs::path fifo = f.dir / "fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  expect_refused(f.write("imu.csv", imu(10)), fifo.string(), fifo.string());
+  expect_refused("/dev/null", fix, "/dev/null");
+}

@@ -88,6 +88,9 @@ int run_allan(const AllanCommandOptions& o) {
   std::vector<AllanCurve> curves;
   for (std::size_t a = 0; a < o.dv.size(); ++a) {
     curves.push_back(verification::overlapping_allan(o.dv[a], o.dt, factors, o.confidence));
+    if (const std::string why = verification::allan_fit_problem(o.dv[a], o.dt, curves.back());
+        !why.empty())
+      throw io::InputError(o.imu, 0, fmt::format("axis {}: {}", o.axes[a], why));
     for (const auto& q : curves.back().points)
       if (!(q.adev > 0.0))
         throw io::InputError(o.imu, 0,

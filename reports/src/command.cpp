@@ -177,9 +177,7 @@ int run_report(const ReportCommandOptions& o) {
   if (o.dir.empty())
     throw io::InputError("<command line>", 0, "report: missing the campaign directory DIR");
   const fs::path dir(o.dir);
-  std::error_code ec;
-  const bool recording = !fs::exists(dir / io::files::kCampaignJson, ec) &&
-                         fs::exists(dir / io::files::kEstimateJson, ec);
+  const bool recording = io::is_estimate_folder(dir);
   const ReportResult r =
       recording ? write_recording_report(dir, o.report) : write_report(o.dir, o.report);
   if (!o.quiet) {

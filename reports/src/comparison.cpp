@@ -12,6 +12,7 @@
 #include <stdexcept>
 
 #include "cmkf/format/input_error.hpp"
+#include "cmkf/format/input_paths.hpp"
 #include "comparison_model.hpp"
 #include "outputs.hpp"
 
@@ -22,6 +23,12 @@ using namespace detail;
 
 ComparisonResult write_comparison(const fs::path& out, const std::vector<fs::path>& campaign_dirs,
                                   const ComparisonOptions& o) {
+  return compare_campaigns(out, campaign_dirs, o, EvidenceCheck::kRecomputed);
+}
+
+ComparisonResult detail::compare_campaigns(const fs::path& out,
+                                           const std::vector<fs::path>& campaign_dirs,
+                                           const ComparisonOptions& o, EvidenceCheck check) {
   if (!(o.confidence > 0.0 && o.confidence < 1.0))
     throw std::invalid_argument(fmt::format(
         "write_comparison: ComparisonOptions::confidence = {} is not in (0, 1)", o.confidence));
@@ -34,22 +41,22 @@ ComparisonResult write_comparison(const fs::path& out, const std::vector<fs::pat
     throw io::InputError("<command line>", 0,
                          fmt::format("compare needs at least two campaign directories, got {}",
                                      campaign_dirs.size()));
-  const auto identity = [](const fs::path& p) {
-    std::error_code ec;
-    const fs::path c = fs::weakly_canonical(p, ec);
-    return ec ? fs::absolute(p).lexically_normal() : c;
-  };
   for (std::size_t i = 0; i < campaign_dirs.size(); ++i)
     for (std::size_t j = 0; j < i; ++j)
-      if (identity(campaign_dirs[i]) == identity(campaign_dirs[j]))
+      if (io::path_identity(campaign_dirs[i]) == io::path_identity(campaign_dirs[j]))
         throw io::InputError(
             "<command line>", 0,
             fmt::format("campaign directory {} is given twice", campaign_dirs[i].string()));
+  // The comparison's outputs must not land in a campaign it reads: `cmkf report` on that
+  // campaign would later replace its figures/ and leave the comparison's links broken.
+  std::vector<std::string> inputs;
+  for (const auto& d : campaign_dirs) inputs.push_back(d.string());
+  io::refuse_output_in_inputs(out.string(), inputs);
 
   ComparisonResult result;
   std::vector<Entry> entries;
   for (const auto& dir : campaign_dirs) {
-    entries.push_back(load_entry(dir, out, o.confidence, result.warnings));
+    entries.push_back(load_entry(dir, out, o.confidence, result.warnings, check));
     if (entries.size() > 1) require_paired(entries.front(), entries.back());
   }
   // Labels: the estimator's name, with the directory when two campaigns ran the same one.

@@ -212,9 +212,9 @@ bool same_value(double a, double b) {
 }
 
 Entry load_entry(const fs::path& dir, const fs::path& out, double confidence,
-                 std::vector<std::string>& warnings) {
+                 std::vector<std::string>& warnings, EvidenceCheck check) {
   Entry e;
-  e.in = load_inputs(dir, 0);
+  e.in = load_inputs(dir, 0, check);
   e.dir = relative_to(dir, out);
   const Inputs& in = e.in;
   const auto& info = in.campaign.info;

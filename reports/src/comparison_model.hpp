@@ -76,7 +76,14 @@ struct Common {
 bool same_value(double a, double b);
 /// Reads one campaign and computes its points. @throws io::InputError.
 Entry load_entry(const std::filesystem::path& dir, const std::filesystem::path& out,
-                 double confidence, std::vector<std::string>& warnings);
+                 double confidence, std::vector<std::string>& warnings, EvidenceCheck check);
+
+// comparison.cpp
+/// write_comparison with the campaigns' evidence taken as `check` says (write_comparison:
+/// kRecomputed).
+ComparisonResult compare_campaigns(const std::filesystem::path& out,
+                                   const std::vector<std::filesystem::path>& campaign_dirs,
+                                   const ComparisonOptions& o, EvidenceCheck check);
 /// @throws io::InputError at the first value of `b`'s campaign.json that differs from `a`'s.
 void require_paired(const Entry& a, const Entry& b);
 Common common_of(const Entry& first);

@@ -12,6 +12,7 @@
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/format/sha256.hpp"
 #include "cmkf/format/text_file.hpp"
+#include "cmkf/verification/evidence.hpp"
 
 namespace cmkf::reports::detail {
 
@@ -81,21 +82,17 @@ Campaign read_campaign(const Reader& r) {
   c.doc = r.json(io::files::kCampaignJson);
   const std::string campaign_sha256 = r.files->back().sha256;
   c.info = io::campaign_info_from_json(c.doc->root, c.doc->file);
+  // Before any data file is read: every one the campaign wrote, as it wrote it; then
+  // run.json's tie to these bytes of campaign.json, which hold those records.
+  io::check_file_records(r.dir, c.doc->root, c.doc->file);
+  io::check_run_tie(r.dir, "campaign_json_sha256", io::files::kCampaignJson, campaign_sha256);
   c.run = r.json(io::files::kRunJson);
   {
     const JsonView run = JsonView::root(c.run);
     if (!run.is_object()) run.fail("expected a JSON object");
     if (run.at("format").string() != io::kRunFormat)
       run.at("format").fail(fmt::format("format is not \"{}\"", io::kRunFormat));
-    const JsonView tie = run.at("campaign_json_sha256");
-    if (tie.string() != campaign_sha256)
-      tie.fail(
-          fmt::format("this run.json belongs to another campaign.json (it records SHA-256 "
-                      "{}, campaign.json has {})",
-                      tie.string(), campaign_sha256));
   }
-  // Before any data file is read: every one the campaign wrote, as it wrote it.
-  io::check_file_records(r.dir, c.doc->root, c.doc->file);
   if (c.is_seed()) {
     // The seed filter's Q_a entry (seed Fig. 6 and the configuration table only).
     const JsonView root = JsonView::root(c.doc);
@@ -212,7 +209,7 @@ io::Evidence read_evidence_file(const Reader& r, std::string& file) {
 
 }  // namespace
 
-Inputs load_inputs(const fs::path& dir, std::size_t max_raw_runs) {
+Inputs load_inputs(const fs::path& dir, std::size_t max_raw_runs, EvidenceCheck check) {
   Inputs in;
   in.dir = dir;
   std::error_code ec;
@@ -268,6 +265,11 @@ Inputs load_inputs(const fs::path& dir, std::size_t max_raw_runs) {
   }
 
   in.evidence = read_evidence_file(r, in.evidence_file);
+  // The verdict shown is the one the checked data give, never the file's word for it.
+  if (check == EvidenceCheck::kRecomputed)
+    in.evidence = verification::checked_evidence(dir);
+  else
+    verification::check_judged(dir, in.evidence, in.evidence_file);
   // Evidence of another model (a campaign rerun after cmkf verify) would be reported against
   // the wrong names.
   if (!in.evidence.parameters.empty() && in.evidence.parameters != l.parameters)

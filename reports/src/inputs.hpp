@@ -18,6 +18,7 @@
 #include "cmkf/format/campaign_format.hpp"
 #include "cmkf/format/csv.hpp"
 #include "cmkf/format/evidence_format.hpp"
+#include "cmkf/reports/report.hpp"
 #include "json_doc.hpp"
 
 namespace cmkf::reports::detail {
@@ -126,9 +127,24 @@ struct Inputs {
   [[nodiscard]] std::string verdict() const { return evidence.pass ? "pass" : "fail"; }
 };
 
+/// How load_inputs takes DIR/evidence.json.
+enum class EvidenceCheck {
+  /// Only as the verdict of the data now in DIR (verification::checked_evidence: recomputed,
+  /// byte for byte): what every public entry point uses (docs/architecture.md, "Integrity").
+  kRecomputed,
+  /// Only the records of the data it judged: for the rendering tests, whose evidence is made
+  /// in code and could not be recomputed from their made-up data.
+  kJudgedRecords,
+};
+
 /// Reads DIR. Raw runs beyond `max_raw_runs` are neither read nor hashed.
-/// @throws io::InputError (missing or malformed file, wrong format, missing column).
-Inputs load_inputs(const std::filesystem::path& dir, std::size_t max_raw_runs);
+/// @throws io::InputError (missing or malformed file, wrong format, missing column, evidence
+///         that `check` refuses).
+Inputs load_inputs(const std::filesystem::path& dir, std::size_t max_raw_runs, EvidenceCheck check);
+
+/// write_report with the evidence taken as `check` says (write_report: kRecomputed).
+ReportResult write_campaign_report(const std::filesystem::path& dir, const ReportOptions& options,
+                                   EvidenceCheck check);
 
 /// The convergence record of parameter `name` in the evidence, or null.
 const io::ParameterConvergence* find_convergence(const io::Evidence& e, std::string_view name);

@@ -22,7 +22,11 @@ void write_document_set(const std::filesystem::path& dir, const std::vector<Figu
   for (const auto& f : figures) figure_dir.open(f.id + ".svg") << f.svg;
   io::OutputDir document_dir(dir);
   for (const auto& [name, text] : documents) document_dir.open(name) << text;
-  // Until here a failure removes every partial file (io::OutputDir's destructor).
+  // Until here a failure removes every partial file (io::OutputDir's destructor). Every file of
+  // both is written out and checked before either is put in place, so a full disk leaves no
+  // figures/ without the documents that link them.
+  figure_dir.prepare();
+  document_dir.prepare();
   figure_dir.commit();
   document_dir.commit();
 }

@@ -26,9 +26,11 @@
 #include "cmkf/reports/report.hpp"
 #include "cmkf/reports/svg_plot.hpp"
 #include "cmkf/verification/allan.hpp"
+#include "cmkf/verification/evidence.hpp"
 #include "cmkf/verification/statistics.hpp"
 #include "document.hpp"
 #include "outputs.hpp"
+#include "recording_inputs.hpp"
 
 namespace cmkf::reports {
 
@@ -36,22 +38,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using namespace detail;
-
-// z_0.975: the half-width of the 95% band in standard errors.
-constexpr double kZ95 = 1.959963984540054;
-// The NIS is drawn as its moving average over this many updates, with that average's region.
-constexpr std::size_t kNisAverage = 600;
-// The edited fixes listed in the report's table (innovations.csv marks all of them).
-constexpr std::size_t kEditedListed = 200;
-// Lags of the autocorrelation figure (the checks test 1..5; the figure shows the longer run).
-constexpr int kFigureLags = 50;
-
-struct RecordingInputs {
-  nlohmann::json estimate;
-  io::Evidence evidence;
-  io::CsvTable history, innovations;
-  std::vector<std::pair<std::string, std::string>> files;  // (relative name, sha256) read
-};
 
 RecordingInputs load(const fs::path& dir) {
   RecordingInputs in;
@@ -63,59 +49,57 @@ RecordingInputs load(const fs::path& dir) {
         where, 0,
         fmt::format("not a cmkf estimate folder: \"format\" must be \"{}\"", io::kEstimateFormat));
   io::check_file_records(dir, in.estimate, where);
+  io::check_run_tie(dir, "estimate_json_sha256", io::files::kEstimateJson,
+                    io::sha256_hex(estimate_text));
   const std::string ev_path = (dir / io::files::kEvidenceJson).string();
   if (!fs::exists(ev_path))
     throw io::InputError(ev_path, 0,
                          "missing: run `cmkf verify` on the folder first (the report shows its "
                          "verdict)");
   const std::string ev_text = io::read_text_file(ev_path);
-  in.evidence = io::evidence_from_json(io::parse_json_text(ev_text, ev_path), ev_path);
+  // The verdict shown is the one the checked data give, never the file's word for it.
+  in.evidence = verification::checked_evidence(dir);
   if (in.evidence.model_kind != "recording")
     throw io::InputError(ev_path, 0, "the evidence is not of a recording (model_kind)");
   in.files.emplace_back(std::string(io::files::kEstimateJson), io::sha256_hex(estimate_text));
   in.files.emplace_back(std::string(io::files::kEvidenceJson), io::sha256_hex(ev_text));
-  const auto names = in.estimate.at("measurement_names").get<std::vector<std::string>>();
-  const std::string hist_path = (dir / io::files::kHistoryCsv).string();
-  const std::string hist_text = io::read_text_file(hist_path);
-  in.history = io::parse_csv_any(hist_text, hist_path);
-  const std::string innov_path = (dir / io::files::kInnovationsCsv).string();
-  const std::string innov_text = io::read_text_file(innov_path);
-  in.innovations = io::parse_csv(innov_text, innov_path, io::innovations_header(names));
-  in.files.emplace_back(std::string(io::files::kHistoryCsv), io::sha256_hex(hist_text));
-  in.files.emplace_back(std::string(io::files::kInnovationsCsv), io::sha256_hex(innov_text));
+  // history.csv and innovations.csv: read as they stream by (recording_inputs.hpp).
+  read_recording_data(dir, in);
   return in;
 }
 
-std::vector<double> column_of(const io::CsvTable& t, const std::string& name) {
-  const std::size_t c = io::column(t, name);
+std::vector<double> column_of(const std::vector<std::vector<double>>& rows, std::size_t c) {
   std::vector<double> v;
-  v.reserve(t.rows.size());
-  for (const auto& r : t.rows) v.push_back(r[c]);
+  v.reserve(rows.size());
+  for (const auto& r : rows) v.push_back(r[c]);
   return v;
 }
 
-std::vector<std::string> measurement_names(const RecordingInputs& in) {
-  return in.estimate.at("measurement_names").get<std::vector<std::string>>();
+// Column `name` of innovations.csv in `rows` (its rows kept, or its edited ones).
+std::vector<double> innovation_column(const RecordingInputs& in,
+                                      const std::vector<std::vector<double>>& rows,
+                                      const std::string& name) {
+  return column_of(rows, column_index(in.innovations_header, name, "innovations.csv"));
 }
 
-// The rows of the fixes the innovation gate edited.
-std::vector<std::size_t> edited_rows(const RecordingInputs& in) {
-  const auto edited = column_of(in.innovations, "edited");
-  std::vector<std::size_t> rows;
-  for (std::size_t i = 0; i < edited.size(); ++i)
-    if (edited[i] != 0.0) rows.push_back(i);
-  return rows;
+// The caption's note for a figure drawn from a long record's rows reduced (RowReducer).
+std::string reduced_note(bool reduced, std::uintmax_t rows) {
+  if (!reduced) return {};
+  return fmt::format(
+      " The record's {} rows are drawn through, per run of consecutive rows far narrower than a "
+      "pixel column, its first, its last, and each curve's lowest and highest.",
+      rows);
 }
 
 Figure innovations_figure(const RecordingInputs& in) {
-  const auto names = measurement_names(in);
+  const auto& names = in.names;
   const std::size_t rows = (names.size() + 1) / 2;
   Figure fig("innovations", rows, 2);
-  const auto t = column_of(in.innovations, "t");
-  const auto edited = edited_rows(in);
+  const auto t = innovation_column(in, in.innovations, "t");
+  const auto et = innovation_column(in, in.edited, "t");
   for (std::size_t k = 0; k < names.size(); ++k) {
-    const auto nu = column_of(in.innovations, "nu_" + names[k]);
-    const auto sd = column_of(in.innovations, "nu_sd_" + names[k]);
+    const auto nu = innovation_column(in, in.innovations, "nu_" + names[k]);
+    const auto sd = innovation_column(in, in.innovations, "nu_sd_" + names[k]);
     std::vector<double> lo(sd.size()), hi(sd.size());
     for (std::size_t i = 0; i < sd.size(); ++i) {
       lo[i] = -3.0 * sd[i];
@@ -127,40 +111,29 @@ Figure innovations_figure(const RecordingInputs& in) {
     p.set_y_axis({names[k]});
     p.add_band(t, lo, hi, {.legend = "±3σ (the filter's S)"});
     p.add_line(t, nu, {.legend = "ν", .width = 0.8});
-    if (!edited.empty()) {
-      std::vector<double> et, ev;
-      for (std::size_t i : edited) {
-        et.push_back(t[i]);
-        ev.push_back(nu[i]);
-      }
-      p.add_markers(et, ev, {.legend = "edited by the gate", .color = Color::kVermillion});
-    }
+    if (!in.edited.empty())
+      p.add_markers(et, innovation_column(in, in.edited, "nu_" + names[k]),
+                    {.legend = "edited by the gate", .color = Color::kVermillion});
   }
-  fig.set_caption(
+  fig.set_caption(fmt::format(
       "Each fix component's innovation ν = z − H x⁻ against time, with the ±3√S_jj band the "
       "filter predicts. A consistent filter keeps about 99.7% of the points inside. Fixes the "
       "innovation gate edited, if any, are marked: their innovation is the prediction's, and "
-      "the filter did not use them.");
+      "the filter did not use them.{}{}",
+      reduced_note(in.innovations_reduced, in.updates),
+      in.edited_count > in.edited.size()
+          ? fmt::format(" The first {} of the {} edited fixes are marked.", in.edited.size(),
+                        in.edited_count)
+          : std::string()));
   return fig;
 }
 
 Figure nis_figure(const RecordingInputs& in, double alpha) {
-  const auto names = measurement_names(in);
-  const int m = static_cast<int>(names.size());
+  const int m = static_cast<int>(in.names.size());
   Figure fig("recording_nis");
   Plot& p = fig.panel();
-  const auto t = column_of(in.innovations, "t");
-  const auto q = column_of(in.innovations, "nis");
-  std::vector<double> tm, avg;
-  double sum = 0.0;
-  for (std::size_t i = 0; i < q.size(); ++i) {
-    sum += q[i];
-    if (i >= kNisAverage) sum -= q[i - kNisAverage];
-    if (i + 1 >= kNisAverage) {
-      tm.push_back(t[i]);
-      avg.push_back(sum / static_cast<double>(kNisAverage));
-    }
-  }
+  const auto tm = column_of(in.nis_average, 0);
+  const auto avg = column_of(in.nis_average, 1);
   p.set_x_axis({"time [s]"});
   p.set_y_axis({"NIS"});
   if (!tm.empty()) {
@@ -175,27 +148,23 @@ Figure nis_figure(const RecordingInputs& in, double alpha) {
   fig.set_caption(fmt::format(
       "The NIS averaged over the last {} updates, against the two-sided {:g}% region of such an "
       "average for white innovations (chi2({} × {}) / {}). The verdict's NIS check is the "
-      "average over each requirement window (REQ-NIS-01).",
-      kNisAverage, 100 * (1 - alpha), m, kNisAverage, kNisAverage));
+      "average over each requirement window (REQ-NIS-01).{}",
+      kNisAverage, 100 * (1 - alpha), m, kNisAverage, kNisAverage,
+      reduced_note(in.innovations_reduced, in.updates)));
   return fig;
 }
 
 Figure autocorrelation_figure(const RecordingInputs& in, double alpha) {
-  const auto names = measurement_names(in);
+  const auto& names = in.names;
   Figure fig("recording_whiteness", (names.size() + 1) / 2, 2);
-  std::size_t n = 0;
+  const std::uintmax_t n = in.updates;
   for (std::size_t k = 0; k < names.size(); ++k) {
-    const auto w = column_of(in.innovations, "w_" + names[k]);
-    n = w.size();
-    double den = 0.0;
-    for (double x : w) den += x * x;
+    // Sums over the whole record, taken as its rows were read (load_recording).
+    const double den = in.w_square_sum[k];
     std::vector<double> lags, r;
-    for (int L = 1; L <= kFigureLags && static_cast<std::size_t>(L) < w.size(); ++L) {
-      double num = 0.0;
-      for (std::size_t i = 0; i + static_cast<std::size_t>(L) < w.size(); ++i)
-        num += w[i] * w[i + static_cast<std::size_t>(L)];
-      lags.push_back(L);
-      r.push_back(den > 0.0 ? num / den : 0.0);
+    for (std::size_t L = 1; L <= in.w_lag_sum[k].size(); ++L) {
+      lags.push_back(static_cast<double>(L));
+      r.push_back(den > 0.0 ? in.w_lag_sum[k][L - 1] / den : 0.0);
     }
     Plot& p = fig.panel(k / 2, k % 2);
     p.set_title(fmt::format("normalised innovation {}", names[k]));
@@ -219,11 +188,11 @@ Figure autocorrelation_figure(const RecordingInputs& in, double alpha) {
 
 Figure estimate_figure(const RecordingInputs& in) {
   Figure fig("recording_estimate", 1, 2);
-  const auto t = column_of(in.history, "t");
+  const auto t = column_of(in.history, 0);
   const char* axes[] = {"x", "y"};
-  for (int a = 0; a < 2; ++a) {
-    const auto s = column_of(in.history, fmt::format("S_v{}", axes[a]));
-    const auto sd = column_of(in.history, fmt::format("sd_S_v{}", axes[a]));
+  for (std::size_t a = 0; a < 2; ++a) {
+    const auto s = column_of(in.history, 1 + 2 * a);  // RecordingInputs::history's columns
+    const auto sd = column_of(in.history, 2 + 2 * a);
     std::vector<double> bt, lo, hi;
     for (std::size_t i = 0; i < t.size(); ++i)
       if (std::isfinite(sd[i])) {
@@ -231,7 +200,7 @@ Figure estimate_figure(const RecordingInputs& in) {
         lo.push_back(s[i] - kZ95 * sd[i]);
         hi.push_back(s[i] + kZ95 * sd[i]);
       }
-    Plot& p = fig.panel(0, static_cast<std::size_t>(a));
+    Plot& p = fig.panel(0, a);
     p.set_title(fmt::format("S_v, axis {}", axes[a]));
     p.set_x_axis({"time [s]"});
     p.set_y_axis({"S_v [m²/s³]"});
@@ -241,8 +210,9 @@ Figure estimate_figure(const RecordingInputs& in) {
   fig.set_caption(fmt::format(
       "The filter's VRW PSD estimate S_v against time (estimator \"{}\"), with its 95% normal "
       "interval from the estimator's asymptotic theory at the current estimate (history.csv "
-      "sd_S_v; none where the estimator has no theory or the estimate is inadmissible).",
-      in.estimate.value("estimator", std::string())));
+      "sd_S_v; none where the estimator has no theory or the estimate is inadmissible).{}",
+      in.estimate.value("estimator", std::string()),
+      reduced_note(in.history_reduced, in.history_rows)));
   return fig;
 }
 
@@ -297,7 +267,7 @@ Document build(const RecordingInputs& in, const std::vector<FigureBlock>& figure
   row("fix SHA-256", j.value("fixes_sha256", std::string()));
   row("IMU period dt [s]", number(j.value("dt", NAN)));
   row("IMU rows per fix", fmt::format("{}", j.value("measure_every", 1)));
-  row("updates", fmt::format("{}", in.innovations.rows.size()));
+  row("updates", fmt::format("{}", in.updates));
   row("fixes missing from the grid", fmt::format("{}", e.editing.missing_fixes));
   row("innovation gate",
       e.editing.gate_probability > 0.0
@@ -355,22 +325,20 @@ Document build(const RecordingInputs& in, const std::vector<FigureBlock>& figure
                             e.editing.gate_probability)
               : std::string(" (the gate was off)")))},
       {}});
-  const auto edited = edited_rows(in);
-  if (!edited.empty()) {
+  if (!in.edited.empty()) {
     TableBlock et;
     et.header = {"edited fix", "t [s]", "NIS"};
-    const auto t = column_of(in.innovations, "t");
-    const auto nis = column_of(in.innovations, "nis");
-    for (std::size_t i = 0; i < edited.size() && i < kEditedListed; ++i)
+    const auto t = innovation_column(in, in.edited, "t");
+    const auto nis = innovation_column(in, in.edited, "nis");
+    for (std::size_t i = 0; i < t.size() && i < kEditedListed; ++i)
       et.rows.push_back({cell(fmt::format("{}", i + 1), "num"),
-                         cell(fmt::format("{:.12g}", t[edited[i]]), "num"),
-                         cell(number(nis[edited[i]]), "num")});
+                         cell(fmt::format("{:.12g}", t[i]), "num"), cell(number(nis[i]), "num")});
     doc.blocks.push_back(et);
-    if (edited.size() > kEditedListed)
+    if (in.edited_count > kEditedListed)
       doc.blocks.push_back(Paragraph{
           {text(fmt::format("The first {} of {} are listed; innovations.csv's edited column "
                             "marks every one.",
-                            kEditedListed, edited.size()))},
+                            kEditedListed, in.edited_count))},
           {}});
   }
 

@@ -45,11 +45,16 @@ void remove_stale_figures(const fs::path& fig_dir, const std::set<std::string>& 
 }  // namespace
 
 ReportResult write_report(const fs::path& dir, const ReportOptions& options) {
+  return write_campaign_report(dir, options, EvidenceCheck::kRecomputed);
+}
+
+ReportResult detail::write_campaign_report(const fs::path& dir, const ReportOptions& options,
+                                           EvidenceCheck check) {
   if (!std::isnan(options.band_alpha) && !(options.band_alpha > 0.0 && options.band_alpha < 1.0))
     throw std::invalid_argument(fmt::format(
         "write_report: ReportOptions::band_alpha = {} is not in (0, 1)", options.band_alpha));
 
-  const Inputs in = load_inputs(dir, options.max_raw_runs);
+  const Inputs in = load_inputs(dir, options.max_raw_runs, check);
   ReportResult result;
   const double alpha = !std::isnan(options.band_alpha) ? options.band_alpha
                        : (in.evidence.alpha_family > 0.0 && in.evidence.alpha_family < 1.0)

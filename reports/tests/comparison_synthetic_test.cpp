@@ -16,9 +16,17 @@
 #include "cmkf/format/csv.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/reports/comparison.hpp"
+#include "comparison_model.hpp"
 #include "synthetic_campaign.hpp"
 
 namespace {
+
+// Synthetic campaigns carry evidence made in code: compared with the check of its records only.
+cmkf::reports::ComparisonResult compare(const std::filesystem::path& out,
+                                        const std::vector<std::filesystem::path>& dirs) {
+  return cmkf::reports::detail::compare_campaigns(
+      out, dirs, {}, cmkf::reports::detail::EvidenceCheck::kJudgedRecords);
+}
 
 namespace fs = std::filesystem;
 using cmkf::reports::testing::model_campaign;
@@ -53,7 +61,7 @@ class ComparisonSyntheticTest : public ::testing::Test {
 };
 
 TEST_F(ComparisonSyntheticTest, ComparesEveryParameterOfTheModelByName) {
-  const auto r = cmkf::reports::write_comparison(root_ / "out", {root_ / "ml", root_ / "cm"});
+  const auto r = compare(root_ / "out", {root_ / "ml", root_ / "cm"});
   EXPECT_EQ(r.estimators, (std::vector<std::string>{"ml", "cm"}));
   EXPECT_TRUE(r.warnings.empty()) << r.warnings.front();
   const json cmp = json::parse(read_file(r.json));
@@ -116,7 +124,7 @@ TEST_F(ComparisonSyntheticTest, UnpairedCampaignsAreRefusedAtTheDifferingValue) 
   fs::remove_all(root_ / "cm");
   write_campaign(root_ / "cm", other);
   try {
-    (void)cmkf::reports::write_comparison(root_ / "out", {root_ / "ml", root_ / "cm"});
+    (void)compare(root_ / "out", {root_ / "ml", root_ / "cm"});
     ADD_FAILURE() << "unpaired campaigns were compared";
   } catch (const cmkf::io::InputError& e) {
     const std::string what = e.what();
@@ -129,8 +137,8 @@ TEST_F(ComparisonSyntheticTest, UnpairedCampaignsAreRefusedAtTheDifferingValue) 
 }
 
 TEST_F(ComparisonSyntheticTest, SameInputsGiveTheSameBytes) {
-  const auto a = cmkf::reports::write_comparison(root_ / "a", {root_ / "ml", root_ / "cm"});
-  const auto b = cmkf::reports::write_comparison(root_ / "b", {root_ / "ml", root_ / "cm"});
+  const auto a = compare(root_ / "a", {root_ / "ml", root_ / "cm"});
+  const auto b = compare(root_ / "b", {root_ / "ml", root_ / "cm"});
   for (const char* f : {"comparison.json", "comparison.csv", "comparison.md", "comparison.html",
                         "figures/compare_theta_spread.svg", "figures/compare_efficiency.svg"})
     EXPECT_EQ(read_file(root_ / "a" / f), read_file(root_ / "b" / f)) << f;

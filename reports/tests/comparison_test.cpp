@@ -51,6 +51,14 @@ std::string file_text(const fs::path& p) {
 }
 
 // One small campaign (12 runs of 1200 s, so two 600 s consistency windows) and its evidence.
+void verify_quietly(const fs::path& dir) {
+  cmkf::verification::VerifyCommandOptions v;
+  v.dir = dir.string();
+  v.quiet = true;
+  const int verdict = cmkf::verification::run_verify(v);
+  ASSERT_TRUE(verdict == 0 || verdict == 1) << verdict;
+}
+
 void run_campaign(const fs::path& out, const std::string& estimator, std::uint64_t seed,
                   std::vector<std::string> extra = {}) {
   cmkf::mc::CampaignOptions o;
@@ -64,11 +72,7 @@ void run_campaign(const fs::path& out, const std::string& estimator, std::uint64
   o.quiet = true;
   o.out = out.string();
   ASSERT_EQ(cmkf::mc::run_campaign(o), 0);
-  cmkf::verification::VerifyCommandOptions v;
-  v.dir = out.string();
-  v.quiet = true;
-  const int verdict = cmkf::verification::run_verify(v);
-  ASSERT_TRUE(verdict == 0 || verdict == 1) << verdict;
+  verify_quietly(out);
 }
 
 // Per test: the seed scenario with the seed, ml and fixed (at the true S_v) estimators on
@@ -322,6 +326,7 @@ TEST_F(ComparisonTest, UnpairedCampaignsAreRefusedAtTheDifferingFile) {
     run["campaign_json_sha256"] = cmkf::io::sha256_hex(c.dump(2) + "\n");
     std::ofstream(root_ / "ml_truth" / "run.json") << run.dump(2) << "\n";
   }
+  verify_quietly(root_ / "ml_truth");  // its evidence judged the edited truth
   try {
     write_comparison(out, {root_ / "seed", root_ / "ml_truth"});
     FAIL() << "campaigns with different truths were compared";
@@ -349,20 +354,23 @@ TEST_F(ComparisonTest, MissingEvidenceIsRefusedAndNothingIsWritten) {
   expect_nothing_written(out);
 }
 
-TEST_F(ComparisonTest, EvidenceDisagreeingWithRunsCsvIsAWarning) {
-  // runs.csv is the primary data: an evidence.json that recorded another mean is reported.
+TEST_F(ComparisonTest, EditedEvidenceIsRefusedAndNothingIsWritten) {
+  // The comparison shows what `cmkf verify` computes from the checked data: an evidence.json
+  // that records another mean than its runs.csv gives is refused, naming the difference.
   fs::copy(root_ / "ml", root_ / "ml_stale", fs::copy_options::recursive);
   json ev = json::parse(file_text(root_ / "ml_stale" / "evidence.json"));
   ev["convergence"]["parameters"][1]["mean"][2] = 3e-6;
   std::ofstream(root_ / "ml_stale" / "evidence.json") << ev.dump(2) << "\n";
-  const auto r = write_comparison(root_ / "out", {root_ / "seed", root_ / "ml_stale"});
-  ASSERT_EQ(r.warnings.size(), 1U);
-  EXPECT_NE(r.warnings[0].find("convergence of S_v_y at t = 600 s records mean 3e-06"),
-            std::string::npos)
-      << r.warnings[0];
-  const json cmp = json::parse(file_text(r.json));
-  const double mean = cmp["estimators"][1]["parameters"][1]["checkpoints"][2]["mean"];
-  EXPECT_NE(mean, 3e-6);
+  const fs::path out = root_ / "out";
+  try {
+    write_comparison(out, {root_ / "seed", root_ / "ml_stale"});
+    FAIL() << "an edited evidence.json was compared";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), (root_ / "ml_stale" / "evidence.json").string()) << e.what();
+    EXPECT_NE(std::string(e.what()).find("/convergence/parameters/1/mean/2"), std::string::npos)
+        << e.what();
+  }
+  expect_nothing_written(out);
 }
 
 TEST_F(ComparisonTest, SameInputsGiveTheSameBytes) {

@@ -31,10 +31,31 @@
 #include "cmkf/format/output_dir.hpp"
 #include "cmkf/format/sha256.hpp"
 #include "cmkf/reports/svg_plot.hpp"
+#include "cmkf/verification/evidence.hpp"
 #include "figures.hpp"
+#include "inputs.hpp"
 #include "synthetic_campaign.hpp"
 
 namespace {
+
+// The synthetic campaigns' evidence is made in code, so their rendering is tested with the
+// check of the evidence's records only; the evidence of a real campaign is recomputed
+// (ReportIntegrity tests).
+cmkf::reports::ReportResult render(const std::filesystem::path& dir,
+                                   const cmkf::reports::ReportOptions& o = {}) {
+  return cmkf::reports::detail::write_campaign_report(
+      dir, o, cmkf::reports::detail::EvidenceCheck::kJudgedRecords);
+}
+
+// A synthetic campaign with the evidence `cmkf verify` computes from its data, for the tests of
+// `cmkf report` itself (run_report recomputes the evidence).
+void write_verified_campaign(const std::filesystem::path& dir) {
+  cmkf::reports::testing::write_campaign(dir, cmkf::reports::testing::seed_campaign());
+  cmkf::verification::VerifyCommandOptions v;
+  v.dir = dir.string();
+  v.quiet = true;
+  (void)cmkf::verification::run_verify(v);
+}
 
 namespace fs = std::filesystem;
 using cmkf::io::InputError;
@@ -94,7 +115,7 @@ class ReportTest : public ::testing::Test {
 
 TEST_F(ReportTest, WritesEveryOutputAndEveryFigureIsInlineAndOnDisk) {
   write_campaign(dir_, seed_campaign());
-  const auto r = cmkf::reports::write_report(dir_);
+  const auto r = render(dir_);
   EXPECT_EQ(r.verdict, "pass");
   const std::string html = read(r.html);
   const std::string md = read(r.markdown);
@@ -132,7 +153,7 @@ TEST_F(ReportTest, WritesEveryOutputAndEveryFigureIsInlineAndOnDisk) {
 
 TEST_F(ReportTest, MatrixHasEveryRequirementAndTestLinkedToItsFigure) {
   write_campaign(dir_, seed_campaign());
-  const auto r = cmkf::reports::write_report(dir_);
+  const auto r = render(dir_);
   const std::string html = read(r.html);
   const std::string md = read(r.markdown);
   const std::string matrix = section(html, "traceability");
@@ -174,7 +195,7 @@ TEST_F(ReportTest, MatrixHasEveryRequirementAndTestLinkedToItsFigure) {
 
 TEST_F(ReportTest, EveryLinkResolves) {
   write_campaign(dir_, seed_campaign());
-  const auto r = cmkf::reports::write_report(dir_);
+  const auto r = render(dir_);
   const std::string html = read(r.html);
   const std::string md = read(r.markdown);
   std::set<std::string> ids;
@@ -216,7 +237,7 @@ TEST_F(ReportTest, NoExternalReferences) {
   SyntheticCampaign s = seed_campaign();
   s.statement_suffix = " <script>alert(1)</script> http://example.com";
   write_campaign(dir_, s);
-  const auto r = cmkf::reports::write_report(dir_);
+  const auto r = render(dir_);
   for (const fs::path& p : {r.html, r.markdown}) {
     std::string text = read(p);
     // The only URL allowed is the SVG namespace name (an identifier, never fetched).
@@ -245,13 +266,13 @@ TEST_F(ReportTest, NoExternalReferences) {
 TEST_F(ReportTest, ByteReproducibleAcrossRunsAndDirectories) {
   write_campaign(dir_ / "a", seed_campaign());
   write_campaign(dir_ / "b", seed_campaign());
-  const auto r1 = cmkf::reports::write_report(dir_ / "a");
+  const auto r1 = render(dir_ / "a");
   const std::string html1 = read(r1.html), md1 = read(r1.markdown), man1 = read(r1.manifest);
-  const auto r2 = cmkf::reports::write_report(dir_ / "a");  // again, over its own outputs
+  const auto r2 = render(dir_ / "a");  // again, over its own outputs
   EXPECT_EQ(read(r2.html), html1);
   EXPECT_EQ(read(r2.markdown), md1);
   EXPECT_EQ(read(r2.manifest), man1);
-  const auto r3 = cmkf::reports::write_report(dir_ / "b");  // another directory name
+  const auto r3 = render(dir_ / "b");  // another directory name
   EXPECT_EQ(read(r3.html), html1);
   EXPECT_EQ(read(r3.markdown), md1);
   EXPECT_EQ(read(r3.manifest), man1);
@@ -262,7 +283,7 @@ TEST_F(ReportTest, ByteReproducibleAcrossRunsAndDirectories) {
 
 TEST_F(ReportTest, ManifestHashesVerify) {
   write_campaign(dir_, seed_campaign());
-  const auto r = cmkf::reports::write_report(dir_);
+  const auto r = render(dir_);
   std::istringstream in(read(r.manifest));
   std::string line;
   std::set<std::string> listed;
@@ -292,7 +313,7 @@ TEST_F(ReportTest, FailingVerdictBannerAndPlainLanguageSummary) {
   SyntheticCampaign s = seed_campaign();
   s.fail = true;
   write_campaign(dir_, s);
-  const auto r = cmkf::reports::write_report(dir_);
+  const auto r = render(dir_);
   EXPECT_EQ(r.verdict, "fail");
   const std::string html = read(r.html);
   EXPECT_NE(html.find("class=\"banner fail\""), std::string::npos);
@@ -314,7 +335,7 @@ TEST_F(ReportTest, FailingVerdictBannerAndPlainLanguageSummary) {
 
 TEST_F(ReportTest, ConfigurationShowsMismatchesAndProvenance) {
   write_campaign(dir_, seed_campaign());
-  const auto r = cmkf::reports::write_report(dir_);
+  const auto r = render(dir_);
   const std::string conf = section(read(r.html), "configuration");
   // R_diag differs between truth and filter: the row is highlighted; sigma_ss is not.
   const auto rrow = conf.find("<code>R_diag</code>");
@@ -342,7 +363,7 @@ TEST_F(ReportTest, OptionalInputsMissingAreNotedNotFatal) {
   s.blocks = false;
   write_campaign(dir_, s);
   fs::remove_all(dir_ / "raw");
-  const auto r = cmkf::reports::write_report(dir_);
+  const auto r = render(dir_);
   for (const char* id : {"fig2-position", "fig6-qa-error", "power", "window-averages"})
     EXPECT_EQ(std::find(r.figures.begin(), r.figures.end(), id), r.figures.end()) << id;
   const std::string html = read(r.html);
@@ -357,11 +378,11 @@ TEST_F(ReportTest, OptionalInputsMissingAreNotedNotFatal) {
 
 TEST_F(ReportTest, StaleOutputsOfAnEarlierReportAreRemoved) {
   write_campaign(dir_, seed_campaign());
-  (void)cmkf::reports::write_report(dir_);
+  (void)render(dir_);
   ASSERT_TRUE(fs::exists(dir_ / "figures/power.svg"));
   write(dir_ / "report.pdf", "%PDF old");
   fs::remove_all(dir_ / "power");
-  const auto r = cmkf::reports::write_report(dir_);
+  const auto r = render(dir_);
   EXPECT_FALSE(fs::exists(dir_ / "figures/power.svg"));
   EXPECT_FALSE(fs::exists(dir_ / "report.pdf"));
   EXPECT_EQ(read(r.manifest).find("power"), std::string::npos);
@@ -372,7 +393,7 @@ TEST_F(ReportTest, StaleOutputsOfAnEarlierReportAreRemoved) {
 void expect_rejected(const fs::path& dir, const std::string& file, long line,
                      const std::string& what) {
   try {
-    (void)cmkf::reports::write_report(dir);
+    (void)render(dir);
     ADD_FAILURE() << "no error; expected " << file << ":" << line << ": " << what;
   } catch (const InputError& e) {
     EXPECT_EQ(fs::path(e.file()).filename().string(), fs::path(file).filename().string())
@@ -401,8 +422,10 @@ void patch(const fs::path& dir, const std::string& file, const std::string& from
   write(dir / file, text);
   // A data file is resealed, so that the check behind the integrity records is reached.
   if (file.rfind("campaign.json", 0) != 0 && file.rfind("evidence", 0) != 0 &&
-      file.rfind("power", 0) != 0)
+      file.rfind("power", 0) != 0) {
     cmkf::io::seal_campaign_files(dir);
+    cmkf::reports::testing::rejudge(dir);
+  }
 }
 
 // Line (1-based) of the first occurrence of `needle` in DIR/file.
@@ -442,6 +465,7 @@ TEST_F(ReportTest, BadInputIsRejectedAtFileAndLine) {
   }
   expect_rejected(d, "ensemble.csv", 0, "after the campaign wrote it");
   cmkf::io::seal_campaign_files(d);
+  cmkf::reports::testing::rejudge(d);
   expect_rejected(d, "ensemble.csv", 4, "is not a number");
 
   fresh();
@@ -504,7 +528,7 @@ TEST_F(ReportTest, BadInputIsRejectedAtFileAndLine) {
 TEST_F(ReportTest, ModelCampaignDrawsItsOwnStatesParametersAndMeasurements) {
   const SyntheticCampaign s = model_campaign();
   write_campaign(dir_, s);
-  const auto r = cmkf::reports::write_report(dir_);
+  const auto r = render(dir_);
   EXPECT_EQ(r.verdict, "pass");
   const auto has = [&](const char* id) {
     return std::find(r.figures.begin(), r.figures.end(), id) != r.figures.end();
@@ -555,7 +579,7 @@ TEST_F(ReportTest, ModelCampaignDrawsItsOwnStatesParametersAndMeasurements) {
 
 TEST_F(ReportTest, ModelCampaignIdentifiesTheModelAndHighlightsTheMatricesThatDiffer) {
   write_campaign(dir_, model_campaign());
-  const auto r = cmkf::reports::write_report(dir_);
+  const auto r = render(dir_);
   const std::string conf = section(read(r.html), "configuration");
   for (const char* s : {"model file &apos;tracker&apos;", "3 (pos, vel, drift)", "1 (pos_fix)",
                         "2 (q_acc, q_drift)", "every 2 steps (0.2 s)"})
@@ -587,7 +611,7 @@ TEST_F(ReportTest, ModelWithoutNoiseParametersOmitsTheParameterFigures) {
   s.adaptive = false;
   s.estimator = "fixed";
   write_campaign(dir_, s);
-  const auto r = cmkf::reports::write_report(dir_);
+  const auto r = render(dir_);
   for (const char* id : {"theta", "theta_rate", "theta_exceedance"})
     EXPECT_EQ(std::find(r.figures.begin(), r.figures.end(), id), r.figures.end()) << id;
   const std::string html = read(r.html);
@@ -596,7 +620,7 @@ TEST_F(ReportTest, ModelWithoutNoiseParametersOmitsTheParameterFigures) {
 }
 
 TEST_F(ReportTest, RunReportPdfWithoutChromiumExitsWithTwoAfterWritingHtml) {
-  write_campaign(dir_, seed_campaign());
+  write_verified_campaign(dir_);
   cmkf::reports::ReportCommandOptions o;
   o.dir = dir_.string();
   o.pdf = true;
@@ -619,7 +643,7 @@ TEST_F(ReportTest, AStopWhilePrintingThePdfEndsChromiumAndLeavesNoPartialFile) {
   GTEST_FLAG_SET(death_test_style, "threadsafe");
   EXPECT_EXIT(
       {
-        write_campaign(dir_, seed_campaign());
+        write_verified_campaign(dir_);
         const fs::path fake = dir_ / "fake-chromium";
         const fs::path pid_file = dir_ / "fake.pid";
         std::ofstream(fake) << "#!/bin/sh\necho $$ > '" << pid_file.string() << ".tmp' && mv '"
@@ -653,7 +677,7 @@ TEST_F(ReportTest, AStopWhilePrintingThePdfEndsChromiumAndLeavesNoPartialFile) {
 TEST(ReportOptions, BandAlphaOutsideTheUnitIntervalIsRejected) {
   cmkf::reports::ReportOptions o;
   o.band_alpha = 1.5;
-  EXPECT_THROW((void)cmkf::reports::write_report("/nonexistent", o), std::invalid_argument);
+  EXPECT_THROW((void)render("/nonexistent", o), std::invalid_argument);
 }
 
 // ||Q_a_hat - Q_a||_F against the explicit 6x6 matrix difference (docs/math.md, "The seed model

@@ -414,7 +414,9 @@ void write_campaign(const fs::path& dir, const SyntheticCampaign& s) {
   e.consistency.windows = {{0.0, 300.0, n, 0.5, m, 0.6, true},
                            {300.0, 600.0, n, 0.4, m, 0.7, true}};
   io::seal_campaign_files(dir);  // the data files' records, as `cmkf campaign` writes them
-  write_file(dir / io::files::kEvidenceJson, e.to_json().dump(2) + "\n");
+  e.requirements_source = "synthetic";
+  write_file(dir / io::files::kEvidenceJson, e.file_text());
+  rejudge(dir);
 
   if (s.power) {
     json power = {
@@ -435,6 +437,14 @@ void write_campaign(const fs::path& dir, const SyntheticCampaign& s) {
                                     {"upper", std::min(1.0, 0.3 * mag)}});
     write_file(dir / "power/power.json", power.dump(2) + "\n");
   }
+}
+
+void rejudge(const std::filesystem::path& dir) {
+  const std::filesystem::path path = dir / io::files::kEvidenceJson;
+  json ev = json::parse(read_file(path));
+  ev["judged"]["files"] =
+      io::file_records_json({io::record_file(dir, std::string(io::files::kCampaignJson))});
+  write_file(path, ev.dump(2) + "\n");
 }
 
 }  // namespace cmkf::reports::testing

@@ -54,6 +54,10 @@ io::CampaignInfo campaign_info(const SyntheticCampaign& s);
 /// power/power.json as `s` says.
 void write_campaign(const std::filesystem::path& dir, const SyntheticCampaign& s);
 
+/// Records DIR/campaign.json as it is now as what DIR/evidence.json judged (after a test
+/// reseals an edited campaign, so that the check behind the evidence's records is reached).
+void rejudge(const std::filesystem::path& dir);
+
 std::string read_file(const std::filesystem::path& p);
 void write_file(const std::filesystem::path& p, const std::string& text);
 

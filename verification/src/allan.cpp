@@ -1,6 +1,8 @@
 // Overlapping Allan deviation (allan.hpp; docs/math.md, "Allan deviation").
 #include "cmkf/verification/allan.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <string_view>
@@ -103,6 +105,67 @@ AllanCurve overlapping_allan(std::span<const double> dv, double dt,
     c.bias_instability_tau = lowest->tau;
   }
   return c;
+}
+
+AllanResolution allan_resolution(std::span<const double> dv, double dt) {
+  constexpr std::string_view fn = "allan_resolution";
+  if (!(std::isfinite(dt) && dt > 0.0)) detail::fail(fn, "dt must be finite and > 0, got {}", dt);
+  detail::require_finite_values(fn, "dv", dv, 3);
+  const std::size_t n = dv.size();
+  AllanResolution r;
+  // The least-squares line a + b (i - c), c the middle index: centred, so that the residuals of
+  // an exact ramp are at the rounding of the samples, not of i b.
+  const double c = 0.5 * static_cast<double>(n - 1);
+  double mean = 0.0;
+  for (const double v : dv) {
+    mean += v;
+    r.magnitude = std::max(r.magnitude, std::abs(v));
+  }
+  mean /= static_cast<double>(n);
+  double sxy = 0.0, sxx = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double di = static_cast<double>(i) - c;
+    sxy += di * (dv[i] - mean);
+    sxx += di * di;
+  }
+  const double slope = sxy / sxx;
+  double ss = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double e = dv[i] - mean - slope * (static_cast<double>(i) - c);
+    ss += e * e;
+  }
+  r.residual_sd = std::sqrt(ss / static_cast<double>(n - 2));
+  std::vector<double> sorted(dv.begin(), dv.end());
+  std::sort(sorted.begin(), sorted.end());
+  for (std::size_t i = 1; i < n; ++i) {
+    const double gap = sorted[i] - sorted[i - 1];
+    if (gap > 0.0 && (r.step == 0.0 || gap < r.step)) r.step = gap;
+  }
+  r.quantisation_N = r.step / std::sqrt(12.0 * dt);
+  return r;
+}
+
+std::string allan_fit_problem(std::span<const double> dv, double dt, const AllanCurve& curve) {
+  const AllanResolution r = allan_resolution(dv, dt);
+  if (!(r.residual_sd > kRoundingLevel * r.magnitude))
+    return fmt::format(
+        "the samples are constant or a linear ramp up to rounding (standard deviation about "
+        "their least-squares line {:.3g} m/s, at most {:g} of their magnitude {:.3g} m/s): no "
+        "sensor noise to characterise",
+        r.residual_sd, kRoundingLevel, r.magnitude);
+  if (curve.white_points < kMinWhitePoints)
+    return fmt::format(
+        "the white-noise region (log-log slope at most {} between neighbours) holds {} cluster "
+        "time(s), tau = {:g} s to {:g} s; N needs at least {}",
+        kWhiteSlopeEnd, curve.white_points, curve.points.front().tau,
+        curve.points[curve.white_points - 1].tau, kMinWhitePoints);
+  if (!(curve.N > r.quantisation_N))
+    return fmt::format(
+        "N = {:.3g} m/s/sqrt(s) is not above the quantisation noise of the data's own step "
+        "q = {:.3g} m/s (q / sqrt(12 dt) = {:.3g} m/s/sqrt(s)): the fitted region is "
+        "rounding, not the sensor's noise",
+        curve.N, r.step, r.quantisation_N);
+  return {};
 }
 
 }  // namespace cmkf::verification

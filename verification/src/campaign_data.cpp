@@ -12,7 +12,7 @@ namespace cmkf::verification {
 
 CampaignData read_campaign_data(const std::filesystem::path& dir) {
   CampaignData d;
-  d.info = io::read_campaign_info((dir / io::files::kCampaignJson).string());
+  d.info = io::read_campaign_info((dir / io::files::kCampaignJson).string(), &d.judged);
   // Every test across runs needs a sample spread: one run cannot be verified.
   if (d.info.runs < 2)
     throw io::InputError(d.info.file, 0, fmt::format("need at least 2 runs, got {}", d.info.runs));

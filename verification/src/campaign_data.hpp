@@ -13,11 +13,13 @@
 
 #include "cmkf/format/campaign_format.hpp"
 #include "cmkf/format/csv.hpp"
+#include "cmkf/format/file_records.hpp"
 
 namespace cmkf::verification {
 
 struct CampaignData {
   io::CampaignInfo info;
+  io::FileRecord judged;  ///< campaign.json's record (the evidence's `judged`)
   io::CsvTable ensemble, runs, blocks;
   std::vector<double> checkpoints;  ///< campaign.json's checkpoints within the duration, s
   /// Per run, the start of the first block whose NEES, or NIS over a block with a measurement,

@@ -84,8 +84,25 @@ void test_runs(CheckSink& out, const io::Requirement& r, std::string id, std::st
 // Per-run window averages of the NEES (n dof) or NIS (m dof): independent across runs, so
 // window_average_test is valid however correlated the steps are (docs/math.md, "Window
 // averages across runs").
+// blocks.csv's averages cover whole blocks: a window that holds none is a requirement the
+// campaign's blocks cannot serve, to be mended in the requirements file.
+void require_whole_block(const io::Requirement& r, const Window& w, const CheckInput& in) {
+  const io::CsvTable& b = in.data.blocks;
+  const std::size_t i0 = io::column(b, "t_start"), i1 = io::column(b, "t_end");
+  const double tol = 0.5 * in.data.info.dt;
+  for (const auto& row : b.rows)
+    if (row[i0] >= w.start - tol && row[i1] <= w.end + tol) return;
+  const double block = b.rows.empty() ? 0.0 : b.rows.front()[i1] - b.rows.front()[i0];
+  throw io::InputError(in.requirements, r.windows_line,
+                       fmt::format("requirement '{}': window {} holds no whole block of the "
+                                   "campaign's blocks.csv (blocks of {:g} s): a window of this "
+                                   "check must span at least one block",
+                                   r.id, w.text, block));
+}
+
 void window_average(const io::Requirement& r, const Window& w, const CheckInput& in, CheckSink& out,
                     const char* column, int dof, std::string_view figure) {
+  require_whole_block(r, w, in);
   auto v = window_averages(in.data, column, w.start, w.end);
   test_runs(out, r, r.id + "." + w.id, w.text, figure, in, v, column,
             [v, dof](double al) { return window_average_test(v, dof, al); });
@@ -100,6 +117,7 @@ void nis_window(const io::Requirement& r, const Window& w, const CheckInput& in,
 // Every state's normalised squared error e_i^2 / P_ii: mean 1 under consistency.
 void nees_components(const io::Requirement& r, const Window& w, const CheckInput& in,
                      CheckSink& out) {
+  require_whole_block(r, w, in);
   for (const auto& s : layout(in).states) {
     const std::string column = io::col::nees_comp_avg(s);
     auto v = window_averages(in.data, column, w.start, w.end);

@@ -52,6 +52,7 @@ struct Window {
 struct CheckInput {
   const CampaignData& data;
   const Prediction& prediction;
+  const std::string& requirements;  ///< the requirements file, as messages name it
 };
 
 using CheckFunction = void (*)(const io::Requirement&, const Window&, const CheckInput&,
@@ -94,6 +95,10 @@ RequirementSet start_evidence(const VerifyOptions& options, io::Evidence& ev);
 /// and writes the results, failed requirements, verdict and (for a non-empty family) message
 /// into `ev` (evidence.cpp). Returns the family's size; an empty one is a failed verdict.
 std::size_t decide_family(CheckSink sink, const RequirementSet& reqs, io::Evidence& ev);
+
+/// The message of a verdict with an empty family: "fail", and why each requirement's checks
+/// were not applicable to this `subject` ("campaign", "recording").
+std::string nothing_verified(const io::Evidence& ev, std::string_view subject);
 
 /// The table of check kinds.
 std::span<const CheckKind> check_table();

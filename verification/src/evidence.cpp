@@ -16,6 +16,8 @@
 #include "cmkf/format/estimate_format.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/format/output_dir.hpp"
+#include "cmkf/format/sha256.hpp"
+#include "cmkf/verification/junit.hpp"
 #include "cmkf/verification/statistics.hpp"
 #include "diagnostics.hpp"
 #include "predictions.hpp"
@@ -43,7 +45,7 @@ io::CheckResult evaluated(const PendingCheck& p, double alpha_each) {
 // Runs every requirement's check in its windows, clipped to the campaign.
 CheckSink run_checks(const RequirementSet& reqs, const CampaignData& d, const Prediction& pred) {
   CheckSink sink;
-  const CheckInput in{d, pred};
+  const CheckInput in{d, pred, reqs.source};
   for (const io::Requirement& r : reqs.requirements) {
     if (r.applies_to == "adaptive" && !d.info.adaptive) {
       sink.not_applicable(r, r.id, "", not_adaptive(d.info));
@@ -110,12 +112,27 @@ std::size_t decide_family(CheckSink sink, const RequirementSet& reqs, io::Eviden
   return m;
 }
 
+std::string nothing_verified(const io::Evidence& ev, std::string_view subject) {
+  // Each reason once, in requirement order: a window beyond a short record, a check with no
+  // form for this kind of evidence, a requirement for adaptive filters only.
+  std::vector<std::string> why;
+  for (const auto& t : ev.tests)
+    if (!t.applicable && std::find(why.begin(), why.end(), t.note) == why.end())
+      why.push_back(t.note);
+  return fmt::format("fail: no applicable check on this {} ({}); nothing was verified", subject,
+                     fmt::join(why, "; "));
+}
+
 RequirementSet start_evidence(const VerifyOptions& options, io::Evidence& ev) {
-  RequirementSet reqs = load_requirements(options.requirements);
+  RequirementSet reqs =
+      options.requirement_set ? *options.requirement_set : load_requirements(options.requirements);
+  // What a report needs to recompute this verdict (checked_evidence).
+  ev.requirements_source = reqs.applied_as;
+  ev.requirements_toml = reqs.text;
+  ev.requirements_sha256 = io::sha256_hex(reqs.text);
   ev.alpha_family = options.alpha_family.value_or(reqs.alpha_family);
-  if (!(ev.alpha_family > 0.0 && ev.alpha_family < 0.5))
-    throw io::InputError("<command line>", 0,
-                         fmt::format("--alpha must be in (0, 0.5), got {}", ev.alpha_family));
+  if (const std::string why = alpha_problem("--alpha", ev.alpha_family); !why.empty())
+    throw io::InputError("<command line>", 0, why);
   ev.requirements = reqs.requirements;
   return reqs;
 }
@@ -124,6 +141,7 @@ io::Evidence verify_campaign(const std::filesystem::path& dir, const VerifyOptio
   io::Evidence ev;
   const RequirementSet reqs = start_evidence(options, ev);
   const CampaignData d = read_campaign_data(dir);
+  ev.judged = {d.judged};
   ev.runs = d.info.runs;
   ev.estimator = d.info.estimator;
   ev.model = d.info.name;
@@ -134,23 +152,21 @@ io::Evidence verify_campaign(const std::filesystem::path& dir, const VerifyOptio
   const std::size_t m = decide_family(std::move(sink), reqs, ev);
   add_estimates(ev, d, pred);
   ev.consistency = consistency_onset(d, ev.alpha_family);
-  if (m == 0)
-    ev.message =
-        "fail: no applicable check (the campaign is shorter than every requirement's "
-        "window); nothing was verified";
+  if (m == 0) ev.message = nothing_verified(ev, "campaign");
   return ev;
 }
 
 int run_verify(const VerifyCommandOptions& o) {
   const std::filesystem::path dir(o.dir);
-  std::error_code ec;
-  const bool recording = !std::filesystem::exists(dir / io::files::kCampaignJson, ec) &&
-                         std::filesystem::exists(dir / io::files::kEstimateJson, ec);
-  const io::Evidence ev =
-      recording ? verify_recording(dir, o.verify) : verify_campaign(o.dir, o.verify);
+  if (!o.junit.empty()) check_junit_path(o.junit, dir);
+  const io::Evidence ev = io::is_estimate_folder(dir) ? verify_recording(dir, o.verify)
+                                                      : verify_campaign(dir, o.verify);
   io::OutputDir out(o.dir);
-  out.open(std::string(io::files::kEvidenceJson)) << ev.to_json().dump(2) << "\n";
+  // A report made from earlier evidence no longer shows this verdict.
+  io::supersede_judgement(out, false);
+  out.open(std::string(io::files::kEvidenceJson)) << ev.file_text();
   out.commit();
+  if (!o.junit.empty()) write_junit(o.junit, {junit_source(dir, ev)});
   if (!o.quiet) {
     std::cout << "verdict: " << (ev.pass ? "PASS" : "FAIL") << " (" << ev.message << ")\n";
     for (const auto& t : ev.tests)
@@ -163,6 +179,7 @@ int run_verify(const VerifyCommandOptions& o) {
     std::cout << "evidence: "
               << (std::filesystem::path(o.dir) / std::string(io::files::kEvidenceJson)).string()
               << "\n";
+    if (!o.junit.empty()) std::cout << "junit: " << o.junit << "\n";
   }
   return ev.pass ? 0 : 1;
 }

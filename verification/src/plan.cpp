@@ -21,6 +21,7 @@
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/format/output_dir.hpp"
 #include "cmkf/lti_model.hpp"
+#include "cmkf/verification/alpha.hpp"
 #include "cmkf/verification/evidence.hpp"
 #include "cmkf/verification/mismatch.hpp"
 #include "cmkf/verification/statistics.hpp"
@@ -358,9 +359,8 @@ PlanResult plan_campaign(const io::PlannedCampaign& c, const PlanOptions& o) {
   const RequirementSet reqs = load_requirements(o.requirements);
   PlanResult p;
   p.alpha_family = o.alpha_family.value_or(reqs.alpha_family);
-  if (!(p.alpha_family > 0.0 && p.alpha_family < 0.5))
-    throw io::InputError("<command line>", 0,
-                         fmt::format("--alpha must be in (0, 0.5), got {}", p.alpha_family));
+  if (const std::string why = alpha_problem("--alpha", p.alpha_family); !why.empty())
+    throw io::InputError("<command line>", 0, why);
   const MismatchedFilter m = mismatched_filter(c);
   Enumeration e = enumerate(c, reqs);
   p.duration = c.info.duration;

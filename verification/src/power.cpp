@@ -240,6 +240,8 @@ nlohmann::json PowerSummary::to_json() const {
 }
 
 int run_power_summary(const std::string& results, const std::string& out, double alpha_family) {
+  if (const std::string why = alpha_problem("--alpha", alpha_family); !why.empty())
+    throw io::InputError("<command line>", 0, why);
   const auto s = summarize_power(read_power_results(results), alpha_family);
   io::OutputDir dir(out);
   dir.open("power.json") << s.to_json().dump(2) << "\n";

@@ -14,6 +14,7 @@
 #include "cmkf/format/file_records.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/format/json_file.hpp"
+#include "cmkf/format/text_file.hpp"
 #include "cmkf/verification/evidence.hpp"
 #include "cmkf/verification/single_run.hpp"
 #include "distributions.hpp"
@@ -61,14 +62,23 @@ T required(const nlohmann::json& j, const char* key, const std::string& where) {
 
 RecordingData read_recording(const fs::path& dir, io::Evidence& ev) {
   const std::string where = (dir / io::files::kEstimateJson).string();
-  const nlohmann::json j = io::read_json_file(where);
+  // Hashed from the bytes that are parsed: estimate.json holds every other record, and run.json
+  // holds its own.
+  const std::string text = io::read_text_file(where);
+  const nlohmann::json j = io::parse_json_text(text, where);
   if (!j.is_object() || j.value("format", std::string()) != io::kEstimateFormat)
     throw io::InputError(where, 0,
                          fmt::format("not a cmkf estimate folder: \"format\" must be \"{}\" (an "
-                                     "older cmkf wrote no innovations: run `cmkf estimate` again)",
+                                     "older cmkf wrote no innovations or no run.json: run `cmkf "
+                                     "estimate` again)",
                                      io::kEstimateFormat));
-  // Every data file as `cmkf estimate` recorded it, before a byte of it is read.
+  io::FileRecorder own(std::string(io::files::kEstimateJson));
+  own.add(text);
+  ev.judged = {own.finish()};
+  // Every data file as `cmkf estimate` recorded it, before a byte of it is read; and the
+  // records themselves (estimate.json) as it wrote them.
   io::check_file_records(dir, j, where);
+  io::check_run_tie(dir, "estimate_json_sha256", io::files::kEstimateJson, ev.judged[0].sha256);
   RecordingData d;
   d.dir = dir.string();
   d.components = required<std::vector<std::string>>(j, "measurement_names", where);
@@ -397,10 +407,7 @@ io::Evidence verify_recording(const fs::path& dir, const VerifyOptions& options)
                     [&](const Window& w) { kind->run(r, w, d, sink); });
   }
   const std::size_t m = decide_family(std::move(sink), reqs, ev);
-  if (m == 0)
-    ev.message =
-        "fail: no applicable check (the recording is shorter than every requirement's "
-        "window); nothing was verified";
+  if (m == 0) ev.message = nothing_verified(ev, "recording");
   if (ev.editing.missing_fixes > 0 || !ev.editing.edited_t.empty())
     ev.message += fmt::format(" ({} fixes missing from the recording, {} edited by the gate)",
                               ev.editing.missing_fixes, ev.editing.edited_t.size());

@@ -10,6 +10,7 @@
 #include "checks.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/format/text_file.hpp"
+#include "cmkf/verification/alpha.hpp"
 #include "cmkf/verification/evidence.hpp"
 
 namespace cmkf::verification {
@@ -41,6 +42,8 @@ RequirementSet parse_requirements(const std::string& text, const std::string& sr
   }
   RequirementSet set;
   set.source = src;
+  set.applied_as = src;
+  set.text = text;
   for (auto&& [k, v] : root) {
     if (k.str() != "alpha_family" && k.str() != "requirement")
       fail_node(v, src, fmt::format("unknown key '{}'", k.str()));
@@ -48,8 +51,8 @@ RequirementSet parse_requirements(const std::string& text, const std::string& sr
   if (const toml::node* a = root.get("alpha_family")) {
     if (!a->is_number()) fail_node(*a, src, "alpha_family must be a number");
     set.alpha_family = *a->value<double>();
-    if (!(set.alpha_family > 0.0 && set.alpha_family < 0.5))
-      fail_node(*a, src, fmt::format("alpha_family must be in (0, 0.5), got {}", set.alpha_family));
+    if (const std::string why = alpha_problem("alpha_family", set.alpha_family); !why.empty())
+      fail_node(*a, src, why);
   }
   const toml::node* reqs = root.get("requirement");
   if (!reqs || !reqs->is_array_of_tables())
@@ -88,15 +91,18 @@ RequirementSet parse_requirements(const std::string& text, const std::string& sr
         fail_node(p, src, fmt::format("window [{}, {}] must satisfy 0 <= start < end", a, b));
       r.windows.emplace_back(a, b);
     }
+    r.windows_line = static_cast<long>(w->source().begin.line);
     set.requirements.push_back(std::move(r));
   }
   return set;
 }
 
 RequirementSet load_requirements(const std::string& name) {
-  if (name == "builtin")
-    return parse_requirements(builtin_requirements_toml(), "requirements.toml");
-  return parse_requirements(io::read_text_file(name), name);
+  RequirementSet set = name == "builtin"
+                           ? parse_requirements(builtin_requirements_toml(), "requirements.toml")
+                           : parse_requirements(io::read_text_file(name), name);
+  set.applied_as = name;
+  return set;
 }
 
 }  // namespace cmkf::verification

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "cmkf/random.hpp"
@@ -12,6 +13,8 @@
 namespace {
 
 using cmkf::verification::allan_factors;
+using cmkf::verification::allan_fit_problem;
+using cmkf::verification::allan_resolution;
 using cmkf::verification::overlapping_allan;
 
 std::vector<double> white_dv(std::size_t n, double S_v, double dt, std::uint64_t run) {
@@ -109,6 +112,83 @@ TEST(Allan, FactorsAndBadInput) {
   const std::vector<double> ok{1.0, 2.0, 3.0, 4.0, 5.0};
   EXPECT_THROW((void)overlapping_allan(ok, 0.0, one), std::invalid_argument);
   EXPECT_THROW((void)overlapping_allan(ok, 0.1, beyond), std::invalid_argument);
+}
+
+// What `cmkf allan` refuses to fit (docs/math.md, "Allan deviation"): samples constant or a
+// ramp up to rounding, a white region of fewer than 3 cluster times, an N below the
+// quantisation noise of the data's own step. White noise is accepted.
+std::string problem(const std::vector<double>& dv, double dt) {
+  return allan_fit_problem(dv, dt, overlapping_allan(dv, dt, allan_factors(dv.size())));
+}
+
+TEST(Allan, WhiteNoiseIsFitted) {
+  const double dt = 0.01;
+  EXPECT_EQ(problem(white_dv(20000, 1e-6, dt, 3), dt), "");
+  // A constant offset (gravity on a static axis) does not change it.
+  auto dv = white_dv(20000, 1e-6, dt, 4);
+  for (auto& v : dv) v += 9.81 * dt;
+  EXPECT_EQ(problem(dv, dt), "");
+}
+
+TEST(Allan, ConstantDataUpToRoundingIsRefused) {
+  // 0.001 as decimal output gives one double; each sample is then that value or its
+  // neighbour: only rounding varies, and the accumulated velocity's rounding alone used to
+  // give N near 1e-17 with a white region.
+  const double dt = 0.01, v = 0.001;
+  std::vector<double> dv(20000, v);
+  for (std::size_t i = 0; i < dv.size(); i += 3) dv[i] = std::nextafter(v, 1.0);
+  for (std::size_t i = 1; i < dv.size(); i += 7) dv[i] = std::nextafter(v, 0.0);
+  const auto c = overlapping_allan(dv, dt, allan_factors(dv.size()));
+  EXPECT_GT(c.N, 0.0);
+  const std::string why = allan_fit_problem(dv, dt, c);
+  EXPECT_NE(why.find("constant or a linear ramp up to rounding"), std::string::npos) << why;
+  // Exactly constant: refused the same way.
+  const std::vector<double> flat(1000, v);
+  EXPECT_NE(problem(flat, dt).find("constant or a linear ramp"), std::string::npos);
+}
+
+TEST(Allan, APureRampIsRefused) {
+  const double dt = 0.1;
+  std::vector<double> dv(5000);
+  for (std::size_t i = 0; i < dv.size(); ++i) dv[i] = 1e-3 + 2e-7 * static_cast<double>(i);
+  const auto c = overlapping_allan(dv, dt, allan_factors(dv.size()));
+  EXPECT_EQ(c.white_points, 1U);  // the ramp's curve rises with slope +1 from the first tau
+  EXPECT_NE(allan_fit_problem(dv, dt, c).find("constant or a linear ramp"), std::string::npos);
+  EXPECT_LE(allan_resolution(dv, dt).residual_sd, 1e-12 * allan_resolution(dv, dt).magnitude);
+}
+
+TEST(Allan, AWhiteRegionOfFewerThanThreeClusterTimesIsRefused) {
+  // White noise (sigma^2 = S_v / tau) plus a ramp of the acceleration (sigma^2 = b^2 m^2 /
+  // (2 dt^2) for a slope b per sample): the curve turns up after its second point.
+  const double dt = 0.1, b = 8e-5;
+  auto dv = white_dv(20000, 1e-6, dt, 5);
+  for (std::size_t i = 0; i < dv.size(); ++i) dv[i] += b * static_cast<double>(i);
+  const auto c = overlapping_allan(dv, dt, allan_factors(dv.size()));
+  ASSERT_LT(c.white_points, cmkf::verification::kMinWhitePoints);
+  const std::string why = allan_fit_problem(dv, dt, c);
+  EXPECT_NE(why.find("N needs at least 3"), std::string::npos) << why;
+}
+
+TEST(Allan, NBelowTheQuantisationOfTheDataIsRefused) {
+  // A sensor quantised at q = 1e-3 m/s whose noise is far below q: the output sits at one
+  // level with a rare step to the next, and N falls below q / sqrt(12 dt), the level of
+  // quantisation noise itself.
+  const double dt = 0.01, q = 1e-3;
+  std::vector<double> dv(20000, 5.0 * q);
+  for (std::size_t i = 0; i < dv.size(); i += 500) dv[i] = 6.0 * q;
+  const auto c = overlapping_allan(dv, dt, allan_factors(dv.size()));
+  const auto r = allan_resolution(dv, dt);
+  EXPECT_NEAR(r.step, q, 1e-15);
+  EXPECT_NEAR(r.quantisation_N, q / std::sqrt(12.0 * dt), 1e-12);
+  ASSERT_GE(c.white_points, cmkf::verification::kMinWhitePoints);
+  ASSERT_LT(c.N, r.quantisation_N);
+  const std::string why = allan_fit_problem(dv, dt, c);
+  EXPECT_NE(why.find("is not above the quantisation noise"), std::string::npos) << why;
+  // The same sensor with noise of a few steps, quantised: accepted.
+  // (white noise of sd 1e-4 per sample, times 30: 3 steps)
+  auto noisy = white_dv(20000, 1e-6, dt, 7);
+  for (auto& v : noisy) v = q * std::round((5.0 * q + 30.0 * v) / q);
+  EXPECT_EQ(problem(noisy, dt), "");
 }
 
 }  // namespace

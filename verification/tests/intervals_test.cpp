@@ -1,4 +1,5 @@
-// Clopper-Pearson intervals, exceedance probabilities and Holm's procedure.
+// Clopper-Pearson intervals, exceedance probabilities, Holm's procedure and the range of its
+// family-wise alpha (alpha.hpp).
 #include <gtest/gtest.h>
 
 #include <boost/math/distributions/binomial.hpp>
@@ -7,6 +8,7 @@
 #include <cstdint>
 #include <limits>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "cmkf/verification/statistics.hpp"
@@ -172,6 +174,49 @@ TEST(IntervalPreconditions, BadArgumentsThrowWithMessage) {
       ThrowsInvalid([&] { (void)exceedance_probability(x, kNaN, 1.0, 0.95); }, {"truth", "nan"}));
   EXPECT_TRUE(ThrowsInvalid([&] { (void)exceedance_probability(x, 0.0, 1.0, 0.95, 0.0); },
                             {"max_probability", "0"}));
+}
+
+// The one range of a family-wise alpha (alpha.hpp): [1e-12, 0.5). Below it Holm's per-check
+// levels alpha / m made `verify --alpha 1e-17` stop with an internal error (the bootstrap's
+// confidence 1 - alpha / m rounded to 1), `plan --alpha 1e-300` too (Student's t quantile
+// overflowed), and at 5e-324 alpha / m is 0.
+TEST(FamilyAlpha, OneRangeWithItsReason) {
+  for (const double ok : {kMinAlpha, 1e-9, 0.01, 0.05, 0.4999})
+    EXPECT_EQ(alpha_problem("--alpha", ok), "") << ok;
+  for (const double bad : {0.0, -0.01, 0.5, 1.0, kNaN, std::numeric_limits<double>::infinity()}) {
+    const std::string why = alpha_problem("--alpha", bad);
+    EXPECT_EQ(why.rfind("--alpha must be in [1e-12, 0.5), got ", 0), 0U) << why;
+  }
+  for (const double tiny : {9.99e-13, 1e-17, 1e-300, 5e-324}) {
+    const std::string why = alpha_problem("alpha_family", tiny);
+    EXPECT_EQ(why.rfind("alpha_family must be in [1e-12, 0.5), got ", 0), 0U) << why;
+    EXPECT_NE(why.find("Holm's per-check levels alpha / m"), std::string::npos) << why;
+  }
+}
+
+// At the bound, with a family of 1e4 checks (the seed's has 52), every kind of check still
+// forms its region: finite quantiles, a confidence below 1.
+TEST(FamilyAlpha, TheChecksWorkAtTheSmallestPerCheckLevel) {
+  const double each = kMinAlpha / 1e4;
+  ASSERT_LT(1.0 - each, 1.0);
+  std::mt19937_64 gen(7);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::vector<double> x(20);
+  for (auto& v : x) v = normal(gen);
+  const TestResult t = mean_test(x, 0.0, each);
+  EXPECT_TRUE(std::isfinite(t.lower) && std::isfinite(t.upper)) << t.lower << " " << t.upper;
+  const TestResult z = mean_known_variance_test(x, 0.0, 1.0, each);
+  EXPECT_TRUE(std::isfinite(z.lower) && std::isfinite(z.upper));
+  const ChiSquareRegion r = chi2_average_region(2, 1, each);
+  EXPECT_TRUE(std::isfinite(r.lower) && std::isfinite(r.upper) && r.upper > r.lower);
+  EXPECT_GT(t_test_detection(1.0, 2, each), 0.0);
+  const std::vector<double> times{1.0, 2.0, 4.0, 8.0};
+  std::vector<std::vector<double>> errors(5, std::vector<double>(times.size()));
+  for (auto& run : errors)
+    for (std::size_t c = 0; c < times.size(); ++c)
+      run[c] = std::exp(normal(gen) * 0.1) / std::sqrt(times[c]);
+  const TestResult b = loglog_slope_bootstrap_test(times, errors, -0.5, each, StreamKey{1, 2, 3});
+  EXPECT_TRUE(std::isfinite(b.lower) && std::isfinite(b.upper));
 }
 
 }  // namespace

@@ -15,9 +15,11 @@
 #include <string>
 #include <utility>
 
+#include "cmkf/format/campaign_format.hpp"
 #include "cmkf/format/estimate_format.hpp"
 #include "cmkf/format/file_records.hpp"
 #include "cmkf/format/input_error.hpp"
+#include "cmkf/format/sha256.hpp"
 #include "cmkf/normal_stream.hpp"
 #include "cmkf/verification/evidence.hpp"
 
@@ -41,6 +43,16 @@ struct Departure {
   double ar = 0.0;     // w_t = ar w_{t-1} + sqrt(1 - ar^2) e_t
   bool heavy = false;  // e_t Student-t(5) scaled to unit variance
 };
+
+// estimate.json and the run.json tied to it, as `cmkf estimate` writes them (a test that edits
+// estimate.json writes it through here to reach the checks behind the tie).
+void write_estimate_json(const fs::path& dir, const nlohmann::json& j) {
+  const std::string text = j.dump(2) + "\n";
+  std::ofstream(dir / cmkf::io::files::kEstimateJson) << text;
+  const nlohmann::json run = {{"format", cmkf::io::kEstimateRunFormat},
+                              {"estimate_json_sha256", cmkf::io::sha256_hex(text)}};
+  std::ofstream(dir / cmkf::io::files::kRunJson) << run.dump(2) << "\n";
+}
 
 // The folder of a 10 Hz recording of `duration` s (an update every 0.1 s after t0 = 100 s).
 // `edited`: the updates (1-based) the innovation gate edited; `missing`: fixes missing.
@@ -95,7 +107,7 @@ void write_folder(const fs::path& dir, double duration, const Departure& how, st
   j["files"] = cmkf::io::file_records_json(
       {cmkf::io::record_file(dir, std::string(cmkf::io::files::kHistoryCsv)),
        cmkf::io::record_file(dir, std::string(cmkf::io::files::kInnovationsCsv))});
-  std::ofstream(dir / cmkf::io::files::kEstimateJson) << j.dump(2) << "\n";
+  write_estimate_json(dir, j);
 }
 
 const cmkf::io::CheckResult& check(const cmkf::io::Evidence& ev, const std::string& id) {
@@ -183,7 +195,7 @@ TEST(RecordingVerify, MissingAlteredOrForeignFilesAreRefused) {
     EXPECT_NE(e.file().find("innovations.csv"), std::string::npos) << e.what();
   }
   write_folder(f.dir, 1200.0, {}, 5);
-  std::ofstream(f.dir / cmkf::io::files::kEstimateJson) << "{\"estimator\": \"seed\"}\n";
+  write_estimate_json(f.dir, {{"estimator", "seed"}});
   EXPECT_THROW((void)cmkf::verification::verify_recording(f.dir), InputError);
   // A duration edited upward: the innovations no longer cover it (windows would fall empty).
   write_folder(f.dir, 1200.0, {}, 5);
@@ -191,7 +203,7 @@ TEST(RecordingVerify, MissingAlteredOrForeignFilesAreRefused) {
     const auto path = f.dir / cmkf::io::files::kEstimateJson;
     nlohmann::json j = nlohmann::json::parse(std::ifstream(path));
     j["duration"] = 3600.0;
-    std::ofstream(path) << j.dump(2) << "\n";
+    write_estimate_json(f.dir, j);
   }
   EXPECT_THROW((void)cmkf::verification::verify_recording(f.dir), InputError);
   // The halves' entry removed: an altered estimate.json, not a stability check skipped.
@@ -200,8 +212,26 @@ TEST(RecordingVerify, MissingAlteredOrForeignFilesAreRefused) {
     const auto path = f.dir / cmkf::io::files::kEstimateJson;
     nlohmann::json j = nlohmann::json::parse(std::ifstream(path));
     j.erase("halves");
+    write_estimate_json(f.dir, j);
+  }
+  EXPECT_THROW((void)cmkf::verification::verify_recording(f.dir), InputError);
+  // Any edit of estimate.json that run.json does not record is refused there: estimate.json
+  // holds every other record (docs/robustness.md, "The rule").
+  write_folder(f.dir, 1200.0, {}, 5);
+  {
+    const auto path = f.dir / cmkf::io::files::kEstimateJson;
+    nlohmann::json j = nlohmann::json::parse(std::ifstream(path));
+    j["estimator"] = "seed";
     std::ofstream(path) << j.dump(2) << "\n";
   }
+  try {
+    (void)cmkf::verification::verify_recording(f.dir);
+    FAIL() << "verified an estimate.json that run.json does not record";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("run.json"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("belongs to another estimate.json"), std::string::npos);
+  }
+  std::filesystem::remove(f.dir / cmkf::io::files::kRunJson);
   EXPECT_THROW((void)cmkf::verification::verify_recording(f.dir), InputError);
 }
 
@@ -226,7 +256,7 @@ TEST(RecordingVerify, EditedAndMissingFixesAreCountedAndCrossChecked) {
     const auto path = f.dir / cmkf::io::files::kEstimateJson;
     nlohmann::json e = nlohmann::json::parse(std::ifstream(path));
     change(e);
-    std::ofstream(path) << e.dump(2) << "\n";
+    write_estimate_json(f.dir, e);
   };
   // estimate.json counting one edited fix fewer than innovations.csv marks.
   edit_json([](nlohmann::json& e) {

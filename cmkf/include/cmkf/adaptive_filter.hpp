@@ -28,11 +28,23 @@ class AdaptiveKalmanFilter {
   /// Propagates with u_{k-1} and the parameters in force (data up to z_{k-1}), updates with
   /// z_k, then lets the estimator take (u_{k-1}, z_k).
   const Innovation<M>& step(const Vector<U>& u_prev, const Vector<M>& z) {
+    predict(u_prev);
+    return update(u_prev, z);
+  }
+  /// step() in two halves, for a caller that decides between them (an innovation gate):
+  /// predict(u_{k-1}), then update(u_{k-1}, z_k) or, for a measurement edited out, skip(u_{k-1}),
+  /// where the estimator carries the input and forms nothing from the epoch
+  /// (NoiseEstimator::skip). predict + update are step()'s operations in step()'s order.
+  void predict(const Vector<U>& u_prev) {
     filter_.predict(u_prev, filter_.model().Q(estimator_->estimate().theta));
+  }
+  const Innovation<M>& update(const Vector<U>& u_prev, const Vector<M>& z) {
     const Innovation<M>& inn = filter_.update(z);
     estimator_->update(u_prev, z);
     return inn;
   }
+  /// @pre estimator().handles_missing_measurements()
+  void skip(const Vector<U>& u_prev) { estimator_->skip(u_prev); }
 
   const KalmanFilter<N, M, U>& filter() const { return filter_; }
   const Estimator& estimator() const { return *estimator_; }

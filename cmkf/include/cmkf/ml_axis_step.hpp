@@ -54,17 +54,12 @@ void fpft(const T* f, const T* p, T* out) {
 
 }  // namespace ml_detail
 
-/// One step at theta_{k-1} = `theta` with input u_{k-1} = `u` and fix z_k = (z_r, z_v):
-/// prediction and sensitivities (S1), innovation (S2), gain and its sensitivity (S3), the
-/// updates (S4), (S5) (P = P- - K H P-, equal to the Joseph form at the optimal gain), and
-/// (G), (J) of ml_estimator.hpp. Updates `s` in place.
+/// (S1): the prediction at theta_{k-1} = `theta` with input u_{k-1} = `u` and its
+/// sensitivities, from `s` into x-, dx-, P-, dP- (`xp`, `dxp`, `pp`, `dpp`).
 template <class T>
-MlAxisStepResult<T> ml_axis_step(const MlAxisModel<T>& m, MlAxisState<T>& s, const T& theta,
-                                 const T& u, const T& z_r, const T& z_v) {
-  using ml_detail::sym;
+void ml_axis_predict(const MlAxisModel<T>& m, const MlAxisState<T>& s, const T& theta, const T& u,
+                     T* xp, T* dxp, T* pp, T* dpp) {
   const T* f = m.f;
-  // (S1): prediction at theta_{k-1} and the sensitivities.
-  T xp[3], dxp[3], pp[6], dpp[6];
   for (int i = 0; i < 3; ++i) {
     xp[i] = f[3 * i] * s.x[0] + f[3 * i + 1] * s.x[1] + f[3 * i + 2] * s.x[2] + m.b[i] * u;
     dxp[i] = f[3 * i] * s.dx[0] + f[3 * i + 1] * s.dx[1] + f[3 * i + 2] * s.dx[2];
@@ -75,6 +70,35 @@ MlAxisStepResult<T> ml_axis_step(const MlAxisModel<T>& m, MlAxisState<T>& s, con
     pp[k] = pp[k] + (m.q0[k] + theta * m.phi[k]);
     dpp[k] = dpp[k] + m.phi[k];
   }
+}
+
+/// An epoch without a fix (missing, or edited by an innovation gate): (S1) alone, into `s`.
+/// The score, the information and theta are unchanged (ml_estimator.hpp, MlEstimator::skip).
+template <class T>
+void ml_axis_skip(const MlAxisModel<T>& m, MlAxisState<T>& s, const T& theta, const T& u) {
+  T xp[3], dxp[3], pp[6], dpp[6];
+  ml_axis_predict(m, s, theta, u, xp, dxp, pp, dpp);
+  for (int i = 0; i < 3; ++i) {
+    s.x[i] = xp[i];
+    s.dx[i] = dxp[i];
+  }
+  for (int k = 0; k < 6; ++k) {
+    s.p[k] = pp[k];
+    s.dp[k] = dpp[k];
+  }
+}
+
+/// One step at theta_{k-1} = `theta` with input u_{k-1} = `u` and fix z_k = (z_r, z_v):
+/// prediction and sensitivities (S1), innovation (S2), gain and its sensitivity (S3), the
+/// updates (S4), (S5) (P = P- - K H P-, equal to the Joseph form at the optimal gain), and
+/// (G), (J) of ml_estimator.hpp. Updates `s` in place.
+template <class T>
+MlAxisStepResult<T> ml_axis_step(const MlAxisModel<T>& m, MlAxisState<T>& s, const T& theta,
+                                 const T& u, const T& z_r, const T& z_v) {
+  using ml_detail::sym;
+  // (S1): prediction at theta_{k-1} and the sensitivities.
+  T xp[3], dxp[3], pp[6], dpp[6];
+  ml_axis_predict(m, s, theta, u, xp, dxp, pp, dpp);
   // (S2): innovation, S = P-_(0:2,0:2) + R, and their sensitivities.
   const T S00 = pp[0] + m.r00, S01 = pp[1] + m.r01, S11 = pp[3] + m.r11;
   const T dS00 = dpp[0], dS01 = dpp[1], dS11 = dpp[3];

@@ -461,6 +461,9 @@ class MlAxisEstimator {
   void start(double z_r, double z_v);
   /// One step with u_{k-1} (delta-v) and z_k = (z_r, z_v). @pre finite values, started.
   void update(double u_prev, double z_r, double z_v);
+  /// An epoch without a fix: the internal filter and its sensitivities only predict ((S1));
+  /// score, information and theta unchanged. @pre finite u_prev, started.
+  void skip(double u_prev);
 
   double theta_hat() const { return sc_.theta; }
   /// Value in force: theta_hat exp(c sd(u)).
@@ -509,6 +512,9 @@ class SeedMlEstimator final : public NoiseEstimator<kStates, kMeasurements, kInp
   void start(const Vector<4>& z0) override;
   void update(const Vector<2>& u_prev, const Vector<4>& z) override;
   const NoiseEstimate& estimate() const override { return est_; }
+  bool handles_missing_measurements() const override { return true; }
+  /// Both axes skip (MlAxisEstimator::skip), as the generic estimator's skip does.
+  void skip(const Vector<2>& u_prev) override;
   const MlAxisEstimator& axis(int a) const { return axes_[static_cast<std::size_t>(a)]; }
 
  private:

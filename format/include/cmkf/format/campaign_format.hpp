@@ -50,9 +50,25 @@ inline constexpr std::string_view kRunsCsv = "runs.csv";
 inline constexpr std::string_view kBlocksCsv = "blocks.csv";
 inline constexpr std::string_view kEvidenceJson = "evidence.json";
 inline constexpr std::string_view kRawDir = "raw";
+// The report's outputs (`cmkf report`, reports/include/cmkf/reports/report.hpp).
+inline constexpr std::string_view kReportHtml = "report.html";
+inline constexpr std::string_view kReportMd = "report.md";
+inline constexpr std::string_view kReportPdf = "report.pdf";
+inline constexpr std::string_view kManifest = "manifest.sha256";
+inline constexpr std::string_view kFiguresDir = "figures";
+/// What the report made from a folder's evidence: stale, and removed, once the evidence is
+/// made again (`cmkf verify`; docs/architecture.md, "Integrity").
+inline constexpr std::string_view kReportOutputs[] = {kReportHtml, kReportMd, kReportPdf, kManifest,
+                                                      kFiguresDir};
 /// raw/run_NNNN.csv (the name inside kRawDir).
 std::string raw_file_name(std::int64_t run);
 }  // namespace files
+
+class OutputDir;
+/// What `out`'s commit replaces no longer holds for the outputs made from it: the commit
+/// removes the report's (kReportOutputs) and, when `evidence`, evidence.json too (new data: a
+/// campaign's or an estimate's; new evidence: `cmkf verify`).
+void supersede_judgement(OutputDir& out, bool evidence);
 
 /// Names of what a campaign records: they fix the columns of every file.
 struct CampaignLayout {
@@ -149,9 +165,15 @@ struct PlannedCampaign {
   std::string source;            ///< the scenario's source ("seed" or the TOML file)
 };
 
-/// Reads and validates DIR/campaign.json's format, model and campaign fields.
-/// @throws io::InputError `FILE:0: ...` naming the missing or malformed key.
-CampaignInfo read_campaign_info(const std::string& campaign_json_path);
+struct FileRecord;
+/// Reads and validates DIR/campaign.json's format, model and campaign fields, after checking
+/// its integrity: DIR/run.json's tie to these bytes, then the records of every data file
+/// (file_records.hpp). `record`, when given, receives campaign.json's own record (what a
+/// verdict computed from it was computed from).
+/// @throws io::InputError `FILE:0: ...` naming the missing or malformed key, or the file that
+///         differs from its record.
+CampaignInfo read_campaign_info(const std::string& campaign_json_path,
+                                FileRecord* record = nullptr);
 /// The same from a parsed document (the path is used in messages).
 CampaignInfo campaign_info_from_json(const nlohmann::json& j, const std::string& file);
 

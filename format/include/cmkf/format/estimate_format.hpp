@@ -7,6 +7,7 @@
 /// innovations w = L^-1 nu with S = L L^T, the innovations nu and their sd sqrt(S_jj), and
 /// whether the innovation gate edited the fix).
 #include <cstdint>
+#include <filesystem>
 #include <ostream>
 #include <string>
 #include <string_view>
@@ -23,6 +24,15 @@ inline constexpr std::string_view kEstimateJson = "estimate.json";
 inline constexpr std::string_view kHistoryCsv = "history.csv";
 inline constexpr std::string_view kInnovationsCsv = "innovations.csv";
 }  // namespace files
+
+/// Format tag of an estimate folder's run.json: the execution's record (host, times, command),
+/// tied to estimate.json by that file's SHA-256 (`estimate_json_sha256`), as a campaign's
+/// run.json is tied to its campaign.json.
+inline constexpr std::string_view kEstimateRunFormat = "cmkf-estimate-run-1";
+
+/// Whether DIR is a recording's estimate folder (estimate.json and no campaign.json) rather
+/// than a campaign directory.
+bool is_estimate_folder(const std::filesystem::path& dir);
 
 /// innovations.csv's columns for the measurement components `measurements`:
 /// t, nis, then w_<j> for each j, nu_<j> for each j, nu_sd_<j> for each j, then edited (1 for

@@ -12,10 +12,13 @@
 #include <utility>
 #include <vector>
 
+#include "cmkf/format/file_records.hpp"
+
 namespace cmkf::io {
 
-/// Format tag of evidence.json (2: per-parameter estimates and convergence).
-inline constexpr std::string_view kEvidenceFormat = "cmkf-evidence-2";
+/// Format tag of evidence.json (2: per-parameter estimates and convergence; 3: the records of
+/// the data it judged and the requirements text it applied, so that a report can recompute it).
+inline constexpr std::string_view kEvidenceFormat = "cmkf-evidence-3";
 
 /// Figures a check result points to (`CheckResult::figure`): the ids of the report's figures
 /// that show the statistic, named here once for `cmkf verify` and `cmkf report`.
@@ -37,6 +40,7 @@ struct Requirement {
   std::vector<std::pair<double, double>> windows;  ///< s
   std::string level;
   std::string applies_to;  ///< "all" or "adaptive"
+  long windows_line = 0;   ///< the line of `windows` in its file, for messages (not written)
 };
 
 /// One check's result, as it appears in evidence.json.
@@ -114,10 +118,21 @@ struct Evidence {
   std::vector<ParameterConvergence> convergence;
   ConsistencyOnset consistency;
   RecordingEditing editing;  ///< model_kind "recording" only (written and read only there)
+  /// The folder's root files the verdict was computed from, as they were then (campaign.json,
+  /// or a recording's estimate.json): every data file is bound to them by their own records,
+  /// so a report checks these before it shows the verdict (docs/architecture.md, "Integrity").
+  std::vector<FileRecord> judged;
+  /// The requirements applied: "builtin" or the file given, its text and the text's SHA-256.
+  std::string requirements_source;
+  std::string requirements_sha256;
+  std::string requirements_toml;
 
   /// evidence.json. For the seed model (model_kind "seed") `estimates` also carries the
   /// S_v_* keys of format 1 (the same values as the theta_* arrays).
   nlohmann::json to_json() const;
+  /// evidence.json's bytes: what `cmkf verify` writes, and what a reader that recomputes the
+  /// evidence compares the file with.
+  std::string file_text() const { return to_json().dump(2) + "\n"; }
 };
 
 /// Reads evidence.json back. @throws io::InputError `FILE:0:` naming the malformed key.

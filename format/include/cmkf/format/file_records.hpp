@@ -71,6 +71,22 @@ std::vector<FileRecord> file_records_from_json(const nlohmann::json& campaign,
 /// where present, then raw/*.csv in name order.
 std::vector<std::string> data_files_present(const std::filesystem::path& dir);
 
+/// Checks `records` against the files in DIR: each must exist with the recorded size, lines
+/// and SHA-256. `where` is the file that holds the records (named in messages) and `what` says
+/// what a difference means.
+/// @throws InputError located at DIR/NAME (line 0) naming what differs.
+void check_records(const std::filesystem::path& dir, const std::vector<FileRecord>& records,
+                   const std::string& where, std::string_view what);
+
+/// The tie of DIR/run.json (the execution's record) to the folder's root file `root`
+/// (campaign.json, estimate.json): run.json's string `key` must be `root_sha256`, the SHA-256 of
+/// `root` as it is now, so that an edit of the root file (which holds every other record) is
+/// refused.
+/// @throws InputError located at run.json's line of `key` if it is missing or differs, or
+///         `DIR/run.json:0:` if run.json cannot be read.
+void check_run_tie(const std::filesystem::path& dir, std::string_view key, std::string_view root,
+                   const std::string& root_sha256);
+
 /// Checks every file record of `campaign` (the parsed campaign.json of DIR) against the files
 /// in DIR: each must exist with the recorded size and SHA-256, and every data file present
 /// (data_files_present) must be recorded, so that no reader can pick up a file the campaign
@@ -80,7 +96,8 @@ void check_file_records(const std::filesystem::path& dir, const nlohmann::json& 
                         const std::string& where);
 
 /// Rewrites DIR/campaign.json with the records of data_files_present(DIR), and ties DIR/run.json
-/// (when present) to the new bytes. For tools that build a campaign folder other than through
+/// to the new bytes (writing one without host, times or throughput when there is none). For
+/// tools that build a campaign folder other than through
 /// `cmkf campaign` (tests, converters); the campaign writer records its own list.
 /// @throws InputError if campaign.json (or run.json) cannot be read or parsed.
 void seal_campaign_files(const std::filesystem::path& dir);

@@ -28,6 +28,20 @@ void stop_on_signal(const char* message);
 /// True once stop_on_signal has returned (a stop arrived after this process's first commit).
 bool stop_pending();
 
+/// Work that stops itself at its own checkpoints (a campaign's runs, whose finished chunks stay
+/// in .chunks/ for --resume): while one of these is alive and before this process's first
+/// commit, stop_on_signal only returns, and the caller's own flag (set before it calls
+/// stop_on_signal) ends the work within its polling interval. A second stop meanwhile is taken
+/// as without it (docs/robustness.md, "Signals"). Whoever ends the scope without having seen
+/// its flag must look at the flag once more: a stop returned here just before.
+class StopsTakenByWork {
+ public:
+  StopsTakenByWork();
+  ~StopsTakenByWork();
+  StopsTakenByWork(const StopsTakenByWork&) = delete;
+  StopsTakenByWork& operator=(const StopsTakenByWork&) = delete;
+};
+
 class OutputDir {
  public:
   /// Creates DIR if needed. @throws InputError (`DIR:0: ...`) if it cannot be created, or
@@ -39,6 +53,19 @@ class OutputDir {
 
   /// Opens DIR/.name.partial for writing; the stream stays valid until commit().
   std::ofstream& open(const std::string& name);
+  /// DIR/name (a path below DIR), a file or folder this command has just made outside open()
+  /// for its own use while it works (a lock file, a record of the work), is removed with the
+  /// partial files if the command ends without commit(), by failure or by stop_on_signal: the
+  /// last adopted first, a folder only if it is empty then. commit() leaves them.
+  void adopt(const std::string& name);
+  /// DIR/name (a file, or a folder with what it holds) is removed by commit(), before the new
+  /// files are put in place: an output made from what this commit replaces (a report of older
+  /// evidence, evidence of older data) must not outlive it (docs/architecture.md, "Integrity").
+  void remove_on_commit(std::string name);
+  /// Flushes, checks and closes every file (commit() does it first). Outputs that belong
+  /// together in several OutputDirs call prepare() on each before committing any, so that a
+  /// full disk is found before any of them is put in place. @throws InputError on a failure.
+  void prepare();
   /// Flushes, checks and renames every file into place. @throws InputError on an I/O failure.
   /// Atomic with respect to stop_on_signal: a stop waits for it to finish.
   void commit();
@@ -46,9 +73,10 @@ class OutputDir {
 
  private:
   friend void stop_on_signal(const char* message);
-  /// Removes the partial files and the (empty) directories made here (by path; the streams
-  /// are left to their owner).
-  void discard() noexcept;
+  /// Removes the partial and adopted files (by path; the streams are left to their owner).
+  void discard_files() noexcept;
+  /// Removes the directories made here, innermost first, while they are empty.
+  void remove_created_dirs() noexcept;
 
   struct File {
     std::string name;
@@ -58,6 +86,8 @@ class OutputDir {
   std::filesystem::path dir_;
   std::vector<std::filesystem::path> created_;  ///< directories made here, innermost first
   std::vector<File> files_;
+  std::vector<std::filesystem::path> adopted_;  ///< files removed with the partials
+  std::vector<std::string> superseded_;         ///< removed by commit()
   bool committed_ = false;
 };
 

@@ -39,6 +39,12 @@ namespace cmkf::mc {
 /// Exit code after SIGINT or SIGTERM: checkpoints are intact, --resume finishes the campaign.
 inline constexpr int kExitInterrupted = io::kExitStopped;
 
+/// A run of the seed kernel looks at CampaignOptions::stop every this many steps (a power of
+/// two; its steps take tens to hundreds of ns, so a stop lands within milliseconds at no cost).
+/// A model file's run looks at every step: its step's cost grows with the model (milliseconds
+/// for 150 states), and dwarfs a relaxed load (docs/robustness.md, "Signals").
+inline constexpr std::int64_t kStopPollSteps = 4096;
+
 /// `--shard K/M`: shard K (0-based) of M. Shard K computes chunks [K n / M, (K+1) n / M) of the
 /// campaign's n chunks.
 struct Shard {
@@ -84,8 +90,11 @@ struct CampaignOptions {
   bool progress = false;  ///< draw a progress line on stderr (the CLI: stderr is a TTY)
   std::string out;
   std::vector<std::string> command;  ///< argv, recorded in campaign.json
-  /// Polled between steps; when it becomes true the campaign stops, keeping every completed
-  /// chunk, and returns kExitInterrupted.
+  /// Polled within each run (kStopPollSteps); when it becomes true the campaign
+  /// stops, abandons the runs in progress, keeps every completed chunk, and returns
+  /// kExitInterrupted. From the folder's preparation to the end of the computation a stop is
+  /// the campaign's (io::StopsTakenByWork): the caller sets this flag, then calls
+  /// io::stop_on_signal (docs/robustness.md, "Signals").
   const std::atomic<bool>* stop = nullptr;
   Transport* transport = nullptr;
   /// A user filter for a model-file campaign (docs/verify-your-filter.md): when set, every run
@@ -112,6 +121,9 @@ io::PlannedCampaign planned_campaign(const Scenario& s);
 struct MergeOptions {
   std::vector<std::string> inputs;  ///< shard directories (campaigns run with --shard)
   std::string out;
+  /// Continue a merge into `out` that was interrupted (kill -9), or find it complete: as a
+  /// campaign's --resume; without it a folder holding any of a campaign's files is refused.
+  bool resume = false;
   bool quiet = false;
   std::vector<std::string> command;
 };

@@ -36,8 +36,11 @@ struct EstimateOptions {
   /// The innovation gate (README, "Missing and edited fixes"): a fix whose NIS exceeds the
   /// chi-square(m) quantile 1 - gate is edited (0 < gate < 1); unset: no gate.
   std::optional<double> gate;
+  std::vector<std::string> command;  ///< argv, recorded in run.json
 };
-/// Writes DIR/history.csv and DIR/estimate.json; prints the final estimate unless quiet.
+/// Writes DIR/history.csv, innovations.csv, estimate.json and run.json (tied to estimate.json),
+/// and removes the evidence and report of earlier data in DIR; prints the final estimate
+/// unless quiet.
 int run_estimate(const EstimateOptions& o);
 
 }  // namespace cmkf::mc

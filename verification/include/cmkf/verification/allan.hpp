@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <optional>
 #include <span>
+#include <string>
 #include <vector>
 
 namespace cmkf::verification {
@@ -46,5 +47,35 @@ std::vector<std::int64_t> allan_factors(std::size_t n, std::span<const std::int6
 ///         than 3 samples, a factor out of range, confidence outside (0, 1).
 AllanCurve overlapping_allan(std::span<const double> dv, double dt,
                              std::span<const std::int64_t> factors, double confidence = 0.95);
+
+/// The fewest cluster times the white-noise region must hold for N to be fitted: a line of
+/// slope -1/2 through one or two points is not a test that the region is white.
+inline constexpr std::size_t kMinWhitePoints = 3;
+
+/// Variation of the samples below this fraction of their magnitude (about 4500 units in the
+/// last place of a double) is the rounding of decimal output or of arithmetic: no accelerometer
+/// resolves 40 bits.
+inline constexpr double kRoundingLevel = 1e-12;
+
+/// What the samples of one axis resolve (docs/math.md, "Allan deviation").
+struct AllanResolution {
+  double magnitude = 0.0;    ///< max |dv_i|, m/s
+  double residual_sd = 0.0;  ///< sd of dv_i about the least-squares line in i, m/s
+  /// The data's step q: the smallest gap between two distinct sample values (0 if all equal),
+  /// m/s. Quantisation at q is white noise of variance q^2 / 12 per sample.
+  double step = 0.0;
+  /// q / sqrt(12 dt), m/s/sqrt(s): the N of that quantisation noise alone.
+  double quantisation_N = 0.0;
+};
+
+/// @throws std::invalid_argument if dt is not finite and > 0, a sample is not finite or fewer
+///         than 3 samples.
+AllanResolution allan_resolution(std::span<const double> dv, double dt);
+
+/// Why `curve` (of the samples `dv`) gives no sensor's N, empty when it does: the samples are
+/// constant or a linear ramp up to rounding (residual_sd <= kRoundingLevel magnitude), the
+/// white region holds fewer than kMinWhitePoints cluster times, or N lies below the
+/// quantisation noise of the data's own step.
+std::string allan_fit_problem(std::span<const double> dv, double dt, const AllanCurve& curve);
 
 }  // namespace cmkf::verification

@@ -15,7 +15,9 @@
 namespace cmkf::verification {
 
 struct RequirementSet {
-  std::string source;  ///< "requirements.toml" (the built-in file) or a path
+  std::string source;      ///< "requirements.toml" (the built-in file) or a path, for messages
+  std::string applied_as;  ///< "builtin" or the file given (evidence.json's record of it)
+  std::string text;        ///< the TOML text it was parsed from
   double alpha_family = 0.01;
   std::vector<io::Requirement> requirements;
 };
@@ -31,6 +33,8 @@ RequirementSet parse_requirements(const std::string& text, const std::string& so
 struct VerifyOptions {
   std::string requirements = "builtin";
   std::optional<double> alpha_family;  ///< overrides the requirements file's value
+  /// A set already parsed (the one an evidence.json records), used instead of `requirements`.
+  std::optional<RequirementSet> requirement_set;
 };
 
 /// Evaluates the campaign in `dir`.
@@ -44,13 +48,30 @@ io::Evidence verify_campaign(const std::filesystem::path& dir, const VerifyOptio
 /// @throws cmkf::io::InputError for missing, altered or malformed files.
 io::Evidence verify_recording(const std::filesystem::path& dir, const VerifyOptions& options = {});
 
+/// The evidence in DIR/evidence.json, accepted only as the verdict of the data now in DIR:
+/// the root file it judged (campaign.json or estimate.json) is as it was, its requirements
+/// text is intact (and, for "builtin", this build's), and `cmkf verify` run again on DIR with
+/// those requirements and alpha writes exactly its bytes (docs/architecture.md, "Integrity").
+/// So a copied, stale or edited evidence.json (a flipped verdict, a flipped test) is refused.
+/// @throws io::InputError `DIR/evidence.json:0: ...` (or at the changed file) saying what
+///         differs and to rerun `cmkf verify`; the errors of verify_campaign/verify_recording.
+io::Evidence checked_evidence(const std::filesystem::path& dir);
+
+/// The first part of checked_evidence, alone: `ev` (read from `where`) judged DIR's root file
+/// (campaign.json, or a recording's estimate.json) as it is now.
+/// @throws io::InputError `WHERE:0: ...` for evidence of other or changed data.
+void check_judged(const std::filesystem::path& dir, const io::Evidence& ev,
+                  const std::string& where);
+
 struct VerifyCommandOptions {
   std::string dir;
   VerifyOptions verify;
   bool quiet = false;
+  std::string junit;  ///< also write the checks as JUnit XML to this file (junit.hpp)
 };
 /// Verifies DIR (a campaign, or a recording's estimate when DIR has estimate.json and no
-/// campaign.json), writes DIR/evidence.json and prints a summary; returns 0 (pass) or 1 (fail).
+/// campaign.json), writes DIR/evidence.json (and the JUnit file, if asked) and prints a
+/// summary; returns 0 (pass) or 1 (fail).
 int run_verify(const VerifyCommandOptions& options);
 
 }  // namespace cmkf::verification

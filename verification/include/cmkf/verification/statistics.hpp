@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "cmkf/random.hpp"
+#include "cmkf/verification/alpha.hpp"  // the range of every family-wise alpha
 
 namespace cmkf::verification {
 
