@@ -1,6 +1,7 @@
 // The "gls" estimator: the stacked moment model and its covariance against the lag-0 code and
-// the note's reference figures, exact moments, on-line moments against a direct computation,
-// identifiability, and a Monte Carlo of the seed scenario against the predicted spread.
+// the reference figures of docs/math.md, exact moments, on-line moments against a direct
+// computation, identifiability, and a Monte Carlo of the seed scenario against the predicted
+// spread.
 #include <gtest/gtest.h>
 
 #include <boost/math/distributions/chi_squared.hpp>
@@ -50,8 +51,8 @@ TEST(Gls, ExactMomentsReturnTheta) {
   }
 }
 
-// (M2) for lag 0 over all n^2 entries is the existing moment_covariance() (the note, section
-// 3): an independent implementation of the same formula.
+// (M2) for lag 0 over all n^2 entries is the existing moment_covariance() (docs/math.md,
+// "Omega and the predicted spread"): an independent implementation of the same formula.
 TEST(Gls, LagZeroOmegaIsMomentCovariance) {
   const auto model = cmkf::testing::system_with_index(2);
   const VectorX theta = (VectorX(2) << 0.3, 0.7).finished();
@@ -80,9 +81,9 @@ TEST(Gls, WhitenedDimensionIsTheRankOfGammaZero) {
   }
 }
 
-// The predicted spread of the seed scenario after 1 h (36 000 samples): the note's reference
-// figures are 0.115 relative sd for lags 0..2 and 0.31 for lag 0 with GLS weights (against
-// 0.32 unweighted and the CRB 0.0187). Weights at the truth.
+// The predicted spread of the seed scenario after 1 h (36 000 samples): the reference of
+// docs/math.md figures are 0.115 relative sd for lags 0..2 and 0.31 for lag 0 with GLS weights
+// (against 0.32 unweighted and the CRB 0.0187). Weights at the truth.
 TEST(Gls, PredictedSpreadOfSeedScenarioMatchesReferenceFigures) {
   const auto seed = cmkf::seed::make_model({});
   const VectorX truth = VectorX::Constant(2, 1e-6);
@@ -131,7 +132,7 @@ TEST(Gls, OnlineMomentsAreThoseOfTheSeedResidual) {
 }
 
 // The note's unidentifiable example (full symmetric Q, 6 parameters): lags 0..2 give rank 5 of
-// 6 (the note, section 2), and the estimator refuses it naming that rank.
+// 6 (docs/math.md, "Identifiability"), and the estimator refuses it naming that rank.
 TEST(Gls, UnidentifiableExampleRefusedNamingRank) {
   MatrixX F(3, 3), H(2, 3);
   F << .8, .2, 0, .3, .5, 0, .1, .9, .7;

@@ -391,8 +391,8 @@ const TruthSimulator kTruthSimulators[] = {
        if (const toml::table* st = c.r.table("seed"))
          read_seed_truth(*st, "truth.seed.", c.r.source(), tp);
        // The truth's LTI form, for the Cramer-Rao bound: the seed model with the truth's tau,
-       // sigma_ss and fix noise, and the note's Q_a (sensor noise on the increment: the
-       // simulator's VRW; docs/model-files.md, "The seed as a model file").
+       // sigma_ss and fix noise, and the corrected Q_a of docs/math.md (sensor noise on the
+       // increment: the simulator's VRW; docs/model-files.md, "The seed as a model file").
        seed::FilterParameters fp;
        fp.dt = c.dt;
        fp.tau = tp.tau;

@@ -366,7 +366,7 @@ const std::vector<std::string>& known_estimators() { return detail::seed_estimat
 const std::string& seed_scenario_toml() {
   static const std::string text =
       R"(# The seed scenario: Moghe, Zanetti & Akella, "Covariance matching filter for IMU error
-# estimation" (simulation section), with the note's corrections (Q_a uses T^3/4).
+# estimation" (simulation section), with the corrections of docs/math.md (Q_a uses T^3/4).
 dt = 0.1            # s, IMU and fix period
 duration = 3600.0   # s
 

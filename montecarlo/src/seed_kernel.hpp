@@ -3,14 +3,14 @@
 // the two lanes of one SIMD vector (lane 0 = x axis, lane 1 = y axis), and of W runs at once in
 // 2 W lanes (lanes 2j, 2j + 1 = run j's axes; docs/architecture.md, "SIMD across runs").
 //
-// Why it is exact: the two axes are decoupled (the note, section 1): every matrix of the 6-state
-// model is block diagonal, the filter covariance stays block diagonal (exact zeros), and the
-// lag-0 least-squares problem of the seed estimator separates into one 9-row problem per axis
-// because the design columns of the two axes have disjoint supports. So each axis is a 3-state
-// filter with its own 3-state covariance-matching estimator; only the seed's admissibility rule
-// is joint (the pair of S_v in force changes only when both raw values are positive), and it is
-// applied jointly here. seed_kernel_test checks NEES, NIS, estimates, covariances and S_v
-// against cmkf::AdaptiveKalmanFilter<6, 4, 2> to rounding.
+// Why it is exact: the two axes are decoupled (docs/math.md, "The seed model and the Q_a
+// correction"): every matrix of the 6-state model is block diagonal, the filter covariance stays
+// block diagonal (exact zeros), and the lag-0 least-squares problem of the seed estimator separates
+// into one 9-row problem per axis because the design columns of the two axes have disjoint
+// supports. So each axis is a 3-state filter with its own 3-state covariance-matching estimator;
+// only the seed's admissibility rule is joint (the pair of S_v in force changes only when both raw
+// values are positive), and it is applied jointly here. seed_kernel_test checks NEES, NIS,
+// estimates, covariances and S_v against cmkf::AdaptiveKalmanFilter<6, 4, 2> to rounding.
 //
 // Why a batch of runs gives the same bits as one run at a time: every lane does the IEEE
 // operations of the one-run code in the same order (the same template, W = 1 being the

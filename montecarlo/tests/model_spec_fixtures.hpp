@@ -53,7 +53,8 @@ inline ModelSpec tracker_spec(double dt, int measure_every, double q_true, doubl
 
 /// The seed model as a model file would give it: filter = seed::make_model(filter
 /// parameters), theta0 = S_v0; truth = the same form with the truth's tau/sigma_ss/R_diag
-/// (the note's Q_a) and theta = S_v; the data from seed::TruthSimulator (SeedPlanar).
+/// (the corrected Q_a, docs/math.md) and theta = S_v; the data from seed::TruthSimulator
+/// (SeedPlanar).
 inline ModelSpec seed_planar_spec(const Scenario& s) {
   ModelSpec m;
   m.source = "<test>";

@@ -47,7 +47,8 @@ TEST(ModelFiles, SeedPlanarIsTheSeedModel) {
   close(m.filter.Phi[1], ref.Phi()[1], "Phi[1]");
   EXPECT_EQ(m.filter.theta, Eigen::Vector2d(2e-6, 2e-6));
 
-  // The truth: the seed simulator's parameters, and its LTI form with the note's Q_a.
+  // The truth: the seed simulator's parameters, and its LTI form with the corrected Q_a
+  // (docs/math.md).
   const cmkf::seed::TruthParameters builtin = cmkf::mc::load_scenario("seed").truth;
   EXPECT_EQ(m.seed_truth.S_v, builtin.S_v);
   EXPECT_EQ(m.seed_truth.sigma_ss, builtin.sigma_ss);

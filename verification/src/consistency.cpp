@@ -1,5 +1,5 @@
 // Chi-square consistency tests of NEES/NIS and the window tests that survive time correlation
-// (Bar-Shalom, Li, Kirubarajan 2001, sec. 5.4.2; the note, section 4).
+// (Bar-Shalom, Li, Kirubarajan 2001, sec. 5.4.2; docs/math.md, "Verification statistics").
 #include <fmt/format.h>
 
 #include <cmath>

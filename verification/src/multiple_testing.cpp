@@ -1,6 +1,7 @@
 // Family-wise error control by Holm's step-down procedure (Holm 1979). Many steps, lags and
-// components are tested at once and nearby steps are strongly correlated (the note, section 4),
-// so the procedure must be valid under arbitrary dependence, which Holm's is.
+// components are tested at once and nearby steps are strongly correlated (docs/math.md, "Holm's
+// family and the designed false-alarm rate"), so the procedure must be valid under arbitrary
+// dependence, which Holm's is.
 #include <fmt/format.h>
 
 #include <algorithm>

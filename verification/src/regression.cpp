@@ -1,5 +1,5 @@
 // Log-log least-squares slope with a Student-t interval: the convergence-rate check (e.g. a
-// spread that should fall like k^(-1/2), the note, section 3).
+// spread that should fall like k^(-1/2), docs/math.md, "Convergence rate").
 #include <fmt/format.h>
 
 #include <cmath>

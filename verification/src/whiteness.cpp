@@ -1,6 +1,6 @@
-// Innovation whiteness tests, streaming and batch (Bar-Shalom et al. 2001, sec. 5.4.2; the note,
-// section 4). The batch function is a loop over the streaming accumulators so that both paths
-// share one implementation.
+// Innovation whiteness tests, streaming and batch (Bar-Shalom et al. 2001, sec. 5.4.2;
+// docs/math.md, "Whiteness"). The batch function is a loop over the streaming accumulators so that
+// both paths share one implementation.
 #include "cmkf/verification/whiteness.hpp"
 
 #include <fmt/format.h>

@@ -5,10 +5,10 @@
 ///
 ///     xbar_{k-l+1} = O_l^+ (Y_k - Gu U_k),   Z_k = xbar_{k-l+1} - F xbar_{k-l} - B u_{k-l}
 ///
-/// with the conventions of moving_average.hpp (oldest-first stacking; the note, section 2).
-/// The first Z is formed once the window and one step are filled (z_0 .. z_l, u_0 .. u_{l-1}),
-/// as in CovarianceMatchingEstimator; a property test checks that both give the same Z_k.
-/// O(l (n m + n u) + n^2) work per step.
+/// with the conventions of moving_average.hpp (oldest-first stacking; docs/math.md, "The
+/// pseudo-state and the MA form of Z_k"). The first Z is formed once the window and one step are
+/// filled (z_0 .. z_l, u_0 .. u_{l-1}), as in CovarianceMatchingEstimator; a property test checks
+/// that both give the same Z_k. O(l (n m + n u) + n^2) work per step.
 #include <vector>
 
 #include "cmkf/lti_model.hpp"

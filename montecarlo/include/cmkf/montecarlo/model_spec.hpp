@@ -61,7 +61,7 @@ struct ModelSpec {
   TruthSource truth_source = TruthSource::Lti;
   /// TruthSource::SeedPlanar only: the simulator's parameters (dt mirrors `dt`). Then
   /// truth.theta = S_v and `truth` is the seed's LTI form with the truth's tau, sigma_ss and
-  /// R_diag and the note's Q_a (what the Cramer-Rao bound is computed from).
+  /// R_diag and the corrected Q_a (docs/math.md) (what the Cramer-Rao bound is computed from).
   seed::TruthParameters seed_truth;
   /// Extra raw columns of this model (empty for LTI truth).
   std::vector<std::string> raw_extra;

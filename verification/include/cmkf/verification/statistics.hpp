@@ -1,7 +1,7 @@
 #pragma once
 /// @file statistics.hpp
 /// Statistical tests of the verification suite: chi-square consistency tests of NEES/NIS
-/// (Bar-Shalom, Li, Kirubarajan 2001, ch. 5; the note `cmkf-math.md`, section 4), tests that
+/// (Bar-Shalom, Li, Kirubarajan 2001, ch. 5; docs/math.md, "Verification statistics"), tests that
 /// stay valid over correlated time windows, exact binomial intervals, family-wise error control
 /// and the log-log convergence-rate fit.
 ///
@@ -75,7 +75,8 @@ struct Interval {
 /// Two-sided 1-alpha region of the N-run average of chi2(dof) variables:
 /// `[chi2inv(alpha/2, N dof) / N, chi2inv(1 - alpha/2, N dof) / N]`, because N * average is
 /// chi2(N dof) when the runs are independent.
-/// @note Bar-Shalom et al. (2001), sec. 5.4.2 (Monte Carlo NEES/NIS tests); the note, section 4.
+/// @note Bar-Shalom et al. (2001), sec. 5.4.2 (Monte Carlo NEES/NIS tests); docs/math.md,
+/// "Verification statistics".
 ///       For N = 50, dof = 2, alpha = 0.05 this is [1.484, 2.591] (their worked example).
 /// @throws std::invalid_argument if runs <= 0, dof <= 0 or alpha is not in (0, 1).
 [[nodiscard]] ChiSquareRegion chi2_average_region(int runs, int dof, double alpha);
@@ -84,7 +85,7 @@ struct Interval {
 /// N * average ~ chi2(N dof). Two-sided p-value 2 min(F, 1 - F), F the chi2(N dof) CDF at
 /// N * average. The runs must be independent; steps are not combined here (see
 /// window_average_test / decimated_chi2_test for that).
-/// @note Bar-Shalom et al. (2001), sec. 5.4.2; the note, section 4.
+/// @note Bar-Shalom et al. (2001), sec. 5.4.2; docs/math.md, "Verification statistics".
 /// @throws std::invalid_argument on runs <= 0, dof <= 0, alpha outside (0, 1), or an average
 ///         that is negative or not finite.
 [[nodiscard]] TestResult mc_average_chi2_test(double average, int runs, int dof, double alpha);
@@ -92,7 +93,8 @@ struct Interval {
 /// Single-run time-average NIS (or NEES) test over K steps: K * average ~ chi2(K dof). Valid only
 /// if the summands are independent over time, which holds for the NIS of a consistent filter
 /// (white innovations) but NOT for NEES, whose consecutive values are strongly correlated.
-/// @note Bar-Shalom et al. (2001), sec. 5.4.2 (single-run tests); the note, section 4.
+/// @note Bar-Shalom et al. (2001), sec. 5.4.2 (single-run tests); docs/math.md, "Verification
+/// statistics".
 /// @throws std::invalid_argument as mc_average_chi2_test, with steps in place of runs.
 [[nodiscard]] TestResult time_average_chi2_test(double average, int steps, int dof, double alpha);
 

@@ -1,7 +1,7 @@
 #pragma once
 /// @file whiteness.hpp
-/// Innovation whiteness tests (Bar-Shalom, Li, Kirubarajan 2001, sec. 5.4.2; the note
-/// `cmkf-math.md`, section 4), in a batch form and in a streaming form that campaigns can feed
+/// Innovation whiteness tests (Bar-Shalom, Li, Kirubarajan 2001, sec. 5.4.2; docs/math.md,
+/// "Whiteness"), in a batch form and in a streaming form that campaigns can feed
 /// step by step and merge across runs or workers.
 ///
 /// Two statistics, both normalised about the origin (not demeaned): under the null hypothesis
