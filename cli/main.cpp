@@ -70,7 +70,7 @@ void tune_allocator() {
 
 // The default worker count of `cmkf campaign`: the CPUs this process may run on (its affinity
 // mask, as `nproc` counts them: a batch job's cpuset, not the whole node), shared among the MPI
-// ranks on this node. Results do not depend on it (README, "Monte Carlo campaigns": exactness).
+// ranks on this node. Results do not depend on it (docs/cli.md, "Monte Carlo campaigns": exactness).
 int default_threads() {
   int cpus = 0;
   cpu_set_t set;

@@ -1,4 +1,4 @@
-// Properties of Monte Carlo campaigns (README "Monte Carlo campaigns", campaign.hpp): the
+// Properties of Monte Carlo campaigns (docs/cli.md, "Monte Carlo campaigns", campaign.hpp): the
 // outputs are a fold of fixed chunks in chunk order, so how the chunks are computed (threads,
 // shards merged in any order) never changes a byte of ensemble.csv, runs.csv, blocks.csv or the
 // raw files. Small campaigns (1-8 runs of 0.3-5 s of the seed scenario) keep a case to a few

@@ -42,7 +42,7 @@ inline std::string format_double(double v) {
   return os.str();
 }
 
-/// Which CSV file of the CLI formats (README, "File formats").
+/// Which CSV file of the CLI formats (docs/cli.md, "File formats").
 enum class CsvFile { Imu, Fixes, Truth };
 
 inline std::vector<std::string> csv_columns(CsvFile f) {
@@ -206,7 +206,7 @@ inline rc::Gen<TextCase> invalid_csv(CsvFile f) {
   return rc::gen::exec([f] { return *corrupt_csv(f, *valid_csv(f)); });
 }
 
-/// A recording as `cmkf estimate` reads it (README "File formats"): imu.csv with 2..40 rows and
+/// A recording as `cmkf estimate` reads it (docs/cli.md, "File formats"): imu.csv with 2..40 rows and
 /// fixes.csv with as many rows or one more, at the shared times t0 + k dt (t0 a multiple of dt
 /// up to 1000 dt), every value finite and printed with 17 significant digits.
 struct Recording {
@@ -258,7 +258,7 @@ inline rc::Gen<Recording> valid_recording() {
   });
 }
 
-/// A scenario file (README "Scenario keys", montecarlo/include/cmkf/montecarlo/scenario.hpp):
+/// A scenario file (docs/cli.md, "Scenario keys", montecarlo/include/cmkf/montecarlo/scenario.hpp):
 /// `dt`, `duration`, `[truth]`, `[truth.profile]`, `[filter]` and `[campaign]`, every key present
 /// or absent at random (absent keys take the built-in seed scenario's values), all values of
 /// the right type, length and range. Two cross-key rules of the format hold by construction:

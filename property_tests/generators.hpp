@@ -18,7 +18,7 @@
 ///  - the seed model's parameters (dt, tau, noise levels, Q_a form) over their whole range;
 ///  - floating-point inputs for the det:: accuracy checks (all binades, tiny, uniform, next to
 ///    k pi/2) and data sets cut into shards for the streaming statistics;
-///  - text: valid and invalid CSV and TOML inputs of the CLI formats (README, "File formats"),
+///  - text: valid and invalid CSV and TOML inputs of the CLI formats (docs/cli.md, "File formats"),
 ///    each with the line a parser must name, and invalid `--set` overlays;
 ///  - small campaign configurations (--set overlays of the seed scenario).
 ///

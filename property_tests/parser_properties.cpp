@@ -1,4 +1,4 @@
-// Properties of the input parsers (README "File formats", "Scenario keys", "Bad input"): the
+// Properties of the input parsers (docs/cli.md, "File formats", "Scenario keys", "Bad input"): the
 // CSV reader and the recorded-data checks of `cmkf estimate` (montecarlo/csv.hpp,
 // recorded_data.hpp), the scenario TOML reader with its --set overlays (scenario.hpp), and the
 // `cmkf` binary itself. Valid generated inputs read back exactly; every generated invalid input

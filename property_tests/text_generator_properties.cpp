@@ -2,7 +2,7 @@
 // independent of the project's parsers: parser_properties.cpp trusts each invalid case's
 // `bad_line` when it requires the parsers (and the CLI) to name exactly that line, so the
 // generators are pinned here first. The TOML oracle is toml++ itself (syntax) plus the schema
-// of README "Scenario keys"; the CSV oracle is the small reader below. They are not counted
+// of docs/cli.md, "Scenario keys"; the CSV oracle is the small reader below. They are not counted
 // among the library's properties.
 #include <gtest/gtest.h>
 #include <rapidcheck/gtest.h>

@@ -159,7 +159,7 @@ int run_estimate(const EstimateOptions& o) {
     // A gate may edit a fix: the estimator must be able to skip the epoch, as for a missing one.
     if ((fo.skips_epochs || o.gate.has_value()) && !f->handles_missing()) {
       const std::string why = fmt::format(
-          "filter.estimator = \"{}\" cannot skip an epoch without an update (README, "
+          "filter.estimator = \"{}\" cannot skip an epoch without an update (docs/cli.md, "
           "\"Missing and edited fixes\", lists the estimators that can)",
           s.filter.estimator);
       if (L.missing_fixes > 0)
@@ -188,7 +188,7 @@ int run_estimate(const EstimateOptions& o) {
                                        Eigen::Vector2d(s.filter.S_v0[0], s.filter.S_v0[1]));
   std::string line;
   // An undefined value (no NIS before the first update, no standard error without a theory)
-  // is an empty cell, as in every CSV the tool writes (README, "File formats").
+  // is an empty cell, as in every CSV the tool writes (docs/cli.md, "File formats").
   const auto cell = [&line](double v) {
     line += ',';
     if (std::isfinite(v)) line += io::format_double(v);

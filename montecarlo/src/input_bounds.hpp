@@ -1,6 +1,6 @@
 #pragma once
 // Bounds shared by the readers of user input (scenario TOML, recordings): one value each
-// (README, "What is validated").
+// (docs/cli.md, "What is validated").
 namespace cmkf::mc::detail {
 
 /// Times and time constants (s): dt, tau, profile.period, a recording's t.

@@ -26,7 +26,7 @@ namespace {
 const std::vector<std::string> kImuHeader{"t", "dv_x", "dv_y"};
 const std::vector<std::string> kFixHeader{"t", "r_x", "v_x", "r_y", "v_y"};
 
-// Magnitude bounds of the recorded columns (README, "What is validated"): far beyond any
+// Magnitude bounds of the recorded columns (docs/cli.md, "What is validated"): far beyond any
 // accelerometer or fix receiver of the seed's kind, and small enough that the filter's squares
 // and covariances stay finite. A delta-v of 1e300 used to give states near 1e298 and a null
 // S_v estimate with exit 0.

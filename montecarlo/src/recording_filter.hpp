@@ -1,5 +1,5 @@
 #pragma once
-// The filter `cmkf estimate` runs over a recording (README, "Estimating from a recording"):
+// The filter `cmkf estimate` runs over a recording (docs/cli.md, "Estimating from a recording"):
 // with a fix at every IMU row, the seed's adaptive filter (its estimators as in the seed
 // scenario's campaigns); with a fix every k > 1 IMU rows, the library's multi-rate filter, which
 // propagates at the IMU rate and whose estimator works on the lifted system seen at the fixes

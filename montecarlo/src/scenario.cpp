@@ -20,7 +20,7 @@ namespace cmkf::mc {
 
 namespace {
 
-// Upper bounds of the seed scenario's physical keys (README, "What is validated"): far beyond
+// Upper bounds of the seed scenario's physical keys (docs/cli.md, "What is validated"): far beyond
 // any accelerometer or position fix, and small enough that the simulated quantities, their
 // squares and the filter's covariance stay finite over the longest run (2^40 steps). A value
 // like 1e300 would overflow them in the middle of a campaign.

@@ -26,7 +26,7 @@ n=$(ls "$c/raw" | wc -l)
 for f in "$c"/raw/run_000{0,4}.csv; do
   [ "$(rows "$f")" -eq 3602 ] || bad "$f: $(rows "$f") lines, expected 3602"
 done
-# The default outputs stay small (README, "Monte Carlo campaigns": 27 MB at 1000 runs).
+# The default outputs stay small (docs/cli.md, "Monte Carlo campaigns": 27 MB at 1000 runs).
 kb=$(du -sk "$c" | cut -f1)
 [ "$kb" -le 20000 ] || bad "outputs of 100 runs take $kb kB, more than 20 MB"
 grep -q '"runs_in_outputs": 100' "$c/campaign.json" || bad "campaign.json runs_in_outputs"

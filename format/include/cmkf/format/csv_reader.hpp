@@ -1,7 +1,7 @@
 #pragma once
 /// @file csv_reader.hpp
 /// The strict numeric CSV of csv.hpp read row by row, in memory that does not grow with the
-/// file (long recordings: README, "File formats"), hashing the bytes as they are read. The rules
+/// file (long recordings: docs/cli.md, "File formats"), hashing the bytes as they are read. The rules
 /// are csv.hpp's, and parse_csv is this reader collecting its rows: an exact header, rows of
 /// finite numbers with as many cells as the header, only trailing empty lines, a final line
 /// break. Each violation is an InputError at its file and line.

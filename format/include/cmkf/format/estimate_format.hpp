@@ -1,6 +1,6 @@
 #pragma once
 /// @file estimate_format.hpp
-/// The folder `cmkf estimate` writes and `cmkf verify` / `cmkf report` read (README, "The
+/// The folder `cmkf estimate` writes and `cmkf verify` / `cmkf report` read (docs/cli.md, "The
 /// CLI"): estimate.json (format kEstimateFormat, with the records of its data files, as
 /// campaign.json has: file_records.hpp), history.csv (one row per fix: the estimate, state and
 /// its sd, NIS) and innovations.csv (one row per fix after the first: the NIS, the normalised

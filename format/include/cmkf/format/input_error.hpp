@@ -1,7 +1,7 @@
 #pragma once
 /// @file input_error.hpp
 /// Errors in what a user gave (files, options): always located as FILE:LINE so the CLI can print
-/// the one-line `cmkf: error: FILE:LINE: what is wrong` and exit with code 2 (README.md,
+/// the one-line `cmkf: error: FILE:LINE: what is wrong` and exit with code 2 (docs/cli.md,
 /// "Bad input"). For command-line options FILE is `<command line>` or `--set[i]` and LINE the
 /// position; for a whole-file problem LINE is 0.
 #include <fmt/format.h>

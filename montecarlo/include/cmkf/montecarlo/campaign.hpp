@@ -21,7 +21,7 @@
 ///
 /// Outputs: campaign.json, ensemble.csv, runs.csv, blocks.csv, raw/run_NNNN.csv, in the one
 /// campaign format of cmkf/format/campaign_format.hpp (every column named from the model's
-/// layout; README "Campaign outputs" documents them).
+/// layout; docs/cli.md, "Campaign outputs" documents them).
 #include <array>
 #include <atomic>
 #include <cstdint>

@@ -33,7 +33,7 @@ struct EstimateOptions {
   std::vector<std::string> sets;
   std::string out;
   bool quiet = false;
-  /// The innovation gate (README, "Missing and edited fixes"): a fix whose NIS exceeds the
+  /// The innovation gate (docs/cli.md, "Missing and edited fixes"): a fix whose NIS exceeds the
   /// chi-square(m) quantile 1 - gate is edited (0 < gate < 1); unset: no gate.
   std::optional<double> gate;
   std::vector<std::string> command;  ///< argv, recorded in run.json

@@ -1,6 +1,6 @@
 #pragma once
 /// @file recorded_data.hpp
-/// Recorded IMU and fix files for `cmkf estimate` (README, "File formats"):
+/// Recorded IMU and fix files for `cmkf estimate` (docs/cli.md, "File formats"):
 ///   imu.csv    t,dv_x,dv_y          delta-v accumulated over [t, t+dt), m/s
 ///   fixes.csv  t,r_x,v_x,r_y,v_y    position/velocity fix at t, m and m/s
 /// IMU times strictly increasing and uniform: |t_i - (t_0 + i dt)| <= kTimeTolerance * dt with

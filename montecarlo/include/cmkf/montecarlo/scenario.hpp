@@ -89,7 +89,7 @@ struct CampaignConfig {
   /// Runs 0 .. raw_runs-1 also write raw/run_NNNN.csv, every raw_every-th step (1 = every
   /// step). The defaults keep what the seed's figures draw (one run for Figs. 2-5, a few for
   /// Fig. 6) at 1 s resolution: about 2 MB per raw run of an hour, so that a default campaign's
-  /// outputs stay small at any number of runs (README, "Monte Carlo campaigns").
+  /// outputs stay small at any number of runs (docs/cli.md, "Monte Carlo campaigns").
   std::int64_t raw_runs = 5;
   std::int64_t raw_every = 10;
   double block = 60.0;             ///< s, length of the blocks of blocks.csv
@@ -126,7 +126,7 @@ struct Scenario {
 /// Estimator names the configuration accepts.
 const std::vector<std::string>& known_estimators();
 
-/// The built-in seed scenario as TOML text (documented defaults; also what README shows).
+/// The built-in seed scenario as TOML text (documented defaults; also what docs/cli.md shows).
 const std::string& seed_scenario_toml();
 
 /// The source name of the index-th (1-based) --set option in error locations: `--set[index]`.

@@ -2,7 +2,7 @@
 /// @file alpha.hpp
 /// The one range of a family-wise false-alarm probability: `--alpha` of `cmkf verify`, `cmkf
 /// plan` and `cmkf power-summary`, and `alpha_family` of a requirements file (which `cmkf
-/// campaign` verifies with); README, "Bad input", lists them.
+/// campaign` verifies with); docs/cli.md, "Bad input", lists them.
 #include <fmt/format.h>
 
 #include <string>
