@@ -14,12 +14,33 @@ option(CMKF_WITH_MPI "Build the MPI campaign driver (OpenMPI)" OFF)
 option(CMKF_BUILD_PROPERTY_TESTS "Build the RapidCheck property tests" ON)
 # libFuzzer harnesses of every parser (clang; ci/fuzz). Off: the same harnesses are built with
 # a replay driver and run over their seeds and regressions as ctest fuzz_replay.* tests.
+# The sized Kalman table (cmkf/include/cmkf/sized_kalman_filter.hpp): model files of 1-9 states
+# and 1-4 measurements run with fixed-size Eigen types, about 2x faster per step. Off, every
+# model runs with dynamic types (the same equations; results can differ in the last bits, so
+# campaign.json records it in provenance.flags). On by default; the pull-request profile turns
+# it off (docs/build.md).
+option(CMKF_SIZED_KALMAN "Compile the fixed-size Kalman filter table" ON)
+# Precompiled headers for the test executables (cmake/CmkfTargets.cmake, docs/build.md). The
+# sanitizer profile turns them off, with the unity build, so that every file is compiled on its
+# own includes somewhere.
+option(CMKF_TEST_PCH "Precompile the test executables' common headers" ON)
+# The 1e7-step runs (label `long`): built and run by the nightly profile.
+option(CMKF_BUILD_LONG_TESTS "Build the long-run tests (label long)" ON)
 option(CMKF_BUILD_FUZZERS "Build the libFuzzer harnesses (needs clang)" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# A compiler cache when one is installed (CMKF_USE_CCACHE=OFF, or a launcher of your own, to
+# build without it); the build-time figures of docs/build.md are measured without one.
+option(CMKF_USE_CCACHE "Compile through ccache when it is installed" ON)
+if(CMKF_USE_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  find_program(CMKF_CCACHE_PROGRAM ccache)
+  if(CMKF_CCACHE_PROGRAM)
+    set(CMAKE_CXX_COMPILER_LAUNCHER "${CMKF_CCACHE_PROGRAM}")
+  endif()
+endif()
 
 list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
 include(CmkfTargets)

@@ -20,6 +20,7 @@
 #include <filesystem>
 #include <limits>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <thread>
 #include <vector>
 
@@ -546,8 +547,9 @@ int main(int argc, char** argv) {
     if (pl->parsed()) {
       const cmkf::mc::Scenario sc = cmkf::mc::load_scenario(pln_scenario, pln_sets);
       pln.campaign = cmkf::mc::planned_campaign(sc);
-      pln.config = cmkf::mc::to_json(sc);
-      pln.config["campaign"] = cmkf::mc::campaign_to_json(sc.campaign);
+      nlohmann::json config = cmkf::mc::to_json(sc);
+      config["campaign"] = cmkf::mc::campaign_to_json(sc.campaign);
+      pln.config = std::make_shared<const nlohmann::json>(std::move(config));
       pln.plan.runs = pl_runs->count() > 0 ? pln_runs : sc.campaign.runs;
       pln.plan.max_runs = cmkf::mc::kMaxCampaignRuns;
       if (pl_alpha->count() > 0) pln.plan.alpha_family = pln_alpha;

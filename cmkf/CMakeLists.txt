@@ -3,7 +3,7 @@
 add_library(cmkf_core
   src/error.cpp
   src/det_math.cpp
-  src/random.cpp
+  src/random.cpp src/normal_stream.cpp
   src/lti_model.cpp
   src/observability.cpp
   src/least_squares.cpp
@@ -13,12 +13,22 @@ add_library(cmkf_core
   src/lifting.cpp
   src/detectability.cpp
   src/multirate_filter.cpp
-  src/sized_kalman_filter.cpp src/sized_kalman_small.cpp src/sized_kalman_medium.cpp
-  src/sized_kalman_large.cpp
+  src/sized_kalman_filter.cpp
   src/simulator.cpp
   src/noise_basis.cpp src/gls_estimator.cpp src/als_estimator.cpp src/vb_estimator.cpp
-  src/ml_estimator.cpp)
+  src/ml_estimator.cpp src/estimator_instances.cpp)
 add_library(cmkf::core ALIAS cmkf_core)
+# The sized Kalman table (sized_kalman_filter.hpp): fixed-size filters for 1-9 states and 1-4
+# measurements, about a third of this library's compile time (docs/build.md).
+if(CMKF_SIZED_KALMAN)
+  target_sources(cmkf_core PRIVATE src/sized_kalman_small.cpp src/sized_kalman_medium.cpp
+                                   src/sized_kalman_large.cpp)
+endif()
+# The estimator instantiations (estimator_instances.cpp) are the library's longest unit: kept
+# out of the unity batches so that they compile beside the rest.
+set_source_files_properties(src/estimator_instances.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+set_property(SOURCE src/sized_kalman_filter.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+             CMKF_SIZED_KALMAN=$<BOOL:${CMKF_SIZED_KALMAN}>)
 target_include_directories(cmkf_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

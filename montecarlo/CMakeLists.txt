@@ -7,6 +7,10 @@ find_package(Threads REQUIRED)
 string(TOUPPER "${CMAKE_BUILD_TYPE}" _cmkf_bt)
 set(CMKF_RECORDED_FLAGS
     "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${_cmkf_bt}} (per target: -ffp-contract=off -fno-math-errno; C++${CMAKE_CXX_STANDARD})")
+if(NOT CMKF_SIZED_KALMAN)
+  # Model-file results can differ in the last bits without the fixed-size table.
+  string(APPEND CMKF_RECORDED_FLAGS " (CMKF_SIZED_KALMAN=OFF)")
+endif()
 string(STRIP "${CMKF_RECORDED_FLAGS}" CMKF_RECORDED_FLAGS)
 set(CMKF_RANDOM123_VERSION "unknown")
 find_program(CMKF_DPKG_QUERY dpkg-query)

@@ -18,6 +18,8 @@ cmkf_add_gtest(property_tests
   LIBS cmkf::core rapidcheck rapidcheck_gtest Boost::headers
   LABELS property)
 target_include_directories(property_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# Two unity batches, not one: its sources are the longest of any test to compile.
+set_target_properties(property_tests PROPERTIES UNITY_BUILD_BATCH_SIZE 4)
 
 # The verification layer's streaming moments and chi-square regions, when built.
 if(TARGET cmkf::verification)

@@ -1,5 +1,7 @@
 #include "cmkf/lti_model.hpp"
 
+#include <Eigen/Eigenvalues>
+
 namespace cmkf::detail {
 
 void ensure_symmetric_psd(const MatrixX& m, const std::string& name, bool definite) {

@@ -1,5 +1,6 @@
 #include "cmkf/multirate_filter.hpp"
 
+#include <fmt/format.h>
 #include <array>
 #include <utility>
 

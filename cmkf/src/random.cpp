@@ -1,5 +1,7 @@
 #include "cmkf/random.hpp"
 
+#include <Random123/philox.h>
+
 #include <cmath>
 
 #include "cmkf/det_math.hpp"
@@ -15,10 +17,26 @@ RandomStream::RandomStream(const StreamKey& key) {
   ctr_[3] = 0;
 }
 
-void RandomStream::refill() {
+namespace detail {
+
+void philox_blocks(std::array<std::uint64_t, 4>& ctr, const std::array<std::uint64_t, 2>& key,
+                   std::uint64_t* out, int blocks) {
+  using Philox = r123::Philox4x64;
   Philox philox;
-  block_ = philox(ctr_, key_);
-  ctr_[1] += 1;  // next block of this stream
+  const Philox::key_type k = {{key[0], key[1]}};
+  Philox::ctr_type c = {{ctr[0], ctr[1], ctr[2], ctr[3]}};
+  for (int b = 0; b < blocks; ++b) {
+    const Philox::ctr_type w = philox(c, k);
+    c[1] += 1;  // next block of this stream
+    for (int i = 0; i < 4; ++i) out[4 * b + i] = w[static_cast<std::size_t>(i)];
+  }
+  ctr[1] = c[1];
+}
+
+}  // namespace detail
+
+void RandomStream::refill() {
+  detail::philox_blocks(ctr_, key_, block_.data(), 1);
   next_index_ = 0;
 }
 

@@ -28,9 +28,13 @@ constexpr auto kWhiten = whiten_table(std::make_integer_sequence<int, kSizedMaxW
 const std::vector<detail::SizedKalmanEntry>& table() {
   static const std::vector<detail::SizedKalmanEntry> t = [] {
     std::vector<detail::SizedKalmanEntry> all;
+#if CMKF_SIZED_KALMAN
     for (auto band : {detail::sized_kalman_band_small, detail::sized_kalman_band_medium,
                       detail::sized_kalman_band_large})
       for (auto& e : band()) all.push_back(e);
+#endif
+    // Built without the table (CMake option CMKF_SIZED_KALMAN=OFF, docs/build.md): every
+    // size runs with dynamic types.
     return all;
   }();
   return t;

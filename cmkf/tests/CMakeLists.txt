@@ -16,6 +16,8 @@ cmkf_add_gtest(cmkf_unit_tests
   LIBS cmkf::core Boost::headers
   LABELS unit)
 target_include_directories(cmkf_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+set_property(SOURCE sized_kalman_filter_test.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+             CMKF_SIZED_KALMAN=$<BOOL:${CMKF_SIZED_KALMAN}>)
 
 # Statistical checks of the predicted spread and consistency (docs/math.md, "Omega and the
 # predicted spread"; long simulations, fixed seeds).
@@ -35,10 +37,12 @@ target_include_directories(cmkf_ml_estimator_tests PRIVATE ${CMAKE_CURRENT_SOURC
 
 # Long runs (nightly: label `long`, which the pull-request profile excludes): 1e7 steps per
 # estimator keep P symmetric positive definite and every estimate finite.
-cmkf_add_gtest(cmkf_long_tests
-  SOURCES long_run_test.cpp
-  LIBS cmkf::core
-  LABELS long)
+if(CMKF_BUILD_LONG_TESTS)
+  cmkf_add_gtest(cmkf_long_tests
+    SOURCES long_run_test.cpp
+    LIBS cmkf::core
+    LABELS long)
+endif()
 
 if(PROJECT_NAME STREQUAL "cmkf")
 # Consumer test of the installed package (find_package(cmkf) from a separate project).

@@ -1,5 +1,6 @@
 #pragma once
 // Small generic LTI systems and a generic simulator for tests (not the seed model).
+#include <Eigen/Eigenvalues>
 #include <random>
 #include <vector>
 

@@ -2,6 +2,8 @@
 // size outside it: same equations, so the same numbers to rounding (sized_kalman_filter.hpp).
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
+
 #include <cmath>
 
 #include "cmkf/error.hpp"
@@ -63,7 +65,8 @@ void expect_same_filter(int n, int m, bool fixed) {
 }
 
 TEST(SizedKalmanFilter, EveryTableSizeMatchesTheDynamicFilter) {
-  ASSERT_FALSE(cmkf::sized_kalman_sizes().empty());
+  // The table is compiled in unless the build turns it off (CMKF_SIZED_KALMAN=OFF).
+  ASSERT_EQ(cmkf::sized_kalman_sizes().empty(), CMKF_SIZED_KALMAN == 0);
   for (const auto& [n, m] : cmkf::sized_kalman_sizes()) expect_same_filter(n, m, true);
 }
 

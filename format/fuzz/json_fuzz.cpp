@@ -2,6 +2,7 @@
 // read them: campaign.json (format, model, campaign fields and its file records) and
 // evidence.json, from text a user may have altered (format/json_file.hpp).
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "cmkf/format/campaign_format.hpp"

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "cmkf/format/csv.hpp"
@@ -290,7 +291,7 @@ CampaignInfo campaign_info_from_json(const nlohmann::json& j, const std::string&
   const auto& seed = member(j, "seed", "", file);
   if (!seed.is_number_unsigned()) throw InputError(file, 0, "'seed' must be a non-negative integer");
   c.seed = seed.get<std::uint64_t>();
-  if (j.contains("config")) c.config = j.at("config");
+  if (j.contains("config")) c.config = std::make_shared<const nlohmann::json>(j.at("config"));
   const auto& m = member(j, "model", "", file);
   const std::string w = "model.";
   auto str = [&](const char* key) {

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "cmkf/format/input_error.hpp"
@@ -182,6 +183,8 @@ ParameterConvergence convergence_from_json(const Reader& rd, const nlohmann::jso
 
 }  // namespace
 
+std::string Evidence::file_text() const { return to_json().dump(2) + "\n"; }
+
 nlohmann::json Evidence::to_json() const {
   nlohmann::json j;
   j["format"] = kEvidenceFormat;
@@ -282,6 +285,11 @@ nlohmann::json Evidence::to_json() const {
                                {"sha256", requirements_sha256},
                                {"toml", requirements_toml}};
   return j;
+}
+
+bool requirement_failed(const Evidence& e, const std::string& requirement) {
+  return std::find(e.failed_requirements.begin(), e.failed_requirements.end(), requirement) !=
+         e.failed_requirements.end();
 }
 
 Evidence evidence_from_json(const nlohmann::json& j, const std::string& file) {

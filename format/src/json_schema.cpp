@@ -7,12 +7,23 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <regex>
 #include <set>
 #include <utility>
 
 #include "cmkf/format/input_error.hpp"
 
 namespace cmkf::io {
+
+struct SchemaValidator::Compiled {
+  nlohmann::json root;
+  std::map<const nlohmann::json*, std::regex> regex;           // "pattern" and patternProperties
+  std::map<const nlohmann::json*, const nlohmann::json*> ref;  // $ref string -> target
+};
+
+const nlohmann::json& SchemaValidator::schema() const { return compiled_->root; }
 
 namespace {
 
@@ -149,7 +160,11 @@ void SchemaValidator::compile(const json& s, const std::string& at) {
       fail(key, fmt::format("invalid regular expression {}: {}", shown(json(text)), e.what()));
     }
   };
-  for (const auto& [key, v] : s.items()) {
+  for (const auto& item : s.items()) {
+    // Named, not a structured binding: the lambdas below capture them (clang 14 cannot
+    // capture a structured binding).
+    const std::string& key = item.key();
+    const json& v = item.value();
     if (supported_keywords().count(key) == 0)
       fail(key,
            "keyword not supported by this validator (docs/schemas/README.md lists the "

@@ -1,6 +1,7 @@
 #include "cmkf/format/campaign_format.hpp"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "cmkf/format/input_error.hpp"
 

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/format/json_schema.hpp"

@@ -1,6 +1,7 @@
 // Fuzz harness: a checkpoint folder's .chunks/config.json as `cmkf merge` reads it, from its
 // JSON text to the campaign plan (campaign_engine.hpp, plan_from_checkpoint_config).
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "campaign_engine.hpp"

@@ -8,6 +8,7 @@
 
 #include <cstring>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <thread>
 
 #include "cmkf/format/campaign_format.hpp"

@@ -1,10 +1,12 @@
 #include "campaign_engine.hpp"
 
+#include <fmt/format.h>
 #include <algorithm>
 #include <cstring>
 #include <limits>
 #include <ostream>
 
+#include "cmkf/constants.hpp"
 #include "cmkf/det_math.hpp"
 #include "cmkf/format/csv.hpp"
 #include "cmkf/format/input_error.hpp"
@@ -13,8 +15,6 @@ namespace cmkf::mc::detail {
 
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr char kChunkMagic[8] = {'C', 'M', 'K', 'F', 'C', 'H', 'N', 'K'};
 // Histogram bin of the runs that recorded no theta (sorts last), and of non-positive values.
 constexpr std::int32_t kNoBin = std::numeric_limits<std::int32_t>::max();

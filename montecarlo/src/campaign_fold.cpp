@@ -1,6 +1,7 @@
 #include "campaign_fold.hpp"
 
 #include <chrono>
+#include <nlohmann/json.hpp>
 #include <utility>
 
 #include "campaign_dir.hpp"

@@ -1,10 +1,12 @@
 // The campaign plan: which steps are recorded, checkpointed and blocked, the layout of the
 // files, campaign.json's model description, and the fingerprint of everything the numbers
 // depend on (checkpoints of another configuration are refused by it).
+#include <fmt/format.h>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 
 #include "campaign_engine.hpp"

@@ -1,6 +1,7 @@
 #include "model_kernel.hpp"
 #include "scenario_tables.hpp"
 
+#include <fmt/format.h>
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <array>
@@ -10,6 +11,7 @@
 #include <string_view>
 #include <utility>
 
+#include "cmkf/constants.hpp"
 #include "cmkf/error.hpp"
 #include "cmkf/montecarlo/model_spec.hpp"
 #include "cmkf/multirate_filter.hpp"
@@ -20,8 +22,6 @@
 namespace cmkf::mc::detail {
 
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // Random stream ids of the LTI truth (model_kernel.hpp).
 constexpr std::uint64_t kStreamInitial = 0;

@@ -5,6 +5,7 @@
 #include "cmkf/montecarlo/model_spec.hpp"
 
 #include <algorithm>
+#include <nlohmann/json.hpp>
 #include <numbers>
 
 #include "cmkf/det_math.hpp"

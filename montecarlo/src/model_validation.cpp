@@ -3,6 +3,8 @@
 // scale ("Conditioning"), the measurement interval against the duration, the input file, and
 // per estimator the observability or detectability of the lifted pair (F^k, H) and the
 // identifiability of theta. Each failure is an io::InputError at the offending key.
+#include <fmt/format.h>
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <string_view>

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <ctime>
+#include <nlohmann/json.hpp>
 
 #include "cmkf_build_config.hpp"
 #include "cmkf_git_info.hpp"

@@ -1,11 +1,13 @@
 #include "cmkf/montecarlo/scenario.hpp"
 
+#include <fmt/format.h>
 #include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <functional>
 #include <iterator>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "cmkf/format/text_file.hpp"

@@ -1,6 +1,7 @@
 #pragma once
 // Table readers shared by the seed scenario and model files (both in scenario.cpp's
 // parse_scenario; docs/model-files.md): the estimator list and the seed's truth keys.
+#include <nlohmann/json.hpp>
 #include "cmkf/montecarlo/scenario.hpp"
 #include "cmkf/multirate_filter.hpp"
 #include "toml_reader.hpp"

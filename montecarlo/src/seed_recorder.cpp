@@ -1,16 +1,16 @@
 #include "seed_recorder.hpp"
 
+#include <fmt/format.h>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
+#include "cmkf/constants.hpp"
 #include "cmkf/error.hpp"
 
 namespace cmkf::mc::detail {
 
-namespace {
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-}  // namespace
+namespace {}  // namespace
 
 // --- RunRecorder -----------------------------------------------------------------------------
 

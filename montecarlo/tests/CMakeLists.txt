@@ -23,7 +23,8 @@ cmkf_add_gtest(campaign_tests
   SOURCES seed_kernel_test.cpp seed_batch_test.cpp histogram_test.cpp campaign_test.cpp
           campaign_config_test.cpp campaign_model_test.cpp model_kernel_test.cpp
   LIBS cmkf::montecarlo cmkf::verification
-  LABELS unit)
+  LABELS unit
+  NO_PCH)  # the seed kernel's flags (-fno-math-errno, as cmkf_montecarlo)
 target_include_directories(campaign_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../src)
 target_compile_options(campaign_tests PRIVATE -fno-math-errno -Wno-psabi)
 

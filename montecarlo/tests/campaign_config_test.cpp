@@ -1,5 +1,6 @@
 // The [campaign] table: defaults, resolution against the duration, and located errors.
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "campaign_engine.hpp"
 #include "cmkf/format/input_error.hpp"

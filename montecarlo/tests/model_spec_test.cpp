@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <nlohmann/json.hpp>
 
 #include "cmkf/detectability.hpp"
 #include "cmkf/seed_model.hpp"

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/montecarlo/scenario.hpp"

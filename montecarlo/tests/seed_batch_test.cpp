@@ -4,6 +4,8 @@
 // the batch width the CPU dispatch picks.
 #include <gtest/gtest.h>
 
+#include <fmt/core.h>
+
 #include <cstring>
 #include <filesystem>
 #include <string>
@@ -163,7 +165,9 @@ void expect_width_independent(const std::vector<std::string>& extra, const std::
   };
   ASSERT_EQ(campaign(1, d / "w1"), 0);
   for (int w : {2, 4, 0}) {
-    const fs::path out = d / ("w" + std::to_string(w));
+    // (The path's name is formatted, not concatenated: GCC 12's -Wrestrict misfires on the
+    // inlined concatenation.)
+    const fs::path out = d / fmt::format("w{}", w);
     ASSERT_EQ(campaign(w, out), 0) << name << ", width " << w;
     cmkf::mc::testing::expect_same_outputs(d / "w1", out, 3);
   }

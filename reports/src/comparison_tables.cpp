@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <nlohmann/json.hpp>
 
 #include "cmkf/format/csv.hpp"
 #include "comparison_model.hpp"

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "cmkf/constants.hpp"
 #include "cmkf/format/campaign_format.hpp"
 #include "cmkf/format/csv.hpp"
 #include "cmkf/format/evidence_format.hpp"
@@ -22,8 +23,6 @@
 #include "json_doc.hpp"
 
 namespace cmkf::reports::detail {
-
-inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 /// The power study's file, relative to the campaign directory (written by `cmkf power`).
 inline constexpr std::string_view kPowerJson = "power/power.json";

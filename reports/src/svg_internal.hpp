@@ -10,11 +10,10 @@
 #include <utility>
 #include <vector>
 
+#include "cmkf/constants.hpp"
 #include "cmkf/reports/svg_plot.hpp"
 
 namespace cmkf::reports::svg_detail {
-
-inline constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // Relative width below which a range counts as a single value: the tick arithmetic needs
 // lo / step to stay far below 2^53, and a plot of a relative variation of 1e-12 carries no

@@ -1,4 +1,5 @@
 #include "cmkf/reports/svg_plot.hpp"
+#include "cmkf/constants.hpp"
 
 #include <fmt/format.h>
 #include <gmock/gmock.h>
@@ -22,8 +23,6 @@ namespace {
 
 using ::testing::HasSubstr;
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kEps = std::numeric_limits<double>::epsilon();
 
 // ---------------------------------------------------------------------------------------------

@@ -8,9 +8,11 @@
 #include <functional>
 #include <limits>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
 
+#include "cmkf/constants.hpp"
 #include "cmkf/format/csv.hpp"
 #include "cmkf/format/file_records.hpp"
 #include "cmkf/format/sha256.hpp"
@@ -105,7 +107,7 @@ io::CampaignInfo campaign_info(const SyntheticCampaign& s) {
   c.estimator = s.estimator;
   c.adaptive = s.adaptive;
   c.checkpoints = s.checkpoints;
-  c.config = s.config;
+  c.config = std::make_shared<const nlohmann::json>(s.config);
   const Eigen::Index n = s.layout.n(), m = s.layout.m(), p = s.layout.p();
   io::ModelMatrices t;
   t.F = Eigen::MatrixXd::Identity(n, n);
@@ -130,8 +132,6 @@ io::CampaignInfo campaign_info(const SyntheticCampaign& s) {
 }
 
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // One CSV line from the format's header: each column's value from `values` (0 when absent,
 // an empty cell for NaN).

@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "checks.hpp"
+#include "cmkf/constants.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/verification/statistics.hpp"
 #include "sample_moments.hpp"
@@ -15,7 +16,6 @@
 namespace cmkf::verification {
 
 namespace {
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // Length of the consistency-onset windows, s (rounded to whole blocks).
 constexpr double kOnsetWindow = 600.0;
 

@@ -2,6 +2,7 @@
 // now in its folder (docs/architecture.md, "Integrity"). A report that trusted the file would
 // show PASS for a copied, stale or edited one.
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "cmkf/format/campaign_format.hpp"
 #include "cmkf/format/estimate_format.hpp"

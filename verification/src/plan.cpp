@@ -14,10 +14,12 @@
 #include <functional>
 #include <iostream>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "campaign_data.hpp"
 #include "checks.hpp"
+#include "cmkf/constants.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/format/output_dir.hpp"
 #include "cmkf/lti_model.hpp"
@@ -29,8 +31,6 @@
 namespace cmkf::verification {
 
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // How a forecast's detection follows from the moments.
 enum class Test { WindowT, StepChi2, WhitenessT, KeepsSize };
@@ -472,7 +472,7 @@ int run_plan(const PlanCommandOptions& o) {
   j["scenario"] = o.campaign.source;
   j["estimator"] = o.campaign.info.estimator;
   j["model"] = o.campaign.info.name;
-  j["config"] = o.config;
+  j["config"] = o.config ? *o.config : nlohmann::json();
   // The table: the family, then the checks that detect anything beyond their size.
   std::vector<const CheckForecast*> shown;
   for (const auto& c : p.checks)

@@ -9,6 +9,7 @@
 #include <iostream>
 #include <limits>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "cmkf/format/csv.hpp"
@@ -204,11 +205,8 @@ PowerSummary summarize_power(const std::vector<PowerRecord>& records, double alp
     if (!b || std::abs(std::log(c.magnitude)) < std::abs(std::log(b->magnitude))) b = &c;
   }
   for (const auto& [k, c] : best)
-    s.smallest_detected.push_back({{"class", k.first},
-                                   {"direction", k.second < 0 ? "below" : "above"},
-                                   {"magnitude", c->magnitude},
-                                   {"rate", c->rate},
-                                   {"label", c->label}});
+    s.smallest_detected.push_back(
+        {k.first, k.second < 0 ? "below" : "above", c->magnitude, c->rate, c->label});
   s.thresholds = locate_thresholds(s.classes);
   return s;
 }
@@ -223,7 +221,13 @@ nlohmann::json PowerSummary::to_json() const {
   for (const auto& c : false_alarms) j["false_alarms"].push_back(cell_json(c));
   j["classes"] = nlohmann::json::array();
   for (const auto& c : classes) j["classes"].push_back(cell_json(c));
-  j["smallest_detected_at_0.99"] = smallest_detected;
+  j["smallest_detected_at_0.99"] = nlohmann::json::array();
+  for (const auto& d : smallest_detected)
+    j["smallest_detected_at_0.99"].push_back({{"class", d.fault_class},
+                                              {"direction", d.direction},
+                                              {"magnitude", d.magnitude},
+                                              {"rate", d.rate},
+                                              {"label", d.label}});
   const auto number_or_null = [](double x) {
     return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr);
   };

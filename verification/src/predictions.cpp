@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <string_view>
 
 #include "campaign_data.hpp"
@@ -99,8 +100,9 @@ constexpr std::array<EstimatorTheory, 3> kTheories{{
 // filter.gls.lags as the configuration records it (the library's default where it does not).
 int recorded_gls_lags(const io::CampaignInfo& c) {
   int lags = GlsOptions{}.lags;
-  const nlohmann::json* f =
-      c.config.is_object() && c.config.contains("filter") ? &c.config.at("filter") : nullptr;
+  const nlohmann::json* f = c.config && c.config->is_object() && c.config->contains("filter")
+                                ? &c.config->at("filter")
+                                : nullptr;
   if (!f || !f->is_object() || !f->contains("gls")) return lags;
   const nlohmann::json& g = f->at("gls");
   if (!g.is_object() || !g.contains("lags") || !g.at("lags").is_number_integer() ||

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <nlohmann/json.hpp>
 
 #include "checks.hpp"
 #include "cmkf/format/campaign_format.hpp"
@@ -72,7 +73,7 @@ RecordingData read_recording(const fs::path& dir, io::Evidence& ev) {
                                      "older cmkf wrote no innovations or no run.json: run `cmkf "
                                      "estimate` again)",
                                      io::kEstimateFormat));
-  io::FileRecorder own(std::string(io::files::kEstimateJson));
+  io::FileRecorder own{std::string(io::files::kEstimateJson)};
   own.add(text);
   ev.judged = {own.finish()};
   // Every data file as `cmkf estimate` recorded it, before a byte of it is read; and the

@@ -1,5 +1,6 @@
 // Streaming moment accumulators (Welford 1962; pairwise merge of Chan, Golub & LeVeque 1979).
 #include "cmkf/verification/streaming.hpp"
+#include "cmkf/constants.hpp"
 
 #include <cmath>
 #include <cstddef>
@@ -10,9 +11,7 @@
 
 namespace cmkf::verification {
 
-namespace {
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-}  // namespace
+namespace {}  // namespace
 
 Welford Welford::from_moments(std::int64_t count, double mean, double m2) {
   constexpr std::string_view fn = "Welford::from_moments";

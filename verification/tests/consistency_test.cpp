@@ -10,6 +10,7 @@
 #include <random>
 #include <vector>
 
+#include "cmkf/constants.hpp"
 #include "cmkf/verification/statistics.hpp"
 #include "test_support.hpp"
 
@@ -20,7 +21,6 @@ using testing::RateAbove;
 using testing::RateConsistent;
 using testing::ThrowsInvalid;
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // Boost's chi-square quantiles are accurate to a few ulp; 1e-12 relative leaves a wide margin
 // yet would catch any formula slip.
 constexpr double kQuantileRelTol = 1e-12;
@@ -187,7 +187,7 @@ struct WindowRates {
 constexpr int kWindowRuns = 20;
 constexpr int kWindowSteps = 400;
 constexpr int kWindowDof = 2;
-constexpr double kPhi = 0.9;
+constexpr double kNeesPhi = 0.9;
 // Correlation of NEES at lag h is phi^(2h); at a stride of 40 it is 0.9^80 = 2e-4.
 constexpr int kStride = 40;
 
@@ -200,7 +200,7 @@ WindowRates window_rejections(std::mt19937_64& rng, int trials, double scale) {
     double total = 0.0;
     for (int i = 0; i < kWindowRuns; ++i) {
       const std::vector<double> nees =
-          testing::correlated_nees(rng, kWindowSteps, kWindowDof, kPhi, scale);
+          testing::correlated_nees(rng, kWindowSteps, kWindowDof, kNeesPhi, scale);
       window_averages[static_cast<std::size_t>(i)] = mean_of(nees);
       total += mean_of(nees);
       for (std::size_t k = 0; k < nees.size(); k += kStride) {
@@ -249,13 +249,13 @@ TEST(WindowTests, DecimationShownAdequateByLagAutocorrelation) {
   // A long pilot run: the per-step NEES is strongly correlated (lag-1 correlation phi^2 = 0.81)
   // but the stride-40 subsequence is not: its lag-1 autocorrelation lies within 4/sqrt(K).
   std::mt19937_64 rng(9003);
-  const std::vector<double> pilot = testing::correlated_nees(rng, 80000, kWindowDof, kPhi);
+  const std::vector<double> pilot = testing::correlated_nees(rng, 80000, kWindowDof, kNeesPhi);
   std::vector<double> thinned;
   for (std::size_t k = 0; k < pilot.size(); k += kStride) {
     thinned.push_back(pilot[k]);
   }
   const double bound = 4.0 / std::sqrt(static_cast<double>(thinned.size()));
-  EXPECT_GT(lag_autocorrelation(pilot, 1), kPhi * kPhi - 0.05);
+  EXPECT_GT(lag_autocorrelation(pilot, 1), kNeesPhi * kNeesPhi - 0.05);
   EXPECT_LT(std::abs(lag_autocorrelation(thinned, 1)), bound);
 }
 

@@ -40,10 +40,7 @@ const CheckResult* find(const Evidence& e, const std::string& id) {
   return nullptr;
 }
 
-bool failed(const Evidence& e, const std::string& req) {
-  return std::find(e.failed_requirements.begin(), e.failed_requirements.end(), req) !=
-         e.failed_requirements.end();
-}
+using cmkf::io::requirement_failed;
 
 int applicable(const Evidence& e) {
   int n = 0;
@@ -155,7 +152,7 @@ TEST(VerifySeed, InflatedNeesFailsNamingTheRequirement) {
   s.nees_scale = 1.3;
   const auto ev = verify(s, "nees");
   EXPECT_FALSE(ev.pass);
-  EXPECT_TRUE(failed(ev, "REQ-NEES-01"));
+  EXPECT_TRUE(requirement_failed(ev, "REQ-NEES-01"));
   EXPECT_FALSE(find(ev, "REQ-NEES-01.w1800-3600")->passed);
   EXPECT_TRUE(find(ev, "REQ-NIS-01.w1800-3600")->passed);
   EXPECT_FALSE(ev.consistency.consistent_from.has_value()) << ev.consistency.note;
@@ -167,9 +164,9 @@ TEST(VerifySeed, InflatedNisFailsTheNisRequirementsOnly) {
   s.nis_scale = 1.3;
   const auto ev = verify(s, "nis");
   EXPECT_FALSE(ev.pass);
-  EXPECT_TRUE(failed(ev, "REQ-NIS-01"));
-  EXPECT_TRUE(failed(ev, "REQ-NIS-02"));
-  EXPECT_FALSE(failed(ev, "REQ-NEES-01"));
+  EXPECT_TRUE(requirement_failed(ev, "REQ-NIS-01"));
+  EXPECT_TRUE(requirement_failed(ev, "REQ-NIS-02"));
+  EXPECT_FALSE(requirement_failed(ev, "REQ-NEES-01"));
 }
 
 TEST(VerifySeed, BiasedEstimateFailsSv01) {
@@ -532,14 +529,14 @@ TEST(VerifyModel, InflatedNeesAndNisFail) {
   Synthetic s = toy_campaign();
   s.nees_scale = 1.3;
   auto ev = verify(s, "toy_nees");
-  EXPECT_TRUE(failed(ev, "REQ-NEES-01"));
-  EXPECT_TRUE(failed(ev, "REQ-NEES-03"));
-  EXPECT_FALSE(failed(ev, "REQ-NIS-01"));
+  EXPECT_TRUE(requirement_failed(ev, "REQ-NEES-01"));
+  EXPECT_TRUE(requirement_failed(ev, "REQ-NEES-03"));
+  EXPECT_FALSE(requirement_failed(ev, "REQ-NIS-01"));
   s = toy_campaign();
   s.nis_scale = 1.3;
   ev = verify(s, "toy_nis");
-  EXPECT_TRUE(failed(ev, "REQ-NIS-01"));
-  EXPECT_FALSE(failed(ev, "REQ-NEES-01"));
+  EXPECT_TRUE(requirement_failed(ev, "REQ-NIS-01"));
+  EXPECT_FALSE(requirement_failed(ev, "REQ-NEES-01"));
 }
 
 TEST(VerifyModel, UserEstimatorHasNoSpreadPredictionButABound) {

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "cmkf/constants.hpp"
 #include "cmkf/verification/statistics.hpp"
 #include "test_support.hpp"
 
@@ -20,7 +21,6 @@ namespace {
 using testing::RateConsistent;
 using testing::ThrowsInvalid;
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // Published interval ends are rounded to 4 decimals: within 5e-5 of the exact value.
 constexpr double kFourDecimals = 5e-5;
 

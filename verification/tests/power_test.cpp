@@ -25,7 +25,7 @@ TEST(Power, SummarisesRatesWithExactIntervals) {
   EXPECT_NEAR(s.classes[0].lower, 0.8316, 1e-4);  // 20/20
   EXPECT_EQ(s.classes[1].alarms, 5);
   ASSERT_EQ(s.smallest_detected.size(), 1u);
-  EXPECT_EQ(s.smallest_detected[0]["magnitude"], 2.0);
+  EXPECT_EQ(s.smallest_detected[0].magnitude, 2.0);
   EXPECT_EQ(s.to_json()["classes"][1]["detections"], 5);
 }
 

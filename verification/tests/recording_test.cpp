@@ -12,6 +12,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <utility>
 
@@ -117,10 +118,7 @@ const cmkf::io::CheckResult& check(const cmkf::io::Evidence& ev, const std::stri
   return *it;
 }
 
-bool failed(const cmkf::io::Evidence& ev, const std::string& requirement) {
-  return std::find(ev.failed_requirements.begin(), ev.failed_requirements.end(), requirement) !=
-         ev.failed_requirements.end();
-}
+using cmkf::io::requirement_failed;
 
 TEST(RecordingVerify, AConsistentFilterPassesAndTruthChecksAreNotApplicable) {
   Folder f;
@@ -144,15 +142,15 @@ TEST(RecordingVerify, EachDepartureFailsItsRequirement) {
   write_folder(f.dir, 3600.0, {.scale = 1.05}, 2);  // NIS 10% high
   auto ev = cmkf::verification::verify_recording(f.dir);
   EXPECT_FALSE(ev.pass);
-  EXPECT_TRUE(failed(ev, "REQ-NIS-01")) << ev.message;
+  EXPECT_TRUE(requirement_failed(ev, "REQ-NIS-01")) << ev.message;
   write_folder(f.dir, 3600.0, {.ar = 0.1}, 3);  // correlated at lag 1
   ev = cmkf::verification::verify_recording(f.dir);
-  EXPECT_TRUE(failed(ev, "REQ-WHITE-01")) << ev.message;
+  EXPECT_TRUE(requirement_failed(ev, "REQ-WHITE-01")) << ev.message;
   EXPECT_FALSE(check(ev, "REQ-WHITE-01.r_x.ljung_box").passed);
   write_folder(f.dir, 3600.0, {.heavy = true}, 4);  // the same variance, heavy tails
   ev = cmkf::verification::verify_recording(f.dir);
-  EXPECT_TRUE(failed(ev, "REQ-GAUSS-01")) << ev.message;
-  EXPECT_FALSE(failed(ev, "REQ-WHITE-01")) << ev.message;
+  EXPECT_TRUE(requirement_failed(ev, "REQ-GAUSS-01")) << ev.message;
+  EXPECT_FALSE(requirement_failed(ev, "REQ-WHITE-01")) << ev.message;
 }
 
 // The halves' estimates: stable within their standard errors passes, a jump of 5 of them
@@ -167,10 +165,10 @@ TEST(RecordingVerify, TheHalvesEstimatesMustAgree) {
   write_folder(f.dir, 3600.0, {}, 7, halves(1.02e-6));
   auto ev = cmkf::verification::verify_recording(f.dir);
   EXPECT_TRUE(check(ev, "REQ-SV-05.S_v_x").applicable);
-  EXPECT_FALSE(failed(ev, "REQ-SV-05")) << ev.message;
+  EXPECT_FALSE(requirement_failed(ev, "REQ-SV-05")) << ev.message;
   write_folder(f.dir, 3600.0, {}, 7, halves(1e-6 + 5.0 * std::sqrt(2.0) * 2e-8));
   ev = cmkf::verification::verify_recording(f.dir);
-  EXPECT_TRUE(failed(ev, "REQ-SV-05")) << ev.message;
+  EXPECT_TRUE(requirement_failed(ev, "REQ-SV-05")) << ev.message;
   EXPECT_TRUE(check(ev, "REQ-SV-05.S_v_y").passed);
   write_folder(f.dir, 3600.0, {}, 7);
   ev = cmkf::verification::verify_recording(f.dir);

@@ -11,15 +11,16 @@
 #include <fstream>
 #include <functional>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
-#include "cmkf/format/file_records.hpp"
 #include "cmkf/format/campaign_format.hpp"
 #include "cmkf/format/csv.hpp"
+#include "cmkf/format/file_records.hpp"
 
 namespace cmkf::verification::testing {
 

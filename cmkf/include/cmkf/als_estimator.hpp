@@ -217,4 +217,6 @@ class AlsEstimator final : public NoiseEstimator<N, M, U> {
   NoiseEstimate est_;
 };
 
+CMKF_ESTIMATOR_INSTANCES(extern, AlsEstimator);
+
 }  // namespace cmkf

@@ -222,4 +222,6 @@ class CovarianceMatchingEstimator final : public NoiseEstimator<N, M, U> {
   NoiseEstimate est_;
 };
 
+CMKF_ESTIMATOR_INSTANCES(extern, CovarianceMatchingEstimator);
+
 }  // namespace cmkf

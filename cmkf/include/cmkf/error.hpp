@@ -3,7 +3,7 @@
 /// One exception type and one precondition macro for the whole library (Sophus' ENSURE style):
 /// a violated precondition throws `cmkf::Error` with a message saying what is wrong, where,
 /// and with which values.
-#include <fmt/format.h>
+#include <fmt/core.h>
 
 #include <stdexcept>
 #include <string>

@@ -223,4 +223,6 @@ class GlsEstimator final : public NoiseEstimator<N, M, U> {
   NoiseEstimate est_;
 };
 
+CMKF_ESTIMATOR_INSTANCES(extern, GlsEstimator);
+
 }  // namespace cmkf

@@ -8,7 +8,6 @@
 /// @note docs/math.md, "The generic LTI form". For the seed model F is the
 ///       filter transition Fh (seed eq. 17), B = Gh and u the measured delta-v.
 #include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <string>
 #include <utility>

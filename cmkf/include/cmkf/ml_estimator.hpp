@@ -525,4 +525,8 @@ class SeedMlEstimator final : public NoiseEstimator<kStates, kMeasurements, kInp
 
 }  // namespace seed
 
+CMKF_ESTIMATOR_INSTANCES(extern, MlEstimator);
+/// The per-axis seed model's (MlAxisEstimator's reference), compiled once as well.
+extern template class MlEstimator<seed::kAxisStates, seed::kAxisMeasurements, seed::kAxisInputs>;
+
 }  // namespace cmkf

@@ -15,6 +15,7 @@
 #include <string_view>
 
 #include "cmkf/lti_model.hpp"
+#include "cmkf/seed_sizes.hpp"
 
 namespace cmkf {
 
@@ -97,3 +98,12 @@ class FixedEstimator final : public NoiseEstimator<N, M, U> {
 };
 
 }  // namespace cmkf
+
+/// The instantiations of an estimator class template E that the library compiles once
+/// (cmkf/src/estimator_instances.cpp): the generic sizes (model files, plug-in filters) and the
+/// seed model's. Each estimator header declares them `extern`, so that no other unit compiles
+/// them again (docs/build.md); other sizes are instantiated where they are used.
+#define CMKF_ESTIMATOR_INSTANCES(extern_or_nothing, E)                                   \
+  extern_or_nothing template class E<::cmkf::Dynamic, ::cmkf::Dynamic, ::cmkf::Dynamic>; \
+  extern_or_nothing template class E<::cmkf::seed::kStates, ::cmkf::seed::kMeasurements, \
+                                     ::cmkf::seed::kInputs>

@@ -4,8 +4,6 @@
 /// project's own normal sampler. A stream is a pure function of (seed, run, stream id): results
 /// are bit-identical across threads, shards, machines and compilers, and any run can be
 /// regenerated alone. No global or time-seeded state exists anywhere in the library.
-#include <Random123/philox.h>
-
 #include <array>
 #include <cstdint>
 
@@ -36,16 +34,24 @@ class RandomStream {
   std::uint64_t words_used() const { return words_; }
 
  private:
-  using Philox = r123::Philox4x64;
   void refill();
 
-  Philox::key_type key_{};
-  Philox::ctr_type ctr_{};
-  Philox::ctr_type block_{};
+  // Philox4x64's key, counter and current block, held as plain words so that this header does
+  // not need Random123's (random.cpp converts).
+  std::array<std::uint64_t, 2> key_{};
+  std::array<std::uint64_t, 4> ctr_{};
+  std::array<std::uint64_t, 4> block_{};
   int next_index_ = 4;
   std::uint64_t words_ = 0;
   double cached_normal_ = 0.0;
   bool has_cached_ = false;
 };
+
+namespace detail {
+/// Philox4x64-10 of (ctr, key) for `blocks` consecutive counters: block b is
+/// philox(ctr + b e_1, key), written to out[4 b .. 4 b + 3]; ctr[1] advances by `blocks`.
+void philox_blocks(std::array<std::uint64_t, 4>& ctr, const std::array<std::uint64_t, 2>& key,
+                   std::uint64_t* out, int blocks);
+}  // namespace detail
 
 }  // namespace cmkf

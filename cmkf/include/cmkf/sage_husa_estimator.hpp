@@ -149,4 +149,6 @@ class SageHusaEstimator final : public NoiseEstimator<N, M, U> {
   NoiseEstimate est_;
 };
 
+CMKF_ESTIMATOR_INSTANCES(extern, SageHusaEstimator);
+
 }  // namespace cmkf

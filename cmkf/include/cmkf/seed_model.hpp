@@ -7,15 +7,12 @@
 #include <array>
 
 #include "cmkf/lti_model.hpp"
+#include "cmkf/seed_sizes.hpp"
 
 namespace cmkf::seed {
 
-inline constexpr int kStates = 6;
-inline constexpr int kMeasurements = 4;
-inline constexpr int kInputs = 2;
-inline constexpr int kAxisStates = 3;
 using Model = LtiModel<kStates, kMeasurements, kInputs>;
-using AxisModel = LtiModel<kAxisStates, 2, 1>;
+using AxisModel = LtiModel<kAxisStates, kAxisMeasurements, kAxisInputs>;
 
 /// Which (1,1) entry the Q_a basis uses.
 enum class QaForm {

@@ -6,6 +6,8 @@
 #include <Eigen/Core>
 #include <cstdint>
 
+#include "cmkf/constants.hpp"
+
 namespace cmkf {
 
 inline constexpr int Dynamic = Eigen::Dynamic;

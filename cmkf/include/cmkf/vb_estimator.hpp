@@ -203,4 +203,6 @@ class VbEstimator final : public NoiseEstimator<N, M, U> {
   NoiseEstimate est_;
 };
 
+CMKF_ESTIMATOR_INSTANCES(extern, VbEstimator);
+
 }  // namespace cmkf

@@ -19,7 +19,8 @@
 ///                 nees, nis, then the model's extra columns (the seed: acc_err_x, acc_err_y)
 #include <Eigen/Core>
 #include <cstdint>
-#include <nlohmann/json.hpp>
+#include <memory>
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -145,7 +146,8 @@ struct CampaignInfo {
   std::vector<double> checkpoints;  ///< s, the times of the theta columns of runs.csv
   ModelMatrices truth;   ///< the model the truth was simulated from (the seed: its LTI form)
   ModelMatrices filter;  ///< the filter's model; theta = theta0
-  nlohmann::json config;  ///< the resolved configuration as recorded (for display)
+  /// The resolved configuration as recorded (for display); null where campaign.json has none.
+  std::shared_ptr<const nlohmann::json> config;
 
   /// The "model" object of campaign.json (layout, sizes, matrices, estimator).
   nlohmann::json model_json() const;

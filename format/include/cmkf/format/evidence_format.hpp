@@ -5,7 +5,7 @@
 /// A number that is undefined (NaN: no prediction, no bound, a check not evaluated) is written
 /// as null and read back as NaN.
 #include <cstdint>
-#include <nlohmann/json.hpp>
+#include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -132,11 +132,14 @@ struct Evidence {
   nlohmann::json to_json() const;
   /// evidence.json's bytes: what `cmkf verify` writes, and what a reader that recomputes the
   /// evidence compares the file with.
-  std::string file_text() const { return to_json().dump(2) + "\n"; }
+  std::string file_text() const;
 };
 
 /// Reads evidence.json back. @throws io::InputError `FILE:0:` naming the malformed key.
 Evidence evidence_from_json(const nlohmann::json& j, const std::string& file);
+
+/// True when `requirement` (e.g. "REQ-NEES-01") is among the evidence's failed requirements.
+bool requirement_failed(const Evidence& e, const std::string& requirement);
 Evidence read_evidence(const std::string& path);
 
 }  // namespace cmkf::io

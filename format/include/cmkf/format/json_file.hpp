@@ -2,7 +2,7 @@
 /// @file json_file.hpp
 /// Reading a JSON file a user may have altered: a missing file and a syntax error are
 /// io::InputErrors located at FILE:LINE (the line of the byte where parsing failed).
-#include <nlohmann/json.hpp>
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 
 namespace cmkf::io {

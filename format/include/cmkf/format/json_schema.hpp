@@ -12,10 +12,8 @@
 /// elements after prefixItems), minItems, maxItems; minimum, maximum, exclusiveMinimum,
 /// exclusiveMaximum; minLength, maxLength (in code points), pattern (ECMAScript, matched
 /// anywhere in the string); allOf, anyOf, oneOf, not, if/then/else.
-#include <map>
 #include <memory>
-#include <nlohmann/json.hpp>
-#include <regex>
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
 
@@ -37,14 +35,10 @@ class SchemaValidator {
   /// Every error of `instance` (empty: it is valid), in document order.
   std::vector<SchemaError> validate(const nlohmann::json& instance) const;
 
-  const nlohmann::json& schema() const { return compiled_->root; }
+  const nlohmann::json& schema() const;
 
  private:
-  struct Compiled {
-    nlohmann::json root;
-    std::map<const nlohmann::json*, std::regex> regex;           // "pattern" and patternProperties
-    std::map<const nlohmann::json*, const nlohmann::json*> ref;  // $ref string -> target
-  };
+  struct Compiled;  // the schema, its compiled patterns and resolved $refs (json_schema.cpp)
   void compile(const nlohmann::json& s, const std::string& at);
   void check(const nlohmann::json& s, const nlohmann::json& v, const std::string& at,
              std::vector<SchemaError>& out, int depth) const;

@@ -9,7 +9,7 @@
 /// Filter: the same form with [filter] overrides (mismatch), theta0 as the initial estimate.
 #include <cstdint>
 #include <memory>
-#include <nlohmann/json.hpp>
+#include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <string>
 #include <vector>

@@ -6,7 +6,8 @@
 /// campaign"): the mismatched filter's actual error covariance (mismatch.hpp) gives each
 /// statistic's mean and spread under the alternative, the check's test gives its detection.
 #include <cstdint>
-#include <nlohmann/json.hpp>
+#include <memory>
+#include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -61,7 +62,8 @@ PlanResult plan_campaign(const io::PlannedCampaign& c, const PlanOptions& option
 struct PlanCommandOptions {
   io::PlannedCampaign campaign;
   PlanOptions plan;
-  nlohmann::json config;  ///< the resolved scenario, recorded in plan.json
+  /// The resolved scenario, recorded in plan.json (null where not given).
+  std::shared_ptr<const nlohmann::json> config;
   std::string out;
   bool quiet = false;
 };

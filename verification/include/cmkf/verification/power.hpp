@@ -5,7 +5,7 @@
 /// probability per fault class and magnitude, with exact Clopper-Pearson intervals.
 #include <array>
 #include <filesystem>
-#include <nlohmann/json.hpp>
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
 
@@ -50,6 +50,14 @@ struct PowerThreshold {
   double magnitude = 0.0, low = 0.0, high = 0.0;  ///< NaN where not defined
 };
 
+/// The smallest magnitude of one fault class and direction detected with rate >= 0.99.
+struct SmallestDetected {
+  std::string fault_class;
+  std::string direction;  ///< "below" (magnitude < 1) or "above"
+  double magnitude = 0.0, rate = 0.0;
+  std::string label;
+};
+
 struct PowerSummary {
   double alpha_family = 0.01;
   int runs = 0;
@@ -60,7 +68,7 @@ struct PowerSummary {
   std::vector<PowerCell> classes;  ///< faults, in input order
   /// Per class and direction (below / above 1), the smallest |log magnitude| detected with
   /// rate >= 0.99, or none.
-  std::vector<nlohmann::json> smallest_detected;
+  std::vector<SmallestDetected> smallest_detected;
   std::vector<PowerThreshold> thresholds;  ///< per class, direction and level (kPowerLevels)
   nlohmann::json to_json() const;
 };
