@@ -32,6 +32,7 @@ if(CMKF_BUILD_TESTS)
   # file tied to its run.json; rewriting a folder's data removes the evidence and report.
   add_test(NAME cli.integrity
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/integrity_test.sh $<TARGET_FILE:cmkf_cli>)
+  cmkf_shell_checks_env(cli.integrity)
   set_tests_properties(cli.integrity PROPERTIES LABELS "integration" TIMEOUT 600)
   add_test(NAME cli.version COMMAND $<TARGET_FILE:cmkf_cli> --version)
   set_tests_properties(cli.version PROPERTIES PASS_REGULAR_EXPRESSION "^cmkf [0-9]+\\.[0-9]+\\.[0-9]+ \\(commit [0-9a-f]+")

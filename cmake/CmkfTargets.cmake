@@ -53,3 +53,12 @@ function(cmkf_add_gtest name)
   endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}")
 endfunction()
+
+# Shell tests that source the shared checks (cmake/tests/shell_checks.sh: the scratch folder,
+# the tally, expect_error, the polling helpers) find them through CMKF_SHELL_CHECKS.
+function(cmkf_shell_checks_env)
+  foreach(test ${ARGN})
+    set_property(TEST ${test} APPEND PROPERTY ENVIRONMENT
+                 "CMKF_SHELL_CHECKS=${PROJECT_SOURCE_DIR}/cmake/tests/shell_checks.sh")
+  endforeach()
+endfunction()

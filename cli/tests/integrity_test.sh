@@ -8,12 +8,8 @@
 #   bash integrity_test.sh CMKF_BINARY
 set -u
 CMKF=$1
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-fails=0
-pass=0
-ok() { pass=$((pass + 1)); }
-bad() { echo "FAIL: $*"; fails=$((fails + 1)); }
+# shellcheck source=../../cmake/tests/shell_checks.sh
+source "${CMKF_SHELL_CHECKS:?run by ctest (cmkf_add_shell_test)}"
 
 # Runs a command that must be refused: exit 2 and one stderr line matching `pattern`.
 refused() {  # name, pattern, command...
@@ -160,5 +156,4 @@ refused "report without evidence" "e/evidence\.json:0: missing" "$CMKF" report "
 [ $? -le 1 ] && ok || bad "verify the new estimate"
 "$CMKF" report "$work/e" --quiet && ok || bad "report the new estimate"
 
-echo "integrity: $pass passed, $fails failed"
-[ "$fails" -eq 0 ]
+checks_summary integrity

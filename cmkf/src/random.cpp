@@ -8,14 +8,8 @@
 
 namespace cmkf {
 
-RandomStream::RandomStream(const StreamKey& key) {
-  key_[0] = key.seed;
-  key_[1] = key.run;
-  ctr_[0] = key.stream;
-  ctr_[1] = 0;
-  ctr_[2] = 0;
-  ctr_[3] = 0;
-}
+RandomStream::RandomStream(const StreamKey& key)
+    : key_{key.seed, key.run}, ctr_{key.stream, 0, 0, 0} {}
 
 namespace detail {
 

@@ -51,6 +51,7 @@ set_tests_properties(cli.merge PROPERTIES LABELS "cli" TIMEOUT 300)
 add_test(NAME cli.stops
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/stop_cli_test.sh $<TARGET_FILE:cmkf_cli>)
 set_tests_properties(cli.stops PROPERTIES LABELS "cli" TIMEOUT 300)
+cmkf_shell_checks_env(cli.end_to_end_and_bad_input cli.campaign cli.merge cli.stops)
 
 # `cmkf report` of a 300 000-fix recording: peak memory that does not grow with history.csv.
 add_test(NAME cli.report_long_recording

@@ -9,12 +9,8 @@
 #     output that looks complete.
 set -u
 CMKF=$1
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-fails=0
-pass=0
-ok() { pass=$((pass + 1)); }
-bad() { echo "FAIL: $*"; fails=$((fails + 1)); }
+# shellcheck source=../../cmake/tests/shell_checks.sh
+source "${CMKF_SHELL_CHECKS:?run by ctest (cmkf_add_shell_test)}"
 RANDOM=20240613  # the kill delays are random but reproducible from run to run
 
 small=(--runs 24 --seed 5 --set duration=60.0 --set campaign.raw_runs=2 --set campaign.raw_every=1
@@ -78,29 +74,8 @@ done
 same_outputs "$work/t1" "$work/merged" "shards merged vs one campaign"
 
 # --- a model file: the generic kernel, same exactness, the model's names in the columns ------
-cat > "$work/track.toml" <<'TOML'
-dt = 0.5
-duration = 30.0
-[model]
-states = ["p", "v"]
-inputs = []
-measurements = ["p"]
-parameters = ["q"]
-F = [[1.0, 0.5], [0.0, 1.0]]
-H = [[1.0, 0.0]]
-Q0 = [[0.0, 0.0], [0.0, 0.0]]
-Phi = [[[0.041666666666666664, 0.125], [0.125, 0.5]]]
-R = [[1.0]]
-x0 = [0.0, 1.0]
-P0 = [[10.0, 0.0], [0.0, 1.0]]
-measure_every = 3
-[model.input]
-kind = "zero"
-[truth]
-theta = [0.01]
-[filter]
-theta0 = [0.02]
-estimator = "seed"
+cp "$(dirname "${BASH_SOURCE[0]}")/data/track-2state.toml" "$work/track.toml"
+cat >> "$work/track.toml" <<'TOML'
 [campaign]
 record_every = 6
 block = 9.0
@@ -279,22 +254,6 @@ done
 echo "signals stopped $stopped of 6 report/verify commands"
 
 # --- bad input ------------------------------------------------------------------------------
-expect_error() {  # name, expected FILE:LINE prefix regex, command...
-  local name=$1 where=$2
-  shift 2
-  rm -rf "$work/out"
-  "$@" > "$work/stdout" 2> "$work/stderr"
-  local rc=$?
-  [ $rc -eq 2 ] || { bad "$name: exit code $rc, expected 2 ($(head -c 300 "$work/stderr"))"; return; }
-  [ "$(wc -l < "$work/stderr")" -eq 1 ] || { bad "$name: stderr is not one line: $(cat "$work/stderr")"; return; }
-  grep -Eq "^cmkf: error: ${where}: .+" "$work/stderr" || { bad "$name: message '$(cat "$work/stderr")' does not match '$where'"; return; }
-  if [ -d "$work/out" ]; then
-    local left
-    left=$(ls -A "$work/out")
-    [ -z "$left" ] || { bad "$name: output left behind: $left"; return; }
-  fi
-  ok
-}
 # --set[1] is the duration; the option under test is --set[2].
 camp() { "$CMKF" campaign --set duration=10.0 --quiet --out "$work/out" "$@"; }
 expect_error "runs 0" "<command line>:0" camp --runs 0
@@ -378,5 +337,4 @@ rm -rf "$work/tj"; cp -r "$work/t1" "$work/tj"; echo '[]' > "$work/tj/campaign.j
 expect_error "resume with campaign.json []" ".*/tj/campaign\.json:0" \
   "$CMKF" campaign "${small[@]}" --resume --out "$work/tj"
 
-echo "$pass passed, $fails failed"
-[ "$fails" -eq 0 ]
+checks_summary

@@ -5,12 +5,8 @@
 set -u
 CMKF=$1
 REF=$2
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-fails=0
-pass=0
-ok() { pass=$((pass + 1)); }
-bad() { echo "FAIL: $*"; fails=$((fails + 1)); }
+# shellcheck source=../../cmake/tests/shell_checks.sh
+source "${CMKF_SHELL_CHECKS:?run by ctest (cmkf_add_shell_test)}"
 
 # --- happy path -------------------------------------------------------------------------
 "$CMKF" --help >/dev/null || bad "--help"
@@ -201,22 +197,6 @@ done
 
 # --- bad input --------------------------------------------------------------------------
 mk() { mkdir -p "$work/in"; cp "$work/sim/imu.csv" "$work/sim/fixes.csv" "$work/in/"; }
-expect_error() {  # name, expected FILE:LINE prefix regex, command...
-  local name=$1 where=$2
-  shift 2
-  rm -rf "$work/out"
-  "$@" > "$work/stdout" 2> "$work/stderr"
-  local rc=$?
-  [ $rc -eq 2 ] || { bad "$name: exit code $rc, expected 2 ($(head -c 300 "$work/stderr"))"; return; }
-  [ "$(wc -l < "$work/stderr")" -eq 1 ] || { bad "$name: stderr is not one line: $(cat "$work/stderr")"; return; }
-  grep -Eq "^cmkf: error: ${where}: .+" "$work/stderr" || { bad "$name: message '$(cat "$work/stderr")' does not match '$where'"; return; }
-  if [ -d "$work/out" ]; then
-    local left
-    left=$(ls -A "$work/out")
-    [ -z "$left" ] || { bad "$name: output left behind: $left"; return; }
-  fi
-  ok
-}
 est() { "$CMKF" estimate --imu "$work/in/imu.csv" --fixes "$work/in/fixes.csv" --out "$work/out" "$@"; }
 expect_error "gaps: an estimator that cannot skip an epoch" ".*/gap/fixes.csv:5" expect_gap
 expect_error "--drop-fixes out of range" "<command line>:0" \
@@ -376,5 +356,4 @@ expect_error "plan: bad key" "--set\[3\]:1" "$CMKF" plan "${fixed[@]}" --set fil
 expect_error "plan: missing requirements" ".*/nowhere.toml:0" "$CMKF" plan "${fixed[@]}" \
   --requirements "$work/nowhere.toml" --out "$work/out"
 
-echo "$pass passed, $fails failed"
-[ "$fails" -eq 0 ]
+checks_summary

@@ -12,12 +12,8 @@
 # of fixed sleeps, and "within a second" is checked with 2 s of slack (3 s in all).
 set -u
 CMKF=$1
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-fails=0
-pass=0
-ok() { pass=$((pass + 1)); }
-bad() { echo "FAIL: $*"; fails=$((fails + 1)); }
+# shellcheck source=../../cmake/tests/shell_checks.sh
+source "${CMKF_SHELL_CHECKS:?run by ctest (cmkf_add_shell_test)}"
 
 # Shards whose merge takes about a second here (40 raw files of 6000 rows): long enough for a
 # signal, a kill or a second merge to land in it.
@@ -34,25 +30,6 @@ same_outputs() {  # dir label
   done
   [ -z "$(find "$1" -name '*.partial' -o -name '.chunks' -o -name '*.tmp-*')" ] && ok \
     || bad "$2: left $(find "$1" -name '*.partial' -o -name '.chunks' | head -3)"
-}
-now_ms() { echo $(( $(date +%s%N) / 1000000 )); }
-wait_for() {  # PID PATH: until PATH exists (0) or PID ended (1), at most 10 s (2)
-  local i
-  for i in $(seq 1000); do
-    [ -e "$2" ] && return 0
-    kill -0 "$1" 2>/dev/null || return 1
-    sleep 0.01
-  done
-  return 2
-}
-wait_end_ms() {  # PID: waits up to 10 s for it to end; prints the milliseconds it took
-  local t0 i
-  t0=$(now_ms)
-  for i in $(seq 1000); do
-    kill -0 "$1" 2>/dev/null || break
-    sleep 0.01
-  done
-  echo $(( $(now_ms) - t0 ))
 }
 
 # --- kill -9, then the same merge ------------------------------------------------------------
@@ -139,5 +116,4 @@ done
 [ $stopped -gt 0 ] && ok || bad "no signal landed during a merge: the test tested nothing"
 echo "signals stopped $stopped of 4 merges"
 
-echo "$pass passed, $fails failed"
-[ "$fails" -eq 0 ]
+checks_summary

@@ -11,31 +11,8 @@
 # allowed 2 s of slack (3 s in all).
 set -u
 CMKF=$1
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-fails=0
-pass=0
-ok() { pass=$((pass + 1)); }
-bad() { echo "FAIL: $*"; fails=$((fails + 1)); }
-now_ms() { echo $(( $(date +%s%N) / 1000000 )); }
-wait_for() {  # PID PATH: until PATH exists (0) or PID ended (1), at most 10 s (2)
-  local i
-  for i in $(seq 1000); do
-    [ -e "$2" ] && return 0
-    kill -0 "$1" 2>/dev/null || return 1
-    sleep 0.01
-  done
-  return 2
-}
-wait_end_ms() {  # PID: waits up to 10 s for it to end; prints the milliseconds it took
-  local t0 i
-  t0=$(now_ms)
-  for i in $(seq 1000); do
-    kill -0 "$1" 2>/dev/null || break
-    sleep 0.01
-  done
-  echo $(( $(now_ms) - t0 ))
-}
+# shellcheck source=../../cmake/tests/shell_checks.sh
+source "${CMKF_SHELL_CHECKS:?run by ctest (cmkf_add_shell_test)}"
 # A campaign stopped inside its runs: exit 130 within 3 s of the signal, one line naming
 # --resume, no output in place and no partial file outside .chunks/.
 stopped_in_runs() {  # label SIG out command...
@@ -63,30 +40,7 @@ stopped_in_runs() {  # label SIG out command...
 }
 
 # --- inside runs ------------------------------------------------------------------------------
-cat > "$work/track.toml" <<'TOML'
-dt = 0.5
-duration = 30.0
-[model]
-states = ["p", "v"]
-inputs = []
-measurements = ["p"]
-parameters = ["q"]
-F = [[1.0, 0.5], [0.0, 1.0]]
-H = [[1.0, 0.0]]
-Q0 = [[0.0, 0.0], [0.0, 0.0]]
-Phi = [[[0.041666666666666664, 0.125], [0.125, 0.5]]]
-R = [[1.0]]
-x0 = [0.0, 1.0]
-P0 = [[10.0, 0.0], [0.0, 1.0]]
-measure_every = 3
-[model.input]
-kind = "zero"
-[truth]
-theta = [0.01]
-[filter]
-theta0 = [0.02]
-estimator = "seed"
-TOML
+cp "$(dirname "${BASH_SOURCE[0]}")/data/track-2state.toml" "$work/track.toml"
 # 1.02e12 steps per run (a few recorded steps and blocks, so that the plan is small).
 stopped_in_runs "1e12-step runs, SIGTERM" TERM "$work/m12" "$CMKF" campaign \
   --scenario "$work/track.toml" --runs 4 --seed 1 --set duration=5.1e11 \
@@ -157,5 +111,4 @@ for f in campaign.json ensemble.csv runs.csv blocks.csv raw/run_0000.csv raw/run
   cmp -s "$work/ref/$f" "$out/$f" && ok || bad "stopped (exit $rc) and resumed: $f differs"
 done
 
-echo "$pass passed, $fails failed"
-[ "$fails" -eq 0 ]
+checks_summary

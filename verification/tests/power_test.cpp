@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/verification/power.hpp"

@@ -94,14 +94,8 @@ class NormalStream {
   static constexpr int kMaxTake = 16;
   static constexpr int kCapacity = 4 * kBlocks + kMaxTake;
 
-  explicit NormalStream(const StreamKey& key) {
-    key_[0] = key.seed;
-    key_[1] = key.run;
-    ctr_[0] = key.stream;
-    ctr_[1] = 0;
-    ctr_[2] = 0;
-    ctr_[3] = 0;
-  }
+  explicit NormalStream(const StreamKey& key)
+      : key_{key.seed, key.run}, ctr_{key.stream, 0, 0, 0} {}
 
   /// The next normal: what RandomStream::normal() gives at the same position of the stream.
   double normal() {
