@@ -10,7 +10,8 @@ add_library(cmkf_format
   src/estimate_format.cpp
   src/sha256.cpp
   src/file_records.cpp
-  src/text_file.cpp)
+  src/text_file.cpp
+  src/xml_text.cpp)
 add_library(cmkf::format ALIAS cmkf_format)
 set_target_properties(cmkf_format PROPERTIES EXPORT_NAME format)
 target_include_directories(cmkf_format PUBLIC

@@ -9,7 +9,7 @@
 set -u
 CMKF=$1
 # shellcheck source=../../cmake/tests/shell_checks.sh
-source "${CMKF_SHELL_CHECKS:?run by ctest (cmkf_add_shell_test)}"
+source "${CMKF_SHELL_CHECKS:?run by ctest (cmkf_shell_checks_env)}"
 
 # Runs a command that must be refused: exit 2 and one stderr line matching `pattern`.
 refused() {  # name, pattern, command...

@@ -1,4 +1,4 @@
-# Shared by the suite's shell tests, sourced through $CMKF_SHELL_CHECKS (cmkf_add_shell_test,
+# Shared by the suite's shell tests, sourced through $CMKF_SHELL_CHECKS (cmkf_shell_checks_env,
 # cmake/CmkfTargets.cmake): a scratch folder removed on exit, the tally of checks, the check
 # that a bad input is refused as docs/robustness.md says, and the polling helpers of the
 # signal tests. A script ends with `checks_summary [LABEL]`, whose status is the test's.

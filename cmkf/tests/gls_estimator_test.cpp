@@ -131,8 +131,8 @@ TEST(Gls, OnlineMomentsAreThoseOfTheSeedResidual) {
   EXPECT_GE(est.reweights(), 4);  // theta0, then 64, 128, 256, 512 samples
 }
 
-// The note's unidentifiable example (full symmetric Q, 6 parameters): lags 0..2 give rank 5 of
-// 6 (docs/math.md, "Identifiability"), and the estimator refuses it naming that rank.
+// The unidentifiable example of docs/math.md (full symmetric Q, 6 parameters): lags 0..2 give rank
+// 5 of 6 (docs/math.md, "Identifiability"), and the estimator refuses it naming that rank.
 TEST(Gls, UnidentifiableExampleRefusedNamingRank) {
   MatrixX F(3, 3), H(2, 3);
   F << .8, .2, 0, .3, .5, 0, .1, .9, .7;

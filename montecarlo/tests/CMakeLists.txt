@@ -78,6 +78,7 @@ endif()
 add_test(NAME campaign.seed_1h_100_runs
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/campaign_seed_test.sh $<TARGET_FILE:cmkf_cli>)
 set_tests_properties(campaign.seed_1h_100_runs PROPERTIES LABELS "campaign" TIMEOUT 3600)
+cmkf_shell_checks_env(cli.report_long_recording campaign.seed_1h_100_runs)
 
 # Pull-request profile of the power study: the correct filter passes and each listed fault
 # class, at its listed magnitude, is detected (ci/power-study --profile ci).

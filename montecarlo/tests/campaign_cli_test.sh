@@ -10,7 +10,7 @@
 set -u
 CMKF=$1
 # shellcheck source=../../cmake/tests/shell_checks.sh
-source "${CMKF_SHELL_CHECKS:?run by ctest (cmkf_add_shell_test)}"
+source "${CMKF_SHELL_CHECKS:?run by ctest (cmkf_shell_checks_env)}"
 RANDOM=20240613  # the kill delays are random but reproducible from run to run
 
 small=(--runs 24 --seed 5 --set duration=60.0 --set campaign.raw_runs=2 --set campaign.raw_every=1

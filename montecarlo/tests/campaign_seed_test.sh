@@ -3,10 +3,8 @@
 # temporary directory; checks every output file's row count and prints the throughput line.
 set -u
 CMKF=$1
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-fails=0
-bad() { echo "FAIL: $*"; fails=$((fails + 1)); }
+# shellcheck source=../../cmake/tests/shell_checks.sh
+source "${CMKF_SHELL_CHECKS:?run by ctest (cmkf_shell_checks_env)}"
 start=$(date +%s%N)
 # The campaign ends with its verdict: 0 pass, 1 fail (the seed estimator is expected to fail
 # its consistency requirements during the first hour); 2 or more is an error.

@@ -6,7 +6,7 @@ set -u
 CMKF=$1
 REF=$2
 # shellcheck source=../../cmake/tests/shell_checks.sh
-source "${CMKF_SHELL_CHECKS:?run by ctest (cmkf_add_shell_test)}"
+source "${CMKF_SHELL_CHECKS:?run by ctest (cmkf_shell_checks_env)}"
 
 # --- happy path -------------------------------------------------------------------------
 "$CMKF" --help >/dev/null || bad "--help"

@@ -13,7 +13,7 @@
 set -u
 CMKF=$1
 # shellcheck source=../../cmake/tests/shell_checks.sh
-source "${CMKF_SHELL_CHECKS:?run by ctest (cmkf_add_shell_test)}"
+source "${CMKF_SHELL_CHECKS:?run by ctest (cmkf_shell_checks_env)}"
 
 # Shards whose merge takes about a second here (40 raw files of 6000 rows): long enough for a
 # signal, a kill or a second merge to land in it.

@@ -11,10 +11,8 @@
 # away, so that the Allan deviation, which reads it whole, is not part of the measurement.
 set -u
 CMKF=$1
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-fails=0
-bad() { echo "FAIL: $*"; fails=$((fails + 1)); }
+# shellcheck source=../../cmake/tests/shell_checks.sh
+source "${CMKF_SHELL_CHECKS:?run by ctest (cmkf_shell_checks_env)}"
 TIME=/usr/bin/time
 [ -x "$TIME" ] || { echo "SKIP: no GNU time at $TIME"; exit 0; }
 # AddressSanitizer keeps freed memory in quarantine: off, so that what is measured is what is

@@ -12,7 +12,7 @@
 set -u
 CMKF=$1
 # shellcheck source=../../cmake/tests/shell_checks.sh
-source "${CMKF_SHELL_CHECKS:?run by ctest (cmkf_add_shell_test)}"
+source "${CMKF_SHELL_CHECKS:?run by ctest (cmkf_shell_checks_env)}"
 # A campaign stopped inside its runs: exit 130 within 3 s of the signal, one line naming
 # --resume, no output in place and no partial file outside .chunks/.
 stopped_in_runs() {  # label SIG out command...

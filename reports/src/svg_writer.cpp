@@ -11,6 +11,7 @@
 #include <type_traits>
 #include <utility>
 
+#include "cmkf/format/xml_text.hpp"
 #include "cmkf/reports/svg_plot.hpp"
 #include "svg_internal.hpp"
 
@@ -182,68 +183,21 @@ std::string xml_escape(std::string_view text) {
   while (i < text.size()) {
     const auto c = static_cast<unsigned char>(text[i]);
     if (c < 0x80) {
-      switch (c) {
-        case '&':
-          out += "&amp;";
-          break;
-        case '<':
-          out += "&lt;";
-          break;
-        case '>':
-          out += "&gt;";
-          break;
-        case '"':
-          out += "&quot;";
-          break;
-        case '\'':
-          out += "&apos;";
-          break;
-        case '\t':
-        case '\n':
-        case '\r':
-          out += static_cast<char>(c);
-          break;
-        default:
-          if (c < 0x20 || c == 0x7F) {
-            out += kReplacement;
-          } else {
-            out += static_cast<char>(c);
-          }
+      if (const char* entity = io::xml_entity(text[i])) {
+        out += entity;
+      } else if (c == '\t' || c == '\n' || c == '\r' || (c >= 0x20 && c != 0x7F)) {
+        out += static_cast<char>(c);
+      } else {
+        out += kReplacement;
       }
       ++i;
       continue;
     }
-    // Multi-byte UTF-8 (RFC 3629): reject overlong forms, surrogates and values > U+10FFFF.
-    std::size_t len = 0;
-    std::uint32_t cp = 0;
-    if (c >= 0xC2 && c <= 0xDF) {
-      len = 2;
-      cp = c & 0x1FU;
-    } else if (c >= 0xE0 && c <= 0xEF) {
-      len = 3;
-      cp = c & 0x0FU;
-    } else if (c >= 0xF0 && c <= 0xF4) {
-      len = 4;
-      cp = c & 0x07U;
-    }
-    bool valid = len > 0 && i + len <= text.size();
-    for (std::size_t k = 1; valid && k < len; ++k) {
-      const auto cc = static_cast<unsigned char>(text[i + k]);
-      if ((cc & 0xC0U) != 0x80U) {
-        valid = false;
-      } else {
-        cp = (cp << 6U) | (cc & 0x3FU);
-      }
-    }
-    if (valid) {
-      const bool overlong = (len == 3 && cp < 0x800) || (len == 4 && cp < 0x10000);
-      const bool surrogate = cp >= 0xD800 && cp <= 0xDFFF;
-      // U+FFFE and U+FFFF are not XML 1.0 characters either.
-      valid = !overlong && !surrogate && cp <= 0x10FFFF && cp != 0xFFFE && cp != 0xFFFF;
-    }
-    if (valid) {
-      out.append(text.substr(i, len));
-      i += len;
+    // Multi-byte UTF-8; U+FFFE and U+FFFF are not XML 1.0 characters either.
+    const auto u = io::decode_utf8(text, i);
+    if (u && u->code_point != 0xFFFE && u->code_point != 0xFFFF) {
+      out.append(text.substr(i, u->length));
+      i += u->length;
     } else {
       out += kReplacement;
       ++i;

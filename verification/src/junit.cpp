@@ -18,6 +18,7 @@
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/format/json_file.hpp"
 #include "cmkf/format/output_dir.hpp"
+#include "cmkf/format/xml_text.hpp"
 
 namespace cmkf::verification {
 
@@ -30,65 +31,35 @@ namespace {
 // (a parser turns them into spaces otherwise); in text only the carriage return is (a parser
 // drops it before a newline otherwise).
 void append_escaped(std::string& out, std::string_view s, bool attribute) {
-  const auto byte = [&](std::size_t i) { return static_cast<unsigned char>(s[i]); };
   std::size_t i = 0;
   while (i < s.size()) {
-    const unsigned char b = byte(i);
+    const auto b = static_cast<unsigned char>(s[i]);
     if (b < 0x80) {
-      switch (b) {
-        case '&':
-          out += "&amp;";
-          break;
-        case '<':
-          out += "&lt;";
-          break;
-        case '>':
-          out += "&gt;";
-          break;
-        case '"':
-          out += "&quot;";
-          break;
-        case '\'':
-          out += "&apos;";
-          break;
-        case '\t':
-          out += attribute ? "&#9;" : "\t";
-          break;
-        case '\n':
-          out += attribute ? "&#10;" : "\n";
-          break;
-        case '\r':
-          out += "&#13;";
-          break;
-        default:
-          if (b < 0x20)
-            out += fmt::format("\\x{:02x}", b);
-          else
-            out.push_back(static_cast<char>(b));
-      }
+      if (const char* entity = io::xml_entity(s[i]))
+        out += entity;
+      else if (b == '\t')
+        out += attribute ? "&#9;" : "\t";
+      else if (b == '\n')
+        out += attribute ? "&#10;" : "\n";
+      else if (b == '\r')
+        out += "&#13;";
+      else if (b < 0x20)
+        out += fmt::format("\\x{:02x}", b);
+      else
+        out.push_back(static_cast<char>(b));
       ++i;
       continue;
     }
-    // A multi-byte sequence: its length from the lead byte, then every continuation byte,
-    // the shortest form, no surrogate, nothing beyond U+10FFFF (RFC 3629).
-    const std::size_t len = b >= 0xF0 ? 4 : b >= 0xE0 ? 3 : b >= 0xC0 ? 2 : 0;
-    bool ok = len != 0 && b < 0xF5 && i + len <= s.size();
-    char32_t cp = ok ? static_cast<char32_t>(b & (0x7F >> len)) : 0;
-    for (std::size_t k = 1; ok && k < len; ++k) {
-      ok = (byte(i + k) & 0xC0) == 0x80;
-      cp = (cp << 6) | (byte(i + k) & 0x3F);
-    }
-    static constexpr char32_t kShortest[] = {0, 0, 0x80, 0x800, 0x10000};
-    ok = ok && cp >= kShortest[len] && cp <= 0x10FFFF && !(cp >= 0xD800 && cp <= 0xDFFF);
-    if (!ok) {
+    const auto u = io::decode_utf8(s, i);
+    if (!u) {
       out += fmt::format("\\x{:02x}", b);
       ++i;
-    } else if (cp == 0xFFFE || cp == 0xFFFF) {
-      out += fmt::format("\\u{{{:04x}}}", static_cast<std::uint32_t>(cp));
-      i += len;
+    } else if (u->code_point == 0xFFFE || u->code_point == 0xFFFF) {
+      out += fmt::format("\\u{{{:04x}}}", static_cast<std::uint32_t>(u->code_point));
+      i += u->length;
     } else {
-      out.append(s.substr(i, len));
-      i += len;
+      out.append(s.substr(i, u->length));
+      i += u->length;
     }
   }
 }

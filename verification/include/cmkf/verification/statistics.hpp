@@ -105,8 +105,9 @@ struct Interval {
 /// df = N - 1 (the window average is a mean of many terms, hence close to normal).
 /// `statistic` is the mean of the window averages; `[lower, upper]` is
 /// `dof -/+ t_{1-alpha/2, N-1} s / sqrt(N)`.
-/// @note The note, section 4 ("base window tests on quantities that are independent across
-///       runs"). A binomial count of per-step exceedances is not a valid substitute.
+/// @note docs/math.md, "Window averages across runs" (tests are based on quantities that are
+///       independent across runs). A binomial count of per-step exceedances is not a valid
+///       substitute.
 /// @throws std::invalid_argument if fewer than 2 averages, any not finite or negative, dof <= 0
 ///         or alpha outside (0, 1).
 [[nodiscard]] TestResult window_average_test(std::span<const double> per_run_window_averages,
@@ -117,7 +118,8 @@ struct Interval {
 /// chi2(M dof). Valid only if the decimation stride makes consecutive retained values
 /// negligibly correlated: check it with lag_autocorrelation on a long pilot run.
 /// `statistic` is the average of the values; the region is chi2_average_region(M, dof, alpha).
-/// @note The note, section 4 ("steps decimated until their correlation is shown negligible").
+/// @note docs/math.md, "Monte Carlo chi-square at steps" (steps decimated until their
+///       correlation is shown negligible).
 /// @throws std::invalid_argument on an empty span, values that are negative or not finite,
 ///         dof <= 0 or alpha outside (0, 1).
 [[nodiscard]] TestResult decimated_chi2_test(std::span<const double> decimated_values, int dof,
