@@ -1,7 +1,7 @@
 # The `cmkf` program: parses options and calls the modules' commands. It is the only target that
 # depends on every module, so every include points down (docs/architecture.md).
 configure_file(version.hpp.in "${CMAKE_CURRENT_BINARY_DIR}/generated/cmkf_version.hpp" @ONLY)
-add_executable(cmkf_cli main.cpp version.cpp)
+add_executable(cmkf_cli main.cpp options.cpp output.cpp process.cpp version.cpp)
 set_target_properties(cmkf_cli PROPERTIES OUTPUT_NAME cmkf RUNTIME_OUTPUT_DIRECTORY
                                           ${PROJECT_BINARY_DIR}/bin)
 target_include_directories(cmkf_cli PRIVATE "${CMAKE_CURRENT_BINARY_DIR}/generated"

@@ -4,24 +4,15 @@
 #include <fmt/ranges.h>
 #include <CLI/CLI.hpp>
 
-#include <sched.h>
-#include <signal.h>
 #include <toml++/toml.h>
 #include <unistd.h>
-#if defined(__GLIBC__)
-#include <malloc.h>
-#endif
 
 #include <algorithm>
-#include <atomic>
-#include <charconv>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <thread>
 #include <vector>
 
 #include "cmkf/error.hpp"
@@ -41,147 +32,32 @@
 #include "cmkf/verification/junit.hpp"
 #include "cmkf/verification/plan.hpp"
 #include "cmkf/verification/power.hpp"
+#include "options.hpp"
+#include "output.hpp"
+#include "process.hpp"
 #include "version.hpp"
 #ifdef CMKF_HAVE_MPI
 #include "cmkf/montecarlo/mpi_session.hpp"
 #endif
 
-namespace {
-
-// Set by the stop thread (stop_cleanly_on_signal) at SIGINT or SIGTERM, before it calls
-// io::stop_on_signal. A campaign polls it within its runs and stops with its checkpoints
-// intact; the commands a campaign runs after its commit (verify, report) are not begun once
-// it is set.
-std::atomic<bool> g_interrupted{false};
-
-// Fixed glibc malloc thresholds: a block of 4 MiB or more is mapped on its own and returned when
-// freed, and a heap whose free top passes 4 MiB is trimmed. By default glibc raises both after
-// the first large free (up to 32 and 64 MiB), and the megabyte blobs a campaign's workers free
-// then stay resident in their arenas, a third of a 1000-run campaign's peak memory
-// (docs/architecture.md, "Memory"). 1 MiB measured slower (strings growing past it are copied
-// by mmap); 4 MiB costs no time. An explicit MALLOC_MMAP_THRESHOLD_ / MALLOC_TRIM_THRESHOLD_
-// in the environment is left to rule.
-void tune_allocator() {
-#if defined(__GLIBC__)
-  constexpr int kThreshold = 4 << 20;
-  if (std::getenv("MALLOC_MMAP_THRESHOLD_") == nullptr) mallopt(M_MMAP_THRESHOLD, kThreshold);
-  if (std::getenv("MALLOC_TRIM_THRESHOLD_") == nullptr) mallopt(M_TRIM_THRESHOLD, kThreshold);
-#endif
-}
-
-// The default worker count of `cmkf campaign`: the CPUs this process may run on (its affinity
-// mask, as `nproc` counts them: a batch job's cpuset, not the whole node), shared among the MPI
-// ranks on this node. Results do not depend on it (docs/cli.md, "Monte Carlo campaigns": exactness).
-int default_threads() {
-  int cpus = 0;
-  cpu_set_t set;
-  CPU_ZERO(&set);
-  if (sched_getaffinity(0, sizeof set, &set) == 0) cpus = CPU_COUNT(&set);
-  if (cpus < 1) cpus = static_cast<int>(std::thread::hardware_concurrency());
-  int local_ranks = 1;
-  for (const char* v : {"OMPI_COMM_WORLD_LOCAL_SIZE", "MPI_LOCALNRANKS"})
-    if (const char* n = std::getenv(v); n != nullptr && std::atoi(n) > 0) {
-      local_ranks = std::atoi(n);
-      break;
-    }
-  return std::max(1, cpus / local_ranks);
-}
-
-sigset_t stop_signals() {
-  sigset_t set;
-  sigemptyset(&set);
-  sigaddset(&set, SIGINT);
-  sigaddset(&set, SIGTERM);
-  return set;
-}
-
-// Blocked from the first line of main, so that a signal sent while the command starts is held
-// (not the default action, which would end the process without a word) until the command
-// decides who takes it: the stop thread, or the campaign's handler (then unblocked).
-void hold_stop_signals() {
-  const sigset_t set = stop_signals();
-  pthread_sigmask(SIG_BLOCK, &set, nullptr);
-}
-void release_stop_signals() {
-  const sigset_t set = stop_signals();
-  pthread_sigmask(SIG_UNBLOCK, &set, nullptr);
-}
-
-// Every command outside MPI: SIGINT and SIGTERM are taken by a thread of their own, blocked in
-// every other thread (the mask is set before any other thread starts and is inherited), from
-// before the command reads its first input. Before the command puts an output in place, a stop
-// ends it with one line, exit code 130 and the folders as they were; after, the command
-// completes its outputs and ends with its own exit code (io::stop_on_signal;
-// docs/robustness.md, "Signals"). A campaign's computation takes the stop itself
-// (io::StopsTakenByWork): g_interrupted ends its runs within milliseconds, its checkpoints
-// kept. The thread keeps taking signals, so that a second one is not left pending either (it
-// ends the process at once).
-void stop_cleanly_on_signal() {
-  const sigset_t set = stop_signals();
-  std::thread([set] {
-    for (;;) {
-      int sig = 0;
-      sigwait(&set, &sig);
-      g_interrupted.store(true);
-      cmkf::io::stop_on_signal(sig == SIGTERM
-                                   ? "cmkf: terminated: outputs not yet complete were removed"
-                                   : "cmkf: interrupted: outputs not yet complete were removed");
-    }
-  }).detach();
-}
-
-int g_rank = 0;  // MPI rank: only rank 0 reports errors
-
-// An unsigned decimal integer in [lo, hi]: digits only, no sign, no overflow. (CLI11's own
-// conversion wraps "-1" to 2^64 - 1 and saturates a number too large for the type.)
-CLI::Validator whole_number_in(std::uint64_t lo, std::uint64_t hi) {
-  return CLI::Validator(
-      [lo, hi](std::string& v) -> std::string {
-        std::uint64_t x = 0;
-        const char* end = v.data() + v.size();
-        const auto [ptr, ec] = std::from_chars(v.data(), end, x);
-        if (v.empty() || ec == std::errc::invalid_argument || ptr != end)
-          return fmt::format("\"{}\" is not a whole number (digits only)", v);
-        if (ec == std::errc::result_out_of_range || x < lo || x > hi)
-          return fmt::format("{} is not in [{}, {}]", v, lo, hi);
-        return {};
-      },
-      fmt::format("INT in [{}, {}]", lo, hi));
-}
-
-constexpr auto kMaxSeed = static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
-
-// The message as one printable line: a NUL, newline or other control byte from the input
-// (a key, a file name, a --set value) is written as \xNN, so nothing is cut or split.
-std::string one_line(const std::string& text) {
-  std::string out;
-  out.reserve(text.size());
-  for (const char ch : text) {
-    const auto b = static_cast<unsigned char>(ch);
-    if (b < 0x20 || b == 0x7f) {
-      out += fmt::format("\\x{:02x}", b);
-    } else {
-      out.push_back(ch);
-    }
-  }
-  return out;
-}
-
-int report(const std::string& located) {
-  if (g_rank == 0) std::fprintf(stderr, "cmkf: error: %s\n", one_line(located).c_str());
-  return cmkf::io::kExitInputError;
-}
-
-}  // namespace
+using cmkf::cli::add_out_option;
+using cmkf::cli::add_requirements_option;
+using cmkf::cli::add_scenario_options;
+using cmkf::cli::finish;
+using cmkf::cli::interrupted;
+using cmkf::cli::kMaxSeed;
+using cmkf::cli::print_notes;
+using cmkf::cli::report;
+using cmkf::cli::whole_number_in;
 
 int main(int argc, char** argv) {
-  tune_allocator();
-  hold_stop_signals();
+  cmkf::cli::tune_allocator();
+  cmkf::cli::hold_stop_signals();
 #ifdef CMKF_HAVE_MPI
   std::unique_ptr<cmkf::mc::MpiSession> mpi;
   if (cmkf::mc::launched_by_mpi()) {
     mpi = std::make_unique<cmkf::mc::MpiSession>(argc, argv);
-    g_rank = mpi->transport().rank();
+    cmkf::cli::set_reporting_rank(mpi->transport().rank());
   }
 #else
   if (const char* n = std::getenv("OMPI_COMM_WORLD_SIZE"); n != nullptr && std::atoi(n) > 1) {
@@ -201,13 +77,10 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", cmkf::cli::version_line(),
                        "Print the version and the commit it was built from");
 
+  cmkf::cli::QuietFlags quiet;
   cmkf::mc::SimulateOptions sim;
   auto* s = app.add_subcommand("simulate", "Simulate the seed scenario's truth, IMU and fixes");
-  s->add_option("--scenario", sim.scenario, "\"seed\" (built-in) or a scenario TOML file")
-      ->capture_default_str();
-  s->add_option("--set", sim.sets,
-                "Override a key: KEY=VALUE with a TOML value, e.g. "
-                "--set truth.S_v=[2e-6,1e-6]");
+  add_scenario_options(s, sim.scenario, sim.sets);
   s->add_option("--seed", sim.seed, "Random seed (recorded in the outputs)")
       ->required()
       ->check(whole_number_in(0, kMaxSeed));
@@ -240,7 +113,7 @@ int main(int argc, char** argv) {
   e->add_option("--gate", est.gate,
                 "Innovation gate: edit a fix whose NIS exceeds the chi-square quantile 1 - P "
                 "(0 < P < 1; default: no gate)");
-  e->add_flag("--quiet", est.quiet, "Print nothing on success");
+  quiet.add(e, "Print nothing on success");
 
   auto* show = app.add_subcommand("show-scenario", "Print the built-in seed scenario (TOML)");
 
@@ -251,15 +124,13 @@ int main(int argc, char** argv) {
       "campaign",
       "Monte Carlo campaign: many runs of the scenario, reduced into ensemble.csv, runs.csv, "
       "blocks.csv, raw/run_NNNN.csv and campaign.json");
-  c->add_option("--scenario", camp.scenario, "\"seed\" (built-in) or a scenario TOML file")
-      ->capture_default_str();
-  c->add_option("--set", camp.sets, "Override a key: KEY=VALUE with a TOML value");
+  add_scenario_options(c, camp.scenario, camp.sets);
   auto* c_runs =
       c->add_option("--runs", camp_runs, "Number of runs (campaign.runs)")
           ->check(whole_number_in(cmkf::mc::kMinCampaignRuns, cmkf::mc::kMaxCampaignRuns));
   auto* c_seed = c->add_option("--seed", camp_seed, "Campaign seed (campaign.seed)")
                      ->check(whole_number_in(0, kMaxSeed));
-  camp.threads = default_threads();
+  camp.threads = cmkf::cli::default_threads();
   c->add_option("--threads", camp.threads,
                 "Worker threads (default: this process's CPUs, shared among the MPI ranks on "
                 "the node; results do not depend on it)")
@@ -268,8 +139,8 @@ int main(int argc, char** argv) {
                 "Compute shard K of M (0-based, K/M) and keep its checkpoints for `cmkf merge`");
   c->add_flag("--resume", camp.resume,
               "Continue the campaign in --out from its checkpoints (or start it)");
-  c->add_flag("--quiet", camp.quiet, "No progress line and no summary");
-  c->add_option("--out", camp.out, "Output directory")->required();
+  quiet.add(c, "No progress line and no summary");
+  add_out_option(c, camp.out);
   bool camp_no_verify = false, camp_no_report = false;
   c->add_flag("--no-verify", camp_no_verify,
               "Do not run `cmkf verify` (and the report) on the finished campaign");
@@ -282,10 +153,10 @@ int main(int argc, char** argv) {
   cmkf::mc::MergeOptions mrg;
   auto* m = app.add_subcommand("merge", "Merge shard directories into one campaign's outputs");
   m->add_option("dirs", mrg.inputs, "Shard directories (campaigns run with --shard)")->required();
-  m->add_option("--out", mrg.out, "Output directory")->required();
+  add_out_option(m, mrg.out);
   m->add_flag("--resume", mrg.resume,
               "Complete an interrupted merge into --out (or start it; a complete one is left)");
-  m->add_flag("--quiet", mrg.quiet, "Print nothing on success");
+  quiet.add(m, "Print nothing on success");
 
   cmkf::verification::VerifyCommandOptions ver;
   double ver_alpha = 0.0;
@@ -296,16 +167,14 @@ int main(int argc, char** argv) {
       "1 fail, 2 error)");
   v->add_option("dir", ver.dir, "Campaign directory, or `cmkf estimate`'s output directory")
       ->required();
-  v->add_option("--requirements", ver.verify.requirements,
-                "\"builtin\" (verification/requirements.toml) or a requirements TOML file")
-      ->capture_default_str();
+  add_requirements_option(v, ver.verify.requirements);
   auto* v_alpha = v->add_option("--alpha", ver_alpha,
                                 "Family-wise false-alarm probability (default: the file's "
                                 "alpha_family, 0.01)");
   v->add_option("--junit", ver.junit,
                 "Also write the checks as JUnit XML to FILE, outside DIR (a suite per "
                 "requirement, a test case per check)");
-  v->add_flag("--quiet", ver.quiet, "Print nothing");
+  quiet.add(v, "Print nothing");
 
   cmkf::reports::CompareCommandOptions cmp;
   auto* cp = app.add_subcommand(
@@ -314,8 +183,8 @@ int main(int argc, char** argv) {
       "(comparison.json, .csv, .md, .html, figures/compare_*.svg)");
   cp->add_option("DIR", cmp.dirs, "Campaign directories (with evidence.json), same seed")
       ->required();
-  cp->add_option("--out", cmp.out, "Output directory")->required();
-  cp->add_flag("--quiet", cmp.quiet, "Print nothing on success");
+  add_out_option(cp, cmp.out);
+  quiet.add(cp, "Print nothing on success");
 
   cmkf::verification::PlanCommandOptions pln;
   std::string pln_scenario = "seed";
@@ -326,9 +195,7 @@ int main(int argc, char** argv) {
       "plan",
       "Predict from the model, before any run, the detection probability of the configured "
       "filter's noise mismatch and the campaign size for a given power (plan.json, plan.md)");
-  pl->add_option("--scenario", pln_scenario, "\"seed\" (built-in) or a scenario TOML file")
-      ->capture_default_str();
-  pl->add_option("--set", pln_sets, "Override a key: KEY=VALUE with a TOML value");
+  add_scenario_options(pl, pln_scenario, pln_sets);
   pl->add_option("--power", pln.plan.power, "Detection probability to size the campaign for")
       ->capture_default_str();
   auto* pl_alpha = pl->add_option("--alpha", pln_alpha,
@@ -338,11 +205,9 @@ int main(int argc, char** argv) {
       pl->add_option("--runs", pln_runs,
                      "Also predict the detection at this size (default: campaign.runs)")
           ->check(whole_number_in(cmkf::mc::kMinCampaignRuns, cmkf::mc::kMaxCampaignRuns));
-  pl->add_option("--requirements", pln.plan.requirements,
-                 "\"builtin\" (verification/requirements.toml) or a requirements TOML file")
-      ->capture_default_str();
-  pl->add_option("--out", pln.out, "Output directory")->required();
-  pl->add_flag("--quiet", pln.quiet, "Print nothing on success");
+  add_requirements_option(pl, pln.plan.requirements);
+  add_out_option(pl, pln.out);
+  quiet.add(pl, "Print nothing on success");
 
   cmkf::reports::AllanCommandOptions aln;
   auto* al = app.add_subcommand(
@@ -354,17 +219,17 @@ int main(int argc, char** argv) {
                  "Also at this averaging time (s, a whole multiple of dt); beside the octaves");
   al->add_option("--confidence", aln.confidence, "Confidence of the intervals")
       ->capture_default_str();
-  al->add_option("--out", aln.out, "Output directory")->required();
-  al->add_flag("--quiet", aln.quiet, "Print nothing on success");
+  add_out_option(al, aln.out);
+  quiet.add(al, "Print nothing on success");
 
-  std::string pw_in, pw_out;
-  double pw_alpha = 0.01;
+  cmkf::verification::PowerSummaryCommandOptions pws;
   auto* pw = app.add_subcommand("power-summary",
                                 "Summarise a power study's results.csv into power.json and "
                                 "power.csv (rates with Clopper-Pearson intervals)");
-  pw->add_option("results", pw_in, "results.csv written by ci/power-study")->required();
-  pw->add_option("--out", pw_out, "Output directory")->required();
-  pw->add_option("--alpha", pw_alpha, "The verdicts' family-wise alpha")->capture_default_str();
+  pw->add_option("results", pws.results, "results.csv written by ci/power-study")->required();
+  add_out_option(pw, pws.out);
+  pw->add_option("--alpha", pws.alpha_family, "The verdicts' family-wise alpha")
+      ->capture_default_str();
 
   cmkf::reports::ReportCommandOptions rep;
   auto* r = app.add_subcommand("report",
@@ -372,7 +237,7 @@ int main(int argc, char** argv) {
                                "(report.html, report.md, figures/, manifest.sha256)");
   r->add_option("DIR", rep.dir, "Campaign directory (with evidence.json)")->required();
   r->add_flag("--pdf", rep.pdf, "Also print report.pdf with headless Chromium");
-  r->add_flag("--quiet", rep.quiet, "Print nothing on success");
+  quiet.add(r, "Print nothing on success");
 
   // An empty value (`--out ''`, `--duration ''`) is refused for every option that takes one:
   // CLI11 would pass the empty string on, or keep the default without a word.
@@ -410,13 +275,13 @@ int main(int argc, char** argv) {
     const bool under_mpi = false;
 #endif
     if (!under_mpi)
-      stop_cleanly_on_signal();
+      cmkf::cli::stop_cleanly_on_signal();
     else if (!c->parsed())
-      release_stop_signals();
-    if (s->parsed()) return cmkf::mc::run_simulate(sim);
+      cmkf::cli::release_stop_signals();
+    if (s->parsed()) return finish(cmkf::mc::run_simulate(sim), false, "simulate");
     if (e->parsed()) {
       est.command = command;
-      return cmkf::mc::run_estimate(est);
+      return finish(cmkf::mc::run_estimate(est), quiet("estimate"), "estimate");
     }
     if (show->parsed()) {
       std::fputs(cmkf::mc::seed_scenario_toml().c_str(), stdout);
@@ -426,18 +291,19 @@ int main(int argc, char** argv) {
       if (c_runs->count() > 0) camp.runs = camp_runs;
       if (c_seed->count() > 0) camp.seed = camp_seed;
       camp.command = command;
-      camp.progress = ::isatty(STDERR_FILENO) == 1;
+      if (::isatty(STDERR_FILENO) == 1 && !quiet("campaign"))
+        camp.progress = cmkf::cli::draw_progress;
 #ifdef CMKF_HAVE_MPI
       if (mpi) camp.transport = &mpi->transport();
 #endif
       if (camp.transport == nullptr) {
-        camp.stop = &g_interrupted;
+        camp.stop = &interrupted();
       } else {
-        release_stop_signals();  // under MPI the launcher's signals end every rank
+        cmkf::cli::release_stop_signals();  // under MPI the launcher's signals end every rank
       }
       // One campaign, then (unless told otherwise) its verdict, JUnit file and report.
       const auto one = [&](const cmkf::mc::CampaignOptions& o, const std::string& junit) {
-        const int rc = cmkf::mc::run_campaign(o);
+        const int rc = finish(cmkf::mc::run_campaign(o), quiet("campaign"), "campaign");
         const bool root_rank = o.transport == nullptr || o.transport->rank() == 0;
         if (rc != 0 || camp_no_verify || !o.shard.empty() || !root_rank) return rc;
         // A stop after the campaign's outputs were put in place: they are complete, and what
@@ -447,25 +313,25 @@ int main(int argc, char** argv) {
                        o.out.c_str(), what);
           return cmkf::io::kExitStopped;
         };
-        if (g_interrupted.load()) return stopped("`cmkf verify` was not run on it");
+        if (interrupted().load()) return stopped("`cmkf verify` was not run on it");
         // A whole campaign ends with its verdict (exit 0 pass, 1 fail).
         cmkf::verification::VerifyCommandOptions after;
         after.dir = o.out;
-        after.quiet = o.quiet;
         after.junit = junit;
-        const int verdict = cmkf::verification::run_verify(after);
-        if (!camp_no_report && g_interrupted.load())
+        const int verdict =
+            finish(cmkf::verification::run_verify(after), quiet("campaign"), "verify");
+        if (!camp_no_report && interrupted().load())
           return stopped("its verdict is in evidence.json; `cmkf report` was not run on it");
         if (!camp_no_report) {
           cmkf::reports::ReportCommandOptions ro;
           ro.dir = o.out;
-          ro.quiet = o.quiet;
-          const int rrc = cmkf::reports::run_report(ro);
+          const int rrc = finish(cmkf::reports::run_report(ro), quiet("campaign"), "report");
           if (rrc != 0) return rrc;
         }
         return verdict;
       };
-      const auto estimators = cmkf::mc::load_scenario(camp.scenario, camp.sets).filter.estimators;
+      const cmkf::mc::Scenario configured = cmkf::mc::load_scenario(camp.scenario, camp.sets);
+      const auto& estimators = configured.filter.estimators;
       // The JUnit file holds the verdict: refused, before any run, where there is none or it
       // cannot be written.
       if (!camp_junit.empty()) {
@@ -485,13 +351,16 @@ int main(int argc, char** argv) {
             "<command line>", 0,
             "a list of estimators runs as one campaign per estimator; shard or distribute each "
             "one on its own (--set filter.estimator=\"NAME\")");
+      // Each campaign runs under its estimator's current name: the notes on the names as given
+      // are printed here, once.
+      print_notes(configured.notes, quiet("campaign"));
       int worst = 0;
       std::vector<std::filesystem::path> dirs;
       for (const std::string& name : estimators) {
         cmkf::mc::CampaignOptions o = camp;
         o.sets.push_back(fmt::format("filter.estimator=\"{}\"", name));
         o.out = (std::filesystem::path(camp.out) / name).string();
-        if (!camp.quiet) fmt::print("estimator \"{}\": campaign in {}\n", name, o.out);
+        if (!quiet("campaign")) fmt::print("estimator \"{}\": campaign in {}\n", name, o.out);
         const int rc = one(o, {});
         if (rc != 0 && rc != 1) return rc;
         worst = std::max(worst, rc);
@@ -501,8 +370,7 @@ int main(int argc, char** argv) {
         cmkf::reports::CompareCommandOptions co;
         co.out = camp.out;
         for (const auto& d : dirs) co.dirs.push_back(d.string());
-        co.quiet = camp.quiet;
-        const int crc = cmkf::reports::run_compare(co);
+        const int crc = finish(cmkf::reports::run_compare(co), quiet("campaign"), "compare");
         if (crc != 0) return crc;
       }
       // One JUnit file for the comparison: a suite per estimator and requirement.
@@ -515,7 +383,7 @@ int main(int argc, char** argv) {
                   (dirs[i] / std::string(cmkf::io::files::kEvidenceJson)).string()),
               estimators[i]));
         cmkf::verification::write_junit(camp_junit, sources);
-        if (!camp.quiet) fmt::print("junit: {}\n", camp_junit);
+        if (!quiet("campaign")) fmt::print("junit: {}\n", camp_junit);
       }
       return worst;
     }
@@ -537,15 +405,16 @@ int main(int argc, char** argv) {
           rep.report.imu = std::move(samples);
         }
       }
-      return cmkf::reports::run_report(rep);
+      return finish(cmkf::reports::run_report(rep), quiet("report"), "report");
     }
-    if (cp->parsed()) return cmkf::reports::run_compare(cmp);
+    if (cp->parsed()) return finish(cmkf::reports::run_compare(cmp), quiet("compare"), "compare");
     if (v->parsed()) {
       if (v_alpha->count() > 0) ver.verify.alpha_family = ver_alpha;
-      return cmkf::verification::run_verify(ver);
+      return finish(cmkf::verification::run_verify(ver), quiet("verify"), "verify");
     }
     if (pl->parsed()) {
       const cmkf::mc::Scenario sc = cmkf::mc::load_scenario(pln_scenario, pln_sets);
+      print_notes(sc.notes, quiet("plan"));
       pln.campaign = cmkf::mc::planned_campaign(sc);
       nlohmann::json config = cmkf::mc::to_json(sc);
       config["campaign"] = cmkf::mc::campaign_to_json(sc.campaign);
@@ -553,7 +422,7 @@ int main(int argc, char** argv) {
       pln.plan.runs = pl_runs->count() > 0 ? pln_runs : sc.campaign.runs;
       pln.plan.max_runs = cmkf::mc::kMaxCampaignRuns;
       if (pl_alpha->count() > 0) pln.plan.alpha_family = pln_alpha;
-      return cmkf::verification::run_plan(pln);
+      return finish(cmkf::verification::run_plan(pln), quiet("plan"), "plan");
     }
     if (al->parsed()) {
       const cmkf::mc::ImuRecording rec = cmkf::mc::read_imu(aln.imu);
@@ -563,14 +432,14 @@ int main(int argc, char** argv) {
       aln.dv.assign(2, {});
       for (const auto& d : rec.dv)
         for (int a = 0; a < 2; ++a) aln.dv[static_cast<std::size_t>(a)].push_back(d(a));
-      return cmkf::reports::run_allan(aln);
+      return finish(cmkf::reports::run_allan(aln), quiet("allan"), "allan");
     }
     if (pw->parsed()) {
-      return cmkf::verification::run_power_summary(pw_in, pw_out, pw_alpha);
+      return finish(cmkf::verification::run_power_summary(pws), false, "power-summary");
     }
     if (m->parsed()) {
       mrg.command = command;
-      return cmkf::mc::run_merge(mrg);
+      return finish(cmkf::mc::run_merge(mrg), quiet("merge"), "merge");
     }
   } catch (const cmkf::io::InputError& err) {
     return report(err.what());

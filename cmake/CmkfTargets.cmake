@@ -51,7 +51,10 @@ function(cmkf_add_gtest name)
     cmkf_test_pch_target()
     target_precompile_headers(${name} REUSE_FROM cmkf_test_pch)
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}")
+  # NO_PRETTY_VALUES: a parameter's bytes (pointers among them) would otherwise become part of
+  # the test's name, a name that changes from build to build.
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 NO_PRETTY_VALUES
+                       PROPERTIES LABELS "${ARG_LABELS}")
 endfunction()
 
 # Shell tests that source the shared checks (cmake/tests/shell_checks.sh: the scratch folder,

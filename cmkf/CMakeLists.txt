@@ -16,7 +16,8 @@ add_library(cmkf_core
   src/sized_kalman_filter.cpp
   src/simulator.cpp
   src/noise_basis.cpp src/gls_estimator.cpp src/als_estimator.cpp src/vb_estimator.cpp
-  src/ml_estimator.cpp src/estimator_instances.cpp)
+  src/ml_estimator.cpp src/seed_ml_estimator.cpp src/estimator_instances.cpp
+  src/estimator_registry.cpp)
 add_library(cmkf::core ALIAS cmkf_core)
 # The sized Kalman table (sized_kalman_filter.hpp): fixed-size filters for 1-9 states and 1-4
 # measurements, about a third of this library's compile time (docs/build.md).

@@ -65,6 +65,60 @@ LtiCase conditioned_case(int max_states) {
   return c;
 }
 
+// K steps of the case's own noise and inputs, from x_0 ~ N(0, I).
+Record own_record(const LtiCase& c, int K) {
+  const DynamicModel model = c.model();
+  const int n = c.system.n;
+  return simulate(model.F(), model.B(), model.H(), c.Q(), model.R(), VectorX::Zero(n),
+                  MatrixX::Identity(n, n), K, *stream_seed());
+}
+
+// A conditioned case (up to 5 states) with its model and a record of min_steps..max_steps - 1
+// steps of its own noise, drawn in that order.
+struct RecordedCase {
+  LtiCase c;
+  DynamicModel model;
+  Record rec;
+};
+
+RecordedCase recorded_case(int min_steps, int max_steps) {
+  LtiCase c = conditioned_case(5);
+  DynamicModel model = c.model();
+  const int K = *rc::gen::inRange(min_steps, max_steps);
+  Record rec = own_record(c, K);
+  return {std::move(c), std::move(model), std::move(rec)};
+}
+
+// As recorded_case, with a change of state coordinates T (cond(T) <= 10) drawn after the case.
+struct TwoCoordinatesCase {
+  LtiCase c;
+  ConditionedMatrix T;
+  DynamicModel model;
+  Record rec;
+};
+
+TwoCoordinatesCase two_coordinates_case(int min_steps, int max_steps) {
+  LtiCase c = conditioned_case(5);
+  ConditionedMatrix T = *conditioned_matrix(c.system.n, 10.0);
+  DynamicModel model = c.model();
+  const int K = *rc::gen::inRange(min_steps, max_steps);
+  Record rec = own_record(c, K);
+  return {std::move(c), std::move(T), std::move(model), std::move(rec)};
+}
+
+// The same record fed to both estimators, started at z0: after each update `after_step()`.
+template <typename Estimator, typename AfterStep>
+void feed_both(Estimator& a, Estimator& b, const VectorX& z0, const Record& rec,
+               AfterStep&& after_step) {
+  a.start(z0);
+  b.start(z0);
+  for (std::size_t k = 1; k < rec.z.size(); ++k) {
+    a.update(rec.u[k - 1], rec.z[k]);
+    b.update(rec.u[k - 1], rec.z[k]);
+    after_step();
+  }
+}
+
 double relative_tolerance(const VectorX& theta, double relative = kRelative) {
   return relative * theta.cwiseAbs().maxCoeff();
 }
@@ -85,23 +139,12 @@ RC_GTEST_PROP(GlsProperty, ExactMomentsReturnTheta, ()) {
 // The same measurements and inputs through the model in two coordinate systems: the same
 // estimate at every step (weights at the same sample counts, from the same estimates).
 RC_GTEST_PROP(GlsProperty, EstimateInvariantUnderChangeOfStateCoordinates, ()) {
-  const LtiCase c = conditioned_case(5);
-  const auto T = *conditioned_matrix(c.system.n, 10.0);
-  const DynamicModel model = c.model();
-  const int K = *rc::gen::inRange(80, 200);
-  const Record rec =
-      simulate(model.F(), model.B(), model.H(), c.Q(), model.R(), VectorX::Zero(c.system.n),
-               MatrixX::Identity(c.system.n, c.system.n), K, *stream_seed());
+  const auto [c, T, model, rec] = two_coordinates_case(80, 200);
   GlsOptions o;
   o.lags = *rc::gen::inRange(1, 3);
   o.reweight_first = 32;  // at least one re-evaluation at an estimate within the record
   Gls a(model, c.theta, o), b(transformed(c, T), c.theta, o);
-  a.start(rec.z[0]);
-  b.start(rec.z[0]);
-  for (std::size_t k = 1; k < rec.z.size(); ++k) {
-    a.update(rec.u[k - 1], rec.z[k]);
-    b.update(rec.u[k - 1], rec.z[k]);
-  }
+  feed_both(a, b, rec.z[0], rec, [] {});
   RC_ASSERT(a.reweights() == b.reweights());
   RC_ASSERT(a.reweights() >= 2);
   // Invariance is GLS's with independent moments: where Omega is (nearly) singular the
@@ -133,27 +176,17 @@ RC_GTEST_PROP(AlsProperty, ExactMomentsReturnTheta, ()) {
 // The estimate in force always makes Q(theta) PSD (the constrained solve when the
 // least-squares one does not), in any coordinates the unconstrained estimate is the same.
 RC_GTEST_PROP(AlsProperty, InForceEstimateIsPsdAndCoordinateFree, ()) {
-  const LtiCase c = conditioned_case(5);
-  const auto T = *conditioned_matrix(c.system.n, 10.0);
-  const DynamicModel model = c.model();
-  const int K = *rc::gen::inRange(30, 120);
-  const Record rec =
-      simulate(model.F(), model.B(), model.H(), c.Q(), model.R(), VectorX::Zero(c.system.n),
-               MatrixX::Identity(c.system.n, c.system.n), K, *stream_seed());
+  const auto [c, T, model, rec] = two_coordinates_case(30, 120);
   AlsOptions o;
   o.lags = 3;
   o.solve_every = 10;
   Als a(model, c.theta, o), b(transformed(c, T), c.theta, o);
   // The start is ALS's one coordinate-dependent step (the minimum-norm state reproducing z_0,
   // forgotten by the stable filter only slowly): from z_0 = 0 both start at 0.
-  const VectorX z0 = VectorX::Zero(rec.z[0].size());
-  a.start(z0);
-  b.start(z0);
-  for (std::size_t k = 1; k < rec.z.size(); ++k) {
-    a.update(rec.u[k - 1], rec.z[k]);
-    b.update(rec.u[k - 1], rec.z[k]);
-    RC_ASSERT(admissible_theta(model, a.estimate().theta, Admissibility::PsdCovariance));
-  }
+  // (A structured binding is captured by an init-capture: C++20 allows it directly, clang 14 not.)
+  feed_both(a, b, VectorX::Zero(rec.z[0].size()), rec, [&a, &m = model] {
+    RC_ASSERT(admissible_theta(m, a.estimate().theta, Admissibility::PsdCovariance));
+  });
   RC_CLASSIFY(a.constrained_solves() > 0, "constrained solve used");
   require_close("unconstrained ALS estimate in both coordinates", a.unconstrained_theta(),
                 b.unconstrained_theta(), relative_tolerance(a.unconstrained_theta(), kInvariance),
@@ -164,12 +197,8 @@ RC_GTEST_PROP(AlsProperty, InForceEstimateIsPsdAndCoordinateFree, ()) {
 // prediction-only; the estimate in force is admissible and equals the raw value whenever that
 // was admissible; the raw value is the basis fit of Q_k (reported, never repaired).
 RC_GTEST_PROP(SageHusaProperty, BookkeepingIsExact, ()) {
-  const LtiCase c = conditioned_case(5);
-  const DynamicModel model = c.model();
+  const auto [c, model, rec] = recorded_case(20, 200);
   const int n = c.system.n, m = c.system.m;
-  const int K = *rc::gen::inRange(20, 200);
-  const Record rec = simulate(model.F(), model.B(), model.H(), c.Q(), model.R(), VectorX::Zero(n),
-                              MatrixX::Identity(n, n), K, *stream_seed());
   SageHusaOptions o;
   o.fading = *rc::gen::element(0.9, 0.99, 0.999);
   SageHusa est(model, c.theta, MatrixX::Zero(n, m), MatrixX::Identity(n, n), o);
@@ -199,12 +228,8 @@ RC_GTEST_PROP(SageHusaProperty, BookkeepingIsExact, ()) {
 // symmetric positive definite (a sum of the PD prior scale and PSD terms), and theta_latest
 // the basis fit of the running mean of Qhat_k.
 RC_GTEST_PROP(VbProperty, CovariancesStayPsdAndThetaIsTheFitOfTheMeanQ, ()) {
-  const LtiCase c = conditioned_case(5);
-  const DynamicModel model = c.model();
+  const auto [c, model, rec] = recorded_case(5, 100);
   const int n = c.system.n, m = c.system.m;
-  const int K = *rc::gen::inRange(5, 100);
-  const Record rec = simulate(model.F(), model.B(), model.H(), c.Q(), model.R(), VectorX::Zero(n),
-                              MatrixX::Identity(n, n), K, *stream_seed());
   VbOptions o;
   o.tau = *rc::gen::element(0.5, 3.0, 30.0);
   o.iterations = *rc::gen::inRange(1, 12);

@@ -49,9 +49,8 @@ RC_GTEST_PROP(CampaignProperty, ShardsMergedInAnyOrderEqualTheWholeCampaign, ())
   whole.runs = c.runs;
   whole.seed = c.seed;
   whole.threads = *uniform_int(1, 3);
-  whole.quiet = true;
   whole.out = dir / "whole";
-  RC_ASSERT(mc::run_campaign(whole) == 0);
+  RC_ASSERT(mc::run_campaign(whole).outcome == cmkf::io::Outcome::Done);
 
   mc::MergeOptions merge;
   for (int k = 0; k < shards; ++k) {
@@ -59,7 +58,7 @@ RC_GTEST_PROP(CampaignProperty, ShardsMergedInAnyOrderEqualTheWholeCampaign, ())
     part.threads = *uniform_int(1, 2);
     part.shard = fmt::format("{}/{}", k, shards);
     part.out = dir / fmt::format("shard{}", k);
-    RC_ASSERT(mc::run_campaign(part) == 0);
+    RC_ASSERT(mc::run_campaign(part).outcome == cmkf::io::Outcome::Done);
     merge.inputs.push_back(part.out);
   }
   // A random order of the shard directories: sort by random keys.
@@ -72,12 +71,11 @@ RC_GTEST_PROP(CampaignProperty, ShardsMergedInAnyOrderEqualTheWholeCampaign, ())
   std::vector<std::string> shuffled;
   for (std::size_t i : order) shuffled.push_back(merge.inputs[i]);
   merge.inputs = shuffled;
-  merge.quiet = true;
   merge.out = dir / "merged";
   RC_LOG() << "shards " << shards << ", merge order:";
   for (std::size_t i : order) RC_LOG() << " " << i;
   RC_LOG() << "\n";
-  RC_ASSERT(mc::run_merge(merge) == 0);
+  RC_ASSERT(mc::run_merge(merge).outcome == cmkf::io::Outcome::Done);
 
   const auto files = folded_files(dir.path() / "whole");
   RC_ASSERT(files.count("ensemble.csv") == 1);

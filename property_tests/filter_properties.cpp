@@ -1,4 +1,4 @@
-// Properties of the Kalman filter (seed eqs. (17), (23)-(27); Bar-Shalom, Li, Kirubarajan
+// Properties of the Kalman filter (paper eqs. (17), (23)-(27); Bar-Shalom, Li, Kirubarajan
 // 2001, ch. 5): covariance invariants, Joseph vs standard update, invariance of NEES and NIS
 // under state similarity, and statistical consistency with the true covariances.
 #include <gtest/gtest.h>
@@ -19,6 +19,21 @@ using Filter = KalmanFilter<Dynamic, Dynamic, Dynamic>;
 Record simulate(const FilterCase& c, std::uint64_t seed) {
   const DynamicModel m = c.lti.model();
   return property::simulate(m.F(), m.B(), m.H(), c.lti.Q(), m.R(), c.x0, c.P0.M, c.steps, seed);
+}
+
+/// The filter of case c with the true covariances, started from the true prior, run over steps
+/// 1..K of rec: after each step's predict, `at_step(k, kf)` inspects the prediction and makes
+/// the update. Returns the filter after step K.
+template <typename AtStep>
+Filter run_true_filter(const FilterCase& c, const Record& rec, int K, AtStep&& at_step) {
+  const MatrixX Q = c.lti.Q();
+  Filter kf(c.lti.model(), c.x0, c.P0.M);
+  for (int k = 1; k <= K; ++k) {
+    const auto kk = static_cast<std::size_t>(k);
+    kf.predict(rec.u[kk - 1], Q);
+    at_step(kk, kf);
+  }
+  return kf;
 }
 
 /// Two-sided chi-square region of a sum of `dof` unit-variance squared Gaussians at
@@ -43,18 +58,14 @@ RC_GTEST_PROP(KalmanFilterProperty, CovarianceStaysSymmetricPsdAndShrinksOnUpdat
   const auto c = *filter_case(12, 50);
   const DynamicModel m = c.lti.model();
   const Record rec = simulate(c, c.seed);
-  const MatrixX Q = c.lti.Q();
-  Filter kf(m, c.x0, c.P0.M);
   const double nm = static_cast<double>(c.lti.system.n + c.lti.system.m);
   const double h2 = norm2(m.H()) * norm2(m.H());
-  for (int k = 1; k <= c.steps; ++k) {
-    const auto kk = static_cast<std::size_t>(k);
-    kf.predict(rec.u[kk - 1], Q);
+  run_true_filter(c, rec, c.steps, [&](std::size_t k, Filter& kf) {
     const MatrixX prior = kf.P();
     RC_ASSERT(prior == prior.transpose());
     const double pn = norm2(prior);
     RC_ASSERT(min_eigenvalue(prior) >= -8.0 * nm * kEps * pn);
-    const Innovation<Dynamic>& inn = kf.update(rec.z[kk]);
+    const Innovation<Dynamic>& inn = kf.update(rec.z[k]);
     RC_ASSERT(inn.nis >= 0.0);
     const MatrixX& post = kf.P();
     RC_ASSERT(post == post.transpose());
@@ -71,7 +82,7 @@ RC_GTEST_PROP(KalmanFilterProperty, CovarianceStaysSymmetricPsdAndShrinksOnUpdat
       RC_FAIL("update increased P at k = " + std::to_string(k) +
               ": lambda_min(P- - P+) = " + format_double(shrink) + " < -" + format_double(tol) +
               "\nP- = " + format_matrix(prior) + "\nP+ = " + format_matrix(post));
-  }
+  });
 }
 
 // At the optimal gain the Joseph and the standard update give the same posterior: from the
@@ -176,16 +187,10 @@ RC_GTEST_PROP(KalmanFilterProperty, NeesAndNisInvariantUnderSimilarity, ()) {
 // two-sided test at false-alarm rate 1e-6.
 RC_GTEST_PROP(KalmanFilterProperty, TrueCovariancesGiveChiSquareNis, ()) {
   const auto c = *filter_case(12, 200);
-  const DynamicModel m = c.lti.model();
   const Record rec = simulate(c, c.seed);
-  const MatrixX Q = c.lti.Q();
-  Filter kf(m, c.x0, c.P0.M);
   double sum = 0.0;
-  for (int k = 1; k <= c.steps; ++k) {
-    const auto kk = static_cast<std::size_t>(k);
-    kf.predict(rec.u[kk - 1], Q);
-    sum += kf.update(rec.z[kk]).nis;
-  }
+  run_true_filter(c, rec, c.steps,
+                  [&](std::size_t k, Filter& kf) { sum += kf.update(rec.z[k]).nis; });
   const double dof = static_cast<double>(c.steps * c.lti.system.m);
   const auto [lo, hi] = chi2_region(dof, kAlpha);
   RC_LOG() << "sum NIS = " << sum << ", chi2(" << dof << ") region [" << lo << ", " << hi << "]\n";
@@ -200,18 +205,12 @@ RC_GTEST_PROP(KalmanFilterProperty, TrueCovariancesGiveChiSquareMonteCarloNees, 
   const auto c = *filter_case(12, 60);
   const int step = *uniform_int(1, c.steps);
   constexpr int kRuns = 16;
-  const DynamicModel m = c.lti.model();
-  const MatrixX Q = c.lti.Q();
   double sum = 0.0;
   for (int r = 0; r < kRuns; ++r) {
     // Distinct Philox keys give independent streams.
     const Record rec = simulate(c, c.seed + static_cast<std::uint64_t>(r) * 0x9E3779B97F4A7C15ULL);
-    Filter kf(m, c.x0, c.P0.M);
-    for (int k = 1; k <= step; ++k) {
-      const auto kk = static_cast<std::size_t>(k);
-      kf.predict(rec.u[kk - 1], Q);
-      kf.update(rec.z[kk]);
-    }
+    const Filter kf =
+        run_true_filter(c, rec, step, [&](std::size_t k, Filter& f) { f.update(rec.z[k]); });
     sum += kf.nees(rec.x[static_cast<std::size_t>(step)]);
   }
   const double dof = static_cast<double>(kRuns * c.lti.system.n);

@@ -217,25 +217,29 @@ inline void showValue(const ConstructedPair& p, std::ostream& os) {
      << ",\n F = " << format_matrix(p.F) << ",\n H = " << format_matrix(p.H) << "}";
 }
 
-inline ConstructedPair from(const ObservableSystem& s) {
+/// What either kind of system gives a pair: (F, H) and cond(T) of its hiding similarity.
+template <typename System>
+ConstructedPair pair_of(const System& s) {
   ConstructedPair p;
   p.F = s.F;
   p.H = s.H;
-  p.observable = true;
-  p.index = s.index;
-  p.condition_bound =
-      s.S.condition * condition_number(observability_matrix(s.F0, s.H0, s.index)) * s.T.condition;
   p.transform_condition = s.T.condition;
   return p;
 }
 
+inline ConstructedPair from(const ObservableSystem& s) {
+  ConstructedPair p = pair_of(s);
+  p.observable = true;
+  p.index = s.index;
+  p.condition_bound =
+      s.S.condition * condition_number(observability_matrix(s.F0, s.H0, s.index)) * s.T.condition;
+  return p;
+}
+
 inline ConstructedPair from(const UnobservableSystem& s) {
-  ConstructedPair p;
-  p.F = s.F;
-  p.H = s.H;
+  ConstructedPair p = pair_of(s);
   p.index = s.n;
   p.unobservable = s.unobservable;
-  p.transform_condition = s.T.condition;
   return p;
 }
 

@@ -45,29 +45,24 @@ inline std::string format_double(double v) {
 /// Which CSV file of the CLI formats (docs/cli.md, "File formats").
 enum class CsvFile { Imu, Fixes, Truth };
 
-inline std::vector<std::string> csv_columns(CsvFile f) {
-  switch (f) {
-    case CsvFile::Imu:
-      return {"t", "dv_x", "dv_y"};
-    case CsvFile::Fixes:
-      return {"t", "r_x", "v_x", "r_y", "v_y"};
-    case CsvFile::Truth:
-      return {"t", "r_x", "v_x", "b_x", "r_y", "v_y", "b_y"};
-  }
-  return {};
+/// A CSV file's name and columns, one row per CsvFile in its order.
+struct CsvFormat {
+  const char* name;
+  std::vector<std::string> columns;
+};
+
+inline const CsvFormat& csv_format(CsvFile f) {
+  static const CsvFormat kFormats[] = {
+      {"imu.csv", {"t", "dv_x", "dv_y"}},
+      {"fixes.csv", {"t", "r_x", "v_x", "r_y", "v_y"}},
+      {"truth.csv", {"t", "r_x", "v_x", "b_x", "r_y", "v_y", "b_y"}},
+  };
+  return kFormats[static_cast<std::size_t>(f)];
 }
 
-inline const char* csv_name(CsvFile f) {
-  switch (f) {
-    case CsvFile::Imu:
-      return "imu.csv";
-    case CsvFile::Fixes:
-      return "fixes.csv";
-    case CsvFile::Truth:
-      return "truth.csv";
-  }
-  return "?";
-}
+inline std::vector<std::string> csv_columns(CsvFile f) { return csv_format(f).columns; }
+
+inline const char* csv_name(CsvFile f) { return csv_format(f).name; }
 
 inline void showValue(CsvFile f, std::ostream& os) { os << csv_name(f); }
 
@@ -134,58 +129,48 @@ inline rc::Gen<TextCase> corrupt_csv(CsvFile f, TextCase valid) {
       }
       return s;
     };
+    // A column index in [first, ncols); NonFinite starts at 1 to leave the time column alone.
+    auto column = [&](int first) {
+      return static_cast<std::size_t>(*uniform_int(first, static_cast<int>(ncols) - 1));
+    };
+    // Line i (0 is the header) rewritten with `edit` applied to its fields: the one defect.
+    auto edit_line = [&](int i, std::string defect, auto edit) {
+      auto v = fields(i);
+      edit(v);
+      lines[static_cast<std::size_t>(i)] = join(v);
+      c.bad_line = i + 1;
+      c.defect = std::move(defect);
+    };
+    using Fields = std::vector<std::string>;
     switch (d) {
-      case Header: {
-        auto h = fields(0);
-        const auto j = static_cast<std::size_t>(*uniform_int(0, static_cast<int>(ncols) - 1));
-        h[j] = *rc::gen::element<std::string>("time", "dvx", "x", "", h[j] + "_");
-        lines[0] = join(h);
-        c.bad_line = 1;
-        c.defect = "header is not " + join(csv_columns(f));
+      case Header:
+        edit_line(0, "header is not " + join(csv_columns(f)), [&](Fields& h) {
+          const auto j = column(0);
+          h[j] = *rc::gen::element<std::string>("time", "dvx", "x", "", h[j] + "_");
+        });
         break;
-      }
-      case Missing: {
-        auto v = fields(row);
-        v.pop_back();
-        lines[static_cast<std::size_t>(row)] = join(v);
-        c.bad_line = row + 1;
-        c.defect = "row has too few fields";
+      case Missing:
+        edit_line(row, "row has too few fields", [](Fields& v) { v.pop_back(); });
         break;
-      }
-      case Extra: {
-        auto v = fields(row);
-        v.push_back("0");
-        lines[static_cast<std::size_t>(row)] = join(v);
-        c.bad_line = row + 1;
-        c.defect = "row has too many fields";
+      case Extra:
+        edit_line(row, "row has too many fields", [](Fields& v) { v.push_back("0"); });
         break;
-      }
-      case NonNumeric: {
-        auto v = fields(row);
-        const auto j = static_cast<std::size_t>(*uniform_int(0, static_cast<int>(ncols) - 1));
-        v[j] = *rc::gen::element<std::string>("abc", "1.0x", "", "--1", "1e", "1.5.2");
-        lines[static_cast<std::size_t>(row)] = join(v);
-        c.bad_line = row + 1;
-        c.defect = "field is not a number";
+      case NonNumeric:
+        edit_line(row, "field is not a number", [&](Fields& v) {
+          const auto j = column(0);  // drawn first: the order of the draws fixes what a seed gives
+          v[j] = *rc::gen::element<std::string>("abc", "1.0x", "", "--1", "1e", "1.5.2");
+        });
         break;
-      }
-      case NonFinite: {
-        auto v = fields(row);
-        const auto j = static_cast<std::size_t>(*uniform_int(1, static_cast<int>(ncols) - 1));
-        v[j] = *rc::gen::element<std::string>("nan", "NaN", "inf", "-inf", "1e999");
-        lines[static_cast<std::size_t>(row)] = join(v);
-        c.bad_line = row + 1;
-        c.defect = "field is not finite";
+      case NonFinite:
+        edit_line(row, "field is not finite", [&](Fields& v) {
+          const auto j = column(1);  // drawn first: the order of the draws fixes what a seed gives
+          v[j] = *rc::gen::element<std::string>("nan", "NaN", "inf", "-inf", "1e999");
+        });
         break;
-      }
       case TimeOrder: {
         // Row >= 2: repeat the previous row's time (zero step), not uniform.
         const int r2 = std::max(row, 2);
-        auto v = fields(r2);
-        v[0] = fields(r2 - 1)[0];
-        lines[static_cast<std::size_t>(r2)] = join(v);
-        c.bad_line = r2 + 1;
-        c.defect = "time does not advance by dt";
+        edit_line(r2, "time does not advance by dt", [&](Fields& v) { v[0] = fields(r2 - 1)[0]; });
         break;
       }
       case Empty: {
@@ -320,29 +305,28 @@ inline std::vector<TomlKey> scenario_schema() {
     k.hi = hi;
     return k;
   };
-  return {number("", "dt", 0),
-          number("", "duration", 0),
-          number("truth", "S_v", 2),
-          number("truth", "sigma_ss", 2),
-          number("truth", "tau", 2),
-          number("truth", "R_diag", 4),
-          choice("truth", "vrw_shape", {"gaussian", "student_t4"}),
-          integer("truth", "fix_delay", 0, 1000),
-          number("truth.profile", "radius", 0),
-          number("truth.profile", "period", 0),
-          number("filter", "S_v0", 2),
-          number("filter", "sigma_ss", 2),
-          number("filter", "tau", 2),
-          number("filter", "R_diag", 4),
-          choice("filter", "estimator", {"seed", "fixed"}),
-          choice("filter", "qa_form", {"note", "paper"}),
-          integer("campaign", "runs", kSchemaRunsLo, kSchemaRunsHi),
-          integer("campaign", "seed", 0, kMax),
-          integer("campaign", "record_every", 1, kMax),
-          integer("campaign", "raw_runs", 0, kMax),
-          integer("campaign", "raw_every", 1, kMax),
-          number("campaign", "block", 0),
-          integer("campaign", "chunk_runs", 1, kSchemaChunkRunsHi)};
+  // [truth] and [filter] hold the same noise model (docs/cli.md, "Scenario keys"): the rate
+  // `s_v` (S_v, for the filter its start S_v0), sigma_ss and tau per axis, R_diag per fix entry.
+  auto noise = [&](const std::string& table, const std::string& s_v) {
+    return std::vector<TomlKey>{number(table, s_v, 2), number(table, "sigma_ss", 2),
+                                number(table, "tau", 2), number(table, "R_diag", 4)};
+  };
+  std::vector<TomlKey> keys{number("", "dt", 0), number("", "duration", 0)};
+  auto add = [&keys](std::vector<TomlKey> more) {
+    keys.insert(keys.end(), more.begin(), more.end());
+  };
+  add(noise("truth", "S_v"));
+  add({choice("truth", "vrw_shape", {"gaussian", "student_t4"}),
+       integer("truth", "fix_delay", 0, 1000), number("truth.profile", "radius", 0),
+       number("truth.profile", "period", 0)});
+  add(noise("filter", "S_v0"));
+  add({choice("filter", "estimator", {"cm", "fixed"}),
+       choice("filter", "qa_form", {"note", "paper"}),
+       integer("campaign", "runs", kSchemaRunsLo, kSchemaRunsHi),
+       integer("campaign", "seed", 0, kMax), integer("campaign", "record_every", 1, kMax),
+       integer("campaign", "raw_runs", 0, kMax), integer("campaign", "raw_every", 1, kMax),
+       number("campaign", "block", 0), integer("campaign", "chunk_runs", 1, kSchemaChunkRunsHi)});
+  return keys;
 }
 
 /// A valid value (TOML text) of key `k` on its own: a string among its choices, an integer in its
@@ -472,47 +456,51 @@ inline rc::Gen<TextCase> invalid_toml() {
     }
     const Defect d = *rc::gen::elementOf(defects);
     c.bad_line = at + 1;
+    // The defects of the TOML syntax itself, refused before any key is looked at.
+    c.syntax_error = d == Unterminated || d == MissingEquals || d == BareWord ||
+                     d == UnclosedArray || d == Duplicate;
+    // The reader's reason for each defect, in the order of Defect.
+    static const char* const kReason[] = {"unterminated string",
+                                          "missing '='",
+                                          "bare word is not a value",
+                                          "unclosed array",
+                                          "duplicate key",
+                                          "unknown key",
+                                          "wrong type",
+                                          "wrong array length",
+                                          "value must be positive",
+                                          "string is not one of its choices",
+                                          "integer out of range",
+                                          "not an integer"};
+    c.defect = kReason[d];
     switch (d) {
       case Unterminated:
         line = key + " = \"abc";
-        c.syntax_error = true;
-        c.defect = "unterminated string";
         break;
       case MissingEquals:
         line = key + " " + value;
-        c.syntax_error = true;
-        c.defect = "missing '='";
         break;
       case BareWord:
         line = key + " = fast";
-        c.syntax_error = true;
-        c.defect = "bare word is not a value";
         break;
       case UnclosedArray:
         line = key + " = " + value.substr(0, value.size() - 1);
-        c.syntax_error = true;
-        c.defect = "unclosed array";
         // TOML allows multi-line arrays: the error shows where the array should have closed.
         c.line_is_lower_bound = true;
         break;
       case Duplicate:
         lines.insert(lines.begin() + at + 1, line);
         c.bad_line = at + 2;
-        c.syntax_error = true;
-        c.defect = "duplicate key";
         break;
       case UnknownKey:
         line = key + "_typo = " + value;
-        c.defect = "unknown key";
         break;
       case WrongType:
         line = key + " = " + (is_string ? std::string("1.5") : std::string("\"1.5\""));
-        c.defect = "wrong type";
         break;
       case WrongLength: {
         const std::string inner = value.substr(1, value.size() - 2);
         line = key + " = [" + inner + ", 1.0]";
-        c.defect = "wrong array length";
         break;
       }
       case NonPositive:
@@ -521,23 +509,19 @@ inline rc::Gen<TextCase> invalid_toml() {
         line = key + " = " +
                (key == "radius" ? *rc::gen::element<std::string>("-1.0", "-1e-9")
                                 : *rc::gen::element<std::string>("0.0", "-1.0", "-1e-9"));
-        c.defect = "value must be positive";
         break;
       case NotAChoice:
         line = key + " = " +
                *rc::gen::element<std::string>("\"\"", "\"Seed\"", "\"other\"", "\"note \"");
-        c.defect = "string is not one of its choices";
         break;
       case OutOfRange: {
         std::vector<std::int64_t> out{spec.lo - 1};
         if (spec.hi < std::numeric_limits<std::int64_t>::max()) out.push_back(spec.hi + 1);
         line = key + " = " + std::to_string(*rc::gen::elementOf(out));
-        c.defect = "integer out of range";
         break;
       }
       case NotAnInteger:
         line = key + " = " + *rc::gen::element<std::string>("1.5", "2.0", "1e3");
-        c.defect = "not an integer";
         break;
     }
     c.text.clear();
@@ -596,7 +580,7 @@ inline rc::Gen<SmallCampaign> small_campaign() {
         fmt::format("campaign.raw_runs={}", *uniform_int(0, static_cast<int>(c.runs))),
         fmt::format("campaign.raw_every={}", *uniform_int(1, 5)),
         fmt::format("campaign.block={}", *rc::gen::element(0.3, 1.0, 60.0)),
-        fmt::format("filter.estimator=\"{}\"", *rc::gen::element<std::string>("seed", "fixed")),
+        fmt::format("filter.estimator=\"{}\"", *rc::gen::element<std::string>("cm", "fixed")),
         fmt::format("truth.vrw_shape=\"{}\"",
                     *rc::gen::element<std::string>("gaussian", "student_t4")),
         fmt::format("truth.fix_delay={}", *uniform_int(0, 2))};

@@ -85,6 +85,27 @@ DesignConditioning conditioning(const MatrixX& design) {
 /// construction; cases whose design is this ill-conditioned (or worse) are discarded and counted.
 constexpr double kMaxDesignCondition = 1e8;
 
+/// A random LTI case with its MA(l) form, lag-0 moment model and design conditioning; a case
+/// whose design is worse conditioned than kMaxDesignCondition is discarded and counted.
+struct MomentCase {
+  LtiCase c;
+  DynamicModel model;
+  MovingAverageForm ma;
+  MomentModel mm;
+  DesignConditioning dc;
+};
+
+MomentCase conditioned_moment_case() {
+  LtiCase c = *lti_case();
+  DynamicModel model = c.model();
+  MovingAverageForm ma = moving_average_form(model);
+  MomentModel mm = lag0_moment_model(ma, model);
+  const DesignConditioning dc = conditioning(mm.design);
+  RC_CLASSIFY(dc.condition > kMaxDesignCondition, "discarded: cond(D) > 1e8");
+  RC_PRE(dc.condition <= kMaxDesignCondition);
+  return {std::move(c), std::move(model), std::move(ma), std::move(mm), dc};
+}
+
 // ---------------------------------------------------------------------------------------------
 // MA(l) form of Z
 // ---------------------------------------------------------------------------------------------
@@ -202,13 +223,7 @@ RC_GTEST_PROP(MovingAverageProperty, MomentModelCovariantUnderSimilarity, ()) {
 // vec Gamma(0) (gamma_k |Gamma_mag|) and of the pseudo-inverse (eps cond(D) |D^+| |b|),
 // mapped through |D^+| = 1 / sigma_min(D).
 RC_GTEST_PROP(CovarianceMatchingProperty, ExactMomentsReturnTheta, ()) {
-  const auto c = *lti_case();
-  const DynamicModel model = c.model();
-  const MovingAverageForm ma = moving_average_form(model);
-  const MomentModel mm = lag0_moment_model(ma, model);
-  const DesignConditioning dc = conditioning(mm.design);
-  RC_CLASSIFY(dc.condition > kMaxDesignCondition, "discarded: cond(D) > 1e8");
-  RC_PRE(dc.condition <= kMaxDesignCondition);
+  const auto [c, model, ma, mm, dc] = conditioned_moment_case();
   RC_TAG(ma.window);
   const Estimator est(model, c.theta);
   const MatrixX gamma0 = autocovariance(ma, c.Q(), c.R.M, 0);
@@ -230,13 +245,7 @@ RC_GTEST_PROP(CovarianceMatchingProperty, ExactMomentsReturnTheta, ()) {
 // the difference is bounded by twice the LS forward error,
 // eps (cond(D) + cond(D)^2 |r| / (|D| |theta|)) |theta| (Golub & Van Loan, thm 5.3.1).
 RC_GTEST_PROP(CovarianceMatchingProperty, DenseAndSparseBackendsAgree, ()) {
-  const auto c = *lti_case();
-  const DynamicModel model = c.model();
-  const MovingAverageForm ma = moving_average_form(model);
-  const MomentModel mm = lag0_moment_model(ma, model);
-  const DesignConditioning dc = conditioning(mm.design);
-  RC_CLASSIFY(dc.condition > kMaxDesignCondition, "discarded: cond(D) > 1e8");
-  RC_PRE(dc.condition <= kMaxDesignCondition);
+  const auto [c, model, ma, mm, dc] = conditioned_moment_case();
   CovarianceMatchingOptions dense, sparse;
   dense.least_squares.backend = LeastSquaresBackend::Dense;
   sparse.least_squares.backend = LeastSquaresBackend::SparseQR;
@@ -259,6 +268,23 @@ RC_GTEST_PROP(CovarianceMatchingProperty, DenseAndSparseBackendsAgree, ()) {
                 "2 * 8 rows eps (cond(D) + cond(D)^2 |r| / (|D| |theta|)) |theta|");
 }
 
+/// `construct` (an estimator's construction) throws an Error saying "not identifiable" and
+/// `expected`; `accepted` is the failure when it throws nothing.
+template <typename Construct>
+void require_refused_as_unidentifiable(Construct construct, const std::string& expected,
+                                       const std::string& accepted) {
+  try {
+    construct();
+    RC_FAIL(accepted);
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    RC_LOG() << what << "\n";
+    require(what.find("not identifiable") != std::string::npos &&
+                what.find(expected) != std::string::npos,
+            "refusal does not say \"not identifiable ... " + expected + "\": " + what);
+  }
+}
+
 // A basis with a dependent member (duplicated, proportional or a positive combination) is
 // refused by the estimator, by both backends, as not identifiable with a message naming the
 // rank; the rank is at most the number of independent members and equals the rank analyze()
@@ -277,16 +303,8 @@ RC_GTEST_PROP(CovarianceMatchingProperty, UnidentifiableBasisRefusedNamingRank, 
     // More unknowns than the n^2 rows of the design (n = 1 with two members): refused before
     // any rank is computed, by the row-count check, in the words of the rank check.
     const std::string expected = fmt::format("rank at most {} of {} unknowns", n * n, p);
-    try {
-      const Estimator est(model, c.theta);
-      RC_FAIL("an estimator with more parameters than n^2 was accepted");
-    } catch (const Error& e) {
-      const std::string what = e.what();
-      RC_LOG() << what << "\n";
-      require(what.find("not identifiable") != std::string::npos &&
-                  what.find(expected) != std::string::npos,
-              "refusal does not say \"not identifiable ... " + expected + "\": " + what);
-    }
+    require_refused_as_unidentifiable([&] { const Estimator est(model, c.theta); }, expected,
+                                      "an estimator with more parameters than n^2 was accepted");
     return;
   }
   for (const auto backend : {LeastSquaresBackend::Dense, LeastSquaresBackend::SparseQR}) {
@@ -299,16 +317,9 @@ RC_GTEST_PROP(CovarianceMatchingProperty, UnidentifiableBasisRefusedNamingRank, 
     RC_ASSERT(!s.full_rank);
     RC_ASSERT(s.rank <= c.basis.independent);
     const std::string expected = fmt::format("rank {} of {} unknowns", s.rank, p);
-    try {
-      const Estimator est(model, c.theta, o);
-      RC_FAIL(name + " backend accepted an unidentifiable basis; expected \"" + expected + "\"");
-    } catch (const Error& e) {
-      const std::string what = e.what();
-      RC_LOG() << what << "\n";
-      require(what.find("not identifiable") != std::string::npos &&
-                  what.find(expected) != std::string::npos,
-              "refusal does not say \"not identifiable ... " + expected + "\": " + what);
-    }
+    require_refused_as_unidentifiable(
+        [&] { const Estimator est(model, c.theta, o); }, expected,
+        name + " backend accepted an unidentifiable basis; expected \"" + expected + "\"");
   }
 }
 
@@ -325,14 +336,7 @@ RC_GTEST_PROP(CovarianceMatchingProperty, NoteExampleRank4Of6InAnyCoordinates, (
   F << .8, .2, 0, .3, .5, 0, .1, .9, .7;
   H << 1, 0, 1, 0, 1, 0;
   // PSD members spanning all symmetric 3x3 matrices: e_i e_i^T and (e_i + e_j)(e_i + e_j)^T.
-  std::vector<MatrixX> phi;
-  const MatrixX I = MatrixX::Identity(3, 3);
-  for (int i = 0; i < 3; ++i) phi.push_back(I.col(i) * I.col(i).transpose());
-  for (int i = 0; i < 3; ++i)
-    for (int j = i + 1; j < 3; ++j) {
-      const VectorX g = I.col(i) + I.col(j);
-      phi.push_back(g * g.transpose());
-    }
+  std::vector<MatrixX> phi = cmkf::symmetric_psd_basis(3);
   for (auto& p : phi) {
     const MatrixX q = T.inverse * p * T.inverse.transpose();
     p = 0.5 * (q + q.transpose());

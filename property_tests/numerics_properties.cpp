@@ -97,22 +97,16 @@ RC_GTEST_PROP(DetMathProperty, Expm1WithinDocumentedUlp, ()) {
 RC_GTEST_PROP(DetMathProperty, SinCosWithinTwoUlp, ()) {
   const auto b =
       *rc::gen::oneOf(uniform_doubles(1e6), small_doubles(1.0), near_multiples_of_half_pi(636619));
-  require_ulps(
-      "det::sincos (sin)", b, 2.0,
-      [](double x) {
-        double s = 0.0, c = 0.0;
-        det::sincos(x, s, c);
-        return s;
-      },
-      [](long double x) { return std::sin(x); });
-  require_ulps(
-      "det::sincos (cos)", b, 2.0,
-      [](double x) {
-        double s = 0.0, c = 0.0;
-        det::sincos(x, s, c);
-        return c;
-      },
-      [](long double x) { return std::cos(x); });
+  // One output of det::sincos: its sine, or its cosine.
+  auto part = [](bool sine) {
+    return [sine](double x) {
+      double s = 0.0, c = 0.0;
+      det::sincos(x, s, c);
+      return sine ? s : c;
+    };
+  };
+  require_ulps("det::sincos (sin)", b, 2.0, part(true), [](long double x) { return std::sin(x); });
+  require_ulps("det::sincos (cos)", b, 2.0, part(false), [](long double x) { return std::cos(x); });
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -1,5 +1,5 @@
 // Properties of the seed accelerometer model over its whole parameter range (docs/math.md, "The
-// seed model and the Q_a correction"; seed eqs. (6), (7), (12), (17)): observability and
+// seed model and the Q_a correction"; paper eqs. (6), (7), (12), (17)): observability and
 // identifiability for any dt > 0, tau > 0, the discretisation, and the consistency of the truth
 // simulator with the filter's model.
 #include <gtest/gtest.h>
@@ -70,7 +70,7 @@ RC_GTEST_PROP(SeedModelProperty, ThetaIdentifiableAndExactMomentsReturnIt, ()) {
                 "8 eps / sigma_min(D) [k cond(O) |Gamma_mag|_F + cond(D) (|Gamma0|_F + |K0|_F)]");
 }
 
-// The truth transition is F = expm(A dt) with A = [0 1 0; 0 0 0; 0 0 -1/tau] (seed eq. 6).
+// The truth transition is F = expm(A dt) with A = [0 1 0; 0 0 0; 0 0 -1/tau] (paper eq. 6).
 // Scaling-and-squaring Pade has relative error ~ eps per squaring over |A dt|; det::exp is
 // within 2 ulp: tolerance 16 eps (1 + |A dt|_1) |F|_1.
 RC_GTEST_PROP(SeedModelProperty, TruthTransitionIsMatrixExponential, ()) {
@@ -123,7 +123,7 @@ RC_GTEST_PROP(SeedModelProperty, FilterTransitionAndTwoAxisStructure, ()) {
   }
 }
 
-// The bias noise formula Q_b = (1 - exp(-2T/tau)) sigma^2 (seed eq. 7) equals the integral of
+// The bias noise formula Q_b = (1 - exp(-2T/tau)) sigma^2 (paper eq. 7) equals the integral of
 // the Ornstein-Uhlenbeck process' noise over a step, int_0^T exp(-2s/tau) (2 sigma^2 / tau) ds,
 // by composite 20-point Gauss-Legendre quadrature on pieces of at most tau / 2 (one unit of
 // the exponent 2s/tau: the rule's truncation error there is below 1e-50 relative). Beyond

@@ -47,10 +47,11 @@ target_compile_features(cmkf_reports PUBLIC cxx_std_20)
 # The report functions throw cmkf::io::InputError and read the campaign format (cmkf::format,
 # which also brings the CSV reader, OutputDir and nlohmann_json); the statistics (chi-square regions, window tests) come from
 # cmkf::verification; the verdict a report shows is recomputed by cmkf::verify
-# (checked_evidence); Boost.Math only for a normal quantile inside the sources.
+# (checked_evidence); Boost.Math only for a normal quantile inside the sources. A violated
+# precondition (an unusable option or plot style) throws cmkf::Error of cmkf::core.
 target_link_libraries(cmkf_reports
   PUBLIC cmkf::format
-  PRIVATE cmkf::verification cmkf::verify Boost::headers fmt::fmt)
+  PRIVATE cmkf::core cmkf::verification cmkf::verify Boost::headers fmt::fmt)
 cmkf_target_warnings(cmkf_reports)
 cmkf_target_fp_strict(cmkf_reports)
 

@@ -12,21 +12,15 @@ add_library(cmkf_verification
   src/streaming.cpp
   src/whiteness.cpp)
 add_library(cmkf::verification ALIAS cmkf_verification)
-target_include_directories(cmkf_verification
-  PUBLIC
-    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-    $<INSTALL_INTERFACE:include>
-  PRIVATE
-    ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_include_directories(cmkf_verification PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_features(cmkf_verification PUBLIC cxx_std_20)
-# Eigen types appear in the public headers (whiteness.hpp, streaming.hpp), and the bootstrap
-# test takes the library's counter-based StreamKey (statistics.hpp); Boost.Math and fmt are
-# used only inside the sources.
+# Eigen types appear in the public headers (whiteness.hpp, streaming.hpp), the bootstrap test
+# takes the library's counter-based StreamKey (statistics.hpp) and a violated precondition
+# throws the library's cmkf::Error (cmkf/error.hpp); Boost.Math and fmt are used only inside
+# the sources.
 target_link_libraries(cmkf_verification
   PUBLIC Eigen3::Eigen cmkf::core
   PRIVATE Boost::headers fmt::fmt)
-cmkf_target_warnings(cmkf_verification)
-cmkf_target_fp_strict(cmkf_verification)
 
 if(CMKF_BUILD_TESTS)
   # The tests use Boost.Math directly for reference quantiles and power calculations.
@@ -68,14 +62,9 @@ add_library(cmkf_verify
   src/requirements.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_requirements.cpp)
 add_library(cmkf::verify ALIAS cmkf_verify)
-target_include_directories(cmkf_verify PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:include>)
 target_link_libraries(cmkf_verify
   PUBLIC cmkf::verification cmkf::format nlohmann_json::nlohmann_json
   PRIVATE cmkf::core Boost::headers fmt::fmt tomlplusplus::tomlplusplus)
-cmkf_target_warnings(cmkf_verify)
-cmkf_target_fp_strict(cmkf_verify)
 if(CMKF_BUILD_TESTS)
   cmkf_add_gtest(verify_tests
     SOURCES tests/evidence_test.cpp tests/evidence_check_test.cpp tests/power_test.cpp
@@ -87,6 +76,16 @@ if(CMKF_BUILD_TESTS)
   target_compile_definitions(junit_tests PRIVATE
     CMKF_JUNIT_XSD="${PROJECT_SOURCE_DIR}/docs/schemas/junit.xsd")
 endif()
+
+# Both libraries: the public headers of include/, the project's warnings and strict floating
+# point (cmake/CmkfTargets.cmake).
+foreach(library cmkf_verification cmkf_verify)
+  target_include_directories(${library} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:include>)
+  cmkf_target_warnings(${library})
+  cmkf_target_fp_strict(${library})
+endforeach()
 
 # Fuzz harness of the requirements reader (cmake/CmkfFuzz.cmake).
 add_subdirectory(fuzz)

@@ -46,7 +46,7 @@ camp() {  # out, seed
 camp "$work/a" 3
 camp "$work/b" 4
 [ -s "$work/a/evidence.json" ] && [ -s "$work/a/report.html" ] && ok || bad "campaign a outputs"
-grep -q '"format": "cmkf-evidence-3"' "$work/a/evidence.json" && ok || bad "evidence format"
+grep -q '"format": "cmkf-evidence-4"' "$work/a/evidence.json" && ok || bad "evidence format"
 grep -q '"judged"' "$work/a/evidence.json" && ok || bad "evidence records what it judged"
 "$CMKF" report "$work/a" --quiet && ok || bad "report of an intact campaign"
 

@@ -49,10 +49,10 @@ grep -q "^cmkf: error: .*unidentifiable-full-q.toml:[0-9]*:.*rank" "$work/unid.l
 [ ! -e "$work/unid/campaign.json" ] || fail "unidentifiable: left campaign.json"
 set +e
 "$cmkf" campaign --quiet --scenario "$root/models/detectable-unobserved-mode.toml" \
-  --set 'filter.estimator="seed"' --out "$work/det-seed" > "$work/det-seed.log" 2>&1
+  --set 'filter.estimator="cm"' --out "$work/det-cm" > "$work/det-cm.log" 2>&1
 rc=$?
 set -e
-[ "$rc" -eq 2 ] || { cat "$work/det-seed.log"; fail "detectable with seed: exit $rc, expected 2"; }
+[ "$rc" -eq 2 ] || { cat "$work/det-cm.log"; fail "detectable with cm: exit $rc, expected 2"; }
 echo "refused models: exit 2, located"
 
 # A model the suite has never seen: correct ml passes near the CRB; R doubled fails.

@@ -4,14 +4,6 @@
 #include <limits>
 
 namespace cmkf::det {
-namespace {
-
-// ln 2 split so that k * kLn2Hi is exact for |k| < 2^11.
-constexpr double kLn2Hi = 6.93147180369123816490e-01;
-constexpr double kLn2Lo = 1.90821492927058770002e-10;
-
-}  // namespace
-
 double log(double x) {
   if (!(x > 0.0) || !std::isfinite(x)) return std::numeric_limits<double>::quiet_NaN();
   int e = 0;
@@ -20,28 +12,8 @@ double log(double x) {
     m *= 2.0;  // exact
     e -= 1;
   }
-  // m in [sqrt(1/2), sqrt(2)): log m = 2 atanh(s), s = (m-1)/(m+1), |s| < 0.1716.
-  const double f = m - 1.0;  // exact (Sterbenz)
-  const double s = f / (2.0 + f);
-  const double s2 = s * s;
-  // 2 atanh(s) = 2s + 2s^3/3 + 2s^5/5 + ... ; truncation below 1e-19 relative for |s| < 0.1716.
-  double p = 2.0 / 23.0;
-  p = p * s2 + 2.0 / 21.0;
-  p = p * s2 + 2.0 / 19.0;
-  p = p * s2 + 2.0 / 17.0;
-  p = p * s2 + 2.0 / 15.0;
-  p = p * s2 + 2.0 / 13.0;
-  p = p * s2 + 2.0 / 11.0;
-  p = p * s2 + 2.0 / 9.0;
-  p = p * s2 + 2.0 / 7.0;
-  p = p * s2 + 2.0 / 5.0;
-  p = p * s2 + 2.0 / 3.0;
-  // fdlibm's rearrangement: 2 atanh(s) = 2s + s*R with R = s2*p, and 2s = f - s f, so
-  // log(1+f) = f - (hfsq - s (hfsq + R)), hfsq = f^2/2; the large term f is added last.
-  const double hfsq = 0.5 * f * f;
-  const double R = s2 * p;
-  const double dk = static_cast<double>(e);
-  return dk * kLn2Hi - ((hfsq - (s * (hfsq + R) + dk * kLn2Lo)) - f);
+  // m in [sqrt(1/2), sqrt(2)); f = m - 1 is exact (Sterbenz).
+  return detail::log_reduced(m - 1.0, static_cast<double>(e));
 }
 
 namespace {
@@ -80,8 +52,8 @@ double exp(double x) {
   if (std::isnan(x)) return x;
   // x = k ln2 + r, |r| <= ln2/2; exp(x) = 2^k exp(r).
   const double kd = std::nearbyint(x * 1.44269504088896338700);
-  const double hi = x - kd * kLn2Hi;
-  const double lo = kd * kLn2Lo;
+  const double hi = x - kd * detail::kLn2Hi;
+  const double lo = kd * detail::kLn2Lo;
   const double r = hi - lo;
   const double p = exp_tail(r);
   // exp(r) = 1 + r + r^2 * p(r); add the small terms first.

@@ -5,6 +5,7 @@
 #include "cmkf/gls_estimator.hpp"
 #include "cmkf/ml_estimator.hpp"
 #include "cmkf/sage_husa_estimator.hpp"
+#include "cmkf/seed_ml_estimator.hpp"
 #include "cmkf/vb_estimator.hpp"
 
 namespace cmkf {

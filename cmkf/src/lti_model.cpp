@@ -28,3 +28,20 @@ void ensure_symmetric_psd(const MatrixX& m, const std::string& name, bool defini
 }
 
 }  // namespace cmkf::detail
+
+namespace cmkf {
+
+std::vector<MatrixX> symmetric_psd_basis(int n) {
+  CMKF_ENSURE(n >= 1, "a symmetric basis needs n >= 1, got {}", n);
+  const MatrixX I = MatrixX::Identity(n, n);
+  std::vector<MatrixX> phi;
+  for (int i = 0; i < n; ++i) phi.push_back(I.col(i) * I.col(i).transpose());
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 1; j < n; ++j) {
+      const VectorX g = I.col(i) + I.col(j);
+      phi.push_back(g * g.transpose());
+    }
+  return phi;
+}
+
+}  // namespace cmkf

@@ -1,8 +1,8 @@
 #include "cmkf/multirate_filter.hpp"
 
 #include <fmt/format.h>
-#include <array>
-#include <utility>
+
+#include "cmkf/estimator_registry.hpp"
 
 namespace cmkf {
 
@@ -10,106 +10,13 @@ namespace {
 
 using Dyn = MultirateAdaptiveFilter::Estimators;
 
-struct EstimatorSetup {
-  const DynamicModel& lifted;
-  const VectorX& theta0;
-  const MatrixX& P0;
-  const MultirateFilterOptions& options;
-};
-
-// The filter's prior updated with z_0: x = K_0 z_0 (mean zero after the shift, see the
-// header), P = the Joseph posterior, K_0 = P0 H^T S^-1 by a solve. "ml" and "sage_husa" start
-// their internal filters there, and "vb" too.
-struct PriorUpdate {
-  MatrixX gain, covariance;
-};
-PriorUpdate prior_update(const EstimatorSetup& s) {
-  const MatrixX& H = s.lifted.H();
-  const MatrixX& R = s.lifted.R();
-  const MatrixX HP = H * s.P0;
-  const MatrixX S = HP * H.transpose() + R;
-  const Eigen::LLT<MatrixX> llt(S);
-  CMKF_ENSURE(llt.info() == Eigen::Success, "H P0 H^T + R is not positive definite");
-  PriorUpdate out;
-  out.gain = llt.solve(HP).transpose();
-  const auto n = s.lifted.states();
-  const MatrixX IKH = MatrixX::Identity(n, n) - out.gain * H;
-  out.covariance = IKH * s.P0 * IKH.transpose() + out.gain * R * out.gain.transpose();
-  out.covariance = 0.5 * (out.covariance + out.covariance.transpose()).eval();
-  return out;
-}
-
-Dyn make_ml(const EstimatorSetup& s) {
-  const PriorUpdate p = prior_update(s);
-  return Dyn(std::in_place_type<MlEstimator<Dynamic, Dynamic, Dynamic>>, s.lifted, s.theta0, p.gain,
-             p.covariance, s.options.ml);
-}
-
-Dyn make_sage_husa(const EstimatorSetup& s) {
-  const PriorUpdate p = prior_update(s);
-  return Dyn(std::in_place_type<SageHusaEstimator<Dynamic, Dynamic, Dynamic>>, s.lifted, s.theta0,
-             p.gain, p.covariance, s.options.sage_husa);
-}
-
-Dyn make_vb(const EstimatorSetup& s) {
-  const PriorUpdate p = prior_update(s);
-  return Dyn(std::in_place_type<VbEstimator<Dynamic, Dynamic, Dynamic>>, s.lifted, s.theta0, p.gain,
-             p.covariance, s.options.vb);
-}
-
-struct EstimatorEntry {
-  const char* name;
-  Dyn (*make)(const EstimatorSetup&);
-  /// Whether the estimator runs its own filter from the prior (x = K_0 z_0): a non-zero prior
-  /// mean is then carried by shifting its data (see the header).
-  bool filters_from_prior;
-};
-
-// The dispatch table of filter.estimator (names as in the configuration).
-const std::array<EstimatorEntry, 7> kEstimators{{
-    {"seed",
-     [](const EstimatorSetup& s) {
-       return Dyn(std::in_place_type<CovarianceMatchingEstimator<Dynamic, Dynamic, Dynamic>>,
-                  s.lifted, s.theta0, s.options.covariance_matching);
-     },
-     false},
-    {"ml", make_ml, true},
-    {"fixed",
-     [](const EstimatorSetup& s) {
-       return Dyn(std::in_place_type<FixedEstimator<Dynamic, Dynamic, Dynamic>>, s.theta0);
-     },
-     false},
-    {"gls",
-     [](const EstimatorSetup& s) {
-       return Dyn(std::in_place_type<GlsEstimator<Dynamic, Dynamic, Dynamic>>, s.lifted, s.theta0,
-                  s.options.gls);
-     },
-     false},
-    // ALS's fixed filter starts from the minimum-norm state of z_0 and forgets it.
-    {"als",
-     [](const EstimatorSetup& s) {
-       return Dyn(std::in_place_type<AlsEstimator<Dynamic, Dynamic, Dynamic>>, s.lifted, s.theta0,
-                  s.options.als);
-     },
-     false},
-    {"sage_husa", make_sage_husa, true},
-    {"vb", make_vb, true},
-}};
-
 NoiseEstimator<Dynamic, Dynamic, Dynamic>& as_estimator(Dyn& v) {
   return std::visit([](auto& e) -> NoiseEstimator<Dynamic, Dynamic, Dynamic>& { return e; }, v);
 }
 
 }  // namespace
 
-const std::vector<std::string>& multirate_estimators() {
-  static const std::vector<std::string> names = [] {
-    std::vector<std::string> v;
-    for (const auto& e : kEstimators) v.emplace_back(e.name);
-    return v;
-  }();
-  return names;
-}
+const std::vector<std::string>& multirate_estimators() { return estimator_names(); }
 
 MultirateAdaptiveFilter::MultirateAdaptiveFilter(const DynamicModel& model, int measure_every,
                                                  std::string_view estimator, const VectorX& theta0,
@@ -121,11 +28,7 @@ MultirateAdaptiveFilter::MultirateAdaptiveFilter(const DynamicModel& model, int 
       estimator_name_(estimator),
       options_(options),
       lifted_input_(model.F(), model.B(), measure_every) {
-  kind_ = kEstimators.size();
-  for (std::size_t i = 0; i < kEstimators.size(); ++i)
-    if (estimator == kEstimators[i].name) kind_ = i;
-  CMKF_ENSURE(kind_ < kEstimators.size(), "unknown estimator \"{}\" (known: {})", estimator,
-              fmt::join(multirate_estimators(), ", "));
+  kind_ = static_cast<std::size_t>(&estimator_info(estimator) - estimator_registry().data());
   const auto n = model.states();
   CMKF_ENSURE(theta0.size() == model.parameters(), "theta0 has {} entries, the model {}",
               theta0.size(), model.parameters());
@@ -143,7 +46,7 @@ MultirateAdaptiveFilter::MultirateAdaptiveFilter(const DynamicModel& model, int 
 void MultirateAdaptiveFilter::build_prototype(const VectorX& theta0, const MatrixX& P0) {
   theta0_ = theta0;
   P0_ = P0;
-  prototype_.emplace(kEstimators[kind_].make({lifted_, theta0_, P0_, options_}));
+  prototype_.emplace(estimator_registry()[kind_].make({lifted_, theta0_, P0_, options_}));
   live_.reset();
 }
 
@@ -169,7 +72,7 @@ void MultirateAdaptiveFilter::start(const FilterContext& c) {
               c.theta0.size(), model_.parameters());
   // The setup depends on theta0 (all) and P0 (those filtering from the prior): rebuilt only if the
   // run's differ.
-  if (c.theta0 != theta0_ || (kEstimators[kind_].filters_from_prior && c.P0 != P0_))
+  if (c.theta0 != theta0_ || (estimator_registry()[kind_].filters_from_prior && c.P0 != P0_))
     build_prototype(c.theta0, c.P0);
   if (live_.has_value() && live_->index() == prototype_->index()) {
     *live_ = *prototype_;
@@ -182,7 +85,7 @@ void MultirateAdaptiveFilter::start(const FilterContext& c) {
     kf_.emplace(model_, c.x0, c.P0, options_.kalman);
   }
   lifted_input_.reset();
-  shift_ = kEstimators[kind_].filters_from_prior && !c.x0.isZero(0.0);
+  shift_ = estimator_registry()[kind_].filters_from_prior && !c.x0.isZero(0.0);
   xbar_ = c.x0;
   started_ = true;
   first_update_done_ = false;

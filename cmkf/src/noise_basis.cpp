@@ -44,6 +44,15 @@ void ensure_own_filter_start(const DynamicModel& model, const VectorX& theta0, c
   ensure_symmetric_psd(P0, "P0", false);
 }
 
+void record_raw_theta(NoiseEstimate& est, const DynamicModel& model, Admissibility rule) {
+  est.admissible = admissible_theta(model, est.theta_latest, rule);
+  if (est.admissible) {
+    est.theta = est.theta_latest;
+  } else {
+    ++est.inadmissible_steps;
+  }
+}
+
 }  // namespace detail
 
 }  // namespace cmkf

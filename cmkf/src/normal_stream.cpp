@@ -55,8 +55,6 @@ CMKF_MULTIVERSION void polar_candidates(const std::uint64_t* words,
                      0x4330000000000000ULL};
   const auto small_to_d = [&](v4u x) { return to_d(two52 | x) - 4503599627370496.0; };
   constexpr double kScale = 1.0 / 9007199254740992.0;  // 2^-53
-  constexpr double kLn2Hi = 6.93147180369123816490e-01;
-  constexpr double kLn2Lo = 1.90821492927058770002e-10;
   for (int c = 0; c < 2 * NormalStream::kBlocks; c += 4) {
     const auto i = static_cast<std::size_t>(c);
     v4u wa, wb;
@@ -79,23 +77,7 @@ CMKF_MULTIVERSION void polar_candidates(const std::uint64_t* words,
     const v4d one = {1.0, 1.0, 1.0, 1.0};
     const v4d zero = {0.0, 0.0, 0.0, 0.0};
     const v4d dk = biased - (1022.0 + (small ? one : zero));
-    const v4d f = m - 1.0;
-    const v4d sv = f / (2.0 + f);
-    const v4d s2 = sv * sv;
-    v4d p = zero + 2.0 / 23.0;
-    p = p * s2 + 2.0 / 21.0;
-    p = p * s2 + 2.0 / 19.0;
-    p = p * s2 + 2.0 / 17.0;
-    p = p * s2 + 2.0 / 15.0;
-    p = p * s2 + 2.0 / 13.0;
-    p = p * s2 + 2.0 / 11.0;
-    p = p * s2 + 2.0 / 9.0;
-    p = p * s2 + 2.0 / 7.0;
-    p = p * s2 + 2.0 / 5.0;
-    p = p * s2 + 2.0 / 3.0;
-    const v4d hfsq = 0.5 * f * f;
-    const v4d R = s2 * p;
-    const v4d lg = dk * kLn2Hi - ((hfsq - (sv * (hfsq + R) + dk * kLn2Lo)) - f);
+    const v4d lg = det::detail::log_reduced(m - 1.0, dk);
     const v4d g = -2.0 * lg / ss;
     std::memcpy(out.v1.data() + i, &a, sizeof a);
     std::memcpy(out.v2.data() + i, &b, sizeof b);

@@ -9,12 +9,8 @@
 namespace cmkf::seed {
 
 void validate(const TruthParameters& p) {
-  FilterParameters f;
-  f.dt = p.dt;
-  f.tau = p.tau;
-  f.sigma_ss = p.sigma_ss;
-  f.R_diag = p.R_diag;
-  validate(f);
+  // The parameters the truth shares with the filter have the filter's preconditions.
+  validate(FilterParameters{.dt = p.dt, .tau = p.tau, .sigma_ss = p.sigma_ss, .R_diag = p.R_diag});
   for (std::size_t i = 0; i < 2; ++i)
     CMKF_ENSURE(std::isfinite(p.S_v[i]) && p.S_v[i] >= 0.0, "S_v[{}] must be >= 0, got {}", i,
                 p.S_v[i]);

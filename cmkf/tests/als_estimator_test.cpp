@@ -10,6 +10,7 @@
 #include "cmkf/seed_model.hpp"
 #include "cmkf/simulator.hpp"
 #include "lti_fixtures.hpp"
+#include "seed_run_test_util.hpp"
 #include "test_helpers.hpp"
 
 namespace {
@@ -135,11 +136,7 @@ TEST(AlsStatistical, SeedScenarioOneHour) {
   for (int r = 0; r < runs; ++r) {
     cmkf::AlsEstimator<6, 4, 2> est(seed, VectorX::Constant(2, 2e-6));
     cmkf::seed::TruthSimulator sim({}, 4242, static_cast<std::uint64_t>(r));
-    est.start(sim.fix());
-    for (int k = 0; k < steps; ++k) {
-      const auto u = sim.advance();
-      est.update(u, sim.fix());
-    }
+    cmkf::testing::run_on_truth(est, sim, steps);
     est.solve();
     for (int a = 0; a < 2; ++a) x.push_back(est.unconstrained_theta()(a));
   }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <random>
 
 #include "cmkf/det_math.hpp"
@@ -14,14 +15,21 @@ double ulps(double a, double b) {
   return std::abs(a - b) / std::abs(std::nextafter(b, 2.0 * b) - b);
 }
 
-TEST(DetMath, LogMatchesLibmWithinTwoUlp) {
-  std::mt19937_64 gen(12345);
-  std::uniform_real_distribution<double> expo(-300.0, 300.0);
+// The largest error(v) over 200000 draws v uniform on [lo, hi), from a fixed seed.
+template <typename Error>
+double worst_over_uniform(std::uint64_t seed, double lo, double hi, Error error) {
+  std::mt19937_64 gen(seed);
+  std::uniform_real_distribution<double> v(lo, hi);
   double worst = 0.0;
-  for (int i = 0; i < 200000; ++i) {
-    const double x = std::pow(10.0, expo(gen));
-    worst = std::max(worst, ulps(cmkf::det::log(x), std::log(x)));
-  }
+  for (int i = 0; i < 200000; ++i) worst = std::max(worst, error(v(gen)));
+  return worst;
+}
+
+TEST(DetMath, LogMatchesLibmWithinTwoUlp) {
+  double worst = worst_over_uniform(12345, -300.0, 300.0, [](double expo) {
+    const double x = std::pow(10.0, expo);
+    return ulps(cmkf::det::log(x), std::log(x));
+  });
   // Near x = 1 the result is tiny and relative error is what matters.
   for (double x = 0.5; x < 2.0; x += 1.0 / 4096.0)
     if (x != 1.0) worst = std::max(worst, ulps(cmkf::det::log(x), std::log(x)));
@@ -32,13 +40,8 @@ TEST(DetMath, LogMatchesLibmWithinTwoUlp) {
 }
 
 TEST(DetMath, ExpMatchesLibmWithinTwoUlp) {
-  std::mt19937_64 gen(777);
-  std::uniform_real_distribution<double> x(-700.0, 700.0);
-  double worst = 0.0;
-  for (int i = 0; i < 200000; ++i) {
-    const double v = x(gen);
-    worst = std::max(worst, ulps(cmkf::det::exp(v), std::exp(v)));
-  }
+  double worst = worst_over_uniform(777, -700.0, 700.0,
+                                    [](double v) { return ulps(cmkf::det::exp(v), std::exp(v)); });
   for (double v = -1e-3; v < 1e-3; v += 1e-6)
     worst = std::max(worst, ulps(cmkf::det::exp(v), std::exp(v)));
   EXPECT_LE(worst, 2.0);
@@ -62,16 +65,12 @@ TEST(DetMath, Expm1MatchesLibmWithinTwoUlp) {
 }
 
 TEST(DetMath, SinCosMatchLibm) {
-  std::mt19937_64 gen(99);
-  std::uniform_real_distribution<double> x(-100.0, 100.0);
-  double worst = 0.0;
-  for (int i = 0; i < 200000; ++i) {
-    const double v = x(gen);
+  const double worst = worst_over_uniform(99, -100.0, 100.0, [](double v) {
     double s = 0.0, c = 0.0;
     cmkf::det::sincos(v, s, c);
     // Absolute error relative to 1 (values near zero crossings have no meaningful ulp scale).
-    worst = std::max({worst, std::abs(s - std::sin(v)), std::abs(c - std::cos(v))});
-  }
+    return std::max(std::abs(s - std::sin(v)), std::abs(c - std::cos(v)));
+  });
   EXPECT_LE(worst, 4.0 * 2.220446049250313e-16);
 }
 

@@ -13,6 +13,7 @@
 #include "cmkf/seed_model.hpp"
 #include "cmkf/simulator.hpp"
 #include "lti_fixtures.hpp"
+#include "seed_run_test_util.hpp"
 #include "test_helpers.hpp"
 
 namespace {
@@ -137,16 +138,8 @@ TEST(Gls, UnidentifiableExampleRefusedNamingRank) {
   MatrixX F(3, 3), H(2, 3);
   F << .8, .2, 0, .3, .5, 0, .1, .9, .7;
   H << 1, 0, 1, 0, 1, 0;
-  std::vector<MatrixX> phi;
-  const MatrixX I = MatrixX::Identity(3, 3);
-  for (int i = 0; i < 3; ++i) phi.push_back(I.col(i) * I.col(i).transpose());
-  for (int i = 0; i < 3; ++i)
-    for (int j = i + 1; j < 3; ++j) {
-      const VectorX g = I.col(i) + I.col(j);
-      phi.push_back(g * g.transpose());
-    }
-  const cmkf::DynamicModel model(F, MatrixX::Zero(3, 1), H, MatrixX::Zero(3, 3), phi,
-                                 MatrixX::Identity(2, 2));
+  const cmkf::DynamicModel model(F, MatrixX::Zero(3, 1), H, MatrixX::Zero(3, 3),
+                                 cmkf::symmetric_psd_basis(3), MatrixX::Identity(2, 2));
   try {
     const DynGls est(model, VectorX::Ones(6), with_lags(2));
     FAIL() << "accepted an unidentifiable model";
@@ -167,11 +160,7 @@ TEST(GlsStatistical, SeedScenarioOneHourSpreadMatchesPrediction) {
   for (int r = 0; r < runs; ++r) {
     SeedGls est(seed, VectorX::Constant(2, 2e-6));
     cmkf::seed::TruthSimulator sim({}, 4242, static_cast<std::uint64_t>(r));
-    est.start(sim.fix());
-    for (int k = 0; k < steps; ++k) {
-      const auto u = sim.advance();
-      est.update(u, sim.fix());
-    }
+    cmkf::testing::run_on_truth(est, sim, steps);
     for (int a = 0; a < 2; ++a) x.push_back(est.estimate().theta_latest(a));
     if (r == 0) {
       const SeedGls at_truth(seed, VectorX::Constant(2, truth));

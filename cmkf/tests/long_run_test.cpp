@@ -16,6 +16,7 @@
 #include "cmkf/adaptive_filter.hpp"
 #include "cmkf/covariance_matching.hpp"
 #include "cmkf/ml_estimator.hpp"
+#include "cmkf/seed_ml_estimator.hpp"
 #include "cmkf/seed_model.hpp"
 #include "cmkf/simulator.hpp"
 
@@ -85,7 +86,7 @@ TEST_P(LongRun, CovarianceStaysSymmetricPositiveDefiniteAndEstimatesFinite) {
   EXPECT_LT(mean_nees, 12.0);
 }
 
-INSTANTIATE_TEST_SUITE_P(Estimators, LongRun, ::testing::Values("seed", "ml", "fixed"),
+INSTANTIATE_TEST_SUITE_P(Estimators, LongRun, ::testing::Values("cm", "ml", "fixed"),
                          [](const ::testing::TestParamInfo<std::string>& p) { return p.param; });
 
 }  // namespace

@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <initializer_list>
+#include <limits>
+
 #include "cmkf/lti_model.hpp"
 #include "test_helpers.hpp"
 
@@ -24,6 +27,20 @@ void expect_error(const Parts& p, const std::string& fragment) {
   }
 }
 
+// One spoiled part of a valid model and a fragment of the error it must raise.
+struct Spoiled {
+  void (*spoil)(Parts&);
+  const char* fragment;
+};
+
+void expect_errors(std::initializer_list<Spoiled> cases) {
+  for (const auto& c : cases) {
+    Parts p;
+    c.spoil(p);
+    expect_error(p, c.fragment);
+  }
+}
+
 TEST(LtiModel, AcceptsValidModelAndComputesQ) {
   Parts p;
   p.Phi.push_back(MatrixX::Ones(2, 2));
@@ -39,42 +56,27 @@ TEST(LtiModel, AcceptsValidModelAndComputesQ) {
 }
 
 TEST(LtiModel, RejectsBadDimensions) {
-  Parts p;
-  p.F = MatrixX::Identity(2, 3);
-  expect_error(p, "F must be square");
-  p = Parts{};
-  p.B = MatrixX::Ones(3, 1);
-  expect_error(p, "B must have 2 rows");
-  p = Parts{};
-  p.H = MatrixX::Ones(1, 3);
-  expect_error(p, "H must be");
-  p = Parts{};
-  p.R = MatrixX::Identity(2, 2);
-  expect_error(p, "R must be 1x1");
-  p = Parts{};
-  p.Phi = {};
-  expect_error(p, "at least one parameter");
+  expect_errors({
+      {[](Parts& p) { p.F = MatrixX::Identity(2, 3); }, "F must be square"},
+      {[](Parts& p) { p.B = MatrixX::Ones(3, 1); }, "B must have 2 rows"},
+      {[](Parts& p) { p.H = MatrixX::Ones(1, 3); }, "H must be"},
+      {[](Parts& p) { p.R = MatrixX::Identity(2, 2); }, "R must be 1x1"},
+      {[](Parts& p) { p.Phi = {}; }, "at least one parameter"},
+  });
 }
 
 TEST(LtiModel, RejectsNonFiniteAndNonPsd) {
-  Parts p;
-  p.F(0, 1) = std::numeric_limits<double>::quiet_NaN();
-  expect_error(p, "F has a non-finite");
-  p = Parts{};
-  p.R(0, 0) = 0.0;
-  expect_error(p, "R must be positive definite");
-  p = Parts{};
-  p.R(0, 0) = -1.0;
-  expect_error(p, "R must be positive definite");
-  p = Parts{};
-  p.Q0 << 1, 2, 0, 1;
-  expect_error(p, "Q0 is not symmetric");
-  p = Parts{};
-  p.Phi[0] << 1, 2, 2, 1;  // eigenvalues 3, -1
-  expect_error(p, "Phi_0 must be positive semidefinite");
-  p = Parts{};
-  p.Q0(1, 1) = std::numeric_limits<double>::infinity();
-  expect_error(p, "Q0 has a non-finite");
+  expect_errors({
+      {[](Parts& p) { p.F(0, 1) = std::numeric_limits<double>::quiet_NaN(); },
+       "F has a non-finite"},
+      {[](Parts& p) { p.R(0, 0) = 0.0; }, "R must be positive definite"},
+      {[](Parts& p) { p.R(0, 0) = -1.0; }, "R must be positive definite"},
+      {[](Parts& p) { p.Q0 << 1, 2, 0, 1; }, "Q0 is not symmetric"},
+      {[](Parts& p) { p.Phi[0] << 1, 2, 2, 1; },  // eigenvalues 3, -1
+       "Phi_0 must be positive semidefinite"},
+      {[](Parts& p) { p.Q0(1, 1) = std::numeric_limits<double>::infinity(); },
+       "Q0 has a non-finite"},
+  });
 }
 
 TEST(LtiModel, FixedSizeRoundTripsToDynamic) {

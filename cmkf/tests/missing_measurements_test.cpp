@@ -134,7 +134,7 @@ TEST(MissingMeasurements, MultirateFilterSkipsOnlyWithEstimatorsThatHandleIt) {
   const VectorX theta = VectorX::Constant(2, 0.01);
   const MatrixX P0 = MatrixX::Identity(model.states(), model.states());
   const auto rec = cmkf::testing::simulate(model, model.Q(theta), 60, 5);
-  const std::set<std::string> handles{"seed", "ml", "fixed", "sage_husa", "vb"};
+  const std::set<std::string> handles{"cm", "ml", "fixed", "sage_husa", "vb"};
   for (const auto& name : cmkf::multirate_estimators()) {
     cmkf::MultirateAdaptiveFilter f(model, 2, name, theta, P0);
     cmkf::FilterContext c;

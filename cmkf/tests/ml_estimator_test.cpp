@@ -21,6 +21,7 @@
 #include "cmkf/det_math.hpp"
 #include "cmkf/ml_estimator.hpp"
 #include "cmkf/random.hpp"
+#include "cmkf/seed_ml_estimator.hpp"
 #include "cmkf/seed_model.hpp"
 #include "cmkf/simulator.hpp"
 #include "lti_fixtures.hpp"

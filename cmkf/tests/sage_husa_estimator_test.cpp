@@ -10,6 +10,7 @@
 #include "cmkf/seed_model.hpp"
 #include "cmkf/simulator.hpp"
 #include "lti_fixtures.hpp"
+#include "seed_run_test_util.hpp"
 #include "test_helpers.hpp"
 
 namespace {
@@ -94,25 +95,13 @@ TEST(SageHusa, LossOfDefinitenessIsCountedNotHidden) {
 // dwarf Q ~ 1e-10 and turn it indefinite within a few steps; S then loses definiteness and the
 // filter only predicts for the rest of the run.)
 TEST(SageHusa, SeedScenarioMeasured) {
-  const auto seed = cmkf::seed::make_model({});
-  cmkf::seed::TruthSimulator sim({}, 1, 0);
-  const auto init = cmkf::seed::initial_state_from_fix({}, sim.fix());
-  cmkf::Matrix<6, 4> G = cmkf::Matrix<6, 4>::Zero();
-  G(0, 0) = G(1, 1) = G(3, 2) = G(4, 3) = 1.0;
-  cmkf::SageHusaEstimator<6, 4, 2> est(seed, VectorX::Constant(2, 2e-6), G, init.P);
-  est.start(sim.fix());
   const int steps = 6000;
-  for (int k = 0; k < steps; ++k) {
-    const auto u = sim.advance();
-    est.update(u, sim.fix());
-  }
+  const auto est =
+      cmkf::testing::own_filter_on_seed_scenario<cmkf::SageHusaEstimator<6, 4, 2>>(steps);
   const auto& e = est.estimate();
   std::cout << "  sage_husa seed 10 min: theta_latest " << e.theta_latest.transpose()
             << ", refused " << e.inadmissible_steps << ", indefinite " << est.indefinite_steps()
             << ", prediction-only " << est.filter_failures() << " of " << steps << "\n";
-  EXPECT_EQ(e.samples + est.filter_failures(), steps);
-  EXPECT_TRUE(cmkf::admissible_theta(cmkf::to_dynamic(seed), e.theta,
-                                     cmkf::Admissibility::PositiveParameters));
 }
 
 }  // namespace

@@ -32,7 +32,7 @@ TEST(SeedModel, FilterTransitionAbsorbsBiasInput) {
 }
 
 TEST(SeedModel, BiasNoiseEqualsItsIntegral) {
-  // Q_b = int_0^T e^{-2s/tau} (2 sigma^2 / tau) ds, the discretised PSD of seed eqs. (3), (7).
+  // Q_b = int_0^T e^{-2s/tau} (2 sigma^2 / tau) ds, the discretised PSD of paper eqs. (3), (7).
   for (double tau : {1.0, 100.0, 3600.0}) {
     const double T = 0.1, sigma = 1e-3;
     const double integral = boost::math::quadrature::gauss_kronrod<double, 15>::integrate(

@@ -12,6 +12,7 @@
 #include "cmkf/seed_model.hpp"
 #include "cmkf/simulator.hpp"
 #include "lti_fixtures.hpp"
+#include "seed_run_test_util.hpp"
 
 namespace {
 
@@ -60,12 +61,8 @@ TEST(Section3, EmpiricalCovarianceOfZMatchesGamma0Seed) {
   const auto model = cmkf::seed::make_model({});
   cmkf::CovarianceMatchingEstimator<6, 4, 2> est(model, VectorX::Constant(2, 2e-6));
   cmkf::seed::TruthSimulator sim({}, 31337, 0);
-  est.start(sim.fix());
   const int K = 200000;
-  for (int k = 0; k < K; ++k) {
-    const auto u = sim.advance();
-    est.update(u, sim.fix());
-  }
+  cmkf::testing::run_on_truth(est, sim, K);
   const MatrixX Q = model.Q(VectorX::Constant(2, 1e-6));
   const auto& ma = est.moving_average();
   const MatrixX g0 = cmkf::autocovariance(ma, Q, MatrixX(model.R()), 0);
@@ -104,11 +101,7 @@ SpreadResult seed_spread(int runs, int steps, std::uint64_t seed) {
   for (int r = 0; r < runs; ++r) {
     cmkf::CovarianceMatchingEstimator<6, 4, 2> est(model, VectorX::Constant(2, 2e-6));
     cmkf::seed::TruthSimulator sim({}, seed, static_cast<std::uint64_t>(r));
-    est.start(sim.fix());
-    for (int k = 0; k < steps; ++k) {
-      const auto u = sim.advance();
-      est.update(u, sim.fix());
-    }
+    cmkf::testing::run_on_truth(est, sim, steps);
     for (int a = 0; a < 2; ++a) x.push_back(est.estimate().theta_latest(a));
     if (r == 0) {
       const MatrixX Q = model.Q(VectorX::Constant(2, 1e-6));

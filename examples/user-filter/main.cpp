@@ -47,20 +47,19 @@ int main(int argc, char** argv) {
     c.runs = runs;
     c.seed = 11;
     c.out = out;
-    c.quiet = true;
     c.filter_name = "square_root";
     c.filter_factory = [m] { return std::make_unique<example::SquareRootFilter>(m); };
     c.command = {argv, argv + argc};
-    if (const int rc = cmkf::mc::run_campaign(c); rc != 0) return rc;
+    if (cmkf::mc::run_campaign(c).outcome != cmkf::io::Outcome::Done) return 130;  // stopped
 
     cmkf::verification::VerifyCommandOptions v;
     v.dir = out;
-    const int verdict = cmkf::verification::run_verify(v);
+    const cmkf::verification::VerifySummary verdict = cmkf::verification::run_verify(v);
+    std::fputs(verdict.message.c_str(), stdout);  // the verdict and each rejected test
     cmkf::reports::ReportCommandOptions r;
     r.dir = out;
-    r.quiet = true;
     (void)cmkf::reports::run_report(r);
-    return verdict;
+    return verdict.pass ? 0 : 1;
   } catch (const cmkf::io::InputError& e) {
     std::fprintf(stderr, "verify_my_filter: error: %s\n", e.what());
     return 2;

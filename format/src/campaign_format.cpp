@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "cmkf/format/csv.hpp"
+#include "cmkf/format/estimator_name.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/format/json_file.hpp"
 #include "cmkf/format/output_dir.hpp"
@@ -71,37 +72,30 @@ void add(std::string& h, const std::string& name) {
   h.push_back(',');
   h += name;
 }
+
+using Column = std::string (*)(std::string_view);
+
+// Appends, per name in turn, its columns `cols` in their order.
+void add_per(std::string& h, const std::vector<std::string>& names,
+             std::initializer_list<Column> cols) {
+  for (const auto& n : names)
+    for (const Column c : cols) add(h, c(n));
+}
 }  // namespace
 
 std::string ensemble_header(const CampaignLayout& l) {
   std::string h = "step,t,runs,nees_mean,nis_mean";
-  for (const auto& s : l.states) {
-    add(h, col::err_mean(s));
-    add(h, col::err_rms(s));
-    add(h, col::sd_mean(s));
-    add(h, col::nees_comp_mean(s));
-  }
-  for (const auto& p : l.parameters) {
-    add(h, col::theta_mean(p));
-    add(h, col::theta_sd(p));
-    add(h, col::theta_q05(p));
-    add(h, col::theta_q50(p));
-    add(h, col::theta_q95(p));
-    add(h, col::theta_admissible_frac(p));
-  }
-  for (const auto& p : l.parameters) {
-    add(h, col::theta_min(p));
-    add(h, col::theta_max(p));
-  }
+  add_per(h, l.states, {col::err_mean, col::err_rms, col::sd_mean, col::nees_comp_mean});
+  add_per(h, l.parameters,
+          {col::theta_mean, col::theta_sd, col::theta_q05, col::theta_q50, col::theta_q95,
+           col::theta_admissible_frac});
+  add_per(h, l.parameters, {col::theta_min, col::theta_max});
   return h;
 }
 
 std::string runs_header(const CampaignLayout& l, const std::vector<double>& checkpoints) {
   std::string h = "run,seed,inadmissible_steps,nees_avg,nis_avg";
-  for (const auto& s : l.states) {
-    add(h, col::final_err(s));
-    add(h, col::final_sd(s));
-  }
+  add_per(h, l.states, {col::final_err, col::final_sd});
   for (double c : checkpoints) {
     for (const auto& p : l.parameters) add(h, col::theta_at(p, c));
     for (const auto& p : l.parameters) add(h, col::theta_raw_at(p, c));
@@ -275,10 +269,33 @@ nlohmann::json CampaignInfo::model_json() const {
   return j;
 }
 
+namespace {
+
+// A format-4 configuration as format 5 records it: filter.estimator (a name or a list) with
+// covariance matching's old name read as "cm" (estimator_name.hpp).
+nlohmann::json with_current_estimator_names(nlohmann::json config) {
+  if (!config.is_object() || !config.contains("filter") || !config["filter"].is_object() ||
+      !config["filter"].contains("estimator"))
+    return config;
+  nlohmann::json& e = config["filter"]["estimator"];
+  const auto rename = [](nlohmann::json& name) {
+    if (name.is_string()) name = current_estimator_name(name.get<std::string>());
+  };
+  if (e.is_array())
+    for (auto& name : e) rename(name);
+  else
+    rename(e);
+  return config;
+}
+
+}  // namespace
+
 CampaignInfo campaign_info_from_json(const nlohmann::json& j, const std::string& file) {
   if (!j.is_object()) throw InputError(file, 0, "campaign.json must be a JSON object");
   const auto& fmt_tag = member(j, "format", "", file);
-  if (!fmt_tag.is_string() || fmt_tag.get<std::string>() != kCampaignFormat)
+  const bool old_name =
+      fmt_tag.is_string() && fmt_tag.get<std::string>() == kCampaignFormatOldEstimatorName;
+  if (!fmt_tag.is_string() || (fmt_tag.get<std::string>() != kCampaignFormat && !old_name))
     throw InputError(file, 0,
                      fmt::format("not a campaign of format {} (format {}); rerun the campaign",
                                  kCampaignFormat, fmt_tag.dump()));
@@ -291,7 +308,9 @@ CampaignInfo campaign_info_from_json(const nlohmann::json& j, const std::string&
   const auto& seed = member(j, "seed", "", file);
   if (!seed.is_number_unsigned()) throw InputError(file, 0, "'seed' must be a non-negative integer");
   c.seed = seed.get<std::uint64_t>();
-  if (j.contains("config")) c.config = std::make_shared<const nlohmann::json>(j.at("config"));
+  if (j.contains("config"))
+    c.config = std::make_shared<const nlohmann::json>(
+        old_name ? with_current_estimator_names(j.at("config")) : j.at("config"));
   const auto& m = member(j, "model", "", file);
   const std::string w = "model.";
   auto str = [&](const char* key) {
@@ -324,7 +343,7 @@ CampaignInfo campaign_info_from_json(const nlohmann::json& j, const std::string&
     throw InputError(file, 0, "'model.dt' and 'model.duration' must be > 0");
   c.steps = integer("steps", 1, std::int64_t{1} << 50);
   c.measure_every = static_cast<int>(integer("measure_every", 1, 1000000));
-  c.estimator = str("estimator");
+  c.estimator = old_name ? current_estimator_name(str("estimator")) : str("estimator");
   const auto& ad = member(m, "adaptive", w, file);
   if (!ad.is_boolean()) throw InputError(file, 0, "'model.adaptive' must be true or false");
   c.adaptive = ad.get<bool>();

@@ -113,14 +113,23 @@ class Reader {
   std::string file_;
 };
 
+// The string members of `out` read from their keys of j, in the order given (the first one
+// missing or mistyped is the one a message names).
+template <typename T>
+void read_texts(const Reader& rd, const nlohmann::json& j, const std::string& w, T& out,
+                std::initializer_list<std::pair<std::string T::*, const char*>> fields) {
+  for (const auto& [member, key] : fields) out.*member = rd.text(j, key, w);
+}
+
 Requirement requirement_from_json(const Reader& rd, const nlohmann::json& j, const std::string& w) {
   Requirement r;
-  r.id = rd.text(j, "id", w);
-  r.statement = rd.text(j, "statement", w);
-  r.method = rd.text(j, "method", w);
-  r.check = rd.text(j, "check", w);
-  r.level = rd.text(j, "level", w);
-  r.applies_to = rd.text(j, "applies_to", w);
+  read_texts(rd, j, w, r,
+             {{&Requirement::id, "id"},
+              {&Requirement::statement, "statement"},
+              {&Requirement::method, "method"},
+              {&Requirement::check, "check"},
+              {&Requirement::level, "level"},
+              {&Requirement::applies_to, "applies_to"}});
   const auto& ws = rd.array(j, "windows", w);
   for (std::size_t i = 0; i < ws.size(); ++i) {
     const std::string what = fmt::format("{}windows[{}]", w, i);
@@ -133,8 +142,7 @@ Requirement requirement_from_json(const Reader& rd, const nlohmann::json& j, con
 
 CheckResult check_from_json(const Reader& rd, const nlohmann::json& j, const std::string& w) {
   CheckResult c;
-  c.id = rd.text(j, "id", w);
-  c.requirement = rd.text(j, "requirement", w);
+  read_texts(rd, j, w, c, {{&CheckResult::id, "id"}, {&CheckResult::requirement, "requirement"}});
   c.applicable = rd.boolean(j, "applicable", w);
   c.passed = rd.boolean(j, "passed", w);
   // A check that was not evaluated has no statistic or p-values (null).
@@ -151,9 +159,10 @@ CheckResult check_from_json(const Reader& rd, const nlohmann::json& j, const std
   c.dof = rd.optional(j, "dof", w);
   c.lower = rd.optional(j, "lower", w);
   c.upper = rd.optional(j, "upper", w);
-  c.window = rd.text(j, "window", w);
-  c.note = rd.text(j, "note", w);
-  c.figure = rd.text(j, "figure", w);
+  read_texts(rd, j, w, c,
+             {{&CheckResult::window, "window"},
+              {&CheckResult::note, "note"},
+              {&CheckResult::figure, "figure"}});
   return c;
 }
 

@@ -4,6 +4,8 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "cmkf/format/input_error.hpp"
+
 namespace cmkf::io {
 
 namespace {
@@ -129,7 +131,7 @@ std::string sha256_hex(std::string_view bytes) { return Sha256().update(bytes).h
 
 std::string sha256_file_hex(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("sha256_file_hex: cannot open '" + path.string() + "'");
+  if (!in) throw InputError(path.string(), 0, "cannot open");
   Sha256 h;
   std::array<char, 1 << 16> buf{};
   while (in) {
@@ -137,7 +139,7 @@ std::string sha256_file_hex(const std::filesystem::path& path) {
     const auto got = in.gcount();
     if (got > 0) h.update(std::string_view(buf.data(), static_cast<std::size_t>(got)));
   }
-  if (in.bad()) throw std::runtime_error("sha256_file_hex: cannot read '" + path.string() + "'");
+  if (in.bad()) throw InputError(path.string(), 0, "cannot read");
   return h.hex_digest();
 }
 

@@ -65,6 +65,31 @@ TEST(CampaignFormat, ModelRoundTrips) {
   EXPECT_EQ(r.checkpoints, c.checkpoints);
 }
 
+// Format 4 differs from 5 only in covariance matching's old name "seed", read as "cm" in the
+// model and in the recorded configuration (estimator_name.hpp); format 5 keeps every name.
+TEST(CampaignFormat, Format4IsReadWithTheCurrentEstimatorName) {
+  CampaignInfo c = two_state();
+  c.estimator = "seed";
+  nlohmann::json j = document(c);
+  j["config"] = {{"filter", {{"estimator", "seed"}}}};
+  EXPECT_EQ(campaign_info_from_json(j, "c.json").estimator, "seed");
+  j["format"] = std::string(kCampaignFormatOldEstimatorName);
+  const CampaignInfo r = campaign_info_from_json(j, "c.json");
+  EXPECT_EQ(r.estimator, "cm");
+  ASSERT_TRUE(r.config);
+  EXPECT_EQ((*r.config)["filter"]["estimator"], "cm");
+  j["config"]["filter"]["estimator"] = {"ml", "seed"};
+  EXPECT_EQ((*campaign_info_from_json(j, "c.json").config)["filter"]["estimator"],
+            nlohmann::json({"ml", "cm"}));
+  j["model"]["estimator"] = "ml";
+  j["config"] = {{"filter", {{"gls", {{"lags", 2}}}}}};
+  const CampaignInfo ml = campaign_info_from_json(j, "c.json");
+  EXPECT_EQ(ml.estimator, "ml");
+  EXPECT_EQ(*ml.config, j["config"]);
+  j["format"] = "cmkf-campaign-3";
+  EXPECT_THROW((void)campaign_info_from_json(j, "c.json"), InputError);
+}
+
 TEST(CampaignFormat, MalformedModelIsLocated) {
   nlohmann::json j = document(two_state());
   j["model"]["truth"]["F"] = {{1.0, 2.0}};

@@ -7,6 +7,8 @@
 #include <fstream>
 #include <memory>
 #include <sstream>
+#include <string>
+#include <utility>
 
 #include "cmkf/format/csv.hpp"
 #include "cmkf/format/csv_reader.hpp"
@@ -39,21 +41,38 @@ TEST(Csv, ParsesNumbersAndLines) {
   EXPECT_EQ(t.lines[1], 3);
 }
 
+// A bad text, the FILE:LINE its one error line starts with, and a fragment of its reason.
+struct BadCsv {
+  const char* text;
+  const char* where;
+  const char* fragment;
+};
+
 TEST(Csv, RejectsBadInputAtItsLine) {
-  expect_error("t,a\n0,1\n", "f.csv:1", "wrong header");
-  expect_error("", "f.csv:1", "empty file");
-  expect_error("t,a,b\n0,1,2\n0,x,2\n", "f.csv:3", "column 'a': 'x' is not a number");
-  expect_error("t,a,b\n0,1,nan\n", "f.csv:2", "not finite");
-  expect_error("t,a,b\n0,1,inf\n", "f.csv:2", "not finite");
-  expect_error("t,a,b\n0,1\n", "f.csv:2", "expected 3 cells, got 2");
-  expect_error("t,a,b\n0,1,2,3\n", "f.csv:2", "expected 3 cells, got 4");
-  expect_error("t,a,b\n0,1,\n", "f.csv:2", "is not a number");
-  expect_error("t,a,b\n0,1,2e\n", "f.csv:2", "is not a number");
-  expect_error("t,a,b\n0,1,2\n\n1,2,3\n", "f.csv:3", "empty line inside data");
-  // Cut in the middle of its last line: "2.5" may be the start of "2.5013", so the missing
-  // line break is what tells (exit 2 instead of a verdict from a shortened recording).
-  expect_error("t,a,b\n0,1,2\n0.1,1,2.5", "f.csv:3", "cut short");
-  expect_error("t,a,b", "f.csv:1", "cut short");
+  const BadCsv files[] = {
+      {"t,a\n0,1\n", "f.csv:1", "wrong header"},
+      {"", "f.csv:1", "empty file"},
+      {"t,a,b\n0,1,2\n0,x,2\n", "f.csv:3", "column 'a': 'x' is not a number"},
+      {"t,a,b\n0,1,2\n\n1,2,3\n", "f.csv:3", "empty line inside data"},
+      // Cut in the middle of its last line: "2.5" may be the start of "2.5013", so the missing
+      // line break is what tells (exit 2 instead of a verdict from a shortened recording).
+      {"t,a,b\n0,1,2\n0.1,1,2.5", "f.csv:3", "cut short"},
+      {"t,a,b", "f.csv:1", "cut short"},
+  };
+  for (const auto& f : files) {
+    SCOPED_TRACE(f.text);
+    expect_error(f.text, f.where, f.fragment);
+  }
+  // The one data row after a good header, refused at its line 2: the row and the reason.
+  const std::pair<const char*, const char*> rows[] = {
+      {"0,1,nan", "not finite"},          {"0,1,inf", "not finite"},
+      {"0,1", "expected 3 cells, got 2"}, {"0,1,2,3", "expected 3 cells, got 4"},
+      {"0,1,", "is not a number"},        {"0,1,2e", "is not a number"},
+  };
+  for (const auto& [row, fragment] : rows) {
+    SCOPED_TRACE(row);
+    expect_error(std::string("t,a,b\n") + row + "\n", "f.csv:2", fragment);
+  }
 }
 
 TEST(Csv, AnyHeaderFormReadsEmptyCellsAsNaN) {

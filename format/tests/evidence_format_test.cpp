@@ -24,7 +24,7 @@ Evidence sample(const std::string& kind) {
   e.alpha_family = 0.01;
   e.message = "fail: 1 of 2 checks rejected";
   e.runs = 40;
-  e.estimator = "seed";
+  e.estimator = "cm";
   e.model = kind == "seed" ? "seed" : "toy";
   e.model_kind = kind;
   Requirement a{"REQ-A",       "the NEES shall be n",       "test",
@@ -143,6 +143,10 @@ TEST(EvidenceFormat, MalformedEvidenceIsRejectedNamingTheKey) {
     }
   };
   expect([](auto& j) { j["format"] = "cmkf-evidence-2"; },
+         "not evidence of format " + std::string(kEvidenceFormat));
+  // Format 3 (covariance matching as "seed") is made again by `cmkf verify`, never read: a
+  // report recomputes the evidence and requires the file's very bytes.
+  expect([](auto& j) { j["format"] = "cmkf-evidence-3"; },
          "not evidence of format " + std::string(kEvidenceFormat));
   // What the verdict was computed from is part of the evidence: without it a report could not
   // tell evidence of this folder's data from another's.

@@ -22,6 +22,42 @@ struct Scratch {
   ~Scratch() { fs::remove_all(dir); }
 };
 
+// The folder of a stop test: the parent's scratch folder, named in the environment, since the
+// child re-runs the test and works there.
+struct StopTestFolder {
+  Scratch s;
+  fs::path dir;
+  StopTestFolder() {
+    if (std::getenv("CMKF_STOP_TEST_DIR") == nullptr)
+      ::setenv("CMKF_STOP_TEST_DIR", s.dir.c_str(), 1);
+    dir = std::getenv("CMKF_STOP_TEST_DIR");
+  }
+  ~StopTestFolder() { ::unsetenv("CMKF_STOP_TEST_DIR"); }
+};
+
+constexpr const char* kStopLine = "cmkf: interrupted: test";
+
+// The stop (SIGINT/SIGTERM) as the CLI's stop thread takes it: ends the process, exit 130.
+[[noreturn]] void stop_here() {
+  cmkf::io::stop_on_signal(kStopLine);
+  std::_Exit(3);  // not reached
+}
+
+// `outputs_then_stop` (making outputs, then stop_here() while they are open) run in a child
+// process ends it with exit 130 and the one line.
+template <typename F>
+void expect_stopped(F&& outputs_then_stop) {
+  EXPECT_EXIT(outputs_then_stop(), ::testing::ExitedWithCode(cmkf::io::kExitStopped), kStopLine);
+}
+
+// A merge's work folder `dir` of OutputDir `work`: .chunks/ and .chunks/lock, both adopted.
+void adopt_chunks_lock(cmkf::io::OutputDir& work, const fs::path& dir) {
+  fs::create_directory(dir / ".chunks");
+  work.adopt(".chunks");
+  std::ofstream(dir / ".chunks" / "lock") << "";
+  work.adopt(".chunks/lock");
+}
+
 TEST(OutputDir, CommitMovesEveryFileIntoPlace) {
   Scratch s;
   {
@@ -74,23 +110,16 @@ TEST(OutputDir, EmptyNameIsACommandLineError) {
 // child checks the folder and reports by its exit code.
 TEST(OutputDirDeathTest, AStopBeforeAnyCommitLeavesTheFoldersAsTheyWere) {
   GTEST_FLAG_SET(death_test_style, "threadsafe");
-  Scratch s;
-  // The child re-runs this test: it works in the parent's folder, named in the environment.
-  if (std::getenv("CMKF_STOP_TEST_DIR") == nullptr)
-    ::setenv("CMKF_STOP_TEST_DIR", s.dir.c_str(), 1);
-  const fs::path dir = std::getenv("CMKF_STOP_TEST_DIR");
+  const StopTestFolder folder;
+  const fs::path& dir = folder.dir;
   fs::create_directories(dir / "kept");
-  EXPECT_EXIT(
-      {
-        cmkf::io::OutputDir pending(dir / "kept");
-        pending.open("evidence.json") << "{}\n";
-        cmkf::io::OutputDir figures(dir / "report" / "figures");
-        figures.open("fig2.svg") << "<svg/>";
-        cmkf::io::stop_on_signal("cmkf: interrupted: test");
-        std::_Exit(3);  // not reached
-      },
-      ::testing::ExitedWithCode(cmkf::io::kExitStopped), "cmkf: interrupted: test");
-  ::unsetenv("CMKF_STOP_TEST_DIR");
+  expect_stopped([&] {
+    cmkf::io::OutputDir pending(dir / "kept");
+    pending.open("evidence.json") << "{}\n";
+    cmkf::io::OutputDir figures(dir / "report" / "figures");
+    figures.open("fig2.svg") << "<svg/>";
+    stop_here();
+  });
   std::string listing;
   for (const auto& e : fs::recursive_directory_iterator(dir)) listing += e.path().string() + " ";
   EXPECT_TRUE(fs::is_empty(dir / "kept")) << "left: " << listing;
@@ -102,27 +131,18 @@ TEST(OutputDirDeathTest, AStopBeforeAnyCommitLeavesTheFoldersAsTheyWere) {
 // folders, the last made first (DIR was left behind, empty, when DIR's OutputDir tried first).
 TEST(OutputDirDeathTest, AStopRemovesNestedFoldersOfSeveralOutputDirsAndAdoptedFiles) {
   GTEST_FLAG_SET(death_test_style, "threadsafe");
-  Scratch s;
-  if (std::getenv("CMKF_STOP_TEST_DIR") == nullptr)
-    ::setenv("CMKF_STOP_TEST_DIR", s.dir.c_str(), 1);
-  const fs::path dir = std::getenv("CMKF_STOP_TEST_DIR");
+  const StopTestFolder folder;
+  const fs::path& dir = folder.dir;
   fs::create_directories(dir);
-  EXPECT_EXIT(
-      {
-        cmkf::io::OutputDir work(dir / "merged");
-        fs::create_directory(dir / "merged" / ".chunks");
-        work.adopt(".chunks");
-        std::ofstream(dir / "merged" / ".chunks" / "lock") << "";
-        work.adopt(".chunks/lock");
-        cmkf::io::OutputDir outputs(dir / "merged");
-        outputs.open("runs.csv") << "run\n";
-        cmkf::io::OutputDir raw(dir / "merged" / "raw");
-        raw.open("run_0000.csv") << "t\n";
-        cmkf::io::stop_on_signal("cmkf: interrupted: test");
-        std::_Exit(3);  // not reached
-      },
-      ::testing::ExitedWithCode(cmkf::io::kExitStopped), "cmkf: interrupted: test");
-  ::unsetenv("CMKF_STOP_TEST_DIR");
+  expect_stopped([&] {
+    cmkf::io::OutputDir work(dir / "merged");
+    adopt_chunks_lock(work, dir / "merged");
+    cmkf::io::OutputDir outputs(dir / "merged");
+    outputs.open("runs.csv") << "run\n";
+    cmkf::io::OutputDir raw(dir / "merged" / "raw");
+    raw.open("run_0000.csv") << "t\n";
+    stop_here();
+  });
   EXPECT_FALSE(fs::exists(dir / "merged"));
   EXPECT_TRUE(fs::exists(dir));  // existed before: kept
 }
@@ -131,10 +151,7 @@ TEST(OutputDir, WithoutCommitRemovesTheFilesItAdopted) {
   Scratch s;
   {
     cmkf::io::OutputDir work(s.dir / "m");
-    fs::create_directory(s.dir / "m" / ".chunks");
-    work.adopt(".chunks");
-    std::ofstream(s.dir / "m" / ".chunks" / "lock") << "";
-    work.adopt(".chunks/lock");
+    adopt_chunks_lock(work, s.dir / "m");
     std::ofstream(s.dir / "m" / "kept") << "";  // not adopted: stays, and so does m/
     // ... and the command fails: no commit.
   }

@@ -101,8 +101,8 @@ for f in "$ROOT"/montecarlo/tests/data/*/*.json "$ROOT"/format/fuzz/seeds/json/*
   [ -f "$f" ] && grep -q '"format"' "$f" && data+=("$f")
 done
 echo "checking ${#outputs[@]} written JSON files and ${#data[@]} test data files"
-"$CHECK" --require-all --format-of simulation.json=cmkf-simulation-1 \
-  --format-of config.json=cmkf-chunks-4 "$ROOT/docs/schemas" "${outputs[@]}" "${data[@]}"
+"$CHECK" --require-all --format-of simulation.json=cmkf-simulation-2 \
+  --format-of config.json=cmkf-chunks-5 "$ROOT/docs/schemas" "${outputs[@]}" "${data[@]}"
 rc=$?
 elapsed=$(($(date +%s) - start))
 echo "schemas_test: $elapsed s"
@@ -141,6 +141,6 @@ expect_refusal "no format key" 'no_format.json: /: no string "format" key' "$ROO
   "$work/mutants/no_format.json"
 expect_refusal "unknown format" 'unknown.json: /format: no schema' "$ROOT/docs/schemas" \
   "$work/mutants/unknown.json"
-expect_refusal "--require-all" 'cmkf-plan-1.schema.json: validated no file' --require-all \
+expect_refusal "--require-all" 'cmkf-plan-2.schema.json: validated no file' --require-all \
   "$ROOT/docs/schemas" "$work/camp/campaign.json"
 echo "PASS"

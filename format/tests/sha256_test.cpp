@@ -10,6 +10,8 @@
 #include <random>
 #include <string>
 
+#include "cmkf/format/input_error.hpp"
+
 namespace {
 
 using cmkf::io::Sha256;
@@ -75,7 +77,12 @@ TEST(Sha256, FileHashMatchesBytes) {
   EXPECT_EQ(cmkf::io::sha256_file_hex(path),
             "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
   std::filesystem::remove(path);
-  EXPECT_THROW((void)cmkf::io::sha256_file_hex(path), std::runtime_error);
+  EXPECT_THROW((void)cmkf::io::sha256_file_hex(path), cmkf::io::InputError);
+  try {
+    (void)cmkf::io::sha256_file_hex(path);
+  } catch (const cmkf::io::InputError& e) {
+    EXPECT_EQ(std::string(e.what()), path.string() + ":0: cannot open");
+  }
 }
 
 }  // namespace

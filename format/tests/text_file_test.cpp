@@ -21,6 +21,21 @@ namespace {
 namespace fs = std::filesystem;
 using cmkf::io::InputError;
 
+// `read` is refused with an io::InputError at `file`, line `line` (0: the file as a whole),
+// whose reason contains `fragment`.
+template <typename Read>
+void expect_refused_at(Read&& read, const std::string& file, long line,
+                       const std::string& fragment = "") {
+  try {
+    read();
+    ADD_FAILURE() << "accepted " << file;
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), file);
+    EXPECT_EQ(e.line(), line);
+    EXPECT_NE(e.reason().find(fragment), std::string::npos) << e.what();
+  }
+}
+
 TEST(TextFile, ReadsTheBytesAsTheyAre) {
   const fs::path p = fs::temp_directory_path() / ("cmkf_text_" + std::to_string(::getpid()));
   std::string bytes = "a,b\r\n1,2\n";
@@ -35,27 +50,15 @@ TEST(TextFile, AFileAboveTheSizeBoundIsRefusedBeforeItIsRead) {
   const fs::path p = fs::temp_directory_path() / ("cmkf_size_" + std::to_string(::getpid()));
   std::ofstream(p, std::ios::binary) << std::string(2000, 'x');
   EXPECT_NO_THROW(cmkf::io::check_file_size(p.string(), 2000));
-  try {
-    cmkf::io::check_file_size(p.string(), 1999);
-    FAIL() << "accepted 2000 bytes against a bound of 1999";
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.file(), p.string());
-    EXPECT_EQ(e.line(), 0);
-    EXPECT_NE(e.reason().find("larger than 1999 bytes"), std::string::npos) << e.what();
-  }
+  expect_refused_at([&] { cmkf::io::check_file_size(p.string(), 1999); }, p.string(), 0,
+                    "larger than 1999 bytes");
   fs::remove(p);
 }
 
 TEST(TextFile, AnEndlessDeviceIsRefusedAtTheBound) {
   // /dev/zero never ends: a model file's `input.file` or a --scenario could name it.
-  try {
-    (void)cmkf::io::read_text_file("/dev/zero", std::size_t{1} << 20);
-    FAIL() << "read /dev/zero to the end";
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.file(), "/dev/zero");
-    EXPECT_EQ(e.line(), 0);
-    EXPECT_NE(e.reason().find("larger than 1048576 bytes"), std::string::npos) << e.what();
-  }
+  expect_refused_at([] { (void)cmkf::io::read_text_file("/dev/zero", std::size_t{1} << 20); },
+                    "/dev/zero", 0, "larger than 1048576 bytes");
 }
 
 TEST(TextFile, DirectoryAndMissingFileAreRefusedAtTheirPath) {
@@ -64,24 +67,14 @@ TEST(TextFile, DirectoryAndMissingFileAreRefusedAtTheirPath) {
 }
 
 TEST(JsonText, SyntaxErrorsAreLocatedAtTheirLine) {
-  try {
-    (void)cmkf::io::parse_json_text("{\n\"a\": 1,\n\"b\": }\n", "x.json");
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.file(), "x.json");
-    EXPECT_EQ(e.line(), 3);
-  }
+  expect_refused_at([] { (void)cmkf::io::parse_json_text("{\n\"a\": 1,\n\"b\": }\n", "x.json"); },
+                    "x.json", 3);
 }
 
 TEST(JsonText, ANumberBeyondDoubleIsAnInputErrorNotAnInternalOne) {
   // nlohmann::json refuses 1e999 with out_of_range, not parse_error.
-  try {
-    (void)cmkf::io::parse_json_text("{\"runs\": 1e999}", "campaign.json");
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.file(), "campaign.json");
-    EXPECT_EQ(e.line(), 0);
-  }
+  expect_refused_at([] { (void)cmkf::io::parse_json_text("{\"runs\": 1e999}", "campaign.json"); },
+                    "campaign.json", 0);
 }
 
 // A reader making several passes refuses what yields its bytes once, by its type and without
@@ -124,14 +117,9 @@ TEST(InputPaths, AnOutputFolderIsNeitherAnInputNorInsideOne) {
   fs::create_symlink(dir / "camp", dir / "link");
   const std::vector<std::string> inputs{(dir / "camp").string(), (dir / "other").string()};
   const auto refused = [&](const fs::path& out, const std::string& fragment) {
-    try {
-      cmkf::io::refuse_output_in_inputs(out.string(), inputs);
-      ADD_FAILURE() << "accepted --out " << out;
-    } catch (const InputError& e) {
-      EXPECT_EQ(e.file(), "<command line>");
-      EXPECT_EQ(e.line(), 0);
-      EXPECT_NE(e.reason().find(fragment), std::string::npos) << e.what();
-    }
+    SCOPED_TRACE("--out " + out.string());
+    expect_refused_at([&] { cmkf::io::refuse_output_in_inputs(out.string(), inputs); },
+                      "<command line>", 0, fragment);
   };
   refused(dir / "camp", "is one of the inputs");
   refused(dir / "other" / "", "is one of the inputs");

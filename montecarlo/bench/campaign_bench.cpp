@@ -16,6 +16,7 @@
 
 #include <atomic>
 
+#include "bench_estimators.hpp"
 #include "campaign_engine.hpp"
 #include "cmkf/adaptive_filter.hpp"
 #include "cmkf/covariance_matching.hpp"
@@ -126,15 +127,8 @@ void BM_KernelOnly(benchmark::State& state, const char* estimator) {
   benchmark::DoNotOptimize(sink.acc);
   set_counters(state, static_cast<double>(kernel.steps() + 1));
 }
-BENCHMARK_CAPTURE(BM_KernelOnly, fixed, "fixed")->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_KernelOnly, seed, "seed")->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_KernelOnly, ml, "ml")->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_KernelOnly, gls, "gls")->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_KernelOnly, als, "als")->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_KernelOnly, sage_husa, "sage_husa")
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
-BENCHMARK_CAPTURE(BM_KernelOnly, vb, "vb")->Unit(benchmark::kMillisecond)->UseRealTime();
+[[maybe_unused]] const bool kKernelOnlyRegistered =
+    bench::register_per_estimator("BM_KernelOnly", BM_KernelOnly);
 
 void BM_Normals(benchmark::State& state) {
   cmkf::NormalStream x({1, 0, 0}), y({1, 0, 1});

@@ -1,7 +1,7 @@
 // ns per run-step of the generic model kernel (model files) on models/seed-planar.toml (the
 // seed's 6-state model with the seed's truth, seed::TruthSimulator), and of its filter alone.
 //
-//   BM_ModelKernel/{seed,fixed,ml}    truth + MultirateAdaptiveFilter + recording (a campaign's
+//   BM_ModelKernel/<estimator>        truth + MultirateAdaptiveFilter + recording (a campaign's
 //                                     cost per run-step, raw files off)
 //   BM_MultirateFilter/{seed,fixed,ml} predict + update of the filter on recorded data
 //
@@ -11,6 +11,7 @@
 #include <atomic>
 #include <filesystem>
 
+#include "bench_estimators.hpp"
 #include "campaign_engine.hpp"
 #include "cmkf/montecarlo/model_spec.hpp"
 #include "cmkf/multirate_filter.hpp"
@@ -55,15 +56,8 @@ void BM_ModelKernel(benchmark::State& state, const char* estimator) {
   }
   model_counters(state, static_cast<double>(plan.K + 1));
 }
-BENCHMARK_CAPTURE(BM_ModelKernel, seed, "seed")->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_ModelKernel, fixed, "fixed")->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_ModelKernel, ml, "ml")->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_ModelKernel, gls, "gls")->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_ModelKernel, als, "als")->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_ModelKernel, sage_husa, "sage_husa")
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
-BENCHMARK_CAPTURE(BM_ModelKernel, vb, "vb")->Unit(benchmark::kMillisecond)->UseRealTime();
+[[maybe_unused]] const bool kModelKernelRegistered =
+    bench::register_per_estimator("BM_ModelKernel", BM_ModelKernel);
 
 void BM_MultirateFilter(benchmark::State& state, const char* estimator) {
   const Scenario s = model_bench_scenario(estimator);
@@ -96,7 +90,7 @@ void BM_MultirateFilter(benchmark::State& state, const char* estimator) {
   benchmark::DoNotOptimize(acc);
   model_counters(state, static_cast<double>(z.size()));
 }
-BENCHMARK_CAPTURE(BM_MultirateFilter, seed, "seed")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_MultirateFilter, cm, "cm")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_MultirateFilter, fixed, "fixed")
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();

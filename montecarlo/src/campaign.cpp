@@ -9,11 +9,12 @@
 
 #include <chrono>
 #include <condition_variable>
-#include <cstdio>
 #include <deque>
 #include <exception>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -99,17 +100,13 @@ struct Progress {
   Clock::time_point start = Clock::now();
 };
 
-std::string hms(double s) {
-  if (!std::isfinite(s) || s < 0) return "?";
-  const auto t = static_cast<long long>(s + 0.5);
-  return t >= 3600 ? fmt::format("{}:{:02d}:{:02d}", t / 3600, (t / 60) % 60, t % 60)
-                   : fmt::format("{}:{:02d}", t / 60, t % 60);
-}
-
+// Calls CampaignOptions::progress every 250 ms from a thread of its own while it lives, and
+// once more, with `finished`, when stopped.
 class ProgressLine {
  public:
-  ProgressLine(const Progress& p, bool enabled) : p_(p), enabled_(enabled) {
-    if (enabled_) thread_ = std::thread([this] { loop(); });
+  using Callback = std::function<void(const CampaignProgress&)>;
+  ProgressLine(const Progress& p, Callback callback) : p_(p), callback_(std::move(callback)) {
+    if (callback_) thread_ = std::thread([this] { loop(); });
   }
   ~ProgressLine() { stop(); }
   ProgressLine(const ProgressLine&) = delete;
@@ -122,28 +119,31 @@ class ProgressLine {
     }
     cv_.notify_all();
     thread_.join();
-    std::fputs("\r\033[K", stderr);
-    std::fflush(stderr);
+    CampaignProgress last = now();
+    last.finished = true;
+    callback_(last);
   }
 
  private:
+  CampaignProgress now() const {
+    const double t = std::chrono::duration<double>(Clock::now() - p_.start).count();
+    const std::int64_t done = p_.runs_done.load();
+    CampaignProgress c;
+    c.runs_done = p_.runs_already + done;
+    c.runs_total = p_.runs_total;
+    c.run_steps_per_second = t > 0 ? static_cast<double>(done * p_.steps_per_run) / t : 0.0;
+    const std::int64_t left = p_.runs_total - p_.runs_already - done;
+    c.seconds_left = done > 0 ? t * static_cast<double>(left) / static_cast<double>(done)
+                              : std::numeric_limits<double>::quiet_NaN();
+    return c;
+  }
   void loop() {
     std::unique_lock<std::mutex> lock(m_);
-    while (!cv_.wait_for(lock, std::chrono::milliseconds(250), [this] { return done_; })) {
-      const double t = std::chrono::duration<double>(Clock::now() - p_.start).count();
-      const std::int64_t done = p_.runs_done.load();
-      const double rate = t > 0 ? static_cast<double>(done * p_.steps_per_run) / t : 0.0;
-      const std::int64_t left = p_.runs_total - p_.runs_already - done;
-      const double eta = done > 0 ? t * static_cast<double>(left) / static_cast<double>(done)
-                                  : std::numeric_limits<double>::quiet_NaN();
-      std::fprintf(stderr, "\r\033[Kcampaign: %lld/%lld runs, %.3g run-steps/s, ETA %s",
-                   static_cast<long long>(p_.runs_already + done),
-                   static_cast<long long>(p_.runs_total), rate, hms(eta).c_str());
-      std::fflush(stderr);
-    }
+    while (!cv_.wait_for(lock, std::chrono::milliseconds(250), [this] { return done_; }))
+      callback_(now());
   }
   const Progress& p_;
-  bool enabled_;
+  Callback callback_;
   std::mutex m_;
   std::condition_variable cv_;
   bool done_ = false;
@@ -378,7 +378,7 @@ class BlobQueue {
 
 }  // namespace
 
-int run_campaign(const CampaignOptions& o) {
+CampaignSummary run_campaign(const CampaignOptions& o) {
   Transport* const tr = o.transport;
   const int rank = tr ? tr->rank() : 0;
   const int ranks = tr ? tr->size() : 1;
@@ -388,6 +388,7 @@ int run_campaign(const CampaignOptions& o) {
   std::optional<Shard> shard_value;
   std::optional<Plan> plan_value;
   std::unique_ptr<detail::RunKernel> kernel;
+  std::vector<std::string> notes;  // how the configuration was read (Scenario::notes)
   std::exception_ptr local_error;
   try {
     if (o.out.empty()) throw io::InputError("<command line>", 0, "--out DIR is required");
@@ -411,6 +412,7 @@ int run_campaign(const CampaignOptions& o) {
     if (!o.shard.empty()) shard_value = parse_shard(o.shard);
     Scenario s = load_scenario(o.scenario, sets);
     s.overrides = o.sets;
+    notes = s.notes;
     std::optional<detail::UserFilterInfo> user;
     if (o.filter_factory || !o.filter_name.empty()) user = detail::probe_user_filter(s, o);
     plan_value = detail::make_plan(s, user ? &*user : nullptr);
@@ -455,9 +457,11 @@ int run_campaign(const CampaignOptions& o) {
   }
   if (tr) status = tr->broadcast(status);
   if (status == "ERROR") throw io::InputError("<mpi>", 0, "rank 0 could not prepare the campaign");
+  CampaignSummary summary;
+  summary.notes = std::move(notes);
   if (status == "DONE") {
-    if (rank == 0 && !o.quiet) fmt::print("campaign in {} is already complete\n", o.out);
-    return 0;
+    if (rank == 0) summary.message = fmt::format("campaign in {} is already complete\n", o.out);
+    return summary;
   }
   std::vector<std::int64_t> todo;
   std::int64_t runs_already = 0;
@@ -504,7 +508,7 @@ int run_campaign(const CampaignOptions& o) {
     while (queue.pop(blob)) tr->send_to_root(blob);
     compute.join();
     if (err) std::rethrow_exception(err);
-    return 0;
+    return summary;
   }
   // The fold runs beside the computation: each chunk is folded, in chunk order, by the worker
   // (or, for another rank's chunk, the receiving thread) that finds it next in line
@@ -522,7 +526,7 @@ int run_campaign(const CampaignOptions& o) {
   }
   const auto fold_index = [&](std::int64_t c) { return static_cast<std::size_t>(c - owned.lo); };
   {
-    ProgressLine line(progress, o.progress && !o.quiet);
+    ProgressLine line(progress, o.progress);
     const Deliver to_file = [&](std::int64_t c, const ChunkData& data, std::string blob) {
       write_atomic(chunks_dir / chunk_name(c), blob);
       blob = std::string();  // its memory is not needed while this thread folds
@@ -560,12 +564,11 @@ int run_campaign(const CampaignOptions& o) {
   const std::int64_t computed_runs = progress.runs_done.load();
   if (!completed) {
     const auto present = list_chunks(chunks_dir);
-    std::fprintf(stderr,
-                 "cmkf: interrupted: %zu of %lld chunks are checkpointed in %s; rerun the same "
-                 "command with --resume to finish\n",
-                 present.size(), static_cast<long long>(owned.hi - owned.lo),
-                 chunks_dir.string().c_str());
-    return kExitInterrupted;
+    summary.outcome = io::Outcome::Stopped;
+    summary.error = fmt::format(
+        "{} of {} chunks are checkpointed in {}; rerun the same command with --resume to finish",
+        present.size(), owned.hi - owned.lo, chunks_dir.string());
+    return summary;
   }
 
   // 4. The rest of the fold, then the outputs into place.
@@ -586,24 +589,24 @@ int run_campaign(const CampaignOptions& o) {
   release_free_memory();
   std::error_code ec;
   if (shard == nullptr) fs::remove_all(chunks_dir, ec);  // shards keep them for `cmkf merge`
-  if (!o.quiet) {
-    // Per run-step: the threads' time not spent folding (the fold's time is given apart).
-    const double per =
-        run_steps > 0 ? (seconds * o.threads * ranks - fold_seconds) * 1e9 / run_steps : 0.0;
-    const double tail = std::chrono::duration<double>(Clock::now() - fold_start).count();
-    fmt::print(
-        "campaign: {} runs x {} steps computed in {:.3g} s: {:.3g} run-steps/s ({} "
-        "thread{} x {} process{}, {} run{} per SIMD batch, {:.0f} ns per run-step per "
-        "thread); {:.3g} s of thread time folding meanwhile; outputs completed and written in "
-        "{:.3g} s to {}\n",
-        computed_runs, plan.K, seconds, seconds > 0 ? run_steps / seconds : 0.0, o.threads,
-        o.threads == 1 ? "" : "s", ranks, ranks == 1 ? "" : "es", batch, batch == 1 ? "" : "s", per,
-        fold_seconds, tail, o.out);
-  }
-  return 0;
+  // Per run-step: the threads' time not spent folding (the fold's time is given apart).
+  const double per =
+      run_steps > 0 ? (seconds * o.threads * ranks - fold_seconds) * 1e9 / run_steps : 0.0;
+  const double tail = std::chrono::duration<double>(Clock::now() - fold_start).count();
+  summary.runs_computed = computed_runs;
+  summary.run_steps_per_second = seconds > 0 ? run_steps / seconds : 0.0;
+  summary.message = fmt::format(
+      "campaign: {} runs x {} steps computed in {:.3g} s: {:.3g} run-steps/s ({} "
+      "thread{} x {} process{}, {} run{} per SIMD batch, {:.0f} ns per run-step per "
+      "thread); {:.3g} s of thread time folding meanwhile; outputs completed and written in "
+      "{:.3g} s to {}\n",
+      computed_runs, plan.K, seconds, summary.run_steps_per_second, o.threads,
+      o.threads == 1 ? "" : "s", ranks, ranks == 1 ? "" : "es", batch, batch == 1 ? "" : "s", per,
+      fold_seconds, tail, o.out);
+  return summary;
 }
 
-int run_merge(const MergeOptions& o) {
+io::CommandSummary run_merge(const MergeOptions& o) {
   const std::string start_time = detail::utc_now();
   if (o.inputs.empty()) throw io::InputError("<command line>", 0, "merge needs at least one DIR");
   if (o.out.empty()) throw io::InputError("<command line>", 0, "--out DIR is required");
@@ -666,9 +669,10 @@ int run_merge(const MergeOptions& o) {
   // that fails or is stopped before its commit removes it (docs/robustness.md, "Signals").
   io::OutputDir work(out);
   const Prepared prep = prepare_dir(plan, out, o.resume, nullptr, {0, plan.chunks}, &work);
+  io::CommandSummary summary;
   if (prep.state == DirState::Complete) {
-    if (!o.quiet) fmt::print("merge in {} is already complete\n", o.out);
-    return 0;
+    summary.message = fmt::format("merge in {} is already complete\n", o.out);
+    return summary;
   }
   nlohmann::json run = run_record(o.command, start_time);
   nlohmann::json from = nlohmann::json::array();
@@ -686,10 +690,10 @@ int run_merge(const MergeOptions& o) {
   run["merged_from"] = from;
   detail::fold_chunk_files(plan, files, out, campaign_meta(plan, nullptr), std::move(run));
   fs::remove_all(out / kChunksDir, ec);  // the lock and config.json of this merge
-  if (!o.quiet)
-    fmt::print("merge: {} chunks ({} runs) from {} director{} into {}\n", plan.chunks, plan.runs,
-               o.inputs.size(), o.inputs.size() == 1 ? "y" : "ies", o.out);
-  return 0;
+  summary.message =
+      fmt::format("merge: {} chunks ({} runs) from {} director{} into {}\n", plan.chunks, plan.runs,
+                  o.inputs.size(), o.inputs.size() == 1 ? "y" : "ies", o.out);
+  return summary;
 }
 
 }  // namespace cmkf::mc

@@ -276,7 +276,7 @@ ChunkData ChunkData::parse(const std::string& blob, const Plan& plan, const std:
     const auto m2 = r.pod<double>();
     try {
       s = verification::Welford::from_moments(n, mean, m2);
-    } catch (const std::invalid_argument& e) {
+    } catch (const cmkf::Error& e) {
       r.fail(e.what());
     }
   }

@@ -31,8 +31,9 @@ namespace cmkf::mc::detail {
 
 /// Version of the checkpoint format and of the numerics behind it: chunks written by another
 /// version are refused on --resume and by merge (3: generic layout, theta per parameter; 4:
-/// the word-wise checksum, chunk_checksum).
-inline constexpr int kChunkFormatVersion = 4;
+/// the word-wise checksum, chunk_checksum; 5: covariance matching configured as "cm", the
+/// same numbers: format/include/cmkf/format/estimator_name.hpp).
+inline constexpr int kChunkFormatVersion = 5;
 
 /// Sums kept per recorded step for n states: nees, nis, then per state err, err^2, sd, e^2/P.
 inline std::size_t sums_per_step(int n) { return 2 + 4 * static_cast<std::size_t>(n); }
@@ -52,7 +53,7 @@ struct SumIndex {
 struct Plan {
   Scenario scenario;          ///< scenario.model non-null for a model file
   io::CampaignLayout layout;  ///< names and sizes of every column
-  std::string estimator;      ///< "seed", "ml", "fixed" or the user filter's name
+  std::string estimator;      ///< "cm", "ml", "fixed" or the user filter's name
   std::string filter_name;    ///< CampaignOptions::filter_name (empty: built-in filter)
   std::int64_t K = 0;         ///< base steps per run
   double dt = 0.0;            ///< base step, s

@@ -46,7 +46,7 @@ constexpr std::uint64_t kFixDropStream = 2;
 
 }  // namespace
 
-int run_simulate(const SimulateOptions& o) {
+io::CommandSummary run_simulate(const SimulateOptions& o) {
   // The user's own keys are validated as given (a bad --set is refused even where --duration
   // replaces it); --duration is then applied, and what it breaks is reported at --duration.
   Scenario s = load_scenario(o.scenario, o.sets);
@@ -121,13 +121,15 @@ int run_simulate(const SimulateOptions& o) {
   j["scenario"] = to_json(s);
   out.open("simulation.json") << j.dump(2) << "\n";
   out.commit();
-  return 0;
+  io::CommandSummary summary;
+  summary.notes = s.notes;
+  return summary;
 }
 
 // z_0.975: the half-width of a two-sided 95% normal interval in standard errors.
 constexpr double kZ95 = 1.959963984540054;
 
-int run_estimate(const EstimateOptions& o) {
+io::CommandSummary run_estimate(const EstimateOptions& o) {
   const std::string start_time = detail::utc_now();
   // The recording is validated completely (streaming passes) before anything is configured or
   // run; the estimation then streams it once more.
@@ -359,17 +361,18 @@ int run_estimate(const EstimateOptions& o) {
   // Evidence and a report of earlier data in this folder judged other data.
   io::supersede_judgement(out, true);
   out.commit();
-  if (!o.quiet) {
-    fmt::print("estimator {}: S_v = [{:.10e}, {:.10e}] m^2/s^3 from {} samples ({} inadmissible)\n",
-               j["estimator"].get<std::string>(), e.theta(0), e.theta(1), e.samples,
-               e.inadmissible_steps);
-    if (unc.sd)
-      fmt::print("  standard error [{:.3e}, {:.3e}] m^2/s^3 (Cramer-Rao bound {})\n", (*unc.sd)(0),
-                 (*unc.sd)(1),
-                 unc.crb_sd ? fmt::format("[{:.3e}, {:.3e}]", (*unc.crb_sd)(0), (*unc.crb_sd)(1))
-                            : std::string("none"));
-  }
-  return 0;
+  io::CommandSummary summary;
+  summary.notes = s.notes;
+  summary.message = fmt::format(
+      "estimator {}: S_v = [{:.10e}, {:.10e}] m^2/s^3 from {} samples ({} inadmissible)\n",
+      j["estimator"].get<std::string>(), e.theta(0), e.theta(1), e.samples, e.inadmissible_steps);
+  if (unc.sd)
+    summary.message +=
+        fmt::format("  standard error [{:.3e}, {:.3e}] m^2/s^3 (Cramer-Rao bound {})\n",
+                    (*unc.sd)(0), (*unc.sd)(1),
+                    unc.crb_sd ? fmt::format("[{:.3e}, {:.3e}]", (*unc.crb_sd)(0), (*unc.crb_sd)(1))
+                               : std::string("none"));
+  return summary;
 }
 
 }  // namespace cmkf::mc

@@ -6,10 +6,21 @@
 
 #include "cmkf/covariance_matching.hpp"
 #include "cmkf/error.hpp"
+#include "cmkf/estimator_registry.hpp"
 #include "cmkf/fisher.hpp"
 #include "cmkf/moving_average.hpp"
 
 namespace cmkf::mc::detail {
+
+namespace {
+
+// The registry's theory of `estimator` (none for a name it does not know).
+AsymptoticTheory theory_of(std::string_view estimator) {
+  const EstimatorInfo* e = find_estimator(estimator);
+  return e ? e->theory : AsymptoticTheory::none;
+}
+
+}  // namespace
 
 UnitUncertainty unit_uncertainty(const DynamicModel& model, std::string_view estimator,
                                  const VectorX& theta) {
@@ -27,10 +38,11 @@ UnitUncertainty unit_uncertainty(const DynamicModel& model, std::string_view est
   } catch (const cmkf::Error& e) {
     u.note = fmt::format("no Cramer-Rao bound: {}", e.what());
   }
-  if (estimator == "ml") {
+  const AsymptoticTheory theory = theory_of(estimator);
+  if (theory == AsymptoticTheory::cramer_rao) {
     u.estimator_variance = u.crb_variance;
     u.per_measurement = true;
-  } else if (estimator == "seed") {
+  } else if (theory == AsymptoticTheory::covariance_matching) {
     try {
       const CovarianceMatchingEstimator<Dynamic, Dynamic, Dynamic> est(
           model, VectorX::Constant(model.parameters(), 1.0));
@@ -87,8 +99,12 @@ VectorX monomials(const VectorX& t) {
 
 UncertaintyTrack::UncertaintyTrack(const DynamicModel& model, std::string_view estimator,
                                    const VectorX& theta0)
-    : estimator_(estimator), centre_(theta0), scale_(theta0.cwiseAbs()) {
-  if (estimator_ != "seed" || !(theta0.allFinite() && (theta0.array() > 0.0).all())) return;
+    : cramer_rao_(theory_of(estimator) == AsymptoticTheory::cramer_rao),
+      centre_(theta0),
+      scale_(theta0.cwiseAbs()) {
+  if (theory_of(estimator) != AsymptoticTheory::covariance_matching ||
+      !(theta0.allFinite() && (theta0.array() > 0.0).all()))
+    return;
   try {
     const CovarianceMatchingEstimator<Dynamic, Dynamic, Dynamic> est(
         model, VectorX::Constant(model.parameters(), 1.0));
@@ -126,7 +142,7 @@ UncertaintyTrack::UncertaintyTrack(const DynamicModel& model, std::string_view e
 std::optional<VectorX> UncertaintyTrack::sd(const NoiseEstimate& e) const {
   const VectorX& theta = e.theta;
   if (!(theta.allFinite() && (theta.array() > 0.0).all())) return std::nullopt;
-  if (estimator_ == "ml") {
+  if (cramer_rao_) {
     if (e.theta_sd.size() != theta.size() || !e.theta_sd.allFinite()) return std::nullopt;
     return theta.cwiseProduct(e.theta_sd);  // sd(theta) = theta sd(log theta), to first order
   }

@@ -1,7 +1,7 @@
 #pragma once
 // The standard error of an on-line noise-parameter estimate on a recording, from the
 // estimator's asymptotic theory evaluated at the estimate itself (no truth is known): covariance
-// matching ("seed") G Omega(theta_hat) G^T / k (docs/math.md, "Omega and the predicted spread"),
+// matching ("cm") G Omega(theta_hat) G^T / k (docs/math.md, "Omega and the predicted spread"),
 // maximum likelihood ("ml") the Cramer-Rao bound (K I(theta_hat))^-1, which it attains
 // asymptotically ("Whittle Fisher information and the Cramer-Rao bound"); the bound itself for
 // every estimator.
@@ -23,7 +23,7 @@ struct EstimateUncertainty {
 };
 
 /// The same theory per unit of data at theta: the variances after one covariance-matching
-/// sample ("seed": diag G Omega G^T) or one measurement ("ml": the Cramer-Rao bound's
+/// sample ("cm": diag G Omega G^T) or one measurement ("ml": the Cramer-Rao bound's
 /// diag I^-1), and the bound's per measurement; the uncertainty after k samples and K
 /// measurements divides them by k and K.
 struct UnitUncertainty {
@@ -42,7 +42,7 @@ EstimateUncertainty estimate_uncertainty(const DynamicModel& model, std::string_
                                          const VectorX& theta, double samples, double measurements);
 
 /// The estimator's sd along a record (history.csv), cheap enough for every fix: "ml" from its
-/// own accumulated information (NoiseEstimate::theta_sd, the sd of log theta), "seed" from
+/// own accumulated information (NoiseEstimate::theta_sd, the sd of log theta), "cm" from
 /// G Omega(theta) G^T / k with Omega(theta) exact from a quadratic in theta (the moments' lagged
 /// covariances are linear in Q(theta) = Q0 + sum theta_i Phi_i, and Omega is quadratic in them),
 /// fitted once through Omega at 1 + p + p(p+1)/2 points around theta0. None for the others.
@@ -54,7 +54,7 @@ class UncertaintyTrack {
   std::optional<VectorX> sd(const NoiseEstimate& estimate) const;
 
  private:
-  std::string estimator_;
+  bool cramer_rao_ = false;  // the efficient estimator: its own theta_sd (estimator_registry.hpp)
   VectorX centre_, scale_;
   MatrixX G_;                   // the covariance-matching design's pseudo-inverse
   std::vector<MatrixX> omega_;  // Omega = sum_c omega_c m_c(t), t = (theta - centre) / scale

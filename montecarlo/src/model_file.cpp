@@ -147,50 +147,42 @@ MatrixX read_matrix(const toml::node& n, const std::string& name, const std::str
 
 // ---- one side's matrices -----------------------------------------------------------------
 
-// The matrix keys a [model], [truth] or [filter] table may give, with their shapes; each
-// replaces what the side had (the [model] value, for a [truth]/[filter] override).
-struct MatrixKey {
-  const char* key;
-  Shape (*shape)(const Dims&);
-  MatrixX& (*target)(Side&);
-  const toml::node*& (*node)(Side&);
-};
-
 constexpr const char* kPerState = "one per state";
 constexpr const char* kPerInput = "one per input";
 constexpr const char* kPerMeasurement = "one per measurement";
 
+// A matrix's rows or columns: which model size they count, and its name for messages.
+struct Extent {
+  Eigen::Index Dims::*size;
+  const char* per;
+};
+constexpr Extent kStates{&Dims::n, kPerState};
+constexpr Extent kInputs{&Dims::u, kPerInput};
+constexpr Extent kMeasurements{&Dims::m, kPerMeasurement};
+
+template <MatrixX io::ModelMatrices::*M>
+MatrixX& model_matrix(Side& s) {
+  return s.m.*M;
+}
+MatrixX& initial_covariance(Side& s) { return s.P0; }
+
+// The matrix keys a [model], [truth] or [filter] table may give, with their shapes; each
+// replaces what the side had (the [model] value, for a [truth]/[filter] override).
+struct MatrixKey {
+  const char* key;
+  Extent rows, cols;
+  MatrixX& (*target)(Side&);
+  const toml::node* SideNodes::*node;
+
+  Shape shape(const Dims& d) const { return Shape{d.*rows.size, d.*cols.size, rows.per, cols.per}; }
+};
+
 const MatrixKey kMatrixKeys[] = {
-    {"B",
-     [](const Dims& d) {
-       return Shape{d.n, d.u, kPerState, kPerInput};
-     },
-     [](Side& s) -> MatrixX& { return s.m.B; },
-     [](Side& s) -> const toml::node*& { return s.at.B; }},
-    {"H",
-     [](const Dims& d) {
-       return Shape{d.m, d.n, kPerMeasurement, kPerState};
-     },
-     [](Side& s) -> MatrixX& { return s.m.H; },
-     [](Side& s) -> const toml::node*& { return s.at.H; }},
-    {"Q0",
-     [](const Dims& d) {
-       return Shape{d.n, d.n, kPerState, kPerState};
-     },
-     [](Side& s) -> MatrixX& { return s.m.Q0; },
-     [](Side& s) -> const toml::node*& { return s.at.Q0; }},
-    {"R",
-     [](const Dims& d) {
-       return Shape{d.m, d.m, kPerMeasurement, kPerMeasurement};
-     },
-     [](Side& s) -> MatrixX& { return s.m.R; },
-     [](Side& s) -> const toml::node*& { return s.at.R; }},
-    {"P0",
-     [](const Dims& d) {
-       return Shape{d.n, d.n, kPerState, kPerState};
-     },
-     [](Side& s) -> MatrixX& { return s.P0; },
-     [](Side& s) -> const toml::node*& { return s.at.P0; }},
+    {"B", kStates, kInputs, model_matrix<&io::ModelMatrices::B>, &SideNodes::B},
+    {"H", kMeasurements, kStates, model_matrix<&io::ModelMatrices::H>, &SideNodes::H},
+    {"Q0", kStates, kStates, model_matrix<&io::ModelMatrices::Q0>, &SideNodes::Q0},
+    {"R", kMeasurements, kMeasurements, model_matrix<&io::ModelMatrices::R>, &SideNodes::R},
+    {"P0", kStates, kStates, initial_covariance, &SideNodes::P0},
 };
 
 // Reads the matrix keys present in table `t` (dotted path `prefix`) into `side`.
@@ -220,7 +212,7 @@ void read_side_keys(TableReader& r, const std::string& prefix, const Dims& d, do
     if (std::string_view(k.key) == "B" && d.u == 0)
       fail_at(*n, src, fmt::format("{}B is given, but model.inputs is empty", prefix));
     k.target(side) = read_matrix(*n, prefix + k.key, src, k.shape(d));
-    k.node(side) = n;
+    side.at.*k.node = n;
   }
   if (const toml::node* n = r.find("Phi")) {
     const toml::array* a = n->as_array();
@@ -501,7 +493,7 @@ ParsedModel read_model_file(TableReader& top, const toml::table& root, Scenario&
   {
     TableReader fr(*ft, "filter.", src);
     filter.m.theta = read_theta(fr, *ft, "theta0", "filter.", d, true, filter.at);
-    read_estimators(fr, *ft, s.filter);
+    read_estimators(fr, *ft, s.filter, s.notes);
     pm.estimator = ft->get("estimator");
     read_side_keys(fr, "filter.", d, s.dt, filter);
     fr.finish();

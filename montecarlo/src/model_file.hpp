@@ -38,7 +38,7 @@ struct ParsedModel {
   const toml::node* duration = nullptr;
   const toml::node* input_kind = nullptr;
   const toml::node* input_file = nullptr;
-  const toml::node* estimator = nullptr;  ///< filter.estimator (null: the default "seed")
+  const toml::node* estimator = nullptr;  ///< filter.estimator (null: the default "cm")
   std::string input_path;                 ///< input.file resolved against the file's folder
 };
 

@@ -9,14 +9,11 @@
 #include <cmath>
 #include <string_view>
 
-#include "cmkf/als_estimator.hpp"
-#include "cmkf/covariance_matching.hpp"
 #include "cmkf/detectability.hpp"
+#include "cmkf/estimator_registry.hpp"
 #include "cmkf/fisher.hpp"
 #include "cmkf/format/csv.hpp"
-#include "cmkf/gls_estimator.hpp"
 #include "cmkf/lifting.hpp"
-#include "cmkf/multirate_filter.hpp"
 #include "model_file.hpp"
 #include "scenario_tables.hpp"
 
@@ -189,46 +186,18 @@ void require_parameters_reach(const EstimatorCheck& e) {
   }
 }
 
-void check_seed(const EstimatorCheck& e) {
+// The covariance-matching estimators ("cm", "gls") need an observable pair; the others accept
+// a detectable one. Located at the estimator's entry.
+void require_observable(const EstimatorCheck& e, const char* what) {
   if (!e.det.observable)
     fail_at_node(e.estimator_node ? e.estimator_node : filter_H(e.c), e.c.model_table, e.c.src,
-                 fmt::format("covariance matching (estimator \"seed\") needs an observable model, "
-                             "but {}{}; \"ml\", \"als\", \"sage_husa\" and \"fixed\" accept a "
+                 fmt::format("{} (estimator \"{}\") needs an observable model, but {}{}; "
+                             "\"ml\", \"als\", \"sage_husa\" and \"fixed\" accept a "
                              "detectable model",
-                             e.det.message, interval_note(e.c)));
-  require_parameters_reach(e);
-  try {
-    const CovarianceMatchingEstimator<Dynamic, Dynamic, Dynamic> cm(e.lifted,
-                                                                    e.c.pm.spec.filter.theta);
-  } catch (const cmkf::Error& err) {
-    fail_at_node(filter_Phi(e.c), e.c.model_table, e.c.src,
-                 fmt::format("covariance matching (estimator \"seed\") cannot estimate theta{}: "
-                             "{}",
-                             interval_note(e.c), error_text(err)));
-  }
+                             what, e.estimator, e.det.message, interval_note(e.c)));
 }
 
-void check_ml(const EstimatorCheck& e) {
-  require_parameters_reach(e);
-  FisherInformation fi;
-  try {
-    fi = whittle_fisher_information(e.lifted, e.c.pm.spec.filter.theta);
-  } catch (const cmkf::Error& err) {
-    fail_at_node(e.c.pm.filter.F, e.c.model_table, e.c.src,
-                 fmt::format("maximum likelihood (estimator \"ml\"): {}", error_text(err)));
-  }
-  if (!fi.identifiable)
-    fail_at_node(filter_Phi(e.c), e.c.model_table, e.c.src,
-                 fmt::format("maximum likelihood (estimator \"ml\") cannot identify theta{}: the "
-                             "Whittle Fisher information at filter.theta0 has rank {} of {} "
-                             "(weakest direction [{:.3g}])",
-                             interval_note(e.c), fi.rank, fi.parameters,
-                             fmt::join(fi.weakest_direction, ", ")));
-}
-
-void check_fixed(const EstimatorCheck&) {}
-
-// The baselines: what their constructors refuse (rank of the design, a Riccati solution, an
+// What the estimators' constructors refuse (rank of the design, a Riccati solution, an
 // inadmissible start), located at filter.Phi, where theta enters.
 template <class Make>
 void check_construction(const EstimatorCheck& e, const char* what, Make&& make) {
@@ -241,49 +210,44 @@ void check_construction(const EstimatorCheck& e, const char* what, Make&& make) 
   }
 }
 
-void check_gls(const EstimatorCheck& e) {
-  if (!e.det.observable)
-    fail_at_node(e.estimator_node ? e.estimator_node : filter_H(e.c), e.c.model_table, e.c.src,
-                 fmt::format("multi-lag covariance matching (estimator \"gls\") needs an "
-                             "observable model, but {}{}; \"ml\", \"als\", \"sage_husa\" "
-                             "and \"fixed\" accept a detectable model",
-                             e.det.message, interval_note(e.c)));
-  require_parameters_reach(e);
-  check_construction(e, "multi-lag covariance matching", [&] {
-    GlsEstimator<Dynamic, Dynamic, Dynamic>(e.lifted, e.c.pm.spec.filter.theta, e.c.s.filter.gls);
-  });
+// Theta's identifiability for the efficient estimator: the Whittle Fisher information at
+// filter.theta0 (its theory, the Cramer-Rao bound, needs it); located at filter.F where it
+// cannot be computed, at filter.Phi where it is singular.
+void check_fisher_information(const EstimatorCheck& e, const char* what) {
+  FisherInformation fi;
+  try {
+    fi = whittle_fisher_information(e.lifted, e.c.pm.spec.filter.theta);
+  } catch (const cmkf::Error& err) {
+    fail_at_node(e.c.pm.filter.F, e.c.model_table, e.c.src,
+                 fmt::format("{} (estimator \"{}\"): {}", what, e.estimator, error_text(err)));
+  }
+  if (!fi.identifiable)
+    fail_at_node(filter_Phi(e.c), e.c.model_table, e.c.src,
+                 fmt::format("{} (estimator \"{}\") cannot identify theta{}: the "
+                             "Whittle Fisher information at filter.theta0 has rank {} of {} "
+                             "(weakest direction [{:.3g}])",
+                             what, e.estimator, interval_note(e.c), fi.rank, fi.parameters,
+                             fmt::join(fi.weakest_direction, ", ")));
 }
 
-void check_als(const EstimatorCheck& e) {
+// What a model file must satisfy for estimator `row` (cmkf/estimator_registry.hpp): nothing
+// for one that keeps theta0; else an observable pair where it needs one, every parameter
+// reaching the measurements, and theta identifiable: by the Fisher information for the
+// efficient one, else by building the estimator as the campaign does (the estimators filtering
+// from the prior build their start from filter.P0).
+void check_estimator(const EstimatorCheck& e, const EstimatorInfo& row) {
+  if (!row.estimates_theta) return;
+  if (row.needs_observable) require_observable(e, row.what);
   require_parameters_reach(e);
-  check_construction(e, "autocovariance least squares", [&] {
-    AlsEstimator<Dynamic, Dynamic, Dynamic>(e.lifted, e.c.pm.spec.filter.theta, e.c.s.filter.als);
+  if (row.theory == AsymptoticTheory::cramer_rao) {
+    check_fisher_information(e, row.what);
+    return;
+  }
+  check_construction(e, row.what, [&] {
+    const MultirateFilterOptions options = multirate_options(e.c.s.filter);
+    row.make({e.lifted, e.c.pm.spec.filter.theta, e.c.pm.spec.filter_P0, options});
   });
 }
-
-// Sage-Husa and VB filter from the prior: the whole filter as the campaign builds it.
-void check_filtering_baseline(const EstimatorCheck& e, const char* what) {
-  require_parameters_reach(e);
-  check_construction(e, what, [&] {
-    MultirateAdaptiveFilter(e.c.pm.spec.filter_model(), e.c.pm.spec.measure_every, e.estimator,
-                            e.c.pm.spec.filter.theta, e.c.pm.spec.filter_P0,
-                            multirate_options(e.c.s.filter));
-  });
-}
-
-void check_sage_husa(const EstimatorCheck& e) { check_filtering_baseline(e, "Sage-Husa"); }
-void check_vb(const EstimatorCheck& e) { check_filtering_baseline(e, "variational Bayes"); }
-
-struct EstimatorValidation {
-  const char* name;
-  void (*check)(const EstimatorCheck&);
-};
-
-// Every name of known_estimators() (scenario.hpp) has its row.
-constexpr EstimatorValidation kEstimatorChecks[] = {
-    {"seed", check_seed}, {"ml", check_ml},   {"fixed", check_fixed},
-    {"gls", check_gls},   {"als", check_als}, {"sage_husa", check_sage_husa},
-    {"vb", check_vb}};
 
 void check_estimators(const Context& c) {
   const ModelSpec& spec = c.pm.spec;
@@ -310,13 +274,12 @@ void check_estimators(const Context& c) {
     fail_at_node(filter_H(c), c.model_table, c.src, det.message + interval_note(c));
   const auto& names = c.s.filter.estimators;
   for (std::size_t i = 0; i < names.size(); ++i) {
-    const auto* v = std::find_if(std::begin(kEstimatorChecks), std::end(kEstimatorChecks),
-                                 [&](const EstimatorValidation& x) { return names[i] == x.name; });
-    if (v == std::end(kEstimatorChecks))
+    const EstimatorInfo* row = find_estimator(names[i]);
+    if (!row)
       fail_at_node(c.pm.estimator, c.model_table, c.src,
                    fmt::format("estimator \"{}\" cannot run a model file", names[i]));
     const toml::node* at = c.pm.estimator ? &estimator_node(*c.pm.estimator, i) : nullptr;
-    v->check(EstimatorCheck{c, names[i], at, lifted, det});
+    check_estimator(EstimatorCheck{c, names[i], at, lifted, det}, *row);
   }
 }
 

@@ -11,22 +11,21 @@
 namespace cmkf::mc::detail {
 
 nlohmann::json build_provenance() {
-  nlohmann::json j;
-  j["git_commit"] = CMKF_GIT_COMMIT;
-  j["git_dirty"] = CMKF_GIT_DIRTY;
-  j["compiler"] = CMKF_COMPILER;
-  j["flags"] = CMKF_CXX_FLAGS;
-  j["build_type"] = CMKF_BUILD_TYPE;
-  j["dependencies"] = {{"Eigen", CMKF_DEP_EIGEN},
-                       {"Boost", CMKF_DEP_BOOST},
-                       {"fmt", CMKF_DEP_FMT},
-                       {"toml++", CMKF_DEP_TOMLPP},
-                       {"nlohmann_json", CMKF_DEP_JSON},
-                       {"CLI11", CMKF_DEP_CLI11},
-                       {"Random123", CMKF_DEP_RANDOM123},
-                       {"SuiteSparse", CMKF_DEP_SUITESPARSE},
-                       {"MPI", CMKF_DEP_MPI}};
-  return j;
+  return {{"git_commit", CMKF_GIT_COMMIT},
+          {"git_dirty", CMKF_GIT_DIRTY},
+          {"compiler", CMKF_COMPILER},
+          {"flags", CMKF_CXX_FLAGS},
+          {"build_type", CMKF_BUILD_TYPE},
+          {"dependencies",
+           {{"Eigen", CMKF_DEP_EIGEN},
+            {"Boost", CMKF_DEP_BOOST},
+            {"fmt", CMKF_DEP_FMT},
+            {"toml++", CMKF_DEP_TOMLPP},
+            {"nlohmann_json", CMKF_DEP_JSON},
+            {"CLI11", CMKF_DEP_CLI11},
+            {"Random123", CMKF_DEP_RANDOM123},
+            {"SuiteSparse", CMKF_DEP_SUITESPARSE},
+            {"MPI", CMKF_DEP_MPI}}}};
 }
 
 std::string utc_now() {

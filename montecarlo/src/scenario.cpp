@@ -10,6 +10,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "cmkf/estimator_registry.hpp"
+#include "cmkf/format/estimator_name.hpp"
 #include "cmkf/format/text_file.hpp"
 #include "cmkf/montecarlo/model_spec.hpp"
 #include "input_bounds.hpp"
@@ -169,12 +171,17 @@ MultirateFilterOptions multirate_options(const FilterConfig& f) {
   return o;
 }
 
-void read_estimators(TableReader& r, const toml::table& t, FilterConfig& f) {
+void read_estimators(TableReader& r, const toml::table& t, FilterConfig& f,
+                     std::vector<std::string>& notes) {
   read_estimator_options(r, f);
   std::vector<std::string> names;
   if (!r.string_or_list("estimator", names)) return;
   const auto& known = known_estimators();
   const toml::node& where = *t.get("estimator");
+  // Covariance matching's old name runs as "cm", with one note however often it is given.
+  const bool old_name =
+      std::find(names.begin(), names.end(), io::kCovarianceMatchingOldName) != names.end();
+  for (auto& name : names) name = io::current_estimator_name(name);
   const auto first = names.begin();
   for (std::size_t i = 0; i < names.size(); ++i) {
     const toml::node& at = estimator_node(where, i);
@@ -184,8 +191,13 @@ void read_estimators(TableReader& r, const toml::table& t, FilterConfig& f) {
                           names[i]));
     if (std::find(first, first + static_cast<std::ptrdiff_t>(i), names[i]) !=
         first + static_cast<std::ptrdiff_t>(i))
-      fail_at(at, r.source(), fmt::format("filter.estimator lists \"{}\" twice", names[i]));
+      fail_at(at, r.source(),
+              fmt::format("filter.estimator lists \"{}\" twice{}", names[i],
+                          old_name && names[i] == io::kCovarianceMatchingName
+                              ? " (\"seed\" is its old name)"
+                              : ""));
   }
+  if (old_name) notes.push_back(io::old_estimator_name_note());
   f.estimator = names.front();
   f.estimators = std::move(names);
 }
@@ -246,7 +258,7 @@ void read_filter(TableReader& top, Scenario& s) {
   r.numbers("sigma_ss", s.filter.sigma_ss, 0.0, true, kMaxSigma);
   r.numbers("tau", s.filter.tau, 0.0, true, kMaxTime);
   r.numbers("R_diag", s.filter.R_diag, 0.0, true, kMaxVariance);
-  detail::read_estimators(r, *t, s.filter);
+  detail::read_estimators(r, *t, s.filter, s.notes);
   std::string qa;
   if (r.string("qa_form", qa))
     s.filter.qa_form = parse_qa_form(*t->get("qa_form"), qa, top.source());
@@ -363,7 +375,7 @@ const std::vector<double>& default_checkpoints() {
   return t;
 }
 
-const std::vector<std::string>& known_estimators() { return detail::seed_estimator_names(); }
+const std::vector<std::string>& known_estimators() { return estimator_names(); }
 
 const std::string& seed_scenario_toml() {
   static const std::string text =
@@ -389,7 +401,7 @@ S_v0 = [2e-6, 2e-6]             # initial S_v guess, m^2/s^3
 sigma_ss = [1e-3, 1e-3]
 tau = [3600.0, 3600.0]
 R_diag = [1e-8, 1e-6, 1e-8, 1e-6]
-estimator = "seed"              # "seed" (covariance matching), "ml" (maximum likelihood),
+estimator = "cm"                # "cm" (covariance matching), "ml" (maximum likelihood),
                                 # "fixed" (hold S_v0), the baselines "gls", "als",
                                 # "sage_husa", or a list: a paired comparison
 qa_form = "note"                # "note" (T^3/4) or "paper" (T^3/3)
@@ -487,18 +499,12 @@ Scenario load_scenario(const std::string& name, const std::vector<std::string>& 
   return parse_scenario(io::read_text_file(name), name, sets);
 }
 
-nlohmann::json campaign_to_json(const CampaignConfig& c) {
-  nlohmann::json j;
-  j["runs"] = c.runs;
-  j["seed"] = c.seed;
-  j["record_every"] = c.record_every;
-  j["checkpoints"] = c.checkpoints;
-  j["raw_runs"] = c.raw_runs;
-  j["raw_every"] = c.raw_every;
-  j["block"] = c.block;
-  j["chunk_runs"] = c.chunk_runs;
-  return j;
-}
+// The recorded [campaign] keys are the members' names (docs/cli.md, "Monte Carlo campaigns"):
+// nlohmann's field list writes each as j["name"] = c.name.
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(CampaignConfig, runs, seed, record_every, checkpoints, raw_runs,
+                                   raw_every, block, chunk_runs)
+
+nlohmann::json campaign_to_json(const CampaignConfig& c) { return c; }
 
 std::string to_string(seed::QaForm f) { return f == seed::QaForm::Note ? "note" : "paper"; }
 

@@ -9,9 +9,12 @@
 namespace cmkf::mc::detail {
 
 /// `estimator` of the [filter] table `t` (read through `r`): one known name or a list of
-/// distinct known names; fills f.estimator (the first) and f.estimators. Also the baselines'
-/// sub-tables `gls`, `als`, `sage_husa` (FilterConfig), each key range-checked.
-void read_estimators(TableReader& r, const toml::table& t, FilterConfig& f);
+/// distinct known names; fills f.estimator (the first) and f.estimators, with covariance
+/// matching's old name "seed" read as "cm" and one line added to `notes` for it
+/// (Scenario::notes). Also the baselines' sub-tables `gls`, `als`, `sage_husa` (FilterConfig),
+/// each key range-checked.
+void read_estimators(TableReader& r, const toml::table& t, FilterConfig& f,
+                     std::vector<std::string>& notes);
 
 /// The baselines' settings as the configuration records them: an object per baseline that
 /// f.estimators lists (none for the others, so their configurations are unchanged).

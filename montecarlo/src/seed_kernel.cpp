@@ -10,6 +10,7 @@
 #include "cmkf/error.hpp"
 #include "cmkf/ml_estimator.hpp"
 #include "cmkf/montecarlo/campaign.hpp"
+#include "cmkf/seed_ml_estimator.hpp"
 #include "cmkf/seed_model.hpp"
 #include "cmkf/simulator.hpp"
 
@@ -68,12 +69,12 @@ SeedKernel::SeedKernel(const Scenario& s, EstimatorPath path) {
   seed::validate(fp);
   K_ = s.steps();
   T_ = s.dt;
-  // "seed" and "fixed" are written out in the lanes, "ml" runs the library's step in them;
+  // "cm" and "fixed" are written out in the lanes, "ml" runs the library's step in them;
   // every other estimator is the library's object.
   if (s.filter.estimator == "fixed") {
     estimator_ = KernelEstimator::Fixed;
-  } else if (s.filter.estimator == "seed") {
-    estimator_ = KernelEstimator::Seed;
+  } else if (s.filter.estimator == "cm") {
+    estimator_ = KernelEstimator::Cm;
   } else if (s.filter.estimator == "ml" && path == EstimatorPath::Lanes) {
     estimator_ = KernelEstimator::Ml;
     // The estimator as the library constructs it (models and options validated): the lanes
@@ -167,7 +168,7 @@ SeedKernel::SeedKernel(const Scenario& s, EstimatorPath path) {
   R_v_ = pair_of(mx, my, [](const seed::AxisModel& m) { return m.R()(1, 1); });
   P0_bb_ = lanes(fp.sigma_ss[0] * fp.sigma_ss[0], fp.sigma_ss[1] * fp.sigma_ss[1]);
   theta0_ = lanes(s.filter.S_v0[0], s.filter.S_v0[1]);
-  if (estimator_ != KernelEstimator::Seed) return;
+  if (estimator_ != KernelEstimator::Cm) return;
   // Estimator: the per-axis CovarianceMatchingEstimator's constants.
   const seed::AxisModel* models[2] = {&mx, &my};
   for (int a = 0; a < 2; ++a) {

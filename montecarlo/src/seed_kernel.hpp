@@ -144,13 +144,13 @@ io::CampaignLayout seed_layout();
 /// `filter` is seed::make_model(s.filter_parameters()) with theta = S_v0; `truth` is the same
 /// form with the truth's tau, sigma_ss and R_diag and the physical Q_a (QaForm::Note), theta =
 /// the true S_v (the model the verification's predictions use; the truth simulator's own
-/// transition differs from the filter's by the bias feed-forward, seed eqs. (6) and (17)).
+/// transition differs from the filter's by the bias feed-forward, paper eqs. (6) and (17)).
 void seed_model_matrices(const Scenario& s, io::ModelMatrices& truth, io::ModelMatrices& filter);
 
 /// Which estimator of S_v drives the filter (filter.estimator).
 enum class KernelEstimator {
   Fixed,  ///< "fixed": S_v0 held
-  Seed,   ///< "seed": the seed's covariance matching, written out in the lanes below
+  Cm,     ///< "cm": the seed's covariance matching, written out in the lanes below
   /// "ml": the library's per-axis maximum likelihood (seed::MlAxisEstimator) in the lanes: its
   /// step (ml_axis_step.hpp) in vector arithmetic, its Gauss-Newton update per lane.
   Ml,
@@ -172,7 +172,7 @@ class SeedKernel {
   std::int64_t steps() const { return K_; }
   double dt() const { return T_; }
   bool adaptive() const { return estimator_ != KernelEstimator::Fixed; }
-  /// Whether the estimator runs in the lanes ("fixed", "seed", "ml"), not as the library's
+  /// Whether the estimator runs in the lanes ("fixed", "cm", "ml"), not as the library's
   /// object per run.
   bool vectorised() const { return estimator_ != KernelEstimator::Library; }
 
@@ -195,8 +195,8 @@ class SeedKernel {
     switch (estimator_) {
       case KernelEstimator::Fixed:
         return run_impl<KernelEstimator::Fixed, W>(seed, first_run, sinks, stop);
-      case KernelEstimator::Seed:
-        return run_impl<KernelEstimator::Seed, W>(seed, first_run, sinks, stop);
+      case KernelEstimator::Cm:
+        return run_impl<KernelEstimator::Cm, W>(seed, first_run, sinks, stop);
       case KernelEstimator::Ml:
         return run_impl<KernelEstimator::Ml, W>(seed, first_run, sinks, stop);
       case KernelEstimator::Library:
@@ -215,7 +215,7 @@ class SeedKernel {
 
   std::int64_t K_ = 0;
   double T_ = 0.0;
-  KernelEstimator estimator_ = KernelEstimator::Seed;
+  KernelEstimator estimator_ = KernelEstimator::Cm;
   /// Library: the estimator as constructed (models and options validated, its setup computed
   /// once); each run starts a copy of it.
   std::optional<SeedEstimators> library_prototype_;
@@ -316,8 +316,8 @@ bool SeedKernel::run_impl(std::uint64_t seed, std::uint64_t first_run, Sink* con
   V theta = brep<W>(theta0_);
   // The covariance-matching estimate is undefined before its first sample; "fixed" has its
   // value; a library estimator says what it has after start().
-  V raw = kEstimator == KernelEstimator::Seed ? bsplat<W>(std::numeric_limits<double>::quiet_NaN())
-                                              : brep<W>(theta0_);
+  V raw = kEstimator == KernelEstimator::Cm ? bsplat<W>(std::numeric_limits<double>::quiet_NaN())
+                                            : brep<W>(theta0_);
   // Library: one estimator per run, started from the first fix like the filter.
   std::array<std::optional<SeedEstimators>, W> library;
   std::array<SeedEstimator*, W> est{};
@@ -505,7 +505,7 @@ bool SeedKernel::run_impl(std::uint64_t seed, std::uint64_t first_run, Sink* con
       p22 = f_phi * a22 + q_bb;
     }
 
-    // --- measurement update with z_k (Joseph form, seed eq. 27) -------------------------
+    // --- measurement update with z_k (Joseph form, paper eq. 27) -------------------------
     const V S00 = p00 + R_r, S01 = p01, S11 = p11 + R_v;
     const V nu_r = zr - xr, nu_v = zv - xv;
     const V il00 = 1.0 / bsqrt<W>(S00);
@@ -582,7 +582,7 @@ bool SeedKernel::run_impl(std::uint64_t seed, std::uint64_t first_run, Sink* con
             static_cast<std::int64_t>(gn_refused[2 * j]) +
             static_cast<std::int64_t>(gn_refused[2 * j + 1]);
     }
-    if constexpr (kEstimator == KernelEstimator::Seed) {
+    if constexpr (kEstimator == KernelEstimator::Cm) {
       const V xb0 =
           pa[0][0] * zr_prev + pa[0][1] * zv_prev + pb[0][0] * zr + pb[0][1] * zv - wu[0] * u;
       const V xb1 =

@@ -244,20 +244,18 @@ bool batch_baseline(const SeedKernel& kernel, std::uint64_t seed, std::uint64_t 
 // The bits are the baseline's: the same IEEE operations per lane, no FMA (-ffp-contract=off).
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
 #define CMKF_BATCH_DISPATCH 1
-__attribute__((target("avx512f"), flatten)) bool batch_avx512(const SeedKernel& kernel,
-                                                              std::uint64_t seed,
-                                                              std::uint64_t first_run,
-                                                              RunRecorder* const* sinks,
-                                                              const std::atomic<bool>* stop) {
-  return kernel.run_batch<4>(seed, first_run, sinks, stop);
-}
-__attribute__((target("avx2"), flatten)) bool batch_avx2(const SeedKernel& kernel,
-                                                         std::uint64_t seed,
-                                                         std::uint64_t first_run,
-                                                         RunRecorder* const* sinks,
-                                                         const std::atomic<bool>* stop) {
-  return kernel.run_batch<2>(seed, first_run, sinks, stop);
-}
+// One batch per instruction set and its run-time check, from one ISA string: the target
+// attribute takes a string literal, so a template over W cannot carry it.
+#define CMKF_BATCH_FOR_ISA(isa, target_isa, W)                               \
+  __attribute__((target(target_isa), flatten)) bool batch_##isa(             \
+      const SeedKernel& kernel, std::uint64_t seed, std::uint64_t first_run, \
+      RunRecorder* const* sinks, const std::atomic<bool>* stop) {            \
+    return kernel.run_batch<W>(seed, first_run, sinks, stop);                \
+  }                                                                          \
+  bool has_##isa() { return __builtin_cpu_supports(target_isa) != 0; }
+CMKF_BATCH_FOR_ISA(avx512, "avx512f", 4)
+CMKF_BATCH_FOR_ISA(avx2, "avx2", 2)
+#undef CMKF_BATCH_FOR_ISA
 #endif
 
 /// Runs `count` runs from `first_run`, W at a time in the kernel's lanes (`batch`) and the
@@ -304,11 +302,6 @@ struct BatchWidth {
   BatchFn wide;       ///< null: none
   bool (*cpu_has)();  ///< null: none
 };
-
-#ifdef CMKF_BATCH_DISPATCH
-bool has_avx512() { return __builtin_cpu_supports("avx512f") != 0; }
-bool has_avx2() { return __builtin_cpu_supports("avx2") != 0; }
-#endif
 
 /// Widest first.
 const BatchWidth kBatchWidths[] = {

@@ -27,6 +27,60 @@ same_outputs() {  # dirA dirB label
 "$CMKF" campaign "${small[@]}" --threads 1 --quiet --out "$work/t1" > "$work/t1.out" || bad "campaign 1 thread"
 "$CMKF" campaign "${small[@]}" --threads 2 --out "$work/t2" > "$work/summary" || bad "campaign 2 threads"
 same_outputs "$work/t1" "$work/t2" "threads 1 vs 2"
+# The old name of covariance matching, "seed" (docs/cli.md, "Estimator names"): the CSV bytes
+# of "cm" (the default), "cm" recorded, one note; in a list it runs into OUT/cm.
+"$CMKF" campaign "${small[@]}" --threads 2 --no-report --set 'filter.estimator="seed"' \
+  --out "$work/old" > /dev/null 2> "$work/old.err"
+rc=$?
+[ $rc -le 1 ] && ok || bad "campaign \"seed\": exit code $rc"
+note='cmkf: note: filter.estimator "seed" is the old name of "cm" (covariance matching); it runs as "cm"'
+[ "$(grep -c '^cmkf: note:' "$work/old.err")" -eq 1 ] && grep -qxF "$note" "$work/old.err" && ok \
+  || bad "campaign \"seed\": not one note: $(cat "$work/old.err")"
+differs=""
+for f in ensemble.csv runs.csv blocks.csv raw/run_0000.csv raw/run_0001.csv; do
+  cmp -s "$work/t1/$f" "$work/old/$f" || differs="$differs $f"
+done
+[ -z "$differs" ] && ok || bad "\"seed\" vs \"cm\": differ:$differs"
+python3 - "$work/old/campaign.json" "$work/old/evidence.json" <<'PY' && ok || bad "campaign \"seed\" not recorded as \"cm\""
+import json, sys
+c, e = (json.load(open(p)) for p in sys.argv[1:])
+assert c["model"]["estimator"] == "cm" and c["config"]["filter"]["estimator"] == "cm", c["model"]
+assert e["estimator"] == "cm", e["estimator"]
+PY
+"$CMKF" campaign "${small[@]}" --no-verify --set 'filter.estimator=["seed","fixed"]' \
+  --out "$work/oldpair" > /dev/null 2> "$work/oldpair.err" || bad "paired campaign with \"seed\""
+[ "$(grep -c '^cmkf: note:' "$work/oldpair.err")" -eq 1 ] && ok \
+  || bad "paired \"seed\": not one note: $(cat "$work/oldpair.err")"
+cmp -s "$work/t1/ensemble.csv" "$work/oldpair/cm/ensemble.csv" && ok \
+  || bad "paired \"seed\": OUT/cm is not the campaign of \"cm\""
+rm -rf "$work/old" "$work/oldpair"
+# A campaign.json of format 4, which named covariance matching "seed", is still verified and
+# reported, its estimator read as "cm" (run.json tied to the edited bytes, as format 4 wrote it).
+cp -r "$work/t1" "$work/v4"
+rm -rf "$work/v4/evidence.json" "$work/v4/report.html" "$work/v4/report.md" "$work/v4/figures" \
+  "$work/v4/manifest.sha256"
+sed -i 's/"cmkf-campaign-5"/"cmkf-campaign-4"/; s/"estimator": "cm"/"estimator": "seed"/' \
+  "$work/v4/campaign.json"
+python3 - "$work/v4" <<'PY'
+import hashlib, json, sys
+d = sys.argv[1]
+run = json.load(open(d + "/run.json"))
+run["campaign_json_sha256"] = hashlib.sha256(open(d + "/campaign.json", "rb").read()).hexdigest()
+json.dump(run, open(d + "/run.json", "w"), indent=2)
+PY
+[ "$(grep -c '"estimator": "seed"' "$work/v4/campaign.json")" -eq 2 ] && ok || bad "format 4 copy"
+"$CMKF" verify "$work/v4" --quiet
+rc=$?
+[ $rc -le 1 ] && grep -q '"estimator": "cm"' "$work/v4/evidence.json" && ok \
+  || bad "verify of a format-4 campaign: exit $rc"
+python3 - "$work/t1/evidence.json" "$work/v4/evidence.json" <<'PY' && ok || bad "format 4: another verdict"
+import json, sys
+a, b = (json.load(open(p)) for p in sys.argv[1:])
+a.pop("judged"); b.pop("judged")  # campaign.json's record: other bytes
+assert a == b
+PY
+"$CMKF" report "$work/v4" --quiet && ok || bad "report of a format-4 campaign"
+rm -rf "$work/v4"
 grep -q 'run-steps/s' "$work/summary" && ok || bad "no throughput summary: $(cat "$work/summary")"
 [ ! -s "$work/t1.out" ] && ok || bad "--quiet printed something"
 [ "$(wc -l < "$work/t1/runs.csv")" -eq 25 ] && ok || bad "runs.csv rows"
@@ -35,7 +89,7 @@ grep -q 'run-steps/s' "$work/summary" && ok || bad "no throughput summary: $(cat
 [ "$(wc -l < "$work/t1/raw/run_0001.csv")" -eq 602 ] && ok || bad "raw rows"
 [ ! -e "$work/t1/raw/run_0002.csv" ] && ok || bad "raw file beyond raw_runs"
 [ ! -e "$work/t1/.chunks" ] && ok || bad "checkpoints left in a whole campaign"
-grep -q '"format": "cmkf-campaign-4"' "$work/t1/campaign.json" && ok || bad "campaign.json format"
+grep -q '"format": "cmkf-campaign-5"' "$work/t1/campaign.json" && ok || bad "campaign.json format"
 grep -q '"format": "cmkf-run-1"' "$work/t1/run.json" && ok || bad "run.json format"
 grep -q '"threads": 2' "$work/t2/run.json" && ok || bad "run.json throughput threads"
 # Without --threads: the CPUs this process may use (nproc), one per core of a 2-core job;
@@ -266,8 +320,8 @@ expect_error "shard 1/0" "<command line>:0" camp --shard 1/0
 expect_error "shard -1/2" "<command line>:0" camp --shard=-1/2
 expect_error "shard beyond chunks" "<command line>:0" camp --runs 8 --shard 2/3
 expect_error "threads 0" "<command line>:0" camp --threads 0
-expect_error "estimator list sharded" "<command line>:0" camp --set 'filter.estimator=["seed","ml"]' --shard 0/2
-expect_error "estimator list unknown name" "--set\[2\]:1" camp --set 'filter.estimator=["seed","best"]'
+expect_error "estimator list sharded" "<command line>:0" camp --set 'filter.estimator=["cm","ml"]' --shard 0/2
+expect_error "estimator list unknown name" "--set\[2\]:1" camp --set 'filter.estimator=["cm","best"]'
 expect_error "estimator list repeated" "--set\[2\]:1" camp --set 'filter.estimator=["ml","ml"]'
 
 expect_error "record_every -1" "--set\[2\]:1" camp --set campaign.record_every=-1

@@ -12,7 +12,9 @@ namespace {
 using cmkf::io::InputError;
 using cmkf::mc::parse_scenario;
 
+using cmkf::mc::testing::expect_file_errors;
 using cmkf::mc::testing::expect_input_error;
+using cmkf::mc::testing::expect_input_errors;
 
 TEST(CampaignConfig, DefaultsAndClippedCheckpoints) {
   const auto s = cmkf::mc::load_scenario("seed");
@@ -52,21 +54,20 @@ TEST(CampaignConfig, KeysAreRead) {
 }
 
 TEST(CampaignConfig, ErrorsAreLocated) {
-  expect_input_error("[campaign]\nruns = 0\n", {}, "case.toml:2", "campaign.runs must be in [2");
-  expect_input_error("[campaign]\nruns = 1.5\n", {}, "case.toml:2",
-                     "campaign.runs must be an integer");
-  expect_input_error("[campaign]\nrecord_every = -1\n", {}, "case.toml:2", "campaign.record_every");
-  expect_input_error("[campaign]\nseed = -3\n", {}, "case.toml:2", "campaign.seed");
-  expect_input_error("duration = 100.0\n[campaign]\ncheckpoints = [10.0, 5.0]\n", {}, "case.toml:3",
-                     "increasing by one step");
-  expect_input_error("duration = 100.0\n[campaign]\ncheckpoints = [10.0, 200.0]\n", {},
-                     "case.toml:3", "beyond the duration");
-  expect_input_error("[campaign]\ncheckpoints = [0.0]\n", {}, "case.toml:2", "must be > 0");
-  expect_input_error("[campaign]\ncheckpoints = 5\n", {}, "case.toml:2", "array of numbers");
-  expect_input_error("[campaign]\nblock = 0.01\n", {}, "case.toml:2", "shorter than one step");
-  expect_input_error("[campaign]\nraw_every = 0\n", {}, "case.toml:2", "campaign.raw_every");
-  expect_input_error("[campaign]\nchunk_runs = 0\n", {}, "case.toml:2", "campaign.chunk_runs");
-  expect_input_error("[campaign]\nrun = 3\n", {}, "case.toml:2", "unknown key 'campaign.run'");
+  expect_file_errors({
+      {"[campaign]\nruns = 0\n", 2, "campaign.runs must be in [2"},
+      {"[campaign]\nruns = 1.5\n", 2, "campaign.runs must be an integer"},
+      {"[campaign]\nrecord_every = -1\n", 2, "campaign.record_every"},
+      {"[campaign]\nseed = -3\n", 2, "campaign.seed"},
+      {"duration = 100.0\n[campaign]\ncheckpoints = [10.0, 5.0]\n", 3, "increasing by one step"},
+      {"duration = 100.0\n[campaign]\ncheckpoints = [10.0, 200.0]\n", 3, "beyond the duration"},
+      {"[campaign]\ncheckpoints = [0.0]\n", 2, "must be > 0"},
+      {"[campaign]\ncheckpoints = 5\n", 2, "array of numbers"},
+      {"[campaign]\nblock = 0.01\n", 2, "shorter than one step"},
+      {"[campaign]\nraw_every = 0\n", 2, "campaign.raw_every"},
+      {"[campaign]\nchunk_runs = 0\n", 2, "campaign.chunk_runs"},
+      {"[campaign]\nrun = 3\n", 2, "unknown key 'campaign.run'"},
+  });
   // A duration shortened by --set makes the file's checkpoints too late: located at the key.
   expect_input_error("[campaign]\ncheckpoints = [60.0, 3000.0]\n", {"duration=100.0"},
                      "case.toml:2", "beyond the duration");
@@ -77,24 +78,26 @@ TEST(CampaignConfig, ErrorsAreLocated) {
 // Bounds that keep the arithmetic finite and the campaign verifiable, refused before any run.
 TEST(CampaignConfig, RangesAreCheckedUpFront) {
   // One run cannot be verified (the ensemble statistics need two).
-  expect_input_error("[campaign]\nruns = 1\n", {}, "case.toml:2", "campaign.runs must be in [2");
-  expect_input_error("", {"campaign.runs=1099511627777"}, "--set[1]:1", "campaign.runs");
-  // Checkpoints are distinct steps from the first step on (1e-300 s was step 0).
-  expect_input_error("[campaign]\ncheckpoints = [1e-300]\n", {}, "case.toml:2",
-                     "before the first step");
-  expect_input_error("[campaign]\ncheckpoints = [1.0, 1.05]\n", {}, "case.toml:2",
-                     "increasing by one step");
-  // A chunk far larger than any use (2^30 runs was a failed allocation mid-campaign).
-  expect_input_error("[campaign]\nchunk_runs = 1073741824\n", {}, "case.toml:2",
-                     "campaign.chunk_runs must be in [1, 65536]");
-  // A run of more than 2^40 steps (1e300 s overflowed the step count to -2^63).
-  expect_input_error("duration = 1e300\n", {}, "case.toml:1", "at most 2^40");
-  expect_input_error("", {"duration=1e18"}, "--set[1]:1", "at most 2^40");
-  // Physical keys whose overflow would only show mid-campaign.
-  expect_input_error("[truth]\nS_v = [1e300, 1e300]\n", {}, "case.toml:2", "truth.S_v[0]");
-  expect_input_error("", {"truth.profile.period=1e-300"}, "--set[1]:1", "truth.profile.period");
-  expect_input_error("", {"filter.R_diag=[1e13,1,1,1]"}, "--set[1]:1", "filter.R_diag[0]");
-  expect_input_error("", {"dt=1e300"}, "--set[1]:1", "dt");
+  expect_input_errors({
+      {"[campaign]\nruns = 1\n", {}, "case.toml:2", "campaign.runs must be in [2"},
+      {"", {"campaign.runs=1099511627777"}, "--set[1]:1", "campaign.runs"},
+      // Checkpoints are distinct steps from the first step on (1e-300 s was step 0).
+      {"[campaign]\ncheckpoints = [1e-300]\n", {}, "case.toml:2", "before the first step"},
+      {"[campaign]\ncheckpoints = [1.0, 1.05]\n", {}, "case.toml:2", "increasing by one step"},
+      // A chunk far larger than any use (2^30 runs was a failed allocation mid-campaign).
+      {"[campaign]\nchunk_runs = 1073741824\n",
+       {},
+       "case.toml:2",
+       "campaign.chunk_runs must be in [1, 65536]"},
+      // A run of more than 2^40 steps (1e300 s overflowed the step count to -2^63).
+      {"duration = 1e300\n", {}, "case.toml:1", "at most 2^40"},
+      {"", {"duration=1e18"}, "--set[1]:1", "at most 2^40"},
+      // Physical keys whose overflow would only show mid-campaign.
+      {"[truth]\nS_v = [1e300, 1e300]\n", {}, "case.toml:2", "truth.S_v[0]"},
+      {"", {"truth.profile.period=1e-300"}, "--set[1]:1", "truth.profile.period"},
+      {"", {"filter.R_diag=[1e13,1,1,1]"}, "--set[1]:1", "filter.R_diag[0]"},
+      {"", {"dt=1e300"}, "--set[1]:1", "dt"},
+  });
 }
 
 TEST(CampaignConfig, ChunkLargerThanTheCampaignIsTheCampaign) {

@@ -60,7 +60,7 @@ theta = [0.01]
 
 [filter]
 theta0 = [0.02]
-estimator = "seed"
+estimator = "cm"
 
 [campaign]
 runs = 24
@@ -83,7 +83,6 @@ CampaignOptions options(const TempDir& d, const std::string& out, std::vector<st
   CampaignOptions o;
   o.scenario = (d / "tracker.toml").string();
   o.sets = std::move(sets);
-  o.quiet = true;
   o.out = (d / out).string();
   o.command = {"cmkf", "campaign", "(test)"};
   return o;
@@ -106,38 +105,37 @@ std::vector<std::string> lines(const fs::path& f) {
 
 TEST(CampaignModel, ThreadsShardsAndResumeGiveIdenticalBytes) {
   ModelDir d("exact");
-  ASSERT_EQ(cmkf::mc::run_campaign(options(d, "one", {})), 0);
+  ASSERT_EQ(cmkf::mc::run_campaign(options(d, "one", {})).outcome, cmkf::io::Outcome::Done);
   CampaignOptions two = options(d, "two", {});
   two.threads = 2;
-  ASSERT_EQ(cmkf::mc::run_campaign(two), 0);
+  ASSERT_EQ(cmkf::mc::run_campaign(two).outcome, cmkf::io::Outcome::Done);
   expect_same_outputs(d / "one", d / "two", 2);
 
   cmkf::mc::MergeOptions m;
   for (int k = 0; k < 3; ++k) {
     CampaignOptions s = options(d, "s" + std::to_string(k), {});
     s.shard = std::to_string(k) + "/3";
-    ASSERT_EQ(cmkf::mc::run_campaign(s), 0);
+    ASSERT_EQ(cmkf::mc::run_campaign(s).outcome, cmkf::io::Outcome::Done);
     m.inputs.push_back((d / ("s" + std::to_string(k))).string());
   }
   m.out = (d / "merged").string();
-  m.quiet = true;
-  ASSERT_EQ(cmkf::mc::run_merge(m), 0);
+  ASSERT_EQ(cmkf::mc::run_merge(m).outcome, cmkf::io::Outcome::Done);
   expect_same_outputs(d / "one", d / "merged", 2);
 
   // Stopped before the first run, then resumed.
   std::atomic<bool> stop{true};
   CampaignOptions a = options(d, "resumed", {});
   a.stop = &stop;
-  EXPECT_EQ(cmkf::mc::run_campaign(a), cmkf::mc::kExitInterrupted);
+  EXPECT_EQ(cmkf::mc::run_campaign(a).outcome, cmkf::io::Outcome::Stopped);
   a.stop = nullptr;
   a.resume = true;
-  ASSERT_EQ(cmkf::mc::run_campaign(a), 0);
+  ASSERT_EQ(cmkf::mc::run_campaign(a).outcome, cmkf::io::Outcome::Done);
   expect_same_outputs(d / "one", d / "resumed", 2);
 }
 
 TEST(CampaignModel, WritesTheSharedFormatWithTheModelsNames) {
   ModelDir d("format");
-  ASSERT_EQ(cmkf::mc::run_campaign(options(d, "c", {})), 0);
+  ASSERT_EQ(cmkf::mc::run_campaign(options(d, "c", {})).outcome, cmkf::io::Outcome::Done);
   const cmkf::io::CampaignInfo info =
       cmkf::io::read_campaign_info((d / "c" / "campaign.json").string());
   EXPECT_EQ(info.kind, "model");
@@ -149,7 +147,7 @@ TEST(CampaignModel, WritesTheSharedFormatWithTheModelsNames) {
   EXPECT_EQ(info.steps, 120);
   EXPECT_EQ(info.runs, 24);
   EXPECT_EQ(info.seed, 5u);
-  EXPECT_EQ(info.estimator, "seed");
+  EXPECT_EQ(info.estimator, "cm");
   EXPECT_TRUE(info.adaptive);
   EXPECT_EQ(info.truth.theta, Eigen::VectorXd::Constant(1, 0.01));
   EXPECT_EQ(info.filter.theta, Eigen::VectorXd::Constant(1, 0.02));
@@ -231,9 +229,9 @@ TEST(CampaignModel, UserFilterRunsThroughTheFactoryAndMergesWithoutIt) {
     o.filter_factory = [] { return std::make_unique<UserKf>(); };
     o.filter_name = "user_kf";
     o.shard = shard;
-    return cmkf::mc::run_campaign(o);
+    return cmkf::mc::run_campaign(o).outcome;
   };
-  ASSERT_EQ(with_user("one", ""), 0);
+  ASSERT_EQ(with_user("one", ""), cmkf::io::Outcome::Done);
   const cmkf::io::CampaignInfo info =
       cmkf::io::read_campaign_info((d / "one" / "campaign.json").string());
   EXPECT_EQ(info.estimator, "user_kf");
@@ -241,19 +239,18 @@ TEST(CampaignModel, UserFilterRunsThroughTheFactoryAndMergesWithoutIt) {
   const auto j = nlohmann::json::parse(slurp(d / "one" / "campaign.json"));
   EXPECT_EQ(j["config"]["user_filter"]["name"], "user_kf");
 
-  ASSERT_EQ(with_user("s0", "0/2"), 0);
-  ASSERT_EQ(with_user("s1", "1/2"), 0);
+  ASSERT_EQ(with_user("s0", "0/2"), cmkf::io::Outcome::Done);
+  ASSERT_EQ(with_user("s1", "1/2"), cmkf::io::Outcome::Done);
   cmkf::mc::MergeOptions m;
   m.inputs = {(d / "s0").string(), (d / "s1").string()};
   m.out = (d / "merged").string();
-  m.quiet = true;
-  ASSERT_EQ(cmkf::mc::run_merge(m), 0);
+  ASSERT_EQ(cmkf::mc::run_merge(m).outcome, cmkf::io::Outcome::Done);
   expect_same_outputs(d / "one", d / "merged", 2);
 
   // The built-in filter's shards are another configuration.
   CampaignOptions builtin = options(d, "b1", {});
   builtin.shard = "1/2";
-  ASSERT_EQ(cmkf::mc::run_campaign(builtin), 0);
+  ASSERT_EQ(cmkf::mc::run_campaign(builtin).outcome, cmkf::io::Outcome::Done);
   m.inputs = {(d / "s0").string(), (d / "b1").string()};
   m.out = (d / "mixed").string();
   EXPECT_THROW(cmkf::mc::run_merge(m), InputError);

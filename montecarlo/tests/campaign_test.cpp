@@ -18,6 +18,8 @@
 #include "campaign_dir.hpp"
 #include "campaign_test_support.hpp"
 #include "cmkf/format/campaign_format.hpp"
+#include "cmkf/format/csv.hpp"
+#include "cmkf/format/estimator_name.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/format/sha256.hpp"
 #include "cmkf/montecarlo/campaign.hpp"
@@ -30,8 +32,9 @@ using cmkf::mc::testing::slurp;
 using cmkf::mc::testing::TempDir;
 
 namespace fs = std::filesystem;
-using cmkf::mc::CampaignOptions;
 using cmkf::io::InputError;
+using cmkf::io::Outcome;
+using cmkf::mc::CampaignOptions;
 
 // 40 runs x 120 s in 10 chunks of 4, three raw files of every step, 30 s blocks.
 const std::vector<std::string> kSets{"duration=120.0",
@@ -42,22 +45,20 @@ const std::vector<std::string> kSets{"duration=120.0",
                                      "campaign.block=30.0",
                                      "campaign.checkpoints=[0.25,10.0,60.0,119.95]"};
 
-int campaign(const fs::path& out, std::vector<std::string> extra = {}, int threads = 1,
-             const std::string& shard = "", bool resume = false,
-             const std::atomic<bool>* stop = nullptr) {
+Outcome campaign(const fs::path& out, std::vector<std::string> extra = {}, int threads = 1,
+                 const std::string& shard = "", bool resume = false,
+                 const std::atomic<bool>* stop = nullptr) {
   CampaignOptions o;
   o.sets = kSets;
   o.sets.insert(o.sets.end(), extra.begin(), extra.end());
   o.threads = threads;
   o.shard = shard;
   o.resume = resume;
-  o.quiet = true;
   o.out = out.string();
   o.stop = stop;
   o.command = {"cmkf", "campaign", "(test)"};
-  return cmkf::mc::run_campaign(o);
+  return cmkf::mc::run_campaign(o).outcome;
 }
-
 
 // A CSV table whose empty cells read as NaN.
 struct Table {
@@ -71,32 +72,11 @@ struct Table {
   double at(std::size_t row, const std::string& name) const { return rows.at(row).at(col(name)); }
 };
 
+// The library's reader of numeric CSV with any header: every row as long as the header, empty
+// cells NaN, every other cell a finite number.
 Table load(const fs::path& p) {
-  Table t;
-  std::istringstream in(slurp(p));
-  std::string line;
-  bool first = true;
-  while (std::getline(in, line)) {
-    std::vector<std::string> cells;
-    std::size_t start = 0;
-    for (;;) {
-      const auto c = line.find(',', start);
-      cells.push_back(line.substr(start, c == std::string::npos ? c : c - start));
-      if (c == std::string::npos) break;
-      start = c + 1;
-    }
-    if (first) {
-      t.header = cells;
-      first = false;
-      continue;
-    }
-    std::vector<double> row;
-    for (const auto& c : cells)
-      row.push_back(c.empty() ? std::numeric_limits<double>::quiet_NaN() : std::stod(c));
-    EXPECT_EQ(row.size(), t.header.size()) << p;
-    t.rows.push_back(row);
-  }
-  return t;
+  cmkf::io::CsvTable t = cmkf::io::read_csv_any(p.string());
+  return {std::move(t.header), std::move(t.rows)};
 }
 
 ::testing::AssertionResult Rel(const char* what, double got, double want, double tol) {
@@ -109,24 +89,49 @@ Table load(const fs::path& p) {
 
 TEST(Campaign, ThreadsOneAndTwoGiveIdenticalBytes) {
   TempDir d("cmkf_campaign_", "threads");
-  ASSERT_EQ(campaign(d / "t1", {}, 1), 0);
-  ASSERT_EQ(campaign(d / "t2", {}, 2), 0);
+  ASSERT_EQ(campaign(d / "t1", {}, 1), Outcome::Done);
+  ASSERT_EQ(campaign(d / "t2", {}, 2), Outcome::Done);
   expect_same_outputs(d / "t1", d / "t2", 3);
   EXPECT_TRUE(fs::exists(d / "t1" / "campaign.json"));
   EXPECT_FALSE(fs::exists(d / "t1" / ".chunks")) << "a whole campaign keeps no checkpoints";
 }
 
+// Covariance matching's old name "seed" runs "cm" (docs/cli.md, "Estimator names"): the same
+// data bytes and fingerprint, "cm" recorded (the overrides keep what was given), one note.
+TEST(Campaign, TheOldEstimatorNameGivesTheBytesOfCm) {
+  TempDir d("cmkf_campaign_", "old_name");
+  CampaignOptions o;
+  o.sets = kSets;
+  o.sets.push_back("filter.estimator=\"seed\"");
+  o.threads = 2;
+  o.out = (d / "seed").string();
+  o.command = {"cmkf", "campaign", "(test)"};
+  const cmkf::mc::CampaignSummary summary = cmkf::mc::run_campaign(o);
+  ASSERT_EQ(summary.outcome, Outcome::Done);
+  EXPECT_EQ(summary.notes, std::vector<std::string>{cmkf::io::old_estimator_name_note()});
+  ASSERT_EQ(campaign(d / "cm", {"filter.estimator=\"cm\""}), Outcome::Done);
+  const auto files = cmkf::io::data_files_present(d / "cm");
+  ASSERT_EQ(files, cmkf::io::data_files_present(d / "seed"));
+  ASSERT_EQ(files.size(), 6u);
+  for (const auto& f : files) EXPECT_TRUE(slurp(d / "cm" / f) == slurp(d / "seed" / f)) << f;
+  const auto old = nlohmann::json::parse(slurp(d / "seed" / "campaign.json"));
+  const auto cm = nlohmann::json::parse(slurp(d / "cm" / "campaign.json"));
+  EXPECT_EQ(old["model"]["estimator"], "cm");
+  EXPECT_EQ(old["config"]["filter"]["estimator"], "cm");
+  EXPECT_EQ(old["fingerprint"], cm["fingerprint"]);
+  EXPECT_EQ(old["model"], cm["model"]);
+}
+
 TEST(Campaign, ShardsMergedGiveIdenticalBytes) {
   TempDir d("cmkf_campaign_", "shards");
-  ASSERT_EQ(campaign(d / "one", {}, 2), 0);
+  ASSERT_EQ(campaign(d / "one", {}, 2), Outcome::Done);
   for (int k = 0; k < 3; ++k)
-    ASSERT_EQ(campaign(d / fmt::format("s{}", k), {}, 1, fmt::format("{}/3", k)), 0);
+    ASSERT_EQ(campaign(d / fmt::format("s{}", k), {}, 1, fmt::format("{}/3", k)), Outcome::Done);
   EXPECT_TRUE(fs::exists(d / "s1" / ".chunks" / "config.json"));
   cmkf::mc::MergeOptions m;
   m.inputs = {(d / "s2").string(), (d / "s0").string(), (d / "s1").string()};
   m.out = (d / "merged").string();
-  m.quiet = true;
-  ASSERT_EQ(cmkf::mc::run_merge(m), 0);
+  ASSERT_EQ(cmkf::mc::run_merge(m).outcome, cmkf::io::Outcome::Done);
   expect_same_outputs(d / "one", d / "merged", 3);
   // A shard's own outputs cover its runs only.
   const Table r1 = load(d / "s1" / "runs.csv");
@@ -136,11 +141,10 @@ TEST(Campaign, ShardsMergedGiveIdenticalBytes) {
 
 TEST(Campaign, MergeRefusesOverlapsGapsAndForeignShards) {
   TempDir d("cmkf_campaign_", "merge_errors");
-  ASSERT_EQ(campaign(d / "a0", {}, 1, "0/2"), 0);
-  ASSERT_EQ(campaign(d / "a0bis", {}, 1, "0/2"), 0);
-  ASSERT_EQ(campaign(d / "b1", {"filter.S_v0=[3e-6,3e-6]"}, 1, "1/2"), 0);
+  ASSERT_EQ(campaign(d / "a0", {}, 1, "0/2"), Outcome::Done);
+  ASSERT_EQ(campaign(d / "a0bis", {}, 1, "0/2"), Outcome::Done);
+  ASSERT_EQ(campaign(d / "b1", {"filter.S_v0=[3e-6,3e-6]"}, 1, "1/2"), Outcome::Done);
   cmkf::mc::MergeOptions m;
-  m.quiet = true;
   m.out = (d / "out").string();
   const auto expect_error = [&](std::vector<std::string> in, const std::string& fragment) {
     m.inputs = std::move(in);
@@ -171,14 +175,14 @@ std::vector<std::string> left_besides_checkpoints(const fs::path& dir) {
 
 TEST(Campaign, InterruptedThenResumedGivesIdenticalBytes) {
   TempDir d("cmkf_campaign_", "resume");
-  ASSERT_EQ(campaign(d / "ref", {}, 1), 0);
+  ASSERT_EQ(campaign(d / "ref", {}, 1), Outcome::Done);
   // Stopped before any chunk: nothing but checkpoints, then --resume completes it.
   std::atomic<bool> stop{true};
-  EXPECT_EQ(campaign(d / "a", {}, 2, "", false, &stop), cmkf::mc::kExitInterrupted);
+  EXPECT_EQ(campaign(d / "a", {}, 2, "", false, &stop), Outcome::Stopped);
   EXPECT_FALSE(fs::exists(d / "a" / "ensemble.csv"));
   EXPECT_FALSE(fs::exists(d / "a" / "campaign.json"));
   EXPECT_TRUE(fs::exists(d / "a" / ".chunks" / "config.json"));
-  EXPECT_EQ(campaign(d / "a", {}, 1, "", true), 0);
+  EXPECT_EQ(campaign(d / "a", {}, 1, "", true), Outcome::Done);
   expect_same_outputs(d / "ref", d / "a", 3);
   // Stopped part-way at several moments (wherever the stop lands, the result is the same).
   for (int delay_ms : {5, 20, 60}) {
@@ -188,17 +192,17 @@ TEST(Campaign, InterruptedThenResumedGivesIdenticalBytes) {
       std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
       later.store(true);
     });
-    const int rc = campaign(out, {}, 2, "", false, &later);
+    const Outcome rc = campaign(out, {}, 2, "", false, &later);
     t.join();
-    EXPECT_TRUE(rc == 0 || rc == cmkf::mc::kExitInterrupted) << rc;
-    if (rc != 0) {
+    EXPECT_TRUE(rc == Outcome::Done || rc == Outcome::Stopped);
+    if (rc != Outcome::Done) {
       EXPECT_EQ(left_besides_checkpoints(out), std::vector<std::string>{}) << out;
-      EXPECT_EQ(campaign(out, {}, 2, "", true), 0);
+      EXPECT_EQ(campaign(out, {}, 2, "", true), Outcome::Done);
     }
     expect_same_outputs(d / "ref", out, 3);
   }
   // Resuming a complete campaign is a no-op.
-  EXPECT_EQ(campaign(d / "a", {}, 1, "", true), 0);
+  EXPECT_EQ(campaign(d / "a", {}, 1, "", true), Outcome::Done);
   expect_same_outputs(d / "ref", d / "a", 3);
 }
 
@@ -207,7 +211,7 @@ TEST(Campaign, InterruptedThenResumedGivesIdenticalBytes) {
 // output left behind.
 TEST(Campaign, AnAlteredKeptChunkStopsTheFoldAndLeavesNoOutputs) {
   TempDir d("cmkf_campaign_", "altered_chunk");
-  ASSERT_EQ(campaign(d / "whole", {}, 1, "0/2"), 0);  // a shard keeps its checkpoints
+  ASSERT_EQ(campaign(d / "whole", {}, 1, "0/2"), Outcome::Done);  // a shard keeps its checkpoints
   const std::string name = cmkf::mc::detail::chunk_name(2);
   std::string bytes = slurp(d / "whole" / ".chunks" / name);
   ASSERT_GT(bytes.size(), 1000u);
@@ -215,7 +219,7 @@ TEST(Campaign, AnAlteredKeptChunkStopsTheFoldAndLeavesNoOutputs) {
   for (const int threads : {1, 2}) {
     const fs::path out = d / fmt::format("t{}", threads);
     std::atomic<bool> stop{true};
-    ASSERT_EQ(campaign(out, {}, threads, "0/2", false, &stop), cmkf::mc::kExitInterrupted);
+    ASSERT_EQ(campaign(out, {}, threads, "0/2", false, &stop), Outcome::Stopped);
     std::ofstream(out / ".chunks" / name, std::ios::binary) << bytes;
     try {
       campaign(out, {}, threads, "0/2", true);
@@ -230,7 +234,7 @@ TEST(Campaign, AnAlteredKeptChunkStopsTheFoldAndLeavesNoOutputs) {
 TEST(Campaign, ConfigurationMismatchesAreErrors) {
   TempDir d("cmkf_campaign_", "mismatch");
   std::atomic<bool> stop{true};
-  EXPECT_EQ(campaign(d / "a", {}, 1, "", false, &stop), cmkf::mc::kExitInterrupted);
+  EXPECT_EQ(campaign(d / "a", {}, 1, "", false, &stop), Outcome::Stopped);
   const auto expect_error = [&](const std::function<void()>& f, const std::string& where,
                                 const std::string& fragment) {
     try {
@@ -247,7 +251,7 @@ TEST(Campaign, ConfigurationMismatchesAreErrors) {
                "config.json:0", "filter.tau");
   expect_error([&] { campaign(d / "a", {}, 1, "0/2", true); }, "config.json:0", "shard");
   expect_error([&] { campaign(d / "a", {}, 1); }, (d / "a").string(), "--resume");
-  ASSERT_EQ(campaign(d / "a", {}, 1, "", true), 0);
+  ASSERT_EQ(campaign(d / "a", {}, 1, "", true), Outcome::Done);
   expect_error([&] { campaign(d / "a", {"campaign.runs=41"}, 1, "", true); }, "campaign.json:0",
                "campaign.runs");
   expect_error([&] { campaign(d / "c", {}, 1, "20/30"); }, "<command line>:0", "chunks");
@@ -258,7 +262,7 @@ TEST(Campaign, ConfigurationMismatchesAreErrors) {
 // Direct computation from the traced runs (the same kernel, one run at a time).
 TEST(Campaign, OutputsAgreeWithDirectComputation) {
   TempDir d("cmkf_campaign_", "direct");
-  ASSERT_EQ(campaign(d / "c", {}, 2), 0);
+  ASSERT_EQ(campaign(d / "c", {}, 2), Outcome::Done);
   const auto s = cmkf::mc::load_scenario("seed", kSets);
   const std::int64_t K = s.steps();
   const std::size_t N = static_cast<std::size_t>(s.campaign.runs);
@@ -420,7 +424,7 @@ TEST(CampaignDir, FirstDifferenceNamesTheKeyAndBothValues) {
 
 TEST(Campaign, CampaignJsonRecordsConfigurationAndProvenance) {
   TempDir d("cmkf_campaign_", "json");
-  ASSERT_EQ(campaign(d / "c", {}, 1), 0);
+  ASSERT_EQ(campaign(d / "c", {}, 1), Outcome::Done);
   const auto j = nlohmann::json::parse(slurp(d / "c" / "campaign.json"));
   EXPECT_EQ(j["format"], std::string(cmkf::io::kCampaignFormat));
   EXPECT_EQ(j["config"]["campaign"]["runs"], 40);
@@ -460,7 +464,7 @@ TEST(Campaign, CampaignJsonRecordsConfigurationAndProvenance) {
   EXPECT_EQ(info.steps, 1200);
   EXPECT_EQ(info.runs, 40);
   EXPECT_EQ(info.measure_every, 1);
-  EXPECT_EQ(info.estimator, "seed");
+  EXPECT_EQ(info.estimator, "cm");
   EXPECT_TRUE(info.adaptive);
   EXPECT_EQ(info.checkpoints, (std::vector<double>{0.25, 10.0, 60.0, 119.95}));
   const cmkf::mc::Scenario s = cmkf::mc::load_scenario("seed", kSets);
@@ -496,7 +500,6 @@ TEST(Campaign, UserFilterNeedsAModelFile) {
   TempDir d("cmkf_campaign_", "userfilter");
   CampaignOptions o;
   o.sets = kSets;
-  o.quiet = true;
   o.out = (d / "c").string();
   o.filter_name = "mine";
   EXPECT_THROW(cmkf::mc::run_campaign(o), InputError);  // a name without a filter

@@ -22,7 +22,22 @@ grep -q '"seed": 7' "$work/sim/simulation.json" && ok || bad "seed recorded"
 cmp -s "$work/sim/imu.csv" "$work/sim3/imu.csv" && bad "different seeds, same data" || ok
 "$CMKF" estimate --imu "$work/sim/imu.csv" --fixes "$work/sim/fixes.csv" --out "$work/est" \
   > "$work/est.out" || bad "estimate"
-grep -q '"estimator": "seed"' "$work/est/estimate.json" && ok || bad "estimate.json estimator"
+grep -q '"estimator": "cm"' "$work/est/estimate.json" && ok || bad "estimate.json estimator"
+# The old name of covariance matching, "seed" (docs/cli.md, "Estimator names"): read as "cm",
+# with one note (none with --quiet), the same numbers and "cm" recorded.
+"$CMKF" estimate --imu "$work/sim/imu.csv" --fixes "$work/sim/fixes.csv" --out "$work/est_old" \
+  --set 'filter.estimator="seed"' > /dev/null 2> "$work/est_old.err" || bad "estimate \"seed\""
+[ "$(cat "$work/est_old.err")" = 'cmkf: note: filter.estimator "seed" is the old name of "cm" (covariance matching); it runs as "cm"' ] \
+  && ok || bad "estimate \"seed\": not one note: $(cat "$work/est_old.err")"
+grep -q '"estimator": "cm"' "$work/est_old/estimate.json" && ok || bad "\"seed\" not recorded as cm"
+python3 -c 'import json, sys; assert json.load(open(sys.argv[1]))["config"]["filter"]["estimator"] == "cm"' \
+  "$work/est_old/estimate.json" && ok || bad "estimate.json config: not \"cm\""
+cmp -s "$work/est/history.csv" "$work/est_old/history.csv" \
+  && cmp -s "$work/est/innovations.csv" "$work/est_old/innovations.csv" && ok \
+  || bad "\"seed\" and \"cm\" estimated differently"
+"$CMKF" estimate --imu "$work/sim/imu.csv" --fixes "$work/sim/fixes.csv" --out "$work/est_oldq" \
+  --set 'filter.estimator="seed"' --quiet > /dev/null 2> "$work/est_oldq.err" || bad "estimate --quiet"
+[ -s "$work/est_oldq.err" ] && bad "--quiet printed: $(cat "$work/est_oldq.err")" || ok
 grep -q '"samples": 599' "$work/est/estimate.json" && ok || bad "estimate.json samples"
 grep -q 'S_v = \[' "$work/est.out" && ok || bad "estimate prints S_v"
 [ "$(wc -l < "$work/est/history.csv")" -eq 602 ] && ok || bad "history.csv rows"
@@ -33,17 +48,17 @@ grep -q '"estimator": "fixed"' "$work/estf/estimate.json" && ok || bad "fixed es
   --set 'filter.estimator="ml"' --quiet || bad "estimate ml"
 grep -q '"estimator": "ml"' "$work/estm/estimate.json" && ok || bad "ml estimator"
 grep -q '"R_estimate"' "$work/estm/estimate.json" && bad "ml reported an R estimate" || ok
-# The estimate's uncertainty: "ml" its Cramer-Rao bound, "seed" its larger covariance-matching
+# The estimate's uncertainty: "ml" its Cramer-Rao bound, "cm" its larger covariance-matching
 # spread, each with a 95% interval around the estimate; "fixed" estimates nothing.
 python3 - "$work/est/estimate.json" "$work/estm/estimate.json" "$work/estf/estimate.json" <<'PY' && ok || bad "estimate uncertainty"
 import json, sys
-seed, ml, fixed = (json.load(open(p)) for p in sys.argv[1:])
-for j in (seed, ml):
+cm, ml, fixed = (json.load(open(p)) for p in sys.argv[1:])
+for j in (cm, ml):
     for a in range(2):
         lo, hi = j["S_v_ci95"][a]
         assert lo < j["S_v"][a] < hi and abs((hi - lo) / 2 / 1.959963984540054 - j["S_v_sd"][a]) < 1e-12 * hi
 assert ml["S_v_sd"] == ml["S_v_crb_sd"]
-assert all(s > c for s, c in zip(seed["S_v_sd"], seed["S_v_crb_sd"]))
+assert all(s > c for s, c in zip(cm["S_v_sd"], cm["S_v_crb_sd"]))
 assert fixed["S_v_sd"] is None and fixed["S_v_ci95"] is None and "uncertainty_note" in fixed
 PY
 for e in gls als sage_husa vb; do
@@ -59,7 +74,7 @@ grep -q '"R_estimate"' "$work/est_vb/estimate.json" && ok || bad "vb: no R_estim
   bad "simulate --fix-every"
 [ "$(wc -l < "$work/mr/imu.csv")" -eq 6001 ] && ok || bad "multi-rate imu.csv rows"
 [ "$(wc -l < "$work/mr/fixes.csv")" -eq 602 ] && ok || bad "multi-rate fixes.csv rows"
-for e in ml seed fixed; do
+for e in ml cm fixed; do
   "$CMKF" estimate --imu "$work/mr/imu.csv" --fixes "$work/mr/fixes.csv" --out "$work/mr_$e" \
     --set "filter.estimator=\"$e\"" --quiet || bad "multi-rate estimate $e"
   [ "$(wc -l < "$work/mr_$e/history.csv")" -eq 602 ] && ok || bad "multi-rate $e history rows"
@@ -98,11 +113,11 @@ grep -q 'Allan N² axis x' "$work/rec_bad/report.html" && ok || bad "recording r
 mkdir -p "$work/gap"
 cp "$work/mr/imu.csv" "$work/gap/"
 sed '5d;200,209d' "$work/mr/fixes.csv" > "$work/gap/fixes.csv"
-for e in seed ml; do
+for e in cm ml; do
   "$CMKF" estimate --imu "$work/gap/imu.csv" --fixes "$work/gap/fixes.csv" --out "$work/gap_$e" \
     --set "filter.estimator=\"$e\"" --quiet || bad "estimate with gaps: $e"
 done
-python3 - "$work/gap_ml/estimate.json" "$work/gap_seed/estimate.json" <<'PY' && ok || bad "estimate with gaps"
+python3 - "$work/gap_ml/estimate.json" "$work/gap_cm/estimate.json" <<'PY' && ok || bad "estimate with gaps"
 import json, sys
 for p in sys.argv[1:]:
     j = json.load(open(p))
@@ -171,7 +186,7 @@ grep -q 'Missing and edited fixes' "$work/rec_gate/report.html" && grep -q '799.
   && ok || bad "report: the edited fix is not listed"
 # A gate that edits no fix changes no number: the same filter runs, gate or not (the estimate,
 # history.csv and innovations.csv the same bytes; estimate.json differs only in its gate entry).
-for e in seed ml; do
+for e in cm ml; do
   "$CMKF" estimate --imu "$work/rec/imu.csv" --fixes "$work/rec/fixes.csv" \
     --set "filter.estimator=\"$e\"" --out "$work/nogate_$e" --quiet || bad "estimate $e"
   "$CMKF" estimate --imu "$work/rec/imu.csv" --fixes "$work/rec/fixes.csv" \
@@ -248,7 +263,7 @@ mk; sed -i '10s/^[^,]*,/0.8123,/' "$work/in/fixes.csv"
 expect_error "non-uniform time" ".*/in/fixes.csv:10" est
 mk; sed -i '12s/,[^,]*$//' "$work/in/fixes.csv"
 expect_error "missing cell" ".*/in/fixes.csv:12" est
-mk; expect_error "estimator list" "<configuration>:0" est --set 'filter.estimator=["seed","ml"]'
+mk; expect_error "estimator list" "<configuration>:0" est --set 'filter.estimator=["cm","ml"]'
 mk; sed -i '$d' "$work/in/fixes.csv"; sed -i '$d' "$work/in/fixes.csv"
 expect_error "too few fixes" ".*/in/fixes.csv:[0-9]+" est
 expect_error "missing file" ".*/nonexistent.csv:0" "$CMKF" estimate --imu "$work/nonexistent.csv" --fixes "$work/in/fixes.csv" --out "$work/out"
@@ -289,7 +304,7 @@ expect_error "control byte in a key" "--set\[1\]:1" "$CMKF" simulate --seed 1 --
 grep -q 'x01' "$work/stderr" && ok || bad "control byte not escaped: $(cat "$work/stderr")"
 
 # --- the reference recording --------------------------------------------------------------
-"$CMKF" estimate --imu "$REF/imu.csv" --fixes "$REF/fixes.csv" --set 'filter.estimator="seed"' \
+"$CMKF" estimate --imu "$REF/imu.csv" --fixes "$REF/fixes.csv" --set 'filter.estimator="cm"' \
   --out "$work/ref" --quiet || bad "reference estimate"
 grep -q '"samples": 17999' "$work/ref/estimate.json" && ok || bad "reference samples"
 
@@ -334,7 +349,7 @@ grep -q 'axis y' "$work/stderr" && ok || bad "allan: constant axis not named: $(
 fixed=(--set 'filter.estimator="fixed"' --set 'filter.S_v0=[1e-6,1e-6]')
 "$CMKF" plan "${fixed[@]}" --set 'filter.R_diag=[2e-8,2e-6,2e-8,2e-6]' --set duration=1200 \
   --runs 10 --out "$work/plan" > "$work/plan.out" || bad "plan"
-grep -q '"format": "cmkf-plan-1"' "$work/plan/plan.json" && ok || bad "plan.json format"
+grep -q '"format": "cmkf-plan-2"' "$work/plan/plan.json" && ok || bad "plan.json format"
 grep -q '"runs": [0-9]' "$work/plan/plan.json" && ok || bad "plan.json runs"
 grep -q '| \*\*family\*\* |' "$work/plan/plan.md" && ok || bad "plan.md family row"
 grep -q 'REQ-NIS-01' "$work/plan.out" && ok || bad "plan table names the check that carries it"

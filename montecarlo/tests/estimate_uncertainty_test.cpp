@@ -1,5 +1,5 @@
 // The standard error `cmkf estimate` reports along a record (estimate_uncertainty.hpp): the
-// track's "seed" spread, from Omega(theta) as a quadratic fitted once, equals the direct
+// track's "cm" spread, from Omega(theta) as a quadratic fitted once, equals the direct
 // evaluation far from the fit points, on the seed model and on its lifted multi-rate form; "ml"
 // scales its own sd of log theta; an inadmissible estimate has none.
 #include <gtest/gtest.h>
@@ -24,7 +24,7 @@ DynamicModel seed_model(double dt) {
 
 void expect_track_is_exact(const DynamicModel& model) {
   const VectorX theta0 = Eigen::Vector2d(2e-6, 2e-6);
-  const UncertaintyTrack track(model, "seed", theta0);
+  const UncertaintyTrack track(model, "cm", theta0);
   for (const Eigen::Vector2d& theta :
        {Eigen::Vector2d(0.4e-6, 1.1e-6), Eigen::Vector2d(7e-6, 0.9e-6),
         Eigen::Vector2d(2e-6, 2e-6)}) {
@@ -32,7 +32,7 @@ void expect_track_is_exact(const DynamicModel& model) {
     e.theta = theta;
     e.samples = 12345;
     const auto sd = track.sd(e);
-    const auto direct = estimate_uncertainty(model, "seed", theta, 12345.0, 12345.0).sd;
+    const auto direct = estimate_uncertainty(model, "cm", theta, 12345.0, 12345.0).sd;
     ASSERT_TRUE(sd.has_value());
     ASSERT_TRUE(direct.has_value());
     for (int i = 0; i < 2; ++i)

@@ -43,8 +43,7 @@ TEST(ModelFileErrors, RFarBelowTheMeasuredSignalsScaleIsRefused) {
                "filter.R's smallest eigenvalue 1e-13 is");
   // The prior can be the large side: P0 = 1e13 on the measured position (still located at R).
   const std::string wide = edit("P0 = ", "P0 = [[1e13, 0], [0, 1e13]]");
-  expect_error(wide, "case.toml", {}, "case.toml", line_of(wide, "R = "),
-               "of H (P0 + Q(theta0)) H^T");
+  expect_error_at(wide, "R = ", "of H (P0 + Q(theta0)) H^T");
   // The filter's P0 must be positive definite (the filters refuse it otherwise, which used to
   // surface as <configuration>:0 when the campaign started); the truth's may be singular.
   expect_edit_error("P0 = ", "P0 = [[1, 0], [0, 1e-20]]",
@@ -65,26 +64,22 @@ TEST(ModelFileErrors, KeysAndNames) {
   expect_edit_error("states = ", "states = [\"r\", \"r\"]", "model.states lists \"r\" twice");
   expect_edit_error("states = ", "states = [\"r x\", \"v\"]", "must be a name of letters");
   const std::string no_b = edit("inputs = ", "inputs = [\"u\"]");
-  expect_error(no_b, "case.toml", {}, "case.toml", line_of(no_b, "[model]"),
-               "model.B is required: the model has 1 input");
+  expect_error_at(no_b, "[model]", "model.B is required: the model has 1 input");
   expect_edit_error("estimator = ", "estimator = \"kalman\"", "filter.estimator must be one of");
   expect_edit_error("estimator = ", "estimator = [\"ml\", \"ml\"]", "lists \"ml\" twice");
   expect_edit_error("", "B = [[1], [0]]", "filter.B is given, but model.inputs is empty");
   const std::string both = edit("F = ", "F = [[1, 1], [0, 1]]\nA = [[0, 1], [0, 0]]");
-  expect_error(both, "case.toml", {}, "case.toml", line_of(both, "A = "),
-               "give either model.F or model.A");
+  expect_error_at(both, "A = ", "give either model.F or model.A");
   // A required key missing: at the [model] table.
   const std::string no_h = edit("H = ", "");
-  expect_error(no_h, "case.toml", {}, "case.toml", line_of(no_h, "[model]"), "model.H is required");
+  expect_error_at(no_h, "[model]", "model.H is required");
 }
 
 TEST(ModelFileErrors, MeasurementInterval) {
   const std::string zero = edit("inputs = ", "inputs = []\nmeasure_every = 0");
-  expect_error(zero, "case.toml", {}, "case.toml", line_of(zero, "measure_every"),
-               "model.measure_every must be in [1, ");
+  expect_error_at(zero, "measure_every", "model.measure_every must be in [1, ");
   const std::string three = edit("inputs = ", "inputs = []\nmeasure_every = 3");
-  expect_error(three, "case.toml", {}, "case.toml", line_of(three, "measure_every"),
-               "not a whole number of measurement intervals");
+  expect_error_at(three, "measure_every", "not a whole number of measurement intervals");
   expect_error(kBase, "case.toml", {"model.measure_every=100"}, "--set[1]", 1,
                "at least 2 are needed");
 }
@@ -96,17 +91,13 @@ TEST(ModelFileErrors, InputTable) {
   ASSERT_NO_THROW((void)cmkf::mc::parse_scenario(text, "case.toml"));
   const std::string kind = text + "[model.input]\nkind = \"ramp\"\n";
   // [model.input] after [filter] is a sub-table of [model]: TOML allows it anywhere.
-  expect_error(kind, "case.toml", {}, "case.toml", line_of(kind, "kind = "),
-               "model.input.kind must be");
+  expect_error_at(kind, "kind = ", "model.input.kind must be");
   const std::string sine = text + "[model.input]\nkind = \"sine\"\namplitude = [1.0]\n";
-  expect_error(sine, "case.toml", {}, "case.toml", line_of(sine, "kind = \"sine\""),
-               "model.input.period is required");
+  expect_error_at(sine, "kind = \"sine\"", "model.input.period is required");
   const std::string period = sine + "period = [0.0]\n";
-  expect_error(period, "case.toml", {}, "case.toml", line_of(period, "period = "),
-               "model.input.period[0] must be > 0");
+  expect_error_at(period, "period = ", "model.input.period[0] must be > 0");
   const std::string no_inputs = kBase + "[model.input]\nkind = \"constant\"\noffset = []\n";
-  expect_error(no_inputs, "case.toml", {}, "case.toml", line_of(no_inputs, "kind = "),
-               "but model.inputs is empty");
+  expect_error_at(no_inputs, "kind = ", "but model.inputs is empty");
 }
 
 TEST(ModelFileErrors, ObservabilityDetectabilityIdentifiability) {
@@ -123,10 +114,9 @@ TEST(ModelFileErrors, ObservabilityDetectabilityIdentifiability) {
   std::string dup2 = dup;
   dup2.replace(dup2.find("theta = [0.01]"), 14, "theta = [0.01, 0.01]");
   dup2.replace(dup2.find("theta0 = [0.02]"), 15, "theta0 = [0.02, 0.02]");
-  expect_error(dup2, "case.toml", {}, "case.toml", line_of(dup2, "Phi = "),
-               "maximum likelihood (estimator \"ml\") cannot identify theta");
-  expect_error(dup2, "case.toml", {"filter.estimator=\"seed\""}, "case.toml",
-               line_of(dup2, "Phi = "), "rank 1 of 2");
+  expect_error_at(dup2, "Phi = ", "maximum likelihood (estimator \"ml\") cannot identify theta");
+  expect_error(dup2, "case.toml", {"filter.estimator=\"cm\""}, "case.toml", line_of(dup2, "Phi = "),
+               "rank 1 of 2");
   // An explosive model: no stationary transform for the Whittle information.
   expect_edit_error("F = ", "F = [[1.5, 1], [0, 1]]", "maximum likelihood (estimator \"ml\")");
 }
@@ -153,9 +143,8 @@ theta = [0.01, 0.1]
 theta0 = [0.02, 0.2]
 estimator = "ml"
 )";
-  expect_error(text, "case.toml", {}, "case.toml",
-               line_of(text, "[[0, 0, 0], [0, 0, 0], [0, 0, 1]]"),
-               "parameter qd (Phi[1]) acts only on unobservable directions");
+  expect_error_at(text, "[[0, 0, 0], [0, 0, 0], [0, 0, 1]]",
+                  "parameter qd (Phi[1]) acts only on unobservable directions");
   // "fixed" estimates nothing: accepted.
   EXPECT_NO_THROW(
       (void)cmkf::mc::parse_scenario(text, "case.toml", {"filter.estimator=\"fixed\""}));
@@ -163,11 +152,9 @@ estimator = "ml"
 
 TEST(ModelFileErrors, SeedPlanarNeedsTheSeedSizes) {
   const std::string text = edit("theta = ", "simulator = \"seed-planar\"");
-  expect_error(text, "case.toml", {}, "case.toml", line_of(text, "simulator = "),
-               "needs the seed's sizes");
+  expect_error_at(text, "simulator = ", "needs the seed's sizes");
   const std::string bad_sim = edit("theta = ", "simulator = \"planar\"");
-  expect_error(bad_sim, "case.toml", {}, "case.toml", line_of(bad_sim, "simulator = "),
-               "truth.simulator must be");
+  expect_error_at(bad_sim, "simulator = ", "truth.simulator must be");
   const std::string path = model_path("seed-planar");
   const std::string seed = read_text(path);
   expect_error(seed, path, {"truth.seed.tau=[0.0, 1.0]"}, "--set[1]", 1,

@@ -1,7 +1,7 @@
 // The generic model kernel and the built-in multi-rate filter: MultirateAdaptiveFilter against
 // KalmanFilter / AdaptiveKalmanFilter / the lifted estimator directly; the kernel's chunks
 // byte-identical for 1 vs 2 threads; prediction-only steps at measure_every = 3; a user
-// FilterUnderTest through filter_factory against the built-in "fixed" filter; the "seed"
+// FilterUnderTest through filter_factory against the built-in "fixed" filter; the "cm"
 // estimates on the seed's truth equal to the seed kernel's; NEES/NIS near their dof for the
 // correct filter and clearly off with R doubled.
 #include <gtest/gtest.h>
@@ -116,7 +116,7 @@ TEST(MultirateFilter, SeedAtSingleRateIsTheAdaptiveKalmanFilter) {
   const VectorX theta0 = VectorX::Constant(1, 0.05);
   const cmkf::FilterContext c = context(1, theta0);
   const Data d = tracker_data(m, 2000, 9);
-  MultirateAdaptiveFilter f(m, 1, "seed", theta0, c.P0);
+  MultirateAdaptiveFilter f(m, 1, "cm", theta0, c.P0);
   f.start(c);
   f.update(d.z[0]);
   // AdaptiveKalmanFilter starts from the prior already updated with z_0.
@@ -159,7 +159,7 @@ TEST(MultirateFilter, MultirateEstimatorsRunOnTheLiftedModel) {
   const VectorX theta0 = VectorX::Constant(1, 0.05);
   const cmkf::FilterContext c = context(every, theta0);
   const Data d = tracker_data(m, 3000, 13);
-  for (const std::string name : {"seed", "gls", "als"}) {
+  for (const std::string name : {"cm", "gls", "als"}) {
     SCOPED_TRACE(name);
     MultirateAdaptiveFilter f(m, every, name, theta0, c.P0);
     f.start(c);
@@ -230,8 +230,8 @@ TEST(MultirateFilter, PriorMeanIsCarriedExactlyByTheEstimatorsThatFilterFromTheP
 }
 
 TEST(MultirateFilter, RunsEveryEstimatorTheConfigurationAccepts) {
-  // filter.estimator is checked against known_estimators() (the seed form's table); a model
-  // file runs the same names through this filter's table.
+  // filter.estimator is checked against known_estimators(); a model file runs the same names
+  // through this filter (both the estimator registry's names).
   std::vector<std::string> a = cmkf::multirate_estimators(), b = cmkf::mc::known_estimators();
   std::sort(a.begin(), a.end());
   std::sort(b.begin(), b.end());
@@ -243,8 +243,8 @@ TEST(MultirateFilter, RefusesWhatItCannotRun) {
   const VectorX theta0 = VectorX::Constant(1, 0.05);
   const MatrixX P0 = MatrixX::Identity(2, 2);
   EXPECT_THROW(MultirateAdaptiveFilter(m, 1, "sage-husa", theta0, P0), cmkf::Error);
-  EXPECT_THROW(MultirateAdaptiveFilter(m, 0, "seed", theta0, P0), cmkf::Error);
-  EXPECT_THROW(MultirateAdaptiveFilter(m, 1, "seed", VectorX::Constant(2, 0.1), P0), cmkf::Error);
+  EXPECT_THROW(MultirateAdaptiveFilter(m, 0, "cm", theta0, P0), cmkf::Error);
+  EXPECT_THROW(MultirateAdaptiveFilter(m, 1, "cm", VectorX::Constant(2, 0.1), P0), cmkf::Error);
   MultirateAdaptiveFilter f(m, 2, "fixed", theta0, P0);
   EXPECT_THROW(f.start(context(3, theta0)), cmkf::Error);
 }
@@ -342,7 +342,7 @@ Scenario tracker_scenario(int every, const std::string& estimator, double r_filt
 }
 
 TEST(ModelKernel, ByteIdenticalForOneAndTwoThreads) {
-  for (const char* est : {"seed", "ml", "fixed"}) {
+  for (const char* est : {"cm", "ml", "fixed"}) {
     for (int every : {1, 3}) {
       const Plan plan = cmkf::mc::detail::make_plan(tracker_scenario(every, est));
       const CampaignOptions o;
@@ -398,7 +398,7 @@ TEST(CampaignPlan, ChunkThatCannotFitInMemoryIsRefusedBeforeAnyRun) {
 
 TEST(ModelKernel, MeasureEveryThreeHasPredictionOnlySteps) {
   const int every = 3;
-  const Plan plan = cmkf::mc::detail::make_plan(tracker_scenario(every, "seed"));
+  const Plan plan = cmkf::mc::detail::make_plan(tracker_scenario(every, "cm"));
   const Texts t = run_all(plan, CampaignOptions{});
   ASSERT_EQ(t.raw.size(), 2u);
   const std::string header = cmkf::io::raw_header(plan.layout);
@@ -503,7 +503,7 @@ TEST(ModelKernel, UserFilterThroughTheFactoryEqualsTheBuiltinFixedFilter) {
 
 TEST(ModelKernel, SeedEstimatesOnTheSeedTruthEqualTheSeedKernel) {
   Scenario seed = cmkf::mc::load_scenario("seed", {"duration=120.0"});
-  Scenario s = fx::model_scenario(fx::seed_planar_spec(seed), 120.0, "seed");
+  Scenario s = fx::model_scenario(fx::seed_planar_spec(seed), 120.0, "cm");
   s.campaign.runs = 4;
   s.campaign.seed = 3;
   s.campaign.record_every = 10;

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cmkf/detectability.hpp"
+#include "cmkf/format/estimator_name.hpp"
 #include "cmkf/seed_model.hpp"
 #include "model_spec_test_helpers.hpp"
 
@@ -21,7 +22,7 @@ TEST(ModelFiles, SeedPlanarIsTheSeedModel) {
   EXPECT_EQ(m.name, "seed-planar");
   EXPECT_EQ(s.dt, 0.1);
   EXPECT_EQ(s.steps(), 36000);
-  EXPECT_EQ(s.filter.estimator, "seed");
+  EXPECT_EQ(s.filter.estimator, "cm");
   EXPECT_EQ(m.truth_source, cmkf::mc::TruthSource::SeedPlanar);
   const auto layout = m.layout();
   EXPECT_EQ(layout.states, (std::vector<std::string>{"r_x", "v_x", "b_x", "r_y", "v_y", "b_y"}));
@@ -116,8 +117,8 @@ TEST(ModelFiles, Gnss10Hz) {
   EXPECT_NEAR(m.input.at(1500, s.dt)(0), 0.0, 1e-14);
   expect_round_trip(m);
   // The same model with covariance matching: the lifted design identifies both parameters.
-  EXPECT_NO_THROW((void)cmkf::mc::load_scenario(
-      model_path("gnss-10hz"), {"filter.estimator=[\"seed\", \"ml\", \"fixed\"]"}));
+  EXPECT_NO_THROW((void)cmkf::mc::load_scenario(model_path("gnss-10hz"),
+                                                {"filter.estimator=[\"cm\", \"ml\", \"fixed\"]"}));
 }
 
 TEST(ModelFiles, DetectableModelIsAcceptedByMlAndFixedOnly) {
@@ -130,7 +131,7 @@ TEST(ModelFiles, DetectableModelIsAcceptedByMlAndFixedOnly) {
   expect_round_trip(*s.model);
   EXPECT_NO_THROW((void)cmkf::mc::load_scenario(path, {"filter.estimator=\"fixed\""}));
   // Covariance matching refuses it at the option that chose it, naming the stable mode.
-  expect_error(read_text(path), path, {"filter.estimator=\"seed\""}, "--set[1]", 1,
+  expect_error(read_text(path), path, {"filter.estimator=\"cm\""}, "--set[1]", 1,
                "the unobservable mode (eigenvalue 0.9 of F on the unobservable subspace) is "
                "strictly stable");
   // With the mode on the unit circle the model is not detectable: refused for every estimator.
@@ -161,8 +162,14 @@ TEST(ModelFiles, FullQFromLagZeroIsRefusedWithItsRank) {
 
 TEST(ModelFiles, SeedPlanarAcceptsEveryEstimator) {
   const Scenario s = cmkf::mc::load_scenario(model_path("seed-planar"),
-                                             {"filter.estimator=[\"seed\", \"ml\", \"fixed\"]"});
-  EXPECT_EQ(s.filter.estimators, (std::vector<std::string>{"seed", "ml", "fixed"}));
+                                             {"filter.estimator=[\"cm\", \"ml\", \"fixed\"]"});
+  EXPECT_EQ(s.filter.estimators, (std::vector<std::string>{"cm", "ml", "fixed"}));
+  // A model file reads covariance matching's old name "seed" as "cm", with one note.
+  const Scenario old =
+      cmkf::mc::load_scenario(model_path("seed-planar"), {"filter.estimator=[\"seed\", \"ml\"]"});
+  EXPECT_EQ(old.filter.estimators, (std::vector<std::string>{"cm", "ml"}));
+  EXPECT_EQ(old.notes, std::vector<std::string>{cmkf::io::old_estimator_name_note()});
+  EXPECT_TRUE(s.notes.empty());
 }
 
 TEST(ModelFiles, TheUserFilterExampleIsAModelFile) {
@@ -305,7 +312,7 @@ file = "u.csv"
 theta = [0.01]
 [filter]
 theta0 = [0.02]
-estimator = "seed"
+estimator = "cm"
 )";
   const auto src = (dir / "m.toml").string();
   const ModelSpec m = cmkf::mc::parse_model_spec(text, src);

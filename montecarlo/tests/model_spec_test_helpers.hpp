@@ -92,11 +92,16 @@ inline void expect_error(const std::string& text, const std::string& source,
   }
 }
 
+// Error in `text` read as case.toml without --set, located at the line holding `marker`.
+inline void expect_error_at(const std::string& text, const std::string& marker,
+                            const std::string& fragment) {
+  expect_error(text, "case.toml", {}, "case.toml", line_of(text, marker), fragment);
+}
+
 // Error in kBase edited at `marker`, located at the edited line.
 inline void expect_edit_error(const std::string& marker, const std::string& line,
                               const std::string& fragment) {
-  const std::string text = edit(marker, line);
-  expect_error(text, "case.toml", {}, "case.toml", line_of(text, line), fragment);
+  expect_error_at(edit(marker, line), line, fragment);
 }
 
 inline void expect_same(const MatrixX& a, const MatrixX& b, const char* what) {

@@ -52,10 +52,9 @@ cmkf::io::Evidence campaign(const fs::path& out, const std::string& scenario,
   o.runs = runs;
   o.seed = 4242;
   o.threads = 2;
-  o.quiet = true;
   o.out = out.string();
   o.command = {"cmkf", "campaign", "(test)"};
-  EXPECT_EQ(cmkf::mc::run_campaign(o), 0);
+  EXPECT_EQ(cmkf::mc::run_campaign(o).outcome, cmkf::io::Outcome::Done);
   return cmkf::verification::verify_campaign(out);
 }
 

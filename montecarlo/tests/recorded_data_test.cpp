@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "campaign_test_support.hpp"
 #include "cmkf/error.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/montecarlo/recorded_data.hpp"
@@ -17,10 +18,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// The recordings' files, written into a scratch folder of their own.
 struct Files {
-  fs::path dir = fs::temp_directory_path() / ("cmkf_rd_" + std::to_string(::getpid()));
-  Files() { fs::create_directories(dir); }
-  ~Files() { fs::remove_all(dir); }
+  cmkf::mc::testing::TempDir dir{"cmkf_rd", ""};
   std::string write(const std::string& name, const std::string& text) {
     std::ofstream(dir / name) << text;
     return (dir / name).string();

@@ -1,5 +1,5 @@
 // The independent implementation's reference recording (shared/data/seed-scenario-30min, copied
-// into tests/data): the seed estimator must reproduce its published final S_v, and the
+// into tests/data): covariance matching ("cm") must reproduce its published final S_v, and the
 // simulator's noise-free truth (position, velocity) must reproduce its truth.csv.
 #include <gtest/gtest.h>
 
@@ -21,10 +21,9 @@ TEST(ReferenceData, SeedEstimatorReproducesPublishedSv) {
   cmkf::mc::EstimateOptions o;
   o.imu = kDir + "/imu.csv";
   o.fixes = kDir + "/fixes.csv";
-  o.sets = {"filter.estimator=\"seed\""};
+  o.sets = {"filter.estimator=\"cm\""};
   o.out = out.string();
-  o.quiet = true;
-  ASSERT_EQ(cmkf::mc::run_estimate(o), 0);
+  ASSERT_EQ(cmkf::mc::run_estimate(o).outcome, cmkf::io::Outcome::Done);
   std::ifstream in(out / "estimate.json");
   const auto j = nlohmann::json::parse(in);
   fs::remove_all(out);
@@ -32,7 +31,7 @@ TEST(ReferenceData, SeedEstimatorReproducesPublishedSv) {
   // second moment about zero.
   const double expected[2] = {1.9855618700e-06, 1.1377736647e-06};
   EXPECT_EQ(j["samples"].get<long>(), 17999);
-  EXPECT_EQ(j["estimator"].get<std::string>(), "seed");
+  EXPECT_EQ(j["estimator"].get<std::string>(), "cm");
   for (int a = 0; a < 2; ++a) {
     const double got = j["S_v_latest"][a].get<double>();
     const double rel = std::abs(got - expected[a]) / expected[a];

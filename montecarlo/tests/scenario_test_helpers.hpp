@@ -24,4 +24,36 @@ inline void expect_input_error(const std::string& toml, const std::vector<std::s
   }
 }
 
+// One located error: the TOML text, the --set overlays, "WHERE" and the fragment.
+struct InputErrorCase {
+  std::string toml;
+  std::vector<std::string> sets;
+  std::string where;
+  std::string fragment;
+};
+
+// A located error in case.toml itself (no --set): the TOML text, its line, the fragment.
+struct FileErrorCase {
+  std::string toml;
+  int line;
+  std::string fragment;
+};
+
+// expect_input_error for each case, at "case.toml:LINE", in order.
+inline void expect_file_errors(const std::vector<FileErrorCase>& cases) {
+  for (const auto& c : cases) {
+    const std::string where = "case.toml:" + std::to_string(c.line);
+    SCOPED_TRACE(where + ": " + c.fragment);
+    expect_input_error(c.toml, {}, where, c.fragment);
+  }
+}
+
+// expect_input_error for each case, in order.
+inline void expect_input_errors(const std::vector<InputErrorCase>& cases) {
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.where + ": " + c.fragment);
+    expect_input_error(c.toml, c.sets, c.where, c.fragment);
+  }
+}
+
 }  // namespace cmkf::mc::testing

@@ -86,7 +86,7 @@ void expect_all_widths(const std::vector<std::string>& sets, const std::string& 
 }
 
 TEST(SeedBatch, EachRunOfABatchIsItsSingleRunBitForBit) {
-  expect_all_widths({}, "seed estimator");
+  expect_all_widths({}, "cm estimator");
   expect_all_widths({"filter.estimator=\"fixed\"", "filter.S_v0=[1e-6,1e-6]"}, "fixed");
   // Asymmetric axes catch a mix-up of lanes between axes or runs.
   expect_all_widths({"truth.S_v=[4e-6,0.5e-6]", "filter.S_v0=[1e-6,3e-6]",
@@ -156,25 +156,24 @@ void expect_width_independent(const std::vector<std::string>& extra, const std::
               "campaign.chunk_runs=5"};
     o.sets.insert(o.sets.end(), extra.begin(), extra.end());
     o.threads = 2;
-    o.quiet = true;
     o.out = out.string();
     o.command = {"cmkf", "campaign", "(test)"};
-    const int rc = cmkf::mc::run_campaign(o);
+    const cmkf::io::Outcome rc = cmkf::mc::run_campaign(o).outcome;
     cmkf::mc::detail::set_seed_batch_runs(0);
     return rc;
   };
-  ASSERT_EQ(campaign(1, d / "w1"), 0);
+  ASSERT_EQ(campaign(1, d / "w1"), cmkf::io::Outcome::Done);
   for (int w : {2, 4, 0}) {
     // (The path's name is formatted, not concatenated: GCC 12's -Wrestrict misfires on the
     // inlined concatenation.)
     const fs::path out = d / fmt::format("w{}", w);
-    ASSERT_EQ(campaign(w, out), 0) << name << ", width " << w;
+    ASSERT_EQ(campaign(w, out), cmkf::io::Outcome::Done) << name << ", width " << w;
     cmkf::mc::testing::expect_same_outputs(d / "w1", out, 3);
   }
 }
 
 TEST(SeedBatch, CampaignBytesDoNotDependOnTheBatchWidth) {
-  expect_width_independent({}, "seed");
+  expect_width_independent({}, "cm");
   expect_width_independent({"filter.estimator=\"fixed\"", "filter.S_v0=[1e-6,1e-6]"}, "fixed");
   expect_width_independent({"filter.estimator=\"ml\""}, "ml");
   // The faults: a delay line of fixes and five normals per VRW sample.

@@ -65,7 +65,7 @@ BEGIN {
   s = "["; for (i = 0; i < n; ++i) s = s (i ? ", " : "") "0.0"; print "x0 = " s "]"
   print "P0 = " mat("1.0")
   print "measure_every = 1\n[model.input]\nkind = \"zero\"\n[truth]\ntheta = [0.01]"
-  print "[filter]\ntheta0 = [0.02]\nestimator = \"seed\"\n[campaign]\nrecord_every = 1"
+  print "[filter]\ntheta0 = [0.02]\nestimator = \"cm\"\n[campaign]\nrecord_every = 1"
   print "block = 2.0\nraw_runs = 0"
 }' > "$work/large.toml"
 landed=0

@@ -4,7 +4,6 @@
 #include <fmt/format.h>
 
 #include <cmath>
-#include <iostream>
 #include <nlohmann/json.hpp>
 
 #include "allan_figure.hpp"
@@ -63,7 +62,7 @@ Figure detail::allan_figure(std::string id, const std::vector<AllanCurve>& curve
   return fig;
 }
 
-int run_allan(const AllanCommandOptions& o) {
+io::CommandSummary run_allan(const AllanCommandOptions& o) {
   if (!(o.confidence > 0.0 && o.confidence < 1.0))
     throw io::InputError("<command line>", 0,
                          fmt::format("--confidence must be in (0, 1), got {}", o.confidence));
@@ -153,19 +152,19 @@ int run_allan(const AllanCommandOptions& o) {
   }
   dir.open("allan.svg") << figure_svg(o, curves) << "\n";
   dir.commit();
-  if (!o.quiet)
-    for (std::size_t a = 0; a < curves.size(); ++a) {
-      const AllanCurve& c = curves[a];
-      std::cout << fmt::format(
-          "axis {}: N = {:.4g} m/s/sqrt(s) [{:.4g}, {:.4g}] (N^2 = {:.4g} m^2/s^3, white region "
-          "tau {:g}-{:g} s); bias instability {}\n",
-          o.axes[a], c.N, c.N_low, c.N_high, c.N * c.N, c.points.front().tau,
-          c.points[c.white_points - 1].tau,
-          c.bias_instability ? fmt::format("{:.4g} m/s^2 at tau = {:g} s", *c.bias_instability,
-                                           *c.bias_instability_tau)
-                             : std::string("none (the curve still falls at the longest tau)"));
-    }
-  return 0;
+  io::CommandSummary summary;
+  for (std::size_t a = 0; a < curves.size(); ++a) {
+    const AllanCurve& c = curves[a];
+    summary.message += fmt::format(
+        "axis {}: N = {:.4g} m/s/sqrt(s) [{:.4g}, {:.4g}] (N^2 = {:.4g} m^2/s^3, white region "
+        "tau {:g}-{:g} s); bias instability {}\n",
+        o.axes[a], c.N, c.N_low, c.N_high, c.N * c.N, c.points.front().tau,
+        c.points[c.white_points - 1].tau,
+        c.bias_instability ? fmt::format("{:.4g} m/s^2 at tau = {:g} s", *c.bias_instability,
+                                         *c.bias_instability_tau)
+                           : std::string("none (the curve still falls at the longest tau)"));
+  }
+  return summary;
 }
 
 }  // namespace cmkf::reports

@@ -9,7 +9,6 @@
 #include <cerrno>
 #include <chrono>
 #include <csignal>
-#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -173,39 +172,37 @@ std::string print_pdf(const std::string& chromium, const fs::path& html, const f
   return {};
 }
 
-int run_report(const ReportCommandOptions& o) {
+io::CommandSummary run_report(const ReportCommandOptions& o) {
   if (o.dir.empty())
     throw io::InputError("<command line>", 0, "report: missing the campaign directory DIR");
   const fs::path dir(o.dir);
   const bool recording = io::is_estimate_folder(dir);
   const ReportResult r =
       recording ? write_recording_report(dir, o.report) : write_report(o.dir, o.report);
-  if (!o.quiet) {
-    for (const auto& w : r.warnings) std::fprintf(stderr, "cmkf report: warning: %s\n", w.c_str());
-    std::printf("report: %s\n", r.html.string().c_str());
-  }
-  if (!o.pdf) return 0;
+  io::CommandSummary summary;
+  summary.warnings = r.warnings;
+  summary.message = fmt::format("report: {}\n", r.html.string());
+  if (!o.pdf) return summary;
   if (!fs::exists(o.chromium)) {
-    std::fprintf(stderr,
-                 "cmkf: error: %s:0: --pdf needs Chromium, which is not installed (as root: "
-                 "apt-get install chromium); report.html was written\n",
-                 o.chromium.c_str());
-    return io::kExitInputError;
+    summary.outcome = io::Outcome::BadInput;
+    summary.error = fmt::format(
+        "{}:0: --pdf needs Chromium, which is not installed (as root: apt-get install chromium); "
+        "report.html was written",
+        o.chromium);
+    return summary;
   }
   const fs::path pdf = fs::path(o.dir) / "report.pdf";
   const std::string err = print_pdf(o.chromium, r.html, pdf, o.pdf_timeout_s);
   if (!err.empty() && io::stop_pending()) {
-    std::fprintf(stderr, "cmkf: interrupted: %s was not made (%s is complete)\n",
-                 pdf.string().c_str(), r.html.string().c_str());
-    return io::kExitStopped;
+    summary.outcome = io::Outcome::Stopped;
+    summary.error = fmt::format("{} was not made ({} is complete)", pdf.string(), r.html.string());
+  } else if (!err.empty()) {
+    summary.outcome = io::Outcome::ToolFailed;
+    summary.error = fmt::format("{}:0: printing the PDF failed: {}", pdf.string(), err);
+  } else {
+    summary.message += fmt::format("report: {}\n", pdf.string());
   }
-  if (!err.empty()) {
-    std::fprintf(stderr, "cmkf: error: %s:0: printing the PDF failed: %s\n", pdf.string().c_str(),
-                 err.c_str());
-    return 3;
-  }
-  if (!o.quiet) std::printf("report: %s\n", pdf.string().c_str());
-  return 0;
+  return summary;
 }
 
 }  // namespace cmkf::reports

@@ -7,10 +7,9 @@
 #include <fmt/ranges.h>
 
 #include <cmath>
-#include <cstdio>
 #include <map>
-#include <stdexcept>
 
+#include "cmkf/error.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/format/input_paths.hpp"
 #include "comparison_model.hpp"
@@ -30,10 +29,10 @@ ComparisonResult detail::compare_campaigns(const fs::path& out,
                                            const std::vector<fs::path>& campaign_dirs,
                                            const ComparisonOptions& o, EvidenceCheck check) {
   if (!(o.confidence > 0.0 && o.confidence < 1.0))
-    throw std::invalid_argument(fmt::format(
+    throw cmkf::Error(fmt::format(
         "write_comparison: ComparisonOptions::confidence = {} is not in (0, 1)", o.confidence));
   if (!(o.sd_ratio_target > 0.0) || !(o.bias_target > 0.0) || !std::isfinite(o.consistent_by))
-    throw std::invalid_argument(
+    throw cmkf::Error(
         fmt::format("write_comparison: targets must be positive and finite (sd ratio {}, bias "
                     "{}, consistent by {})",
                     o.sd_ratio_target, o.bias_target, o.consistent_by));
@@ -108,15 +107,14 @@ ComparisonResult detail::compare_campaigns(const fs::path& out,
   return result;
 }
 
-int run_compare(const CompareCommandOptions& o) {
+io::CommandSummary run_compare(const CompareCommandOptions& o) {
   if (o.out.empty()) throw io::InputError("<command line>", 0, "compare: missing --out OUT");
   std::vector<fs::path> dirs(o.dirs.begin(), o.dirs.end());
   const ComparisonResult r = write_comparison(o.out, dirs, o.compare);
-  if (!o.quiet) {
-    for (const auto& w : r.warnings) std::fprintf(stderr, "cmkf compare: warning: %s\n", w.c_str());
-    std::printf("comparison: %s\n", r.html.string().c_str());
-  }
-  return 0;
+  io::CommandSummary summary;
+  summary.warnings = r.warnings;
+  summary.message = fmt::format("comparison: {}\n", r.html.string());
+  return summary;
 }
 
 }  // namespace cmkf::reports

@@ -8,9 +8,9 @@
 #include <algorithm>
 #include <cmath>
 #include <set>
-#include <stdexcept>
 #include <tuple>
 
+#include "cmkf/error.hpp"
 #include "cmkf/format/csv.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "comparison_model.hpp"
@@ -162,7 +162,7 @@ ParameterResult compare_parameter(const Entry& e, std::size_t index, double conf
   if (t.size() >= 3 && t.size() == r.points.size()) {
     try {
       r.slope = verification::loglog_slope(t, sd, confidence);
-    } catch (const std::invalid_argument&) {
+    } catch (const cmkf::Error&) {
       r.slope.reset();  // e.g. all checkpoints equal: no slope to show
     }
   }

@@ -76,8 +76,8 @@ ComparisonFigures comparison_figures(const Common& c, const std::vector<Entry>& 
     Plot& pe = eff.panel(a / g.cols, a % g.cols);
     pe.set_title(name);
     pe.set_x_axis({"time [s]", Scale::kLog10});
-    // Log scale: an inefficient estimator (e.g. the seed's, ~0.003) and an efficient one (~1)
-    // on one panel, with room below the lowest interval for the legend.
+    // Log scale: an inefficient estimator (e.g. covariance matching "cm", ~0.003) and an
+    // efficient one (~1) on one panel, with room below the lowest interval for the legend.
     Axis ey{"efficiency: CRB variance / observed variance [–]", Scale::kLog10};
     if (std::isfinite(eff_range.first)) {
       ey.min = eff_range.first / 10.0;

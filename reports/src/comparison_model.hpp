@@ -18,7 +18,8 @@
 
 namespace cmkf::reports::detail {
 
-inline constexpr const char* kComparisonFormat = "cmkf-comparison-2";
+/// comparison.json (3: covariance matching labelled "cm", format/.../estimator_name.hpp).
+inline constexpr const char* kComparisonFormat = "cmkf-comparison-3";
 inline constexpr const char* kSpreadFigureId = "compare_theta_spread";
 inline constexpr const char* kEfficiencyFigureId = "compare_efficiency";
 

@@ -88,26 +88,36 @@ a{color:#0b4f8a}
 
 std::string esc(const std::string& s) { return xml_escape(s); }
 
-std::string html_inline(const Inline& content) {
+std::string md_escape(const std::string& s);  // Markdown section below
+std::string md_code(const std::string& s);
+
+enum class Markup { kHtml, kMarkdown };
+
+// Both renderings of each span kind side by side, so that a new kind is given both.
+std::string render_inline(const Inline& content, Markup m) {
+  const bool html = m == Markup::kHtml;
   std::string out;
   for (const auto& s : content) {
     switch (s.kind) {
       case Span::Kind::kText:
-        out += esc(s.text);
+        out += html ? esc(s.text) : md_escape(s.text);
         break;
       case Span::Kind::kBold:
-        out += "<strong>" + esc(s.text) + "</strong>";
+        out += html ? "<strong>" + esc(s.text) + "</strong>" : "**" + md_escape(s.text) + "**";
         break;
       case Span::Kind::kCode:
-        out += "<code>" + esc(s.text) + "</code>";
+        out += html ? "<code>" + esc(s.text) + "</code>" : md_code(s.text);
         break;
       case Span::Kind::kLink:
-        out += "<a href=\"" + esc(s.href_html) + "\">" + esc(s.text) + "</a>";
+        out += html ? "<a href=\"" + esc(s.href_html) + "\">" + esc(s.text) + "</a>"
+                    : "[" + md_escape(s.text) + "](" + s.href_md + ")";
         break;
     }
   }
   return out;
 }
+
+std::string html_inline(const Inline& content) { return render_inline(content, Markup::kHtml); }
 
 std::string html_block(const Block& b) {
   std::string out;
@@ -209,30 +219,7 @@ std::string md_code(const std::string& s) {
   return fence + body + close;
 }
 
-std::string md_inline(const Inline& content) {
-  std::string out;
-  for (const auto& s : content) {
-    switch (s.kind) {
-      case Span::Kind::kText:
-        out += md_escape(s.text);
-        break;
-      case Span::Kind::kBold:
-        out += "**" + md_escape(s.text) + "**";
-        break;
-      case Span::Kind::kCode:
-        out += md_code(s.text);
-        break;
-      case Span::Kind::kLink:
-        out += '[';
-        out += md_escape(s.text);
-        out += "](";
-        out += s.href_md;
-        out += ')';
-        break;
-    }
-  }
-  return out;
-}
+std::string md_inline(const Inline& content) { return render_inline(content, Markup::kMarkdown); }
 
 std::string md_block(const Block& b) {
   std::string out;
@@ -281,6 +268,12 @@ std::string md_block(const Block& b) {
 }
 
 }  // namespace
+
+void add_section(Document& doc, int level, std::string id, std::string title, Inline intro,
+                 std::string cls) {
+  doc.blocks.emplace_back(Heading{level, std::move(id), std::move(title)});
+  doc.blocks.emplace_back(Paragraph{std::move(intro), std::move(cls)});
+}
 
 std::string to_html(const Document& doc) {
   std::string out;

@@ -75,6 +75,11 @@ struct Document {
   std::vector<Block> blocks;
 };
 
+/// Opens a section: its heading, then the paragraph that introduces it (class "note" for a
+/// reading note in smaller print, empty for body text).
+void add_section(Document& doc, int level, std::string id, std::string title, Inline intro,
+                 std::string cls = {});
+
 /// Self-contained HTML5: inline CSS, inline SVG, no scripts, no external references.
 std::string to_html(const Document& doc);
 /// GitHub-flavoured Markdown; figures as image links to their SVG files.

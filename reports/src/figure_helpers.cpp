@@ -107,4 +107,48 @@ Grid grid_for(std::size_t k, std::size_t max_cols) {
   return g;
 }
 
+Plot& grid_panel(Figure& fig, std::size_t cols, std::size_t k, std::string title, Axis x, Axis y) {
+  Plot& p = fig.panel(k / cols, k % cols);
+  p.set_title(std::move(title));
+  p.set_x_axis(std::move(x));
+  p.set_y_axis(std::move(y));
+  p.set_legend(k == 0 ? LegendPosition::kAuto : LegendPosition::kNone);
+  return p;
+}
+
+void add_acceptance_band(Plot& p, const std::vector<double>& x, const std::vector<double>& lo,
+                         const std::vector<double>& hi, std::string legend) {
+  p.add_band(x, lo, hi,
+             {.legend = std::move(legend),
+              .color = Color::kBluishGreen,
+              .opacity = 0.25,
+              .outline = true});
+}
+
+void add_dashed_value(Plot& p, double y, std::string legend, Color color) {
+  p.add_hline(y,
+              {.legend = std::move(legend), .color = color, .dash = Dash::kDashed, .width = 1.0});
+}
+
+void add_error_with_bounds(Plot& p, const std::vector<double>& t, const std::vector<double>& err,
+                           const std::vector<double>& lo, const std::vector<double>& hi,
+                           std::string bounds_legend) {
+  p.add_line(t, err, {.legend = "estimate − truth", .color = Color::kBlue, .width = 0.8});
+  p.add_line(t, hi,
+             {.legend = std::move(bounds_legend), .color = Color::kVermillion, .width = 1.4});
+  p.add_line(t, lo, {.color = Color::kVermillion, .width = 1.4});
+  p.add_hline(0.0, {.color = Color::kBlack, .dash = Dash::kDotted, .width = 0.8});
+}
+
+void add_state_error(Plot& p, const RawRun& run, const std::string& state) {
+  const auto err =
+      diff(run.cols.at(io::col::raw_est(state)), run.cols.at(io::col::raw_true(state)));
+  const auto sd3 = scaled(run.cols.at(io::col::raw_sd(state)), 3.0);
+  add_error_with_bounds(p, run.cols.at(fixed_col::kT), err, scaled(sd3, -1.0), sd3, "±3σ (filter)");
+}
+
+void omit_figure(FigureSet& out, std::string_view figure, std::string_view reason) {
+  out.omitted.push_back(fmt::format("The {} figure is omitted: {}.", figure, reason));
+}
+
 }  // namespace cmkf::reports::detail

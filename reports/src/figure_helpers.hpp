@@ -4,6 +4,8 @@
 #include <string>
 #include <vector>
 
+#include "cmkf/reports/svg_plot.hpp"
+#include "figures.hpp"
 #include "inputs.hpp"
 
 namespace cmkf::reports::detail {
@@ -40,5 +42,24 @@ struct Grid {
   std::size_t rows = 1, cols = 1;
 };
 Grid grid_for(std::size_t k, std::size_t max_cols);
+/// Panel k of a figure with `cols` columns of per-component panels, with its title and axes;
+/// the panels share their series' styles, so only the first one shows the legend.
+Plot& grid_panel(Figure& fig, std::size_t cols, std::size_t k, std::string title, Axis x, Axis y);
+
+/// The style of every acceptance region the report draws (chi-square, Student-t, ±z s/√N).
+void add_acceptance_band(Plot& p, const std::vector<double>& x, const std::vector<double>& lo,
+                         const std::vector<double>& hi, std::string legend);
+/// A dashed reference value (the expected NEES/NIS, a false-alarm rate).
+void add_dashed_value(Plot& p, double y, std::string legend, Color color);
+/// An estimation error against time with its lower and upper bounds drawn over it (a dense
+/// error trace would hide a band below it) and the zero line.
+void add_error_with_bounds(Plot& p, const std::vector<double>& t, const std::vector<double>& err,
+                           const std::vector<double>& lo, const std::vector<double>& hi,
+                           std::string bounds_legend);
+/// A state's estimation error in one raw run with the filter's own ±3σ bounds.
+void add_state_error(Plot& p, const RawRun& run, const std::string& state);
+
+/// Records a figure left out: "The <figure> figure is omitted: <reason>."
+void omit_figure(FigureSet& out, std::string_view figure, std::string_view reason);
 
 }  // namespace cmkf::reports::detail

@@ -71,7 +71,7 @@ void power_figures(const Inputs& in, FigureSet& out);
 
 /// ||Q_a_hat - Q_a||_F for the seed's two-axis model: sqrt(sum_a (S_hat_a - S_a)^2) ||B||_F with
 /// the per-axis basis B = [c T^3  T^2/2  0; T^2/2  T  0; 0 0 0], c = 1/4 (qa_form "note",
-/// docs/math.md, "The seed model and the Q_a correction") or 1/3 ("paper", seed eq. for Q_a).
+/// docs/math.md, "The seed model and the Q_a correction") or 1/3 ("paper", the paper's Q_a).
 double qa_error_norm(double s_hat_x, double s_hat_y, double s_x, double s_y, double dt,
                      bool paper_form);
 

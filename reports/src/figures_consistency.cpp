@@ -5,8 +5,8 @@
 
 #include <cmath>
 #include <map>
-#include <stdexcept>
 
+#include "cmkf/error.hpp"
 #include "cmkf/verification/statistics.hpp"
 #include "figure_helpers.hpp"
 #include "figures.hpp"
@@ -47,18 +47,11 @@ void consistency_figures(const Inputs& in, const FigureSettings& st, FigureSet& 
     Plot& p = fig.panel();
     p.set_x_axis({kTimeLabel});
     p.set_y_axis({fmt::format("Monte Carlo average {} [–]", spec.name), Scale::kLog10});
-    p.add_band(t, lo, hi,
-               {.legend = fmt::format("{} region of a {}-run average", conf, nrun),
-                .color = Color::kBluishGreen,
-                .opacity = 0.25,
-                .outline = true});
+    add_acceptance_band(p, t, lo, hi, fmt::format("{} region of a {}-run average", conf, nrun));
     p.add_line(
         t, in.ensemble.col(spec.column),
         {.legend = fmt::format("average {}", spec.name), .color = Color::kBlue, .width = 1.0});
-    p.add_hline(dof, {.legend = fmt::format("expected value {}", dof),
-                      .color = Color::kBlack,
-                      .dash = Dash::kDashed,
-                      .width = 1.0});
+    add_dashed_value(p, dof, fmt::format("expected value {}", dof), Color::kBlack);
     fig.set_caption(fmt::format(
         "Average over the runs ({}) of the {} ({}) at each recorded step, log scale, with the "
         "two-sided {} acceptance region of an N-run average of χ²({}) values, "
@@ -81,16 +74,9 @@ void consistency_figures(const Inputs& in, const FigureSettings& st, FigureSet& 
   Figure fig(ids::kNeesComponents, g.rows, g.cols);
   for (std::size_t k = 0; k < l.states.size(); ++k) {
     const std::string& s = l.states[k];
-    Plot& p = fig.panel(k / g.cols, k % g.cols);
-    p.set_title(state_title(in.campaign, s));
-    p.set_x_axis({kTimeLabel});
-    p.set_y_axis({"average e²/σ² [–]", Scale::kLog10});
-    p.set_legend(k == 0 ? LegendPosition::kAuto : LegendPosition::kNone);
-    p.add_band(t, lo, hi,
-               {.legend = fmt::format("{} region", conf),
-                .color = Color::kBluishGreen,
-                .opacity = 0.25,
-                .outline = true});
+    Plot& p = grid_panel(fig, g.cols, k, state_title(in.campaign, s), {kTimeLabel},
+                         {"average e²/σ² [–]", Scale::kLog10});
+    add_acceptance_band(p, t, lo, hi, fmt::format("{} region", conf));
     p.add_line(t, in.ensemble.col(io::col::nees_comp_mean(s)),
                {.legend = "average", .color = Color::kBlue, .width = 0.9});
     p.add_hline(1.0, {.color = Color::kBlack, .dash = Dash::kDashed, .width = 0.8});
@@ -109,8 +95,7 @@ void consistency_figures(const Inputs& in, const FigureSettings& st, FigureSet& 
 void window_average_figure(const Inputs& in, const FigureSettings& st, FigureSet& out) {
   // Window averages from blocks.csv: the quantities the window tests are built on.
   if (!in.blocks) {
-    out.omitted.push_back(
-        "The per-block window averages figure is omitted: the campaign wrote no blocks.csv.");
+    omit_figure(out, "per-block window averages", "the campaign wrote no blocks.csv");
     return;
   }
   const Table& b = *in.blocks;
@@ -144,7 +129,7 @@ void window_average_figure(const Inputs& in, const FigureSettings& st, FigureSet
       verification::TestResult r;
       try {
         r = verification::window_average_test(v, dof, st.alpha);
-      } catch (const std::invalid_argument& err) {
+      } catch (const cmkf::Error& err) {
         // Data the test refuses (a negative average): not drawn, but said.
         out.warnings.push_back(fmt::format("figure {}: block {} of blocks.csv not drawn: {}",
                                            figure_ids::kWindowAverages, id, err.what()));
@@ -166,21 +151,12 @@ void window_average_figure(const Inputs& in, const FigureSettings& st, FigureSet
                   Scale::kLinear, 0.0});
     if (mx.empty()) continue;
     any = true;
-    p.add_band(bx, blo, bhi,
-               {.legend = fmt::format("{} t-region", conf),
-                .color = Color::kBluishGreen,
-                .opacity = 0.25,
-                .outline = true});
+    add_acceptance_band(p, bx, blo, bhi, fmt::format("{} t-region", conf));
     p.add_markers(mx, my, {.legend = "observed", .color = Color::kBlue});
-    p.add_hline(dof, {.legend = fmt::format("expected {}", dof),
-                      .color = Color::kBlack,
-                      .dash = Dash::kDashed,
-                      .width = 1.0});
+    add_dashed_value(p, dof, fmt::format("expected {}", dof), Color::kBlack);
   }
   if (!any) {
-    out.omitted.push_back(
-        "The per-block window averages figure is omitted: blocks.csv has fewer than two runs "
-        "per block.");
+    omit_figure(out, "per-block window averages", "blocks.csv has fewer than two runs per block");
     return;
   }
   fig.set_caption(fmt::format(

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "figure_helpers.hpp"
 #include "figures.hpp"
 
 namespace cmkf::reports::detail {
@@ -15,7 +16,7 @@ void power_figures(const Inputs& in, FigureSet& out) {
   for (const auto& pc : pw.classes)
     if (std::find(order.begin(), order.end(), pc.cls) == order.end()) order.push_back(pc.cls);
   if (order.empty()) {
-    out.omitted.push_back("The power figure is omitted: power/power.json lists no fault classes.");
+    omit_figure(out, "power", "power/power.json lists no fault classes");
     return;
   }
   constexpr std::size_t kCols = 2, kMaxRows = 4, kPerFigure = kCols * kMaxRows;
@@ -42,18 +43,12 @@ void power_figures(const Inputs& in, FigureSet& out) {
         lo.push_back(pc->lower);
         hi.push_back(pc->upper);
       }
-      Plot& p = fig.panel(k / cols, k % cols);
-      p.set_title(cls);
-      p.set_x_axis({"fault magnitude (see the power table)"});
-      p.set_y_axis({"detection probability [–]", Scale::kLinear, 0.0, 1.0});
-      p.set_legend(k == 0 ? LegendPosition::kAuto : LegendPosition::kNone);
+      Plot& p = grid_panel(fig, cols, k, cls, {"fault magnitude (see the power table)"},
+                           {"detection probability [–]", Scale::kLinear, 0.0, 1.0});
       p.add_line(x, y, {.color = Color::kBlue, .width = 1.0});
       p.add_errorbars(x, y, lo, hi, {.legend = "detection rate", .color = Color::kBlue});
       if (std::isfinite(pw.fa_rate))
-        p.add_hline(pw.fa_rate, {.legend = "false-alarm rate (no fault)",
-                                 .color = Color::kVermillion,
-                                 .dash = Dash::kDashed,
-                                 .width = 1.0});
+        add_dashed_value(p, pw.fa_rate, "false-alarm rate (no fault)", Color::kVermillion);
     }
     fig.set_caption(fmt::format(
         "Power study: probability that a campaign of {} runs of {} s each fails the "

@@ -37,18 +37,11 @@ void state_figures(const Inputs& in, FigureSet& out) {
   for (const SeedState& spec : kStateFigures) {
     Figure fig(spec.id, 1, 2);
     for (std::size_t a = 0; a < kAxes.size(); ++a) {
-      const std::string s = fmt::format("{}_{}", spec.q, kAxes[a]);
-      const auto err = diff(run.cols.at(io::col::raw_est(s)), run.cols.at(io::col::raw_true(s)));
-      const auto sd3 = scaled(run.cols.at(io::col::raw_sd(s)), 3.0);
       Plot& p = fig.panel(0, a);
       p.set_title(fmt::format("{} {}", kAxes[a], spec.quantity));
       p.set_x_axis({kTimeLabel});
       p.set_y_axis({fmt::format("{} {} error [{}]", kAxes[a], spec.quantity, spec.unit)});
-      // The bounds are drawn over the error: a dense error trace would hide a band below it.
-      p.add_line(t, err, {.legend = "estimate − truth", .color = Color::kBlue, .width = 0.8});
-      p.add_line(t, sd3, {.legend = "±3σ (filter)", .color = Color::kVermillion, .width = 1.4});
-      p.add_line(t, scaled(sd3, -1.0), {.color = Color::kVermillion, .width = 1.4});
-      p.add_hline(0.0, {.color = Color::kBlack, .dash = Dash::kDotted, .width = 0.8});
+      add_state_error(p, run, fmt::format("{}_{}", spec.q, kAxes[a]));
     }
     fig.set_caption(fmt::format(
         "{}: {} estimation error (estimate minus truth) against time for both axes, with the "
@@ -85,10 +78,7 @@ void state_figures(const Inputs& in, FigureSet& out) {
       hi[i] = 3.0 * std::sqrt(sv[i] / dt + sdb[i] * sdb[i]);
       lo[i] = -hi[i];
     }
-    p.add_line(t, err, {.legend = "estimate − truth", .color = Color::kBlue, .width = 0.8});
-    p.add_line(t, hi, {.legend = "±3σ predicted", .color = Color::kVermillion, .width = 1.4});
-    p.add_line(t, lo, {.color = Color::kVermillion, .width = 1.4});
-    p.add_hline(0.0, {.color = Color::kBlack, .dash = Dash::kDotted, .width = 0.8});
+    add_error_with_bounds(p, t, err, lo, hi, "±3σ predicted");
   }
   fig.set_caption(fmt::format(
       "{}: error of the estimated acceleration (bias-corrected accelerometer output minus the "

@@ -9,30 +9,18 @@ namespace cmkf::reports::detail {
 
 void state_error_figure(const Inputs& in, FigureSet& out) {
   if (in.raw.empty()) {
-    out.omitted.push_back(
-        "The per-state error figure is omitted: the campaign recorded no raw runs "
-        "(raw/run_NNNN.csv).");
+    omit_figure(out, "per-state error", "the campaign recorded no raw runs (raw/run_NNNN.csv)");
     return;
   }
   const RawRun& run = in.raw.front();
-  const auto& t = run.cols.at(fixed_col::kT);
   const auto& states = in.layout().states;
   const Grid g = grid_for(states.size(), 3);
   Figure fig(figure_ids::kStateErrors, g.rows, g.cols);
   for (std::size_t k = 0; k < states.size(); ++k) {
     const std::string& s = states[k];
-    const auto err = diff(run.cols.at(io::col::raw_est(s)), run.cols.at(io::col::raw_true(s)));
-    const auto sd3 = scaled(run.cols.at(io::col::raw_sd(s)), 3.0);
-    Plot& p = fig.panel(k / g.cols, k % g.cols);
-    p.set_title(state_title(in.campaign, s));
-    p.set_x_axis({kTimeLabel});
-    p.set_y_axis({fmt::format("error of {}", s)});
-    p.set_legend(k == 0 ? LegendPosition::kAuto : LegendPosition::kNone);
-    // The bounds are drawn over the error: a dense error trace would hide a band below it.
-    p.add_line(t, err, {.legend = "estimate − truth", .color = Color::kBlue, .width = 0.8});
-    p.add_line(t, sd3, {.legend = "±3σ (filter)", .color = Color::kVermillion, .width = 1.4});
-    p.add_line(t, scaled(sd3, -1.0), {.color = Color::kVermillion, .width = 1.4});
-    p.add_hline(0.0, {.color = Color::kBlack, .dash = Dash::kDotted, .width = 0.8});
+    Plot& p = grid_panel(fig, g.cols, k, state_title(in.campaign, s), {kTimeLabel},
+                         {fmt::format("error of {}", s)});
+    add_state_error(p, run, s);
   }
   fig.set_caption(fmt::format(
       "{}: estimation error (estimate minus truth) of each of the {} states of model '{}' "

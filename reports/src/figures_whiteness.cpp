@@ -41,25 +41,18 @@ void whiteness_figure(const Inputs& in, const FigureSettings& st, FigureSet& out
       n_min = n_min == 0 ? n : std::min(n_min, n);
       n_max = std::max(n_max, n);
     }
-    Plot& p = fig.panel(k / g.cols, k % g.cols);
-    p.set_title(measurement_title(in.campaign, j));
-    p.set_x_axis({"lag [steps]", Scale::kLinear, 0.5, l.lags + 0.5});
-    p.set_y_axis({"mean autocorrelation [–]"});
-    p.set_legend(k == 0 ? LegendPosition::kAuto : LegendPosition::kNone);
+    Plot& p = grid_panel(fig, g.cols, k, measurement_title(in.campaign, j),
+                         {"lag [steps]", Scale::kLinear, 0.5, l.lags + 0.5},
+                         {"mean autocorrelation [–]"});
     if (lags.empty()) continue;
     any = true;
-    p.add_band(lags, lo, hi,
-               {.legend = fmt::format("±z·s/√N ({})", pct(1.0 - st.alpha)),
-                .color = Color::kBluishGreen,
-                .opacity = 0.25,
-                .outline = true});
+    add_acceptance_band(p, lags, lo, hi, fmt::format("±z·s/√N ({})", pct(1.0 - st.alpha)));
     p.add_stems(lags, mean, {.legend = "mean over runs", .color = Color::kBlue});
     p.add_hline(0.0, {.color = Color::kBlack, .dash = Dash::kSolid, .width = 0.8});
   }
   if (!any) {
-    out.omitted.push_back(
-        "The innovation whiteness figure is omitted: runs.csv has fewer than two runs with "
-        "autocorrelation values.");
+    omit_figure(out, "innovation whiteness",
+                "runs.csv has fewer than two runs with autocorrelation values");
     return;
   }
   fig.set_caption(fmt::format(

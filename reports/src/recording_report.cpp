@@ -17,6 +17,7 @@
 #include "cmkf/format/campaign_format.hpp"
 #include "cmkf/format/csv.hpp"
 #include "cmkf/format/estimate_format.hpp"
+#include "cmkf/format/estimator_name.hpp"
 #include "cmkf/format/evidence_format.hpp"
 #include "cmkf/format/file_records.hpp"
 #include "cmkf/format/input_error.hpp"
@@ -44,13 +45,20 @@ RecordingInputs load(const fs::path& dir) {
   const std::string where = (dir / io::files::kEstimateJson).string();
   const std::string estimate_text = io::read_text_file(where);
   in.estimate = io::parse_json_text(estimate_text, where);
-  if (!in.estimate.is_object() || in.estimate.value("format", std::string()) != io::kEstimateFormat)
+  const std::string tag =
+      in.estimate.is_object() ? in.estimate.value("format", std::string()) : std::string();
+  if (tag != io::kEstimateFormat && tag != io::kEstimateFormatOldEstimatorName)
     throw io::InputError(
         where, 0,
         fmt::format("not a cmkf estimate folder: \"format\" must be \"{}\"", io::kEstimateFormat));
   io::check_file_records(dir, in.estimate, where);
   io::check_run_tie(dir, "estimate_json_sha256", io::files::kEstimateJson,
                     io::sha256_hex(estimate_text));
+  // Shown as the current format names it (estimator_name.hpp); the records hold the bytes.
+  if (tag == io::kEstimateFormatOldEstimatorName && in.estimate.contains("estimator") &&
+      in.estimate["estimator"].is_string())
+    in.estimate["estimator"] =
+        io::current_estimator_name(in.estimate["estimator"].get<std::string>());
   const std::string ev_path = (dir / io::files::kEvidenceJson).string();
   if (!fs::exists(ev_path))
     throw io::InputError(ev_path, 0,
@@ -312,8 +320,8 @@ Document build(const RecordingInputs& in, const std::vector<FigureBlock>& figure
   }
   doc.blocks.push_back(tr);
 
-  doc.blocks.push_back(Heading{2, "editing", "Missing and edited fixes"});
-  doc.blocks.push_back(Paragraph{
+  add_section(
+      doc, 2, "editing", "Missing and edited fixes",
       {text(fmt::format(
           "{} epochs of the fixes' grid had no fix: the filter and the estimator predicted "
           "through them. {} fixes were edited by the innovation gate{}. Every check above uses "
@@ -323,8 +331,7 @@ Document build(const RecordingInputs& in, const std::vector<FigureBlock>& figure
           e.editing.gate_probability > 0.0
               ? fmt::format(" (a correct filter's fixes are edited at the rate {:g})",
                             e.editing.gate_probability)
-              : std::string(" (the gate was off)")))},
-      {}});
+              : std::string(" (the gate was off)")))});
   if (!in.edited.empty()) {
     TableBlock et;
     et.header = {"edited fix", "t [s]", "NIS"};

@@ -7,8 +7,8 @@
 #include <cmath>
 #include <map>
 #include <set>
-#include <stdexcept>
 
+#include "cmkf/error.hpp"
 #include "cmkf/format/sha256.hpp"
 #include "outputs.hpp"
 #include "report_builder.hpp"
@@ -51,8 +51,8 @@ ReportResult write_report(const fs::path& dir, const ReportOptions& options) {
 ReportResult detail::write_campaign_report(const fs::path& dir, const ReportOptions& options,
                                            EvidenceCheck check) {
   if (!std::isnan(options.band_alpha) && !(options.band_alpha > 0.0 && options.band_alpha < 1.0))
-    throw std::invalid_argument(fmt::format(
-        "write_report: ReportOptions::band_alpha = {} is not in (0, 1)", options.band_alpha));
+    throw cmkf::Error(fmt::format("write_report: ReportOptions::band_alpha = {} is not in (0, 1)",
+                                  options.band_alpha));
 
   const Inputs in = load_inputs(dir, options.max_raw_runs, check);
   ReportResult result;

@@ -129,13 +129,13 @@ void Builder::matrix_table() {
   row("θ", tr.theta, fi.theta, info.adaptive,
       info.adaptive ? "filter value is the initial guess θ0; the filter estimates θ online"
                     : "the filter uses fixed θ that differ from the truth");
-  doc.blocks.emplace_back(Heading{3, "matrices", "Truth and filter matrices"});
-  doc.blocks.emplace_back(Paragraph{
+  add_section(
+      doc, 3, "matrices", "Truth and filter matrices",
       {text("The model as simulated and as the filter assumes it, at the base step dt: "
             "x⁺ = F x + B u + ξ, z = H x + η, Cov(ξ) = Q0 + Σ θ_i Phi_i, Cov(η) = R "
             "(campaign.json). Highlighted rows (marked ≠ in the Markdown version) are where the "
             "filter's model differs from the simulated truth.")},
-      "note"});
+      "note");
   doc.blocks.emplace_back(std::move(t));
 }
 

@@ -21,15 +21,15 @@ std::string statistic_text(const io::CheckResult& t) {
 }  // namespace
 
 void Builder::traceability() {
-  doc.blocks.emplace_back(Heading{2, "traceability", "Traceability matrix"});
-  doc.blocks.emplace_back(Paragraph{
+  add_section(
+      doc, 2, "traceability", "Traceability matrix",
       {text(fmt::format(
           "Each requirement, the check that verifies it, and each statistical test with its "
           "measured statistic, accepted region, p-value (raw and Holm-adjusted for the "
           "family-wise level α_family = {}), time window and outcome, linked to the figure "
           "that shows it.",
           shortest(in.evidence.alpha_family)))},
-      "note"});
+      "note");
   TableBlock t{{"Requirement", "Check", "Test", "Statistic", "Accepted region",
                 "p-value (adjusted)", "Window", "Result", "Figure"},
                {},

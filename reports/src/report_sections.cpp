@@ -57,13 +57,13 @@ std::string Builder::campaign_size() const {
 }
 
 void Builder::figures() {
-  doc.blocks.emplace_back(Heading{2, "figures", "Figures"});
-  doc.blocks.emplace_back(Paragraph{
+  add_section(
+      doc, 2, "figures", "Figures",
       {text(fmt::format("Bounds drawn on the figures are two-sided at level α = {} per point "
                         "(not adjusted for multiplicity); the pass/fail decisions are those of "
                         "the traceability matrix.",
                         shortest(alpha)))},
-      "note"});
+      "note");
   std::optional<FigureGroup> group;
   for (std::size_t i = 0; i < figure_blocks.size(); ++i) {
     const FigureGroup g = figure_set.figures[i].group;
@@ -85,16 +85,15 @@ void Builder::figures() {
 void Builder::power() {
   if (!in.power) return;
   const Power& p = *in.power;
-  doc.blocks.emplace_back(Heading{2, "power-study", "Power study"});
-  doc.blocks.emplace_back(Paragraph{
+  add_section(
+      doc, 2, "power-study", "Power study",
       {text(fmt::format(
            "How often the verification fails: without a fault (false alarms: {} of {} "
            "campaigns, rate {}, interval {}; designed α_family = {}) and with injected faults "
            "of increasing magnitude, for campaigns of {} runs of {} s.",
            num(p.fa_alarms), num(p.fa_campaigns), num(p.fa_rate), region(p.fa_lower, p.fa_upper),
            num(p.alpha_family), num(p.runs), num(p.duration))),
-       text(" See "), Span(figure_link(figure_ids::kPower).front()), text(".")},
-      {}});
+       text(" See "), Span(figure_link(figure_ids::kPower).front()), text(".")});
   if (!p.false_alarms.empty()) {
     // Each correct filter (the fixed one, the adaptive one at the true model): its own rate.
     TableBlock fa{
@@ -133,12 +132,11 @@ void Builder::power() {
 }
 
 void Builder::files() {
-  doc.blocks.emplace_back(Heading{2, "files", "Input files and checksums"});
-  doc.blocks.emplace_back(Paragraph{
-      {text("The report rests on these files (SHA-256). manifest.sha256 beside this report "
-            "lists them together with the report files; check them with "),
-       code("sha256sum -c manifest.sha256"), text(" in the campaign directory.")},
-      "note"});
+  add_section(doc, 2, "files", "Input files and checksums",
+              {text("The report rests on these files (SHA-256). manifest.sha256 beside this report "
+                    "lists them together with the report files; check them with "),
+               code("sha256sum -c manifest.sha256"), text(" in the campaign directory.")},
+              "note");
   TableBlock t{{"File", "Bytes", "SHA-256"}, {}, {}};
   for (const auto& f : in.files)
     t.rows.push_back(

@@ -45,25 +45,11 @@ using namespace svg_detail;
 // ---------------------------------------------------------------------------------------------
 
 std::string_view color_hex(Color color) {
-  switch (color) {
-    case Color::kBlue:
-      return "#0072B2";
-    case Color::kVermillion:
-      return "#D55E00";
-    case Color::kBluishGreen:
-      return "#009E73";
-    case Color::kReddishPurple:
-      return "#CC79A7";
-    case Color::kOrange:
-      return "#E69F00";
-    case Color::kSkyBlue:
-      return "#56B4E9";
-    case Color::kBlack:
-      return "#000000";
-    case Color::kYellow:
-      return "#F0E442";
-  }
-  return "#000000";
+  // Indexed by Color, in its declaration order (the Okabe-Ito palette of svg_plot.hpp).
+  static constexpr std::array<std::string_view, kPaletteSize> kHex = {
+      "#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000", "#F0E442"};
+  const auto i = static_cast<std::size_t>(color);
+  return i < kHex.size() ? kHex[i] : "#000000";
 }
 
 Color palette_color(std::size_t index) { return static_cast<Color>(index % kPaletteSize); }

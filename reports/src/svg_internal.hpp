@@ -34,6 +34,7 @@ inline constexpr int kCoordDecimals = 2;
 inline constexpr int kStyleDecimals = 3;
 
 // ---- numbers and text (svg_writer.cpp) ----
+// Throws cmkf::Error(what): a violated precondition of the plotting API (svg_plot.hpp).
 [[noreturn]] void fail(const std::string& what);
 double pow10_exact(int k);
 double decimal_value(long long mantissa, int exponent);

@@ -74,6 +74,16 @@ PixelPoint map_point(const PanelContext& ctx, double x, double y) {
   return {*ctx.xm.to_pixel(x), *ctx.ym.to_pixel(y)};
 }
 
+// The pixel of (x, y), or none (counted in c) when a coordinate cannot be drawn on its axis.
+std::optional<PixelPoint> drawable_point(const PanelContext& ctx, double x, double y, Counts& c) {
+  const Status st = worst(status(x, ctx.xs), status(y, ctx.ys));
+  if (st != Status::kOk) {
+    c.add(st);
+    return std::nullopt;
+  }
+  return map_point(ctx, x, y);
+}
+
 std::vector<PixelPoint> decimate(const PanelContext& ctx, std::vector<PixelPoint> run) {
   if (!ctx.opt.decimation.enabled || run.size() <= 4) return run;
   const std::vector<std::size_t> keep = decimate_m4(run, ctx.opt.decimation.column_px);
@@ -104,15 +114,13 @@ void draw(const PanelContext& ctx, const LineSeries& s, Color color, const std::
     cur.clear();
   };
   for (std::size_t i = 0; i < s.x.size(); ++i) {
-    const Status st = worst(status(s.x[i], ctx.xs), status(s.y[i], ctx.ys));
-    if (st != Status::kOk) {
-      c.add(st);
+    const auto p = drawable_point(ctx, s.x[i], s.y[i], c);
+    if (!p) {
       flush();
       continue;
     }
-    const PixelPoint p = map_point(ctx, s.x[i], s.y[i]);
-    if (!inside(p, ctx.area)) ++c.outside;
-    cur.push_back(p);
+    if (!inside(*p, ctx.area)) ++c.outside;
+    cur.push_back(*p);
   }
   flush();
   report(ctx, where, c, s.x.size());
@@ -185,18 +193,14 @@ void draw(const PanelContext& ctx, const MarkerSeries& s, Color color, const std
   Counts c;
   SvgWriter d;
   for (std::size_t i = 0; i < s.x.size(); ++i) {
-    const Status st = worst(status(s.x[i], ctx.xs), status(s.y[i], ctx.ys));
-    if (st != Status::kOk) {
-      c.add(st);
-      continue;
-    }
-    const PixelPoint p = map_point(ctx, s.x[i], s.y[i]);
-    if (!inside(p, ctx.area)) {
+    const auto p = drawable_point(ctx, s.x[i], s.y[i], c);
+    if (!p) continue;
+    if (!inside(*p, ctx.area)) {
       ++c.outside;
       continue;
     }
-    marker_path(d, s.options.shape, p, s.options.size);
-    ctx.occupancy.push_back(p);
+    marker_path(d, s.options.shape, *p, s.options.size);
+    ctx.occupancy.push_back(*p);
   }
   report(ctx, where, c, s.x.size());
   if (d.out.empty()) return;
@@ -211,6 +215,23 @@ std::optional<std::pair<double, double>> clip_vertical(double y0, double y1, con
   const double b = std::min(std::max(y0, y1), r.bottom);
   if (a > b) return std::nullopt;
   return std::make_pair(a, b);
+}
+
+// Error bars and stems are written alike: one stroked path holding all the vertical segments,
+// then one path holding all the (filled) markers; an empty path is left out.
+void emit_segments_and_markers(const PanelContext& ctx, const SvgWriter& segments,
+                               const SvgWriter& marks, MarkerShape shape, Color color,
+                               double width) {
+  if (!segments.out.empty()) {
+    ctx.w.raw("<path fill=\"none\"");
+    stroke_attrs(ctx.w, color, width, Dash::kSolid);
+    ctx.w.raw(" d=\"").append(segments).raw("\"/>\n");
+  }
+  if (!marks.out.empty()) {
+    ctx.w.raw("<path");
+    marker_style(ctx.w, shape, color, true, width);
+    ctx.w.raw(" d=\"").append(marks).raw("\"/>\n");
+  }
 }
 
 void draw(const PanelContext& ctx, const ErrorBarSeries& s, Color color, const std::string& where) {
@@ -274,16 +295,7 @@ void draw(const PanelContext& ctx, const ErrorBarSeries& s, Color color, const s
     }
   }
   report(ctx, where, c, s.x.size());
-  if (!bars.out.empty()) {
-    ctx.w.raw("<path fill=\"none\"");
-    stroke_attrs(ctx.w, color, s.options.width, Dash::kSolid);
-    ctx.w.raw(" d=\"").append(bars).raw("\"/>\n");
-  }
-  if (!marks.out.empty()) {
-    ctx.w.raw("<path");
-    marker_style(ctx.w, s.options.shape, color, true, s.options.width);
-    ctx.w.raw(" d=\"").append(marks).raw("\"/>\n");
-  }
+  emit_segments_and_markers(ctx, bars, marks, s.options.shape, color, s.options.width);
 }
 
 void draw(const PanelContext& ctx, const StemSeries& s, Color color, const std::string& where) {
@@ -294,12 +306,9 @@ void draw(const PanelContext& ctx, const StemSeries& s, Color color, const std::
                              ? ctx.area.bottom
                              : *ctx.ym.to_pixel(s.options.baseline);
   for (std::size_t i = 0; i < s.x.size(); ++i) {
-    const Status st = worst(status(s.x[i], ctx.xs), status(s.y[i], ctx.ys));
-    if (st != Status::kOk) {
-      c.add(st);
-      continue;
-    }
-    const PixelPoint p = map_point(ctx, s.x[i], s.y[i]);
+    const auto mapped = drawable_point(ctx, s.x[i], s.y[i], c);
+    if (!mapped) continue;
+    const PixelPoint p = *mapped;
     if (p.x < ctx.area.left - 1e-6 || p.x > ctx.area.right + 1e-6) {
       ++c.outside;
       continue;
@@ -317,16 +326,7 @@ void draw(const PanelContext& ctx, const StemSeries& s, Color color, const std::
     }
   }
   report(ctx, where, c, s.x.size());
-  if (!stems.out.empty()) {
-    ctx.w.raw("<path fill=\"none\"");
-    stroke_attrs(ctx.w, color, s.options.width, Dash::kSolid);
-    ctx.w.raw(" d=\"").append(stems).raw("\"/>\n");
-  }
-  if (!marks.out.empty()) {
-    ctx.w.raw("<path");
-    marker_style(ctx.w, s.options.shape, color, true, s.options.width);
-    ctx.w.raw(" d=\"").append(marks).raw("\"/>\n");
-  }
+  emit_segments_and_markers(ctx, stems, marks, s.options.shape, color, s.options.width);
 }
 
 void draw(const PanelContext& ctx, const RefLine& s, Color color, const std::string& where) {

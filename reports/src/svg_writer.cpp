@@ -7,10 +7,10 @@
 #include <cstdlib>
 #include <iterator>
 #include <limits>
-#include <stdexcept>
 #include <type_traits>
 #include <utility>
 
+#include "cmkf/error.hpp"
 #include "cmkf/format/xml_text.hpp"
 #include "cmkf/reports/svg_plot.hpp"
 #include "svg_internal.hpp"
@@ -22,7 +22,7 @@ namespace svg_detail {
 // Numbers and text
 // ------------------------------------------------------------------------------------------
 
-[[noreturn]] void fail(const std::string& what) { throw std::invalid_argument(what); }
+[[noreturn]] void fail(const std::string& what) { throw cmkf::Error(what); }
 
 // Exact powers of ten up to 1e22 are representable, so dividing an exact integer by one of them
 // gives the double nearest to the decimal (IEEE division is correctly rounded).

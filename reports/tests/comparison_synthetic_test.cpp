@@ -18,6 +18,7 @@
 #include "cmkf/reports/comparison.hpp"
 #include "comparison_model.hpp"
 #include "synthetic_campaign.hpp"
+#include "test_dirs.hpp"
 
 namespace {
 
@@ -38,11 +39,7 @@ using nlohmann::json;
 class ComparisonSyntheticTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    root_ =
-        fs::temp_directory_path() /
-        fmt::format("cmkf_comparison_synthetic_{}_{}",
-                    ::testing::UnitTest::GetInstance()->current_test_info()->name(), ::getpid());
-    fs::remove_all(root_);
+    root_ = cmkf::reports::testing::fresh_test_dir("cmkf_comparison_synthetic");
     write_campaign(root_ / "ml", campaign("ml", 1));
     write_campaign(root_ / "cm", campaign("cm", 2));
   }
@@ -65,7 +62,7 @@ TEST_F(ComparisonSyntheticTest, ComparesEveryParameterOfTheModelByName) {
   EXPECT_EQ(r.estimators, (std::vector<std::string>{"ml", "cm"}));
   EXPECT_TRUE(r.warnings.empty()) << r.warnings.front();
   const json cmp = json::parse(read_file(r.json));
-  EXPECT_EQ(cmp["format"], "cmkf-comparison-2");
+  EXPECT_EQ(cmp["format"], "cmkf-comparison-3");
   EXPECT_EQ(cmp["model"], "tracker");
   EXPECT_EQ(cmp["measure_every"], 2);
   EXPECT_EQ(cmp["parameters"].get<std::vector<std::string>>(),

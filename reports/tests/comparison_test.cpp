@@ -18,10 +18,10 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <set>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "cmkf/error.hpp"
 #include "cmkf/format/campaign_format.hpp"
 #include "cmkf/format/csv.hpp"
 #include "cmkf/format/evidence_format.hpp"
@@ -29,6 +29,7 @@
 #include "cmkf/format/sha256.hpp"
 #include "cmkf/montecarlo/campaign.hpp"
 #include "cmkf/verification/evidence.hpp"
+#include "test_dirs.hpp"
 
 namespace {
 
@@ -54,9 +55,10 @@ std::string file_text(const fs::path& p) {
 void verify_quietly(const fs::path& dir) {
   cmkf::verification::VerifyCommandOptions v;
   v.dir = dir.string();
-  v.quiet = true;
-  const int verdict = cmkf::verification::run_verify(v);
-  ASSERT_TRUE(verdict == 0 || verdict == 1) << verdict;
+  const cmkf::verification::VerifySummary verdict = cmkf::verification::run_verify(v);
+  ASSERT_EQ(verdict.outcome,
+            verdict.pass ? cmkf::io::Outcome::Done : cmkf::io::Outcome::VerdictFail);
+  ASSERT_NE(verdict.message.find("verdict: "), std::string::npos) << verdict.message;
 }
 
 void run_campaign(const fs::path& out, const std::string& estimator, std::uint64_t seed,
@@ -69,23 +71,18 @@ void run_campaign(const fs::path& out, const std::string& estimator, std::uint64
   o.runs = 12;
   o.seed = seed;
   o.threads = 2;
-  o.quiet = true;
   o.out = out.string();
-  ASSERT_EQ(cmkf::mc::run_campaign(o), 0);
+  ASSERT_EQ(cmkf::mc::run_campaign(o).outcome, cmkf::io::Outcome::Done);
   verify_quietly(out);
 }
 
-// Per test: the seed scenario with the seed, ml and fixed (at the true S_v) estimators on
+// Per test: the seed scenario with the cm, ml and fixed (at the true S_v) estimators on
 // seed 5, and ml on seed 6 (not paired).
 class ComparisonTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    root_ =
-        fs::temp_directory_path() /
-        fmt::format("cmkf_comparison_test_{}_{}",
-                    ::testing::UnitTest::GetInstance()->current_test_info()->name(), ::getpid());
-    fs::remove_all(root_);
-    run_campaign(root_ / "seed", "seed", 5);
+    root_ = cmkf::reports::testing::fresh_test_dir("cmkf_comparison_test");
+    run_campaign(root_ / "cm", "cm", 5);
     run_campaign(root_ / "ml", "ml", 5);
     run_campaign(root_ / "fixed", "fixed", 5, {"filter.S_v0=[1e-6,1e-6]"});
     run_campaign(root_ / "ml_seed6", "ml", 6);
@@ -99,7 +96,28 @@ class ComparisonTest : public ::testing::Test {
       fs::remove_all(root_, ec);
     }
   }
-  std::vector<fs::path> paired() const { return {root_ / "seed", root_ / "ml", root_ / "fixed"}; }
+  std::vector<fs::path> paired() const { return {root_ / "cm", root_ / "ml", root_ / "fixed"}; }
+  struct Refusal {
+    std::string what;
+    long line = 0;
+  };
+  // Comparing `dirs` into root_/out must be refused with an InputError located in `file`, and
+  // write nothing (`if_compared`: the failure otherwise). Returns the error's message
+  // and line for the checks of each case.
+  Refusal expect_refused(const std::vector<fs::path>& dirs, const fs::path& file,
+                         const std::string& if_compared) const {
+    const fs::path out = root_ / "out";
+    Refusal r;
+    try {
+      write_comparison(out, dirs);
+      ADD_FAILURE() << if_compared;
+    } catch (const InputError& e) {
+      r = {e.what(), e.line()};
+      EXPECT_EQ(e.file(), file.string()) << r.what;
+    }
+    expect_nothing_written(out);
+    return r;
+  }
   // No comparison file (and no partial one) exists below `out`.
   static void expect_nothing_written(const fs::path& out) {
     if (!fs::exists(out)) return;
@@ -128,9 +146,9 @@ void expect_close(double got, double want, const std::string& what) {
 TEST_F(ComparisonTest, NumbersEqualRecomputationFromRunsAndEvidence) {
   const fs::path out = root_;
   const auto r = write_comparison(out, paired());
-  EXPECT_EQ(r.estimators, (std::vector<std::string>{"seed", "ml", "fixed"}));
+  EXPECT_EQ(r.estimators, (std::vector<std::string>{"cm", "ml", "fixed"}));
   const json cmp = json::parse(file_text(r.json));
-  EXPECT_EQ(cmp["format"], "cmkf-comparison-2");
+  EXPECT_EQ(cmp["format"], "cmkf-comparison-3");
   EXPECT_EQ(cmp["seed"], 5);
   EXPECT_TRUE(cmp["seed"].is_number_integer());  // as recorded, not through a double
   EXPECT_EQ(cmp["runs"], 12);
@@ -250,7 +268,7 @@ TEST_F(ComparisonTest, NumbersEqualRecomputationFromRunsAndEvidence) {
   // Every input is listed with its hash, relative to the output directory.
   std::set<std::string> inputs;
   for (const auto& f : cmp["inputs"]) inputs.insert(f["file"].get<std::string>());
-  for (const char* name : {"seed", "ml", "fixed"})
+  for (const char* name : {"cm", "ml", "fixed"})
     for (const char* file : {"campaign.json", "runs.csv", "ensemble.csv", "evidence.json"})
       EXPECT_TRUE(inputs.count(fmt::format("{}/{}", name, file))) << name << "/" << file;
   EXPECT_TRUE(r.warnings.empty()) << r.warnings.front();
@@ -294,27 +312,21 @@ TEST_F(ComparisonTest, CsvHasOneRowPerEstimatorParameterAndCheckpointWithTheJson
 }
 
 TEST_F(ComparisonTest, UnpairedCampaignsAreRefusedAtTheDifferingFile) {
-  const fs::path out = root_ / "out";
-  try {
-    write_comparison(out, {root_ / "ml", root_ / "ml_seed6"});
-    FAIL() << "campaigns with different seeds were compared";
-  } catch (const InputError& e) {
-    const std::string what = e.what();
-    const fs::path file = root_ / "ml_seed6" / "campaign.json";
-    EXPECT_EQ(e.file(), file.string()) << what;
-    EXPECT_EQ(what.find('\n'), std::string::npos) << what;  // one line
-    EXPECT_NE(what.find(": seed: 6 here but 5 in "), std::string::npos) << what;
-    EXPECT_NE(what.find("paired"), std::string::npos) << what;
-    // The line is that of the top-level seed in the differing file.
+  const fs::path file = root_ / "ml_seed6" / "campaign.json";
+  const Refusal seeds = expect_refused({root_ / "ml", root_ / "ml_seed6"}, file,
+                                       "campaigns with different seeds were compared");
+  EXPECT_EQ(seeds.what.find('\n'), std::string::npos) << seeds.what;  // one line
+  EXPECT_NE(seeds.what.find(": seed: 6 here but 5 in "), std::string::npos) << seeds.what;
+  EXPECT_NE(seeds.what.find("paired"), std::string::npos) << seeds.what;
+  {  // The line is that of the top-level seed in the differing file.
     std::ifstream in(file);
     std::string line;
     long seed_line = 0;
     for (long n = 1; std::getline(in, line); ++n)
       if (line.rfind("  \"seed\": 6", 0) == 0) seed_line = n;
     ASSERT_GT(seed_line, 0);
-    EXPECT_EQ(e.line(), seed_line) << what;
+    EXPECT_EQ(seeds.line, seed_line) << seeds.what;
   }
-  expect_nothing_written(out);
 
   // A different truth, located at the differing value.
   fs::copy(root_ / "ml", root_ / "ml_truth", fs::copy_options::recursive);
@@ -327,31 +339,21 @@ TEST_F(ComparisonTest, UnpairedCampaignsAreRefusedAtTheDifferingFile) {
     std::ofstream(root_ / "ml_truth" / "run.json") << run.dump(2) << "\n";
   }
   verify_quietly(root_ / "ml_truth");  // its evidence judged the edited truth
-  try {
-    write_comparison(out, {root_ / "seed", root_ / "ml_truth"});
-    FAIL() << "campaigns with different truths were compared";
-  } catch (const InputError& e) {
-    const std::string what = e.what();
-    EXPECT_EQ(e.file(), (root_ / "ml_truth" / "campaign.json").string()) << what;
-    EXPECT_NE(what.find(": model.truth.theta[1]: 2e-06 here but 1e-06 in "), std::string::npos)
-        << what;
-    EXPECT_GT(e.line(), 0) << what;
-  }
-  expect_nothing_written(out);
+  const Refusal truths =
+      expect_refused({root_ / "cm", root_ / "ml_truth"}, root_ / "ml_truth" / "campaign.json",
+                     "campaigns with different truths were compared");
+  EXPECT_NE(truths.what.find(": model.truth.theta[1]: 2e-06 here but 1e-06 in "), std::string::npos)
+      << truths.what;
+  EXPECT_GT(truths.line, 0) << truths.what;
 }
 
 TEST_F(ComparisonTest, MissingEvidenceIsRefusedAndNothingIsWritten) {
   fs::copy(root_ / "ml", root_ / "ml_unverified", fs::copy_options::recursive);
   fs::remove(root_ / "ml_unverified" / "evidence.json");
-  const fs::path out = root_ / "out";
-  try {
-    write_comparison(out, {root_ / "seed", root_ / "ml_unverified"});
-    FAIL() << "a campaign without evidence.json was compared";
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.file(), (root_ / "ml_unverified" / "evidence.json").string()) << e.what();
-    EXPECT_NE(std::string(e.what()).find("cannot open"), std::string::npos) << e.what();
-  }
-  expect_nothing_written(out);
+  const Refusal r = expect_refused({root_ / "cm", root_ / "ml_unverified"},
+                                   root_ / "ml_unverified" / "evidence.json",
+                                   "a campaign without evidence.json was compared");
+  EXPECT_NE(r.what.find("cannot open"), std::string::npos) << r.what;
 }
 
 TEST_F(ComparisonTest, EditedEvidenceIsRefusedAndNothingIsWritten) {
@@ -361,16 +363,10 @@ TEST_F(ComparisonTest, EditedEvidenceIsRefusedAndNothingIsWritten) {
   json ev = json::parse(file_text(root_ / "ml_stale" / "evidence.json"));
   ev["convergence"]["parameters"][1]["mean"][2] = 3e-6;
   std::ofstream(root_ / "ml_stale" / "evidence.json") << ev.dump(2) << "\n";
-  const fs::path out = root_ / "out";
-  try {
-    write_comparison(out, {root_ / "seed", root_ / "ml_stale"});
-    FAIL() << "an edited evidence.json was compared";
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.file(), (root_ / "ml_stale" / "evidence.json").string()) << e.what();
-    EXPECT_NE(std::string(e.what()).find("/convergence/parameters/1/mean/2"), std::string::npos)
-        << e.what();
-  }
-  expect_nothing_written(out);
+  const Refusal r =
+      expect_refused({root_ / "cm", root_ / "ml_stale"}, root_ / "ml_stale" / "evidence.json",
+                     "an edited evidence.json was compared");
+  EXPECT_NE(r.what.find("/convergence/parameters/1/mean/2"), std::string::npos) << r.what;
 }
 
 TEST_F(ComparisonTest, SameInputsGiveTheSameBytes) {
@@ -405,7 +401,7 @@ TEST_F(ComparisonTest, DocumentsAreSelfContainedAndShowEveryEstimator) {
     EXPECT_NE(html.find(svg), std::string::npos) << id;  // inline, same bytes
     EXPECT_NE(md.find("](figures/" + id + ".svg)"), std::string::npos) << id;
   }
-  for (const char* name : {"seed", "ml", "fixed"}) {
+  for (const char* name : {"cm", "ml", "fixed"}) {
     EXPECT_NE(html.find(fmt::format("<h2 id=\"est-{}\">Estimator {}</h2>", name, name)),
               std::string::npos)
         << name;
@@ -425,12 +421,11 @@ TEST_F(ComparisonTest, DocumentsAreSelfContainedAndShowEveryEstimator) {
 TEST_F(ComparisonTest, RunCompareWritesAndRefusesBadArguments) {
   cmkf::reports::CompareCommandOptions o;
   o.out = (root_ / "cli").string();
-  o.dirs = {(root_ / "seed").string(), (root_ / "ml").string()};
-  o.quiet = true;
-  EXPECT_EQ(cmkf::reports::run_compare(o), 0);
+  o.dirs = {(root_ / "cm").string(), (root_ / "ml").string()};
+  EXPECT_EQ(cmkf::reports::run_compare(o).outcome, cmkf::io::Outcome::Done);
   EXPECT_TRUE(fs::exists(root_ / "cli" / "comparison.html"));
 
-  o.dirs = {(root_ / "seed").string()};
+  o.dirs = {(root_ / "cm").string()};
   EXPECT_THROW(
       {
         try {
@@ -441,13 +436,12 @@ TEST_F(ComparisonTest, RunCompareWritesAndRefusesBadArguments) {
         }
       },
       InputError);
-  o.dirs = {(root_ / "seed").string(), (root_ / "seed" / ".").string()};
+  o.dirs = {(root_ / "cm").string(), (root_ / "cm" / ".").string()};
   EXPECT_THROW(cmkf::reports::run_compare(o), InputError);
 
   cmkf::reports::ComparisonOptions bad;
   bad.confidence = 1.5;
-  EXPECT_THROW(write_comparison(root_ / "cli", {root_ / "seed", root_ / "ml"}, bad),
-               std::invalid_argument);
+  EXPECT_THROW(write_comparison(root_ / "cli", {root_ / "cm", root_ / "ml"}, bad), cmkf::Error);
 }
 
 }  // namespace

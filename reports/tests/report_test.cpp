@@ -26,6 +26,7 @@
 #include <thread>
 #include <vector>
 
+#include "cmkf/error.hpp"
 #include "cmkf/format/file_records.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/format/output_dir.hpp"
@@ -35,6 +36,7 @@
 #include "figures.hpp"
 #include "inputs.hpp"
 #include "synthetic_campaign.hpp"
+#include "test_dirs.hpp"
 
 namespace {
 
@@ -53,7 +55,6 @@ void write_verified_campaign(const std::filesystem::path& dir) {
   cmkf::reports::testing::write_campaign(dir, cmkf::reports::testing::seed_campaign());
   cmkf::verification::VerifyCommandOptions v;
   v.dir = dir.string();
-  v.quiet = true;
   (void)cmkf::verification::run_verify(v);
 }
 
@@ -77,15 +78,6 @@ std::size_t count(const std::string& hay, const std::string& needle) {
   return n;
 }
 
-// A fresh, empty scratch directory per test (tests may run in parallel processes).
-fs::path scratch(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() /
-                     fmt::format("cmkf_report_test_{}_{}", name, static_cast<long>(::getpid()));
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
-}
-
 // The text of an HTML section from its <h2 id="..."> to the next <h2.
 std::string section(const std::string& html, const std::string& id) {
   const auto start = html.find("<h2 id=\"" + id + "\"");
@@ -97,8 +89,9 @@ std::string section(const std::string& html, const std::string& id) {
 class ReportTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = scratch(info->name());
+    // A fresh, empty scratch directory per test.
+    dir_ = cmkf::reports::testing::fresh_test_dir("cmkf_report_test");
+    fs::create_directories(dir_);
   }
   // CMKF_KEEP_REPORT_TEST_OUTPUT=1 keeps the synthetic campaigns and their reports (e.g. to
   // look at them or to try ci/check-report on one).
@@ -437,6 +430,16 @@ long line_of(const fs::path& dir, const std::string& file, const std::string& ne
          static_cast<long>(std::count(text.begin(), text.begin() + static_cast<long>(pos), '\n'));
 }
 
+// An edit of DIR/file and where it must be rejected: the file (compared by name) and the line,
+// `line` or, when `line_text` is given, the line where that text stands in the edited file.
+struct PatchCase {
+  std::string file, from, to;
+  std::string rejected_file;
+  long line = 0;
+  std::string what;
+  std::string line_text = {};
+};
+
 TEST_F(ReportTest, BadInputIsRejectedAtFileAndLine) {
   const fs::path d = dir_ / "c";
   auto fresh = [&] {
@@ -468,58 +471,45 @@ TEST_F(ReportTest, BadInputIsRejectedAtFileAndLine) {
   cmkf::reports::testing::rejudge(d);
   expect_rejected(d, "ensemble.csv", 4, "is not a number");
 
-  fresh();
-  patch(d, "ensemble.csv", "nees_mean", "nees_average");
-  expect_rejected(d, "ensemble.csv", 1, "missing column 'nees_mean'");
-
-  fresh();
-  patch(d, "runs.csv", "rho_v_y_5", "rho_v_y_6");
-  expect_rejected(d, "runs.csv", 1, "missing column 'rho_v_y_5'");
-
-  fresh();
-  patch(d, "raw/run_0001.csv", "theta_S_v_y", "theta_S_v_z");
-  expect_rejected(d, "run_0001.csv", 1, "missing column 'theta_S_v_y'");
-
-  // campaign.json and evidence.json are validated by the format module (campaign_format.hpp,
-  // evidence_format.hpp), which locates its errors at the file (line 0) and names the key.
-  fresh();
-  patch(d, "campaign.json", std::string(cmkf::io::kCampaignFormat), "cmkf-campaign-9");
-  expect_rejected(d, "campaign.json", 0, "cmkf-campaign-9");
-
-  fresh();
-  patch(d, "campaign.json", "\"measure_every\": 1", "\"measure_every\": 0");
-  expect_rejected(d, "campaign.json", 0, "measure_every");
-
-  // run.json (the execution's record) belongs to its campaign.json: missing, or tied to other
-  // bytes (campaign.json edited after the campaign wrote it), it is refused.
+  // run.json (the execution's record) belongs to its campaign.json: missing, it is refused.
   fresh();
   fs::remove(d / "run.json");
   expect_rejected(d, "run.json", 0, "cannot open file");
-  fresh();
-  patch(d, "campaign.json", "\"seed\": 7", "\"seed\":  7");
-  expect_rejected(d, "run.json", line_of(d, "run.json", "campaign_json_sha256"),
-                  "belongs to another campaign.json");
 
-  fresh();
-  patch(d, "evidence.json", "\"passed\": true", "\"passed\": \"yes\"");
-  expect_rejected(d, "evidence.json", 0, "passed");
-
-  fresh();
-  patch(d, "evidence.json", "\"verdict\": \"pass\"", "\"verdict\": \"maybe\"");
-  expect_rejected(d, "evidence.json", 0, "verdict");
-
-  fresh();  // syntax error: the line of the offending token
-  patch(d, "evidence.json", "\"alpha_family\": 0.01,", "\"alpha_family\": 0.01,,");
-  expect_rejected(d, "evidence.json", line_of(d, "evidence.json", ",,"), "invalid JSON");
-
-  fresh();
-  patch(d, "evidence.json", "\"requirement\": \"R-NIS\",", "");
-  expect_rejected(d, "evidence.json", 0, "requirement");
-
-  fresh();
-  patch(d, "power/power.json", "\"magnitude\": 1.0", "\"magnitude\": \"big\"");
-  expect_rejected(d, "power.json", line_of(d, "power/power.json", "\"big\""),
-                  "classes[0].magnitude: expected a number");
+  // One edit each, on a fresh campaign. campaign.json and evidence.json are validated by the
+  // format module (campaign_format.hpp, evidence_format.hpp), which locates its errors at the
+  // file (line 0) and names the key; campaign.json edited after the campaign wrote it no longer
+  // matches its run.json.
+  const PatchCase kPatches[] = {
+      {"ensemble.csv", "nees_mean", "nees_average", "ensemble.csv", 1,
+       "missing column 'nees_mean'"},
+      {"runs.csv", "rho_v_y_5", "rho_v_y_6", "runs.csv", 1, "missing column 'rho_v_y_5'"},
+      {"raw/run_0001.csv", "theta_S_v_y", "theta_S_v_z", "run_0001.csv", 1,
+       "missing column 'theta_S_v_y'"},
+      {"campaign.json", std::string(cmkf::io::kCampaignFormat), "cmkf-campaign-9", "campaign.json",
+       0, "cmkf-campaign-9"},
+      {"campaign.json", "\"measure_every\": 1", "\"measure_every\": 0", "campaign.json", 0,
+       "measure_every"},
+      {"campaign.json", "\"seed\": 7", "\"seed\":  7", "run.json", 0,
+       "belongs to another campaign.json", "campaign_json_sha256"},
+      {"evidence.json", "\"passed\": true", "\"passed\": \"yes\"", "evidence.json", 0, "passed"},
+      {"evidence.json", "\"verdict\": \"pass\"", "\"verdict\": \"maybe\"", "evidence.json", 0,
+       "verdict"},
+      // A syntax error: the line of the offending token.
+      {"evidence.json", "\"alpha_family\": 0.01,", "\"alpha_family\": 0.01,,", "evidence.json", 0,
+       "invalid JSON", ",,"},
+      {"evidence.json", "\"requirement\": \"R-NIS\",", "", "evidence.json", 0, "requirement"},
+      {"power/power.json", "\"magnitude\": 1.0", "\"magnitude\": \"big\"", "power/power.json", 0,
+       "classes[0].magnitude: expected a number", "\"big\""},
+  };
+  for (const PatchCase& c : kPatches) {
+    SCOPED_TRACE(c.file + ": " + c.from + " -> " + c.to);
+    fresh();
+    patch(d, c.file, c.from, c.to);
+    expect_rejected(d, c.rejected_file,
+                    c.line_text.empty() ? c.line : line_of(d, c.rejected_file, c.line_text),
+                    c.what);
+  }
 }
 
 // A model file's campaign (3 states, 1 measured component, 2 noise parameters, a measurement
@@ -619,25 +609,28 @@ TEST_F(ReportTest, ModelWithoutNoiseParametersOmitsTheParameterFigures) {
   EXPECT_NE(html.find("nothing is estimated"), std::string::npos);
 }
 
-TEST_F(ReportTest, RunReportPdfWithoutChromiumExitsWithTwoAfterWritingHtml) {
+TEST_F(ReportTest, RunReportPdfWithoutChromiumIsBadInputAfterWritingHtml) {
   write_verified_campaign(dir_);
   cmkf::reports::ReportCommandOptions o;
   o.dir = dir_.string();
   o.pdf = true;
-  o.quiet = true;
   o.chromium = (dir_ / "no-such-chromium").string();
-  EXPECT_EQ(cmkf::reports::run_report(o), 2);
+  const cmkf::io::CommandSummary refused = cmkf::reports::run_report(o);
+  EXPECT_EQ(refused.outcome, cmkf::io::Outcome::BadInput);
+  EXPECT_NE(refused.error.find("no-such-chromium:0: --pdf needs Chromium"), std::string::npos)
+      << refused.error;
+  EXPECT_NE(refused.message.find("report.html"), std::string::npos) << refused.message;
   EXPECT_TRUE(fs::exists(dir_ / "report.html"));
   EXPECT_FALSE(fs::exists(dir_ / "report.pdf"));
   o.pdf = false;
-  EXPECT_EQ(cmkf::reports::run_report(o), 0);
+  EXPECT_EQ(cmkf::reports::run_report(o).outcome, cmkf::io::Outcome::Done);
   o.dir.clear();
   EXPECT_THROW((void)cmkf::reports::run_report(o), InputError);
 }
 
 // A stop while Chromium prints (after report.html is committed, so the stop thread returns:
 // io::stop_on_signal) ends Chromium's process group and removes the partial PDF; the command
-// ends with 130 and says what was not made. In a process of its own, since the stop state is
+// ends Stopped and says what was not made. In a process of its own, since the stop state is
 // the process's; the "Chromium" is a script that would wait a minute.
 TEST_F(ReportTest, AStopWhilePrintingThePdfEndsChromiumAndLeavesNoPartialFile) {
   GTEST_FLAG_SET(death_test_style, "threadsafe");
@@ -657,27 +650,28 @@ TEST_F(ReportTest, AStopWhilePrintingThePdfEndsChromiumAndLeavesNoPartialFile) {
         cmkf::reports::ReportCommandOptions o;
         o.dir = dir_.string();
         o.pdf = true;
-        o.quiet = true;
         o.chromium = fake.string();
         o.pdf_timeout_s = 120.0;
-        const int rc = cmkf::reports::run_report(o);
+        const cmkf::io::CommandSummary s = cmkf::reports::run_report(o);
         stopper.join();
         long pid = 0;
         std::ifstream(pid_file) >> pid;
         const bool gone = pid > 0 && ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH;
-        const bool ok = rc == cmkf::io::kExitStopped && cmkf::io::stop_pending() && gone &&
-                        fs::exists(dir_ / "report.html") && !fs::exists(dir_ / "report.pdf") &&
+        const bool ok = s.outcome == cmkf::io::Outcome::Stopped && cmkf::io::stop_pending() &&
+                        gone && fs::exists(dir_ / "report.html") &&
+                        !fs::exists(dir_ / "report.pdf") &&
                         !fs::exists(dir_ / ".report.pdf.partial");
-        std::fprintf(stderr, "rc %d, chromium gone %d\n", rc, gone ? 1 : 0);
+        std::fprintf(stderr, "outcome %d (%s), chromium gone %d\n", static_cast<int>(s.outcome),
+                     s.error.c_str(), gone ? 1 : 0);
         std::exit(ok ? 0 : 1);
       },
-      ::testing::ExitedWithCode(0), "cmkf: interrupted: .*report.pdf was not made");
+      ::testing::ExitedWithCode(0), "outcome .*report.pdf was not made .*report.html is complete");
 }
 
 TEST(ReportOptions, BandAlphaOutsideTheUnitIntervalIsRejected) {
   cmkf::reports::ReportOptions o;
   o.band_alpha = 1.5;
-  EXPECT_THROW((void)render("/nonexistent", o), std::invalid_argument);
+  EXPECT_THROW((void)render("/nonexistent", o), cmkf::Error);
 }
 
 // ||Q_a_hat - Q_a||_F against the explicit 6x6 matrix difference (docs/math.md, "The seed model

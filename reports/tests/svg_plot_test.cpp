@@ -1,5 +1,6 @@
 #include "cmkf/reports/svg_plot.hpp"
 #include "cmkf/constants.hpp"
+#include "cmkf/error.hpp"
 
 #include <fmt/format.h>
 #include <gmock/gmock.h>
@@ -261,6 +262,12 @@ std::string all_warnings(const RenderResult& r) {
   return s;
 }
 
+// Each of `needles` is part of one of r's warnings.
+void expect_warnings(const RenderResult& r, std::initializer_list<std::string> needles) {
+  for (const std::string& n : needles)
+    EXPECT_TRUE(has_warning(r, n)) << n << "\n" << all_warnings(r);
+}
+
 // A figure exercising every series type, used by several tests.
 Figure full_figure(std::uint64_t seed) {
   std::mt19937_64 rng(seed);
@@ -373,14 +380,14 @@ TEST(LinearTicks, PropertiesHoldOnRandomRanges) {
 }
 
 TEST(LinearTicks, RejectsInvalidInput) {
-  EXPECT_THROW(linear_ticks(1.0, 1.0, 7), std::invalid_argument);
-  EXPECT_THROW(linear_ticks(2.0, 1.0, 7), std::invalid_argument);
-  EXPECT_THROW(linear_ticks(kNaN, 1.0, 7), std::invalid_argument);
-  EXPECT_THROW(linear_ticks(0.0, kInf, 7), std::invalid_argument);
-  EXPECT_THROW(linear_ticks(0.0, 1.0, 1), std::invalid_argument);
+  EXPECT_THROW(linear_ticks(1.0, 1.0, 7), cmkf::Error);
+  EXPECT_THROW(linear_ticks(2.0, 1.0, 7), cmkf::Error);
+  EXPECT_THROW(linear_ticks(kNaN, 1.0, 7), cmkf::Error);
+  EXPECT_THROW(linear_ticks(0.0, kInf, 7), cmkf::Error);
+  EXPECT_THROW(linear_ticks(0.0, 1.0, 1), cmkf::Error);
   try {
     linear_ticks(2.0, 1.0, 7);
-  } catch (const std::invalid_argument& e) {
+  } catch (const cmkf::Error& e) {
     EXPECT_THAT(e.what(), HasSubstr("[2, 1]"));
   }
 }
@@ -424,10 +431,10 @@ TEST(LogTicks, WithinOneDecadeFallsBackToLinearTicks) {
 }
 
 TEST(LogTicks, RejectsInvalidInput) {
-  EXPECT_THROW(log10_ticks(0.0, 1.0, 7), std::invalid_argument);
-  EXPECT_THROW(log10_ticks(-1.0, 1.0, 7), std::invalid_argument);
-  EXPECT_THROW(log10_ticks(1.0, kInf, 7), std::invalid_argument);
-  EXPECT_THROW(log10_ticks(1.0, 10.0, 1), std::invalid_argument);
+  EXPECT_THROW(log10_ticks(0.0, 1.0, 7), cmkf::Error);
+  EXPECT_THROW(log10_ticks(-1.0, 1.0, 7), cmkf::Error);
+  EXPECT_THROW(log10_ticks(1.0, kInf, 7), cmkf::Error);
+  EXPECT_THROW(log10_ticks(1.0, 10.0, 1), cmkf::Error);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -478,9 +485,9 @@ TEST(AxisMap, FarValuesStayFinite) {
   EXPECT_EQ(*m.to_pixel(1e300), 100.0 * AxisMap::kMaxFraction);
   EXPECT_EQ(*m.to_pixel(-1e300), -100.0 * AxisMap::kMaxFraction);
   EXPECT_FALSE(m.to_pixel(kNaN).has_value());
-  EXPECT_THROW(AxisMap(Scale::kLog10, 0.0, 1.0, 0.0, 1.0), std::invalid_argument);
-  EXPECT_THROW(AxisMap(Scale::kLinear, 1.0, 1.0, 0.0, 1.0), std::invalid_argument);
-  EXPECT_THROW(AxisMap(Scale::kLinear, 0.0, 1.0, 5.0, 5.0), std::invalid_argument);
+  EXPECT_THROW(AxisMap(Scale::kLog10, 0.0, 1.0, 0.0, 1.0), cmkf::Error);
+  EXPECT_THROW(AxisMap(Scale::kLinear, 1.0, 1.0, 0.0, 1.0), cmkf::Error);
+  EXPECT_THROW(AxisMap(Scale::kLinear, 0.0, 1.0, 5.0, 5.0), cmkf::Error);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -586,17 +593,12 @@ TEST(Render, NonFiniteAndNonPositiveValuesAreSkippedWithWarnings) {
   EXPECT_TRUE(WellFormed(r.svg));
   EXPECT_FALSE(contains_ci(r.svg, "nan")) << r.svg;
   EXPECT_FALSE(contains_ci(r.svg, "inf")) << r.svg;
-  EXPECT_TRUE(has_warning(r, "line \"run\": 3 of 10 points skipped (NaN or Inf)"))
-      << all_warnings(r);
-  EXPECT_TRUE(has_warning(r, "line \"run\": 2 of 10 points skipped (value <= 0 on a log axis)"))
-      << all_warnings(r);
-  EXPECT_TRUE(has_warning(r, "markers #2: 3 of 10 points skipped (NaN or Inf)")) << all_warnings(r);
-  EXPECT_TRUE(has_warning(r, "band #3: 2 of 10 points skipped (value <= 0")) << all_warnings(r);
-  EXPECT_TRUE(has_warning(r, "stems #4: 3 of 10")) << all_warnings(r);
-  EXPECT_TRUE(has_warning(r, "error bars #5: 3 of 10 points skipped (NaN or Inf)"))
-      << all_warnings(r);
-  EXPECT_TRUE(has_warning(r, "y = nan skipped (NaN or Inf)")) << all_warnings(r);
-  EXPECT_TRUE(has_warning(r, "y = -2 skipped (value <= 0 on a log axis)")) << all_warnings(r);
+  expect_warnings(r, {"line \"run\": 3 of 10 points skipped (NaN or Inf)",
+                      "line \"run\": 2 of 10 points skipped (value <= 0 on a log axis)",
+                      "markers #2: 3 of 10 points skipped (NaN or Inf)",
+                      "band #3: 2 of 10 points skipped (value <= 0", "stems #4: 3 of 10",
+                      "error bars #5: 3 of 10 points skipped (NaN or Inf)",
+                      "y = nan skipped (NaN or Inf)", "y = -2 skipped (value <= 0 on a log axis)"});
   // The line breaks at every gap: runs {0,1}, {3}, {8,9} -> two polylines, one isolated point.
   EXPECT_EQ(polylines(r.svg).size(), 2U);
   EXPECT_TRUE(has_warning(r, "line \"run\": 1 of 10 points isolated")) << all_warnings(r);
@@ -651,17 +653,14 @@ TEST(Render, ConstantAndDegenerateDataGetAUsableRange) {
   RenderResult nr;
   ASSERT_NO_THROW(nr = render(near));
   EXPECT_TRUE(WellFormed(nr.svg));
-  EXPECT_TRUE(has_warning(nr, "panel (0,0): all y values equal 1000000")) << all_warnings(nr);
-  EXPECT_TRUE(has_warning(nr, "panel (0,1): all y values equal 1")) << all_warnings(nr);
-  EXPECT_TRUE(has_warning(nr, "panel (0,2): y axis range [1, 1.0000000000000002] cannot be drawn"))
-      << all_warnings(nr);
+  expect_warnings(nr,
+                  {"panel (0,0): all y values equal 1000000", "panel (0,1): all y values equal 1",
+                   "panel (0,2): y axis range [1, 1.0000000000000002] cannot be drawn"});
   EXPECT_TRUE(WellFormed(r.svg));
   EXPECT_FALSE(contains_ci(r.svg, "nan"));
-  EXPECT_TRUE(has_warning(r, "panel (0,0): all y values equal 6; range widened"))
-      << all_warnings(r);
-  EXPECT_TRUE(has_warning(r, "panel (0,1): all x values equal 6")) << all_warnings(r);
-  EXPECT_TRUE(has_warning(r, "panel (0,1): all y values equal 0")) << all_warnings(r);
-  EXPECT_TRUE(has_warning(r, "panel (0,2): no plottable data for the y axis")) << all_warnings(r);
+  expect_warnings(
+      r, {"panel (0,0): all y values equal 6; range widened", "panel (0,1): all x values equal 6",
+          "panel (0,1): all y values equal 0", "panel (0,2): no plottable data for the y axis"});
   // +-10 % around 6: the flat line sits at mid-height of panel (0,0).
   const auto lines = polylines(r.svg);
   ASSERT_GE(lines.size(), 1U);
@@ -689,12 +688,10 @@ TEST(Render, ManualLimitsClipAndUnusableLimitsAreIgnored) {
   ASSERT_EQ(lines[0].size(), 2U);
   EXPECT_EQ(coord(lines[0][0].x), coord(a.left));  // clipped exactly at the frame
   EXPECT_EQ(coord(lines[0][1].x), coord(a.right));
-  EXPECT_TRUE(has_warning(r, "panel (0,0), line #1: 2 of 2 points outside the axis limits"))
-      << all_warnings(r);
-  EXPECT_TRUE(has_warning(r, "y axis manual min = 0 ignored (a log axis needs positive limits)"))
-      << all_warnings(r);
-  EXPECT_TRUE(has_warning(r, "y axis manual max = nan ignored (not finite)")) << all_warnings(r);
-  EXPECT_TRUE(has_warning(r, "x axis manual limits min = 3 >= max = 1 ignored")) << all_warnings(r);
+  expect_warnings(r, {"panel (0,0), line #1: 2 of 2 points outside the axis limits",
+                      "y axis manual min = 0 ignored (a log axis needs positive limits)",
+                      "y axis manual max = nan ignored (not finite)",
+                      "x axis manual limits min = 3 >= max = 1 ignored"});
 }
 
 // Tick labels along x, read back from the SVG: (centre x, estimated width) in panel order.
@@ -881,12 +878,10 @@ TEST(Render, ErrorBarsOnLogAxisReachingZeroAreDrawnToTheBottom) {
   p.add_errorbars(x, y, lo, up);
   const RenderResult r = render(fig);
   EXPECT_TRUE(WellFormed(r.svg));
-  EXPECT_TRUE(has_warning(r, "2 of 4 intervals reaching 0 or below on a log axis"))
-      << all_warnings(r);
-  EXPECT_TRUE(has_warning(r, "1 of 4 intervals with lower > upper")) << all_warnings(r);
-  // The zero estimate loses its marker, not its interval.
-  EXPECT_TRUE(has_warning(r, "1 of 4 points skipped (value <= 0 on a log axis)"))
-      << all_warnings(r);
+  expect_warnings(r, {"2 of 4 intervals reaching 0 or below on a log axis",
+                      "1 of 4 intervals with lower > upper",
+                      // The zero estimate loses its marker, not its interval.
+                      "1 of 4 points skipped (value <= 0 on a log axis)"});
   const std::size_t bars = r.svg.find("<path fill=\"none\" stroke=\"#0072B2\"");
   ASSERT_NE(bars, std::string::npos);
   const std::string bar_path = r.svg.substr(bars, r.svg.find("/>", bars) - bars);
@@ -940,7 +935,7 @@ TEST(Decimation, KeepsFirstLastAndExtremaOfEveryColumn) {
     }
   }
   EXPECT_TRUE(decimate_m4(std::vector<PixelPoint>{}, 1.0).empty());
-  EXPECT_THROW(decimate_m4(pts, 0.0), std::invalid_argument);
+  EXPECT_THROW(decimate_m4(pts, 0.0), cmkf::Error);
 }
 
 // A 36 000-point series (one hour at 10 Hz) with a spike: the decimated SVG is small, and for
@@ -1018,35 +1013,35 @@ TEST(Preconditions, ProgrammingErrorsThrowWithTheOffendingValue) {
   try {
     p.add_line(three, two);
     ADD_FAILURE() << "no throw";
-  } catch (const std::invalid_argument& e) {
+  } catch (const cmkf::Error& e) {
     EXPECT_THAT(e.what(), HasSubstr("y has 2 values but x has 3"));
   }
-  EXPECT_THROW(p.add_band(three, three, two), std::invalid_argument);
-  EXPECT_THROW(p.add_errorbars(three, three, three, two), std::invalid_argument);
-  EXPECT_THROW(p.add_line(three, three, {.width = 0.0}), std::invalid_argument);
-  EXPECT_THROW(p.add_band(three, three, three, {.opacity = 1.5}), std::invalid_argument);
-  EXPECT_THROW(p.add_stems(three, three, {.baseline = kNaN}), std::invalid_argument);
-  EXPECT_THROW(p.add_hline(1.0, {.width = -1.0}), std::invalid_argument);
+  EXPECT_THROW(p.add_band(three, three, two), cmkf::Error);
+  EXPECT_THROW(p.add_errorbars(three, three, three, two), cmkf::Error);
+  EXPECT_THROW(p.add_line(three, three, {.width = 0.0}), cmkf::Error);
+  EXPECT_THROW(p.add_band(three, three, three, {.opacity = 1.5}), cmkf::Error);
+  EXPECT_THROW(p.add_stems(three, three, {.baseline = kNaN}), cmkf::Error);
+  EXPECT_THROW(p.add_hline(1.0, {.width = -1.0}), cmkf::Error);
   EXPECT_TRUE(p.series().empty());
   for (const char* bad : {"", "1abc", "a b", "a\"b", "a#b", "a.b"}) {
-    EXPECT_THROW(Figure{bad}, std::invalid_argument) << bad;
+    EXPECT_THROW(Figure{bad}, cmkf::Error) << bad;
   }
-  EXPECT_THROW(Figure("ok", 0, 1), std::invalid_argument);
-  EXPECT_THROW(Figure("ok", 1, Figure::kMaxGrid + 1), std::invalid_argument);
+  EXPECT_THROW(Figure("ok", 0, 1), cmkf::Error);
+  EXPECT_THROW(Figure("ok", 1, Figure::kMaxGrid + 1), cmkf::Error);
   RenderOptions opt;
   opt.width = 30.0;
   try {
     (void)render(Figure("small"), opt);
     ADD_FAILURE() << "no throw";
-  } catch (const std::invalid_argument& e) {
+  } catch (const cmkf::Error& e) {
     EXPECT_THAT(e.what(), HasSubstr("width 30"));
   }
   opt = {};
   opt.decimation.column_px = kNaN;
-  EXPECT_THROW((void)render(Figure("ok"), opt), std::invalid_argument);
+  EXPECT_THROW((void)render(Figure("ok"), opt), cmkf::Error);
   Figure fig("pad");
   fig.panel().x_axis().padding = -0.1;
-  EXPECT_THROW((void)render(fig), std::invalid_argument);
+  EXPECT_THROW((void)render(fig), cmkf::Error);
 }
 
 }  // namespace

@@ -63,7 +63,7 @@ SyntheticCampaign seed_campaign() {
                 {"sigma_ss", {1e-3, 1e-3}},
                 {"tau", {3600.0, 3600.0}},
                 {"R_diag", {2e-8, 1e-6, 1e-8, 1e-6}},
-                {"estimator", "seed"},
+                {"estimator", "cm"},
                 {"qa_form", "note"}}},
               {"campaign",
                {{"runs", s.runs},

@@ -21,7 +21,7 @@ struct SyntheticCampaign {
   io::CampaignLayout layout;
   std::vector<double> theta_true, theta0;  ///< per parameter
   bool filter_R_differs = false;           ///< the filter's R is not the truth's
-  std::string estimator = "seed";
+  std::string estimator = "cm";
   bool adaptive = true;
   int runs = 20;
   std::uint64_t seed = 7;

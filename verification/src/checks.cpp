@@ -416,6 +416,11 @@ const CheckKind* find_check(std::string_view name) {
   return it == kChecks.end() ? nullptr : &*it;
 }
 
+void no_form_of_check(const io::Requirement& r, const RequirementSet& reqs, std::string_view form) {
+  throw io::InputError(reqs.source, 0,
+                       fmt::format("requirement '{}': check '{}' has no {}", r.id, r.check, form));
+}
+
 std::vector<std::string> known_checks() {
   std::vector<std::string> names;
   for (const auto& k : kChecks) names.emplace_back(k.name);

@@ -6,7 +6,9 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cstddef>
 #include <functional>
+#include <iterator>
 #include <span>
 #include <string>
 #include <string_view>
@@ -106,5 +108,31 @@ std::span<const CheckKind> check_table();
 const CheckKind* find_check(std::string_view name);
 /// The names of the table's rows, in order.
 std::vector<std::string> known_checks();
+
+/// Throws the io::InputError, located at the requirements file, of a requirement whose check
+/// has no `form` ("forecast", "form for a recording").
+[[noreturn]] void no_form_of_check(const io::Requirement& r, const RequirementSet& reqs,
+                                   std::string_view form);
+
+/// A requirement's check in another table of check kinds (plan.cpp's forecasts, a recording's
+/// checks) next to its row of the campaign check table.
+template <class Row>
+struct CheckForm {
+  const Row* row;
+  const CheckKind* check;
+};
+
+/// The rows of `table` (its name in `name`) and of the check table for r's check.
+/// @throws io::InputError (no_form_of_check) when either table has none.
+template <class Row, std::size_t N>
+CheckForm<Row> find_check_form(const Row (&table)[N], std::string_view Row::*name,
+                               const io::Requirement& r, const RequirementSet& reqs,
+                               std::string_view form) {
+  const Row* row = std::find_if(std::begin(table), std::end(table),
+                                [&](const Row& k) { return k.*name == r.check; });
+  const CheckKind* check = find_check(r.check);
+  if (row == std::end(table) || check == nullptr) no_form_of_check(r, reqs, form);
+  return {row, check};
+}
 
 }  // namespace cmkf::verification

@@ -9,7 +9,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <iostream>
 
 #include "campaign_data.hpp"
 #include "checks.hpp"
@@ -156,7 +155,7 @@ io::Evidence verify_campaign(const std::filesystem::path& dir, const VerifyOptio
   return ev;
 }
 
-int run_verify(const VerifyCommandOptions& o) {
+VerifySummary run_verify(const VerifyCommandOptions& o) {
   const std::filesystem::path dir(o.dir);
   if (!o.junit.empty()) check_junit_path(o.junit, dir);
   const io::Evidence ev = io::is_estimate_folder(dir) ? verify_recording(dir, o.verify)
@@ -167,21 +166,22 @@ int run_verify(const VerifyCommandOptions& o) {
   out.open(std::string(io::files::kEvidenceJson)) << ev.file_text();
   out.commit();
   if (!o.junit.empty()) write_junit(o.junit, {junit_source(dir, ev)});
-  if (!o.quiet) {
-    std::cout << "verdict: " << (ev.pass ? "PASS" : "FAIL") << " (" << ev.message << ")\n";
-    for (const auto& t : ev.tests)
-      if (!t.passed)
-        std::cout << fmt::format(
-            "  rejected {} [{}] statistic {:.6g} outside [{:.6g}, {:.6g}], "
-            "p = {:.3g} (Holm-adjusted {:.3g})\n",
-            t.id, t.window, t.statistic, t.lower.value_or(NAN), t.upper.value_or(NAN), t.p_value,
-            t.p_adjusted);
-    std::cout << "evidence: "
-              << (std::filesystem::path(o.dir) / std::string(io::files::kEvidenceJson)).string()
-              << "\n";
-    if (!o.junit.empty()) std::cout << "junit: " << o.junit << "\n";
-  }
-  return ev.pass ? 0 : 1;
+  VerifySummary summary;
+  summary.pass = ev.pass;
+  summary.outcome = ev.pass ? io::Outcome::Done : io::Outcome::VerdictFail;
+  summary.message = fmt::format("verdict: {} ({})\n", ev.pass ? "PASS" : "FAIL", ev.message);
+  for (const auto& t : ev.tests)
+    if (!t.passed)
+      summary.message += fmt::format(
+          "  rejected {} [{}] statistic {:.6g} outside [{:.6g}, {:.6g}], "
+          "p = {:.3g} (Holm-adjusted {:.3g})\n",
+          t.id, t.window, t.statistic, t.lower.value_or(NAN), t.upper.value_or(NAN), t.p_value,
+          t.p_adjusted);
+  summary.message +=
+      fmt::format("evidence: {}\n",
+                  (std::filesystem::path(o.dir) / std::string(io::files::kEvidenceJson)).string());
+  if (!o.junit.empty()) summary.message += fmt::format("junit: {}\n", o.junit);
+  return summary;
 }
 
 }  // namespace cmkf::verification

@@ -68,6 +68,28 @@ FamilyResult family_from(std::span<const double> p_values, double alpha_family) 
   return f;
 }
 
+// Holm's family with its message: the rejected members, each as `label(i)` with its p-value,
+// and the designed family-wise bound next to the unadjusted one.
+template <typename Label>
+FamilyResult holm_with_message(std::span<const double> p_values, double alpha_family,
+                               std::string_view members, Label label) {
+  check_p_values("holm_family", p_values, alpha_family);
+  FamilyResult f = family_from(p_values, alpha_family);
+  std::string rejected;
+  for (std::size_t i = 0; i < f.tests; ++i) {
+    if (f.rejected[i]) {
+      rejected +=
+          fmt::format("{}{} (p {:.3g})", rejected.empty() ? "" : ", ", label(i), p_values[i]);
+    }
+  }
+  f.message = fmt::format(
+      "Holm at family-wise alpha {:g}: {} of {} {} rejected{}{}; designed family-wise "
+      "false-alarm bound {:g} (unadjusted tests at the same level: up to {:.3g})",
+      alpha_family, f.rejections, f.tests, members, rejected.empty() ? "" : ": ", rejected,
+      f.fwer_bound, f.unadjusted_fwer_union_bound);
+  return f;
+}
+
 }  // namespace
 
 std::vector<bool> holm_reject(std::span<const double> p_values, double alpha_family) {
@@ -76,20 +98,8 @@ std::vector<bool> holm_reject(std::span<const double> p_values, double alpha_fam
 }
 
 FamilyResult holm_family(std::span<const double> p_values, double alpha_family) {
-  check_p_values("holm_family", p_values, alpha_family);
-  FamilyResult f = family_from(p_values, alpha_family);
-  std::string rejected;
-  for (std::size_t i = 0; i < f.tests; ++i) {
-    if (f.rejected[i]) {
-      rejected += fmt::format("{}{} (p {:.3g})", rejected.empty() ? "" : ", ", i, p_values[i]);
-    }
-  }
-  f.message = fmt::format(
-      "Holm at family-wise alpha {:g}: {} of {} hypotheses rejected{}{}; designed family-wise "
-      "false-alarm bound {:g} (unadjusted tests at the same level: up to {:.3g})",
-      alpha_family, f.rejections, f.tests, rejected.empty() ? "" : ": ", rejected, f.fwer_bound,
-      f.unadjusted_fwer_union_bound);
-  return f;
+  return holm_with_message(p_values, alpha_family, "hypotheses",
+                           [](std::size_t i) { return fmt::format("{}", i); });
 }
 
 FamilyResult holm_family(std::span<const TestResult> tests, double alpha_family) {
@@ -97,21 +107,8 @@ FamilyResult holm_family(std::span<const TestResult> tests, double alpha_family)
   for (std::size_t i = 0; i < tests.size(); ++i) {
     p_values[i] = tests[i].p_value;
   }
-  check_p_values("holm_family", p_values, alpha_family);
-  FamilyResult f = family_from(p_values, alpha_family);
-  std::string rejected;
-  for (std::size_t i = 0; i < f.tests; ++i) {
-    if (f.rejected[i]) {
-      rejected += fmt::format("{}'{}' (p {:.3g})", rejected.empty() ? "" : ", ", tests[i].name,
-                              p_values[i]);
-    }
-  }
-  f.message = fmt::format(
-      "Holm at family-wise alpha {:g}: {} of {} tests rejected{}{}; designed family-wise "
-      "false-alarm bound {:g} (unadjusted tests at the same level: up to {:.3g})",
-      alpha_family, f.rejections, f.tests, rejected.empty() ? "" : ": ", rejected, f.fwer_bound,
-      f.unadjusted_fwer_union_bound);
-  return f;
+  return holm_with_message(p_values, alpha_family, "tests",
+                           [&](std::size_t i) { return fmt::format("'{}'", tests[i].name); });
 }
 
 }  // namespace cmkf::verification

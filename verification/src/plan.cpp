@@ -12,7 +12,6 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
-#include <iostream>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -168,13 +167,7 @@ Enumeration enumerate(const io::PlannedCampaign& c, const RequirementSet& reqs) 
   Enumeration e;
   for (const io::Requirement& r : reqs.requirements) {
     if (r.applies_to == "adaptive") continue;  // a fixed filter: not applicable
-    const auto* kind = std::find_if(std::begin(kForecasts), std::end(kForecasts),
-                                    [&](const Forecast& k) { return k.check == r.check; });
-    const CheckKind* check = find_check(r.check);
-    if (kind == std::end(kForecasts) || check == nullptr)
-      throw io::InputError(
-          reqs.source, 0,
-          fmt::format("requirement '{}': check '{}' has no forecast", r.id, r.check));
+    const auto [kind, check] = find_check_form(kForecasts, &Forecast::check, r, reqs, "forecast");
     if (kind->run == nullptr) continue;
     for (auto [a, b0] : r.windows) {
       const double b = std::min(b0, c.info.duration);
@@ -437,7 +430,7 @@ nlohmann::json PlanResult::to_json() const {
     return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json();
   };
   nlohmann::json j;
-  j["format"] = "cmkf-plan-1";
+  j["format"] = "cmkf-plan-2";  // 2: covariance matching recorded as "cm" (estimator_name.hpp)
   j["duration"] = duration;
   j["alpha_family"] = alpha_family;
   j["tests"] = tests;
@@ -466,7 +459,7 @@ nlohmann::json PlanResult::to_json() const {
   return j;
 }
 
-int run_plan(const PlanCommandOptions& o) {
+io::CommandSummary run_plan(const PlanCommandOptions& o) {
   const PlanResult p = plan_campaign(o.campaign, o.plan);
   nlohmann::json j = p.to_json();
   j["scenario"] = o.campaign.source;
@@ -501,8 +494,9 @@ int run_plan(const PlanCommandOptions& o) {
   dir.open("plan.json") << j.dump(2) << "\n";
   dir.open("plan.md") << md.str();
   dir.commit();
-  if (!o.quiet) std::cout << md.str();
-  return 0;
+  io::CommandSummary summary;
+  summary.message = md.str();
+  return summary;
 }
 
 }  // namespace cmkf::verification

@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
-#include <iostream>
 #include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -221,33 +220,40 @@ nlohmann::json PowerSummary::to_json() const {
   for (const auto& c : false_alarms) j["false_alarms"].push_back(cell_json(c));
   j["classes"] = nlohmann::json::array();
   for (const auto& c : classes) j["classes"].push_back(cell_json(c));
-  j["smallest_detected_at_0.99"] = nlohmann::json::array();
-  for (const auto& d : smallest_detected)
-    j["smallest_detected_at_0.99"].push_back({{"class", d.fault_class},
-                                              {"direction", d.direction},
-                                              {"magnitude", d.magnitude},
-                                              {"rate", d.rate},
-                                              {"label", d.label}});
+  // One JSON object per element, in order.
+  const auto array_of = [](const auto& items, const auto& object) {
+    nlohmann::json a = nlohmann::json::array();
+    for (const auto& x : items) a.push_back(object(x));
+    return a;
+  };
+  j["smallest_detected_at_0.99"] = array_of(smallest_detected, [](const auto& d) {
+    return nlohmann::json{{"class", d.fault_class},
+                          {"direction", d.direction},
+                          {"magnitude", d.magnitude},
+                          {"rate", d.rate},
+                          {"label", d.label}};
+  });
   const auto number_or_null = [](double x) {
     return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr);
   };
-  j["thresholds"] = nlohmann::json::array();
-  for (const auto& t : thresholds)
-    j["thresholds"].push_back({{"class", t.fault_class},
-                               {"direction", t.direction},
-                               {"level", t.level},
-                               {"status", t.status},
-                               {"magnitude", number_or_null(t.magnitude)},
-                               {"low", number_or_null(t.low)},
-                               {"high", number_or_null(t.high)}});
+  j["thresholds"] = array_of(thresholds, [&](const auto& t) {
+    return nlohmann::json{{"class", t.fault_class},
+                          {"direction", t.direction},
+                          {"level", t.level},
+                          {"status", t.status},
+                          {"magnitude", number_or_null(t.magnitude)},
+                          {"low", number_or_null(t.low)},
+                          {"high", number_or_null(t.high)}};
+  });
   return j;
 }
 
-int run_power_summary(const std::string& results, const std::string& out, double alpha_family) {
+io::CommandSummary run_power_summary(const PowerSummaryCommandOptions& o) {
+  const double alpha_family = o.alpha_family;
   if (const std::string why = alpha_problem("--alpha", alpha_family); !why.empty())
     throw io::InputError("<command line>", 0, why);
-  const auto s = summarize_power(read_power_results(results), alpha_family);
-  io::OutputDir dir(out);
+  const auto s = summarize_power(read_power_results(o.results), alpha_family);
+  io::OutputDir dir(o.out);
   dir.open("power.json") << s.to_json().dump(2) << "\n";
   auto& csv = dir.open("power.csv");
   csv << "class,magnitude,label,campaigns,alarms,rate,lower,upper\n";
@@ -259,20 +265,21 @@ int run_power_summary(const std::string& results, const std::string& out, double
   for (const auto& c : s.false_alarms) row(c);
   for (const auto& c : s.classes) row(c);
   dir.commit();
+  io::CommandSummary summary;
   for (const auto& c : s.false_alarms)
-    std::cout << fmt::format(
-        "false-alarm rate, {}: {}/{} = {:.4f} [{:.4f}, {:.4f}] (designed {})\n", c.label, c.alarms,
-        c.campaigns, c.rate, c.lower, c.upper, alpha_family);
+    summary.message +=
+        fmt::format("false-alarm rate, {}: {}/{} = {:.4f} [{:.4f}, {:.4f}] (designed {})\n",
+                    c.label, c.alarms, c.campaigns, c.rate, c.lower, c.upper, alpha_family);
   for (const auto& c : s.classes)
-    std::cout << fmt::format("  {:<10} x{:<6g} detected {}/{} = {:.3f} [{:.3f}, {:.3f}]\n",
-                             c.fault_class, c.magnitude, c.alarms, c.campaigns, c.rate, c.lower,
-                             c.upper);
+    summary.message +=
+        fmt::format("  {:<10} x{:<6g} detected {}/{} = {:.3f} [{:.3f}, {:.3f}]\n", c.fault_class,
+                    c.magnitude, c.alarms, c.campaigns, c.rate, c.lower, c.upper);
   for (const auto& t : s.thresholds)
-    std::cout << fmt::format(
+    summary.message += fmt::format(
         "  {:<10} {} 1: detected with probability {:g} at x{:.4g} [{:.4g}, "
         "{:.4g}] ({})\n",
         t.fault_class, t.direction, t.level, t.magnitude, t.low, t.high, t.status);
-  return 0;
+  return summary;
 }
 
 }  // namespace cmkf::verification

@@ -11,6 +11,7 @@
 #include "campaign_data.hpp"
 #include "cmkf/covariance_matching.hpp"
 #include "cmkf/error.hpp"
+#include "cmkf/estimator_registry.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/gls_estimator.hpp"
 #include "cmkf/lifting.hpp"
@@ -59,7 +60,7 @@ std::optional<double> covariance_matching_sd(const Prediction& p, double t, int 
 // Multi-lag GLS on the filter's lifted model (docs/baselines.md, "gls: its predicted spread"):
 // the sandwich gain Omega_full gain^T / samples, the gain (M3) with the weights at the true
 // theta (where they settle when the filter's model is right), Omega_full the covariance of
-// every stacked moment under the truth's lifted noise. Same sample count as "seed".
+// every stacked moment under the truth's lifted noise. Same sample count as "cm".
 void predict_gls(Prediction& p, const DynamicModel& filter, const DynamicModel& truth,
                  const Eigen::VectorXd& theta_true) {
   try {
@@ -82,18 +83,26 @@ void predict_gls(Prediction& p, const DynamicModel& filter, const DynamicModel& 
 void no_preparation(Prediction&, const DynamicModel&, const DynamicModel&, const Eigen::VectorXd&) {
 }
 
-// The estimators with an asymptotic theory: what they need from the models, and their sd.
+// The asymptotic theories (the registry's kinds, cmkf/estimator_registry.hpp): what they need
+// from the models, and their sd.
 struct EstimatorTheory {
-  std::string_view estimator;
+  AsymptoticTheory theory;
   void (*prepare)(Prediction&, const DynamicModel& filter, const DynamicModel& truth,
                   const Eigen::VectorXd& theta_true);
   Prediction::SdFunction sd;
 };
 constexpr std::array<EstimatorTheory, 3> kTheories{{
-    {"seed", &predict_covariance_matching, &covariance_matching_sd},
-    {"gls", &predict_gls, &covariance_matching_sd},  // the same sandwich, other gain and moments
-    {"ml", &no_preparation, &crb_sd},                // efficient: its spread is the bound
+    {AsymptoticTheory::covariance_matching, &predict_covariance_matching, &covariance_matching_sd},
+    // the same sandwich, other gain and moments
+    {AsymptoticTheory::gls_sandwich, &predict_gls, &covariance_matching_sd},
+    {AsymptoticTheory::cramer_rao, &no_preparation, &crb_sd},  // efficient: its spread is the bound
 }};
+
+// The registry's theory of the recorded estimator (none for a user's filter).
+AsymptoticTheory theory_of(const std::string& estimator) {
+  const EstimatorInfo* e = find_estimator(estimator);
+  return e ? e->theory : AsymptoticTheory::none;
+}
 
 }  // namespace
 
@@ -117,7 +126,8 @@ int recorded_gls_lags(const io::CampaignInfo& c) {
 Prediction predict(const io::CampaignInfo& c) {
   Prediction p;
   p.estimator = c.estimator;
-  if (c.estimator == "gls") p.gls_lags = recorded_gls_lags(c);
+  const AsymptoticTheory kind = theory_of(c.estimator);
+  if (kind == AsymptoticTheory::gls_sandwich) p.gls_lags = recorded_gls_lags(c);
   p.parameters = c.layout.p();
   p.dt = c.dt;
   p.measure_every = c.measure_every;
@@ -127,9 +137,8 @@ Prediction predict(const io::CampaignInfo& c) {
   }
   const DynamicModel truth = lift_model(model_of(c.truth, "truth", c.file), c.measure_every);
   const DynamicModel filter = lift_model(model_of(c.filter, "filter", c.file), c.measure_every);
-  const auto* theory =
-      std::find_if(kTheories.begin(), kTheories.end(),
-                   [&](const EstimatorTheory& t) { return t.estimator == c.estimator; });
+  const auto* theory = std::find_if(kTheories.begin(), kTheories.end(),
+                                    [&](const EstimatorTheory& t) { return t.theory == kind; });
   if (theory != kTheories.end()) {
     p.sd = theory->sd;
     theory->prepare(p, filter, truth, c.truth.theta);

@@ -2,7 +2,7 @@
 // What the theory predicts for the spread of the noise-parameter estimates, from the matrices
 // of campaign.json (docs/math.md, "Omega and the predicted spread", "Whittle Fisher information
 // and the Cramer-Rao bound", "Multi-rate: the lifted system"):
-// - "seed" (covariance matching): Cov(theta_k) ~ G Omega G^T / k, G the design pseudo-inverse of
+// - "cm" (covariance matching): Cov(theta_k) ~ G Omega G^T / k, G the design pseudo-inverse of
 //   the filter's lifted model, Omega the moment covariance under the truth's lifted noise;
 // - "gls" (multi-lag covariance matching): the same sandwich with the GLS gain and the
 //   covariance of all stacked lag moments (docs/baselines.md);
@@ -24,7 +24,7 @@ struct Prediction {
   int parameters = 0;
   using SdFunction = std::optional<double> (*)(const Prediction&, double t, int i);
   SdFunction sd = nullptr;  ///< the estimator's theory (null: no asymptotic prediction)
-  // Covariance matching ("seed", "gls"): the gain G, the covariance Omega of the moments it
+  // Covariance matching ("cm", "gls"): the gain G, the covariance Omega of the moments it
   // takes and the MA window l (first Z after l+1 fixes).
   std::optional<MatrixX> design_pinv, omega;
   int window = 0;
@@ -43,7 +43,7 @@ Prediction predict(const io::CampaignInfo& c);
 /// Cramer-Rao bound sd of parameter i after the measurements up to t; empty if unidentifiable.
 std::optional<double> crb_sd(const Prediction& p, double t, int i);
 
-/// The estimator's own asymptotic sd of parameter i at t ("seed": Omega; "ml": the CRB);
+/// The estimator's own asymptotic sd of parameter i at t ("cm": Omega; "ml": the CRB);
 /// empty for an estimator without a prediction or where the truth makes it undefined.
 std::optional<double> predicted_sd(const Prediction& p, double t, int i);
 

@@ -12,6 +12,7 @@
 #include "cmkf/format/campaign_format.hpp"
 #include "cmkf/format/csv_reader.hpp"
 #include "cmkf/format/estimate_format.hpp"
+#include "cmkf/format/estimator_name.hpp"
 #include "cmkf/format/file_records.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/format/json_file.hpp"
@@ -67,7 +68,9 @@ RecordingData read_recording(const fs::path& dir, io::Evidence& ev) {
   // holds its own.
   const std::string text = io::read_text_file(where);
   const nlohmann::json j = io::parse_json_text(text, where);
-  if (!j.is_object() || j.value("format", std::string()) != io::kEstimateFormat)
+  const std::string tag = j.is_object() ? j.value("format", std::string()) : std::string();
+  const bool old_name = tag == io::kEstimateFormatOldEstimatorName;
+  if (tag != io::kEstimateFormat && !old_name)
     throw io::InputError(where, 0,
                          fmt::format("not a cmkf estimate folder: \"format\" must be \"{}\" (an "
                                      "older cmkf wrote no innovations or no run.json: run `cmkf "
@@ -88,6 +91,7 @@ RecordingData read_recording(const fs::path& dir, io::Evidence& ev) {
   if (d.components.empty() || !std::isfinite(t0) || !(d.duration > 0.0))
     throw io::InputError(where, 0, "\"measurement_names\", \"t0\" or \"duration\" is invalid");
   ev.estimator = required<std::string>(j, "estimator", where);
+  if (old_name) ev.estimator = io::current_estimator_name(ev.estimator);
   d.adaptive = ev.estimator != "fixed";
   // `cmkf estimate` always writes "halves" (null for a record too short to halve): a missing or
   // half-written entry is an altered file, never a reason to skip the stability check.
@@ -197,6 +201,21 @@ void too_few_updates(const io::Requirement& r, std::string id, const Window& w,
   });
 }
 
+// A test of `statistic` against the symmetric region [-half_width, half_width], decided by
+// its p-value at level alpha.
+TestResult two_sided(std::string name, double statistic, double half_width, double p_value,
+                     double alpha, std::string note) {
+  TestResult t;
+  t.name = std::move(name);
+  t.statistic = statistic;
+  t.upper = half_width;
+  t.lower = -t.upper;
+  t.p_value = p_value;
+  t.passed = t.p_value >= alpha;
+  t.note = std::move(note);
+  return t;
+}
+
 using RecordingCheck = void (*)(const io::Requirement&, const Window&, const RecordingData&,
                                 CheckSink&);
 
@@ -254,18 +273,11 @@ void whiteness(const io::Requirement& r, const Window& w, const RecordingData& d
                [v, L](double alpha) {
                  const AutocorrelationResult a = innovation_autocorrelation(v, L);
                  const LagAutocorrelation& x = a.lags.back();
-                 TestResult t;
-                 t.name = "single-run autocorrelation";
-                 t.statistic = x.value;
-                 t.upper = detail::z_critical(alpha) * a.null_sd;
-                 t.lower = -t.upper;
-                 t.p_value = x.p_value;
-                 t.passed = t.p_value >= alpha;
-                 t.note = fmt::format(
-                     "normalised autocorrelation at lag {} of {} innovations, N(0, 1/n) under "
-                     "white innovations",
-                     L, a.count);
-                 return t;
+                 return two_sided("single-run autocorrelation", x.value,
+                                  detail::z_critical(alpha) * a.null_sd, x.p_value, alpha,
+                                  fmt::format("normalised autocorrelation at lag {} of {} "
+                                              "innovations, N(0, 1/n) under white innovations",
+                                              L, a.count));
                });
     out.test(r, fmt::format("{}.{}.ljung_box", r.id, j), w.text, io::figure::kWhiteness,
              [v](double alpha) {
@@ -341,18 +353,13 @@ void theta_stability(const io::Requirement& r, const Window& w, const RecordingD
     const double split = d.split_t;
     out.test(r, id, w.text, io::figure::kTheta, [a, sa, b, sb, split](double alpha) {
       const StabilityResult st = stability_test(a, sa, b, sb);
-      TestResult t;
-      t.name = "halves z";
-      t.statistic = st.statistic;
-      t.upper = boost::math::quantile(boost::math::complement(detail::Normal(0.0, 1.0), alpha / 2));
-      t.lower = -t.upper;
-      t.p_value = st.p_value;
-      t.passed = t.p_value >= alpha;
-      t.note = fmt::format(
-          "first half {:.6g} +- {:.3g}, second half (from t = {:g} s) {:.6g} +- {:.3g}; "
-          "z = (a - b) / sqrt(sa^2 + sb^2)",
-          a, sa, split, b, sb);
-      return t;
+      return two_sided(
+          "halves z", st.statistic,
+          boost::math::quantile(boost::math::complement(detail::Normal(0.0, 1.0), alpha / 2)),
+          st.p_value, alpha,
+          fmt::format("first half {:.6g} +- {:.3g}, second half (from t = {:g} s) {:.6g} +- "
+                      "{:.3g}; z = (a - b) / sqrt(sa^2 + sb^2)",
+                      a, sa, split, b, sb));
     });
   }
 }
@@ -393,13 +400,10 @@ io::Evidence verify_recording(const fs::path& dir, const VerifyOptions& options)
   const RecordingData d = read_recording(dir, ev);
   CheckSink sink;
   for (const io::Requirement& r : reqs.requirements) {
-    const auto* kind = std::find_if(std::begin(kRecordingChecks), std::end(kRecordingChecks),
-                                    [&](const RecordingKind& k) { return k.name == r.check; });
-    const CheckKind* campaign_kind = find_check(r.check);
-    if (kind == std::end(kRecordingChecks) || campaign_kind == nullptr)
-      throw io::InputError(
-          reqs.source, 0,
-          fmt::format("requirement '{}': check '{}' has no form for a recording", r.id, r.check));
+    const auto form =
+        find_check_form(kRecordingChecks, &RecordingKind::name, r, reqs, "form for a recording");
+    const RecordingKind* kind = form.row;
+    const CheckKind* campaign_kind = form.check;
     if (kind->run == nullptr) {
       sink.not_applicable(r, r.id, "", std::string(kind->why_not));
       continue;

@@ -11,7 +11,32 @@
 
 namespace cmkf::verification {
 
-namespace {}  // namespace
+namespace {
+
+// Chan, Golub & LeVeque's pairwise merge of (count, mean, M2) into the first accumulator, the
+// same for a scalar and a vector; `outer(delta)` is delta^2 or delta delta^T (streaming.hpp).
+template <typename Mean, typename M2, typename Outer>
+void merge_moments(std::int64_t& count, Mean& mean, M2& m2, std::int64_t other_count,
+                   const Mean& other_mean, const M2& other_m2, Outer outer) {
+  if (other_count == 0) {
+    return;
+  }
+  if (count == 0) {
+    count = other_count;
+    mean = other_mean;
+    m2 = other_m2;
+    return;
+  }
+  const double na = static_cast<double>(count);
+  const double nb = static_cast<double>(other_count);
+  const double n = na + nb;
+  const Mean delta = other_mean - mean;
+  mean += delta * (nb / n);
+  m2 += other_m2 + outer(delta) * (na * nb / n);
+  count += other_count;
+}
+
+}  // namespace
 
 Welford Welford::from_moments(std::int64_t count, double mean, double m2) {
   constexpr std::string_view fn = "Welford::from_moments";
@@ -43,20 +68,8 @@ void Welford::add(double x) {
 }
 
 void Welford::merge(const Welford& other) noexcept {
-  if (other.count_ == 0) {
-    return;
-  }
-  if (count_ == 0) {
-    *this = other;
-    return;
-  }
-  const double na = static_cast<double>(count_);
-  const double nb = static_cast<double>(other.count_);
-  const double n = na + nb;
-  const double delta = other.mean_ - mean_;
-  mean_ += delta * (nb / n);
-  m2_ += other.m2_ + delta * delta * (na * nb / n);
-  count_ += other.count_;
+  merge_moments(count_, mean_, m2_, other.count_, other.mean_, other.m2_,
+                [](double delta) { return delta * delta; });
 }
 
 double Welford::mean() const noexcept { return count_ > 0 ? mean_ : kNaN; }
@@ -120,20 +133,9 @@ void VectorMoments::merge(const VectorMoments& other) {
     detail::fail("VectorMoments::merge", "dimension {} differs from this accumulator's {}",
                  other.mean_.size(), mean_.size());
   }
-  if (other.count_ == 0) {
-    return;
-  }
-  if (count_ == 0) {
-    *this = other;
-    return;
-  }
-  const double na = static_cast<double>(count_);
-  const double nb = static_cast<double>(other.count_);
-  const double n = na + nb;
-  const Eigen::VectorXd delta = other.mean_ - mean_;
-  mean_ += delta * (nb / n);
-  m2_ += other.m2_ + (delta * delta.transpose()) * (na * nb / n);
-  count_ += other.count_;
+  // The outer product stays a lazy expression, evaluated as the inline update was.
+  merge_moments(count_, mean_, m2_, other.count_, other.mean_, other.m2_,
+                [](const Eigen::VectorXd& delta) { return delta * delta.transpose(); });
 }
 
 Eigen::VectorXd VectorMoments::mean() const {

@@ -1,21 +1,24 @@
 #pragma once
-// Private precondition helpers: each throws std::invalid_argument with a message that names the
-// function, the argument and the offending value (docs/architecture.md).
+// Private precondition helpers: each throws cmkf::Error with a message that names the
+// function, the argument and the offending value (docs/architecture.md). They build the message
+// themselves, as "function: what", instead of CMKF_ENSURE's "what (in function: `condition`
+// failed)", because the function they name is the public one the caller called.
 #include <fmt/format.h>
 
 #include <cmath>
 #include <cstddef>
 #include <span>
-#include <stdexcept>
 #include <string_view>
 #include <utility>
+
+#include "cmkf/error.hpp"
 
 namespace cmkf::verification::detail {
 
 template <typename... Args>
 [[noreturn]] void fail(std::string_view function, fmt::format_string<Args...> format,
                        Args&&... args) {
-  throw std::invalid_argument(
+  throw cmkf::Error(
       fmt::format("{}: {}", function, fmt::format(format, std::forward<Args>(args)...)));
 }
 

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "cmkf/error.hpp"
 #include "cmkf/random.hpp"
 #include "cmkf/verification/allan.hpp"
 
@@ -104,14 +105,14 @@ TEST(Allan, FactorsAndBadInput) {
   const std::vector<std::int64_t> extra{3, 8};
   EXPECT_EQ(allan_factors(20, extra), (std::vector<std::int64_t>{1, 2, 3, 4, 8}));
   const std::vector<std::int64_t> beyond{10};
-  EXPECT_THROW((void)allan_factors(20, beyond), std::invalid_argument);
-  EXPECT_THROW((void)allan_factors(2), std::invalid_argument);
+  EXPECT_THROW((void)allan_factors(20, beyond), cmkf::Error);
+  EXPECT_THROW((void)allan_factors(2), cmkf::Error);
   const std::vector<double> dv{1.0, 2.0, std::nan(""), 4.0};
   const std::vector<std::int64_t> one{1};
-  EXPECT_THROW((void)overlapping_allan(dv, 0.1, one), std::invalid_argument);
+  EXPECT_THROW((void)overlapping_allan(dv, 0.1, one), cmkf::Error);
   const std::vector<double> ok{1.0, 2.0, 3.0, 4.0, 5.0};
-  EXPECT_THROW((void)overlapping_allan(ok, 0.0, one), std::invalid_argument);
-  EXPECT_THROW((void)overlapping_allan(ok, 0.1, beyond), std::invalid_argument);
+  EXPECT_THROW((void)overlapping_allan(ok, 0.0, one), cmkf::Error);
+  EXPECT_THROW((void)overlapping_allan(ok, 0.1, beyond), cmkf::Error);
 }
 
 // What `cmkf allan` refuses to fit (docs/math.md, "Allan deviation"): samples constant or a

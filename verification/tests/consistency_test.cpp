@@ -17,6 +17,9 @@
 namespace cmkf::verification {
 namespace {
 
+using testing::count_rejected;
+using testing::draw_into;
+using testing::mean_of_draws;
 using testing::RateAbove;
 using testing::RateConsistent;
 using testing::ThrowsInvalid;
@@ -102,16 +105,11 @@ TEST(McAverageChi2Test, FalseAlarmRateMatchesAlpha) {
   constexpr int kTrials = 2000;
   constexpr double kAlpha = 0.05;
   std::chi_squared_distribution<double> chi2(kDof);
-  std::int64_t rejections = 0;
-  for (int t = 0; t < kTrials; ++t) {
-    double sum = 0.0;
-    for (int i = 0; i < kRuns; ++i) {
-      sum += chi2(rng);
-    }
-    const TestResult r = mc_average_chi2_test(sum / kRuns, kRuns, kDof, kAlpha);
-    ASSERT_EQ(r.passed, r.p_value >= kAlpha) << "region and p-value disagree: " << r.note;
-    rejections += r.passed ? 0 : 1;
-  }
+  const std::int64_t rejections = count_rejected(kTrials, [&] {
+    const TestResult r = mc_average_chi2_test(mean_of_draws(rng, chi2, kRuns), kRuns, kDof, kAlpha);
+    EXPECT_EQ(r.passed, r.p_value >= kAlpha) << "region and p-value disagree: " << r.note;
+    return !r.passed;
+  });
   EXPECT_TRUE(RateConsistent(rejections, kTrials, kAlpha));
 }
 
@@ -128,15 +126,9 @@ double exact_power(int runs, int dof, double alpha, double scale) {
 std::int64_t rejections_scaled(std::mt19937_64& rng, int runs, int dof, double alpha, double scale,
                                int trials) {
   std::chi_squared_distribution<double> chi2(dof);
-  std::int64_t rejections = 0;
-  for (int t = 0; t < trials; ++t) {
-    double sum = 0.0;
-    for (int i = 0; i < runs; ++i) {
-      sum += scale * chi2(rng);
-    }
-    rejections += mc_average_chi2_test(sum / runs, runs, dof, alpha).passed ? 0 : 1;
-  }
-  return rejections;
+  return count_rejected(trials, [&] {
+    return !mc_average_chi2_test(mean_of_draws(rng, chi2, runs, scale), runs, dof, alpha).passed;
+  });
 }
 
 TEST(McAverageChi2Test, RejectsMisScaledInputWithHighProbability) {
@@ -163,14 +155,9 @@ TEST(TimeAverageChi2Test, FalseAlarmRateOnWhiteNis) {
   constexpr int kDof = 2;
   constexpr int kTrials = 1000;
   std::chi_squared_distribution<double> chi2(kDof);
-  std::int64_t rejections = 0;
-  for (int t = 0; t < kTrials; ++t) {
-    double sum = 0.0;
-    for (int k = 0; k < kSteps; ++k) {
-      sum += chi2(rng);
-    }
-    rejections += time_average_chi2_test(sum / kSteps, kSteps, kDof, 0.05).passed ? 0 : 1;
-  }
+  const std::int64_t rejections = count_rejected(kTrials, [&] {
+    return !time_average_chi2_test(mean_of_draws(rng, chi2, kSteps), kSteps, kDof, 0.05).passed;
+  });
   EXPECT_TRUE(RateConsistent(rejections, kTrials, 0.05));
 }
 
@@ -332,34 +319,31 @@ TEST(VarianceRatioTest, ClosedFormWithTwoDegreesOfFreedom) {
   EXPECT_TRUE(variance_ratio_test(v, 1.0, 0.05).passed);
 }
 
-TEST(VarianceRatioTest, FalseAlarmRateOnNormalSamples) {
-  std::mt19937_64 rng(555);
-  std::normal_distribution<double> normal(10.0, 3.0);
+// Whether `test` at level 0.05 holds its level on 2000 samples of `size` N(mean, sd^2) draws
+// from the generator seeded with `seed`: its rejection rate is consistent with 0.05.
+template <class Test>
+::testing::AssertionResult HoldsLevelOnNormalSamples(std::uint64_t seed, double mean, double sd,
+                                                     std::size_t size, Test test) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal(mean, sd);
   constexpr int kTrials = 2000;
-  std::int64_t rejections = 0;
-  std::vector<double> v(10);
-  for (int t = 0; t < kTrials; ++t) {
-    for (double& x : v) {
-      x = normal(rng);
-    }
-    rejections += variance_ratio_test(v, 9.0, 0.05).passed ? 0 : 1;
-  }
-  EXPECT_TRUE(RateConsistent(rejections, kTrials, 0.05));
+  std::vector<double> v(size);
+  const std::int64_t rejections = count_rejected(kTrials, [&] {
+    draw_into(v, normal, rng);
+    return !test(v).passed;
+  });
+  return RateConsistent(rejections, kTrials, 0.05);
+}
+
+TEST(VarianceRatioTest, FalseAlarmRateOnNormalSamples) {
+  EXPECT_TRUE(HoldsLevelOnNormalSamples(555, 10.0, 3.0, 10, [](const std::vector<double>& v) {
+    return variance_ratio_test(v, 9.0, 0.05);
+  }));
 }
 
 TEST(MeanTest, FalseAlarmRateOnNormalSamples) {
-  std::mt19937_64 rng(556);
-  std::normal_distribution<double> normal(-1.0, 0.1);
-  constexpr int kTrials = 2000;
-  std::int64_t rejections = 0;
-  std::vector<double> v(8);
-  for (int t = 0; t < kTrials; ++t) {
-    for (double& x : v) {
-      x = normal(rng);
-    }
-    rejections += mean_test(v, -1.0, 0.05).passed ? 0 : 1;
-  }
-  EXPECT_TRUE(RateConsistent(rejections, kTrials, 0.05));
+  EXPECT_TRUE(HoldsLevelOnNormalSamples(
+      556, -1.0, 0.1, 8, [](const std::vector<double>& v) { return mean_test(v, -1.0, 0.05); }));
 }
 
 TEST(MeanKnownVarianceTest, ClosedFormAndFalseAlarmRate) {
@@ -370,16 +354,9 @@ TEST(MeanKnownVarianceTest, ClosedFormAndFalseAlarmRate) {
   EXPECT_FALSE(r.passed);
   EXPECT_NEAR(r.upper, 1.959963984540054, 1e-9);
   EXPECT_TRUE(std::isnan(r.dof));  // normal reference: no degrees of freedom
-  std::mt19937_64 rng(557);
-  std::normal_distribution<double> normal(-1.0, 0.1);
-  constexpr int kTrials = 2000;
-  std::int64_t rejections = 0;
-  std::vector<double> s(8);
-  for (int t = 0; t < kTrials; ++t) {
-    for (double& x : s) x = normal(rng);
-    rejections += mean_known_variance_test(s, -1.0, 0.01, 0.05).passed ? 0 : 1;
-  }
-  EXPECT_TRUE(RateConsistent(rejections, kTrials, 0.05));
+  EXPECT_TRUE(HoldsLevelOnNormalSamples(557, -1.0, 0.1, 8, [](const std::vector<double>& s) {
+    return mean_known_variance_test(s, -1.0, 0.01, 0.05);
+  }));
 }
 
 TEST(MeanKnownVarianceTest, AnExtremeRunRaisesTheStatisticInsteadOfHidingIt) {

@@ -1,16 +1,18 @@
 // checked_evidence (evidence_check.cpp): a report shows a verdict only as the verdict of the
 // data in its folder. Evidence that is stale, copied, or edited in any well-formed way is
 // refused; so is a campaign whose campaign.json no longer matches its run.json.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <string>
+#include <string_view>
 
 #include "cmkf/format/campaign_format.hpp"
 #include "cmkf/format/input_error.hpp"
+#include "cmkf/format/text_file.hpp"
 #include "cmkf/verification/evidence.hpp"
 #include "seed_synthetic.hpp"
 
@@ -23,12 +25,8 @@ using cmkf::verification::testing::seed_campaign;
 using cmkf::verification::testing::write_campaign;
 using nlohmann::json;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+// The file's bytes, read as the verifier reads its inputs.
+std::string slurp(const fs::path& p) { return cmkf::io::read_text_file(p.string()); }
 void spit(const fs::path& p, const std::string& text) {
   std::ofstream(p, std::ios::binary | std::ios::trunc) << text;
 }
@@ -47,7 +45,6 @@ void verify_into(const fs::path& dir, const cmkf::verification::VerifyOptions& o
   cmkf::verification::VerifyCommandOptions c;
   c.dir = dir.string();
   c.verify = o;
-  c.quiet = true;
   (void)cmkf::verification::run_verify(c);
 }
 
@@ -174,61 +171,59 @@ TEST_F(CheckedEvidence, ARequirementsFileNeedNotOutliveItsEvidence) {
   EXPECT_NE(refusal(dir_).find("other built-in requirements"), std::string::npos);
 }
 
+// One requirement in the requirements file's format, its `windows` on the requirement's 8th line.
+std::string requirement_toml(std::string_view id, std::string_view statement,
+                             std::string_view check, std::string_view applies_to,
+                             std::string_view windows) {
+  return fmt::format(
+      "[[requirement]]\nid = \"{}\"\nstatement = \"{}\"\nmethod = \"test\"\ncheck = \"{}\"\n"
+      "level = \"system\"\napplies_to = \"{}\"\nwindows = {}\n",
+      id, statement, check, applies_to, windows);
+}
+
+// A 20-run seed campaign verified against a requirements file of the test's own, written
+// beside the campaign's folder.
+class VerifyMessages : public cmkf::verification::testing::SeedCampaignTest {
+ protected:
+  cmkf::verification::VerifyOptions with_requirements(const fs::path& dir,
+                                                      const std::string& toml) {
+    const fs::path req = dir.string() + ".requirements.toml";
+    spit(req, toml);
+    remove_later(req);
+    cmkf::verification::VerifyOptions o;
+    o.requirements = req.string();
+    return o;
+  }
+};
+
 // A window that holds no whole block of blocks.csv is the requirements file's fault: located
 // at its `windows` line, not at blocks.csv.
-TEST(VerifyMessages, AWindowShorterThanABlockIsBlamedOnTheRequirementsFile) {
-  auto s = seed_campaign();
-  s.info.runs = 20;
-  const fs::path dir = write_campaign(s, "short_window");
-  const fs::path req = dir.string() + ".requirements.toml";
-  spit(req,
-       "alpha_family = 0.01\n"
-       "[[requirement]]\n"
-       "id = \"REQ-NIS-SHORT\"\n"
-       "statement = \"short\"\n"
-       "method = \"test\"\n"
-       "check = \"nis_window\"\n"
-       "level = \"system\"\n"
-       "applies_to = \"all\"\n"
-       "windows = [[600, 630]]\n");
-  cmkf::verification::VerifyOptions o;
-  o.requirements = req.string();
+TEST_F(VerifyMessages, AWindowShorterThanABlockIsBlamedOnTheRequirementsFile) {
+  const fs::path dir = write("short_window");
+  const auto o = with_requirements(
+      dir, "alpha_family = 0.01\n" +
+               requirement_toml("REQ-NIS-SHORT", "short", "nis_window", "all", "[[600, 630]]"));
   try {
     (void)cmkf::verification::verify_campaign(dir, o);
     ADD_FAILURE() << "a window shorter than a block was verified";
   } catch (const InputError& e) {
-    EXPECT_EQ(e.file(), req.string()) << e.what();
+    EXPECT_EQ(e.file(), o.requirements) << e.what();
     EXPECT_EQ(e.line(), 9) << e.what();
     EXPECT_NE(std::string(e.what()).find("holds no whole block"), std::string::npos) << e.what();
   }
-  fs::remove(req);
-  fs::remove_all(dir);
 }
 
 // A verdict that verified nothing says why, requirement by requirement: here a recording's
 // check on a campaign, not a campaign "shorter than every window".
-TEST(VerifyMessages, NothingVerifiedSaysWhy) {
-  auto s = seed_campaign();
-  s.info.runs = 20;
-  const fs::path dir = write_campaign(s, "nothing_verified");
-  const fs::path req = dir.string() + ".requirements.toml";
-  spit(req,
-       "[[requirement]]\n"
-       "id = \"REQ-SV-05\"\n"
-       "statement = \"halves agree\"\n"
-       "method = \"test\"\n"
-       "check = \"theta_stability\"\n"
-       "level = \"system\"\n"
-       "applies_to = \"adaptive\"\n"
-       "windows = [[0, 3600]]\n");
-  cmkf::verification::VerifyOptions o;
-  o.requirements = req.string();
+TEST_F(VerifyMessages, NothingVerifiedSaysWhy) {
+  const fs::path dir = write("nothing_verified");
+  const auto o = with_requirements(
+      dir,
+      requirement_toml("REQ-SV-05", "halves agree", "theta_stability", "adaptive", "[[0, 3600]]"));
   const auto ev = cmkf::verification::verify_campaign(dir, o);
   EXPECT_FALSE(ev.pass);
   EXPECT_NE(ev.message.find("a recording's check"), std::string::npos) << ev.message;
   EXPECT_EQ(ev.message.find("shorter than every"), std::string::npos) << ev.message;
-  fs::remove(req);
-  fs::remove_all(dir);
 }
 
 }  // namespace

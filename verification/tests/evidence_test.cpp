@@ -8,8 +8,10 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <initializer_list>
 #include <iterator>
 #include <limits>
+#include <ostream>
 
 #include "cmkf/covariance_matching.hpp"
 #include "cmkf/fisher.hpp"
@@ -21,6 +23,7 @@
 #include "cmkf/verification/evidence.hpp"
 #include "seed_synthetic.hpp"
 #include "synthetic_campaign.hpp"
+#include "verify_test_util.hpp"
 
 namespace {
 
@@ -28,6 +31,7 @@ namespace fs = std::filesystem;
 using cmkf::io::CheckResult;
 using cmkf::io::Evidence;
 using cmkf::verification::verify_campaign;
+using cmkf::verification::testing::expect_read_error;
 using cmkf::verification::testing::matrices;
 using cmkf::verification::testing::seed_campaign;
 using cmkf::verification::testing::seed_predicted_sd;
@@ -41,6 +45,19 @@ const CheckResult* find(const Evidence& e, const std::string& id) {
 }
 
 using cmkf::io::requirement_failed;
+
+// The check `id` is listed, not applicable, and its note gives every fragment of `why`.
+::testing::AssertionResult not_applicable(const Evidence& e, const std::string& id,
+                                          std::initializer_list<const char*> why = {}) {
+  const CheckResult* t = find(e, id);
+  if (t == nullptr) return ::testing::AssertionFailure() << id << " is not listed";
+  if (t->applicable) return ::testing::AssertionFailure() << id << " is applicable";
+  for (const char* w : why)
+    if (t->note.find(w) == std::string::npos)
+      return ::testing::AssertionFailure()
+             << id << ": note '" << t->note << "' lacks '" << w << "'";
+  return ::testing::AssertionSuccess();
+}
 
 int applicable(const Evidence& e) {
   int n = 0;
@@ -109,7 +126,7 @@ TEST(VerifySeed, NullCampaignPasses) {
 
 TEST(VerifySeed, MlSpreadIsJudgedAgainstTheCramerRaoBound) {
   // The synthetic estimates spread as the seed's estimator does (0.32 relative at 1 h): right
-  // for "seed", but 17 times the bound an efficient "ml" estimator must reach.
+  // for "cm", but 17 times the bound an efficient "ml" estimator must reach.
   const auto ev = verify(seed_campaign("ml"), "ml");
   EXPECT_FALSE(ev.pass);
   EXPECT_FALSE(find(ev, "REQ-SV-02.S_v_x")->passed);
@@ -147,59 +164,78 @@ TEST(VerifySeed, NoApplicableCheckIsNotAPass) {
   EXPECT_FALSE(ev.consistency.consistent_from.has_value());  // shorter than one window
 }
 
-TEST(VerifySeed, InflatedNeesFailsNamingTheRequirement) {
-  Synthetic s = seed_campaign();
-  s.nees_scale = 1.3;
-  const auto ev = verify(s, "nees");
-  EXPECT_FALSE(ev.pass);
-  EXPECT_TRUE(requirement_failed(ev, "REQ-NEES-01"));
-  EXPECT_FALSE(find(ev, "REQ-NEES-01.w1800-3600")->passed);
-  EXPECT_TRUE(find(ev, "REQ-NIS-01.w1800-3600")->passed);
-  EXPECT_FALSE(ev.consistency.consistent_from.has_value()) << ev.consistency.note;
-}
+// One departure from the null on the seed campaign and the verdict it must give: a fail, with
+// these requirements failed (`only`: and no other), none of `held`, these checks rejected and
+// these passed.
+struct SeedDeparture {
+  const char* name;
+  void (*depart)(Synthetic&);
+  std::vector<std::string> failed;
+  bool only = false;
+  std::vector<std::string> held, rejected_checks, passed_checks;
+  bool never_consistent = false;  ///< no window from which NEES and NIS stay on target
+};
 
-TEST(VerifySeed, InflatedNisFailsTheNisRequirementsOnly) {
-  // A filter whose R is too small: its innovations are larger than it predicts.
-  Synthetic s = seed_campaign();
-  s.nis_scale = 1.3;
-  const auto ev = verify(s, "nis");
-  EXPECT_FALSE(ev.pass);
-  EXPECT_TRUE(requirement_failed(ev, "REQ-NIS-01"));
-  EXPECT_TRUE(requirement_failed(ev, "REQ-NIS-02"));
-  EXPECT_FALSE(requirement_failed(ev, "REQ-NEES-01"));
-}
+const SeedDeparture kDepartures[] = {
+    {.name = "nees",
+     .depart = [](Synthetic& s) { s.nees_scale = 1.3; },
+     .failed = {"REQ-NEES-01"},
+     .rejected_checks = {"REQ-NEES-01.w1800-3600"},
+     .passed_checks = {"REQ-NIS-01.w1800-3600"},
+     .never_consistent = true},
+    // A filter whose R is too small: its innovations are larger than it predicts.
+    {.name = "nis",
+     .depart = [](Synthetic& s) { s.nis_scale = 1.3; },
+     .failed = {"REQ-NIS-01", "REQ-NIS-02"},
+     .held = {"REQ-NEES-01"}},
+    {.name = "bias",
+     .depart = [](Synthetic& s) { s.theta_bias = 0.2; },
+     .rejected_checks = {"REQ-SV-01.S_v_x", "REQ-SV-01.S_v_y"}},
+    // About 3.7 standard errors of a 200-run mean per check.
+    {.name = "white",
+     .depart = [](Synthetic& s) { s.rho_mean = 0.003; },
+     .failed = {"REQ-WHITE-01"},
+     .only = true},
+    // A per-run sd of sqrt(24/30000) = 0.028 gives a 200-run standard error of 0.002: 0.02 is
+    // about 10 standard errors per check.
+    {.name = "kurt",
+     .depart = [](Synthetic& s) { s.kurt_shift = 0.02; },
+     .failed = {"REQ-GAUSS-01"},
+     .only = true,
+     .rejected_checks = {"REQ-GAUSS-01.r_x", "REQ-GAUSS-01.v_x", "REQ-GAUSS-01.r_y",
+                         "REQ-GAUSS-01.v_y"}},
+};
 
-TEST(VerifySeed, BiasedEstimateFailsSv01) {
-  Synthetic s = seed_campaign();
-  s.theta_bias = 0.2;
-  const auto ev = verify(s, "bias");
-  EXPECT_FALSE(ev.pass);
-  EXPECT_FALSE(find(ev, "REQ-SV-01.S_v_x")->passed);
-  EXPECT_FALSE(find(ev, "REQ-SV-01.S_v_y")->passed);
-}
+// Named by the departure in test listings (not by its bytes).
+void PrintTo(const SeedDeparture& d, std::ostream* os) { *os << d.name; }
 
-TEST(VerifySeed, ColouredInnovationsFailWhiteness) {
-  Synthetic s = seed_campaign();
-  s.rho_mean = 0.003;  // about 3.7 standard errors of a 200-run mean per check
-  const auto ev = verify(s, "white");
-  EXPECT_FALSE(ev.pass);
-  EXPECT_EQ(ev.failed_requirements, std::vector<std::string>{"REQ-WHITE-01"});
-}
+class VerifySeedDeparture : public ::testing::TestWithParam<SeedDeparture> {};
 
-TEST(VerifySeed, HeavyTailedInnovationsFailKurtosisOnly) {
+TEST_P(VerifySeedDeparture, FailsNamingTheRequirement) {
+  const SeedDeparture& d = GetParam();
   Synthetic s = seed_campaign();
-  // A per-run sd of sqrt(24/30000) = 0.028 gives a 200-run standard error of 0.002: 0.02 is
-  // about 10 standard errors per check.
-  s.kurt_shift = 0.02;
-  const auto ev = verify(s, "kurt");
+  d.depart(s);
+  const auto ev = verify(s, d.name);
   EXPECT_FALSE(ev.pass);
-  EXPECT_EQ(ev.failed_requirements, std::vector<std::string>{"REQ-GAUSS-01"});
-  for (const char* j : {"r_x", "v_x", "r_y", "v_y"}) {
-    const auto* t = find(ev, std::string("REQ-GAUSS-01.") + j);
-    ASSERT_NE(t, nullptr) << j;
-    EXPECT_FALSE(t->passed) << j;
+  if (d.only) {
+    EXPECT_EQ(ev.failed_requirements, d.failed);
+  } else {
+    for (const auto& id : d.failed) EXPECT_TRUE(requirement_failed(ev, id)) << id;
+  }
+  for (const auto& id : d.held) EXPECT_FALSE(requirement_failed(ev, id)) << id;
+  for (const auto& [ids, passed] : {std::pair{&d.rejected_checks, false}, {&d.passed_checks, true}})
+    for (const auto& id : *ids) {
+      const auto* t = find(ev, id);
+      ASSERT_NE(t, nullptr) << id;
+      EXPECT_EQ(t->passed, passed) << id;
+    }
+  if (d.never_consistent) {
+    EXPECT_FALSE(ev.consistency.consistent_from.has_value()) << ev.consistency.note;
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(VerifySeed, VerifySeedDeparture, ::testing::ValuesIn(kDepartures),
+                         [](const auto& info) { return std::string(info.param.name); });
 
 TEST(VerifySeed, DivergedRunFailsEveryCheckItEntersWithPZero) {
   // One run of 200 goes non-finite at 1200 s (docs/math.md, "Divergent runs"): every check
@@ -235,10 +271,7 @@ TEST(VerifySeed, DivergedRunFailsEveryCheckItEntersWithPZero) {
 TEST(VerifySeed, FixedEstimatorMakesParameterChecksNotApplicable) {
   const auto ev = verify(seed_campaign("fixed"), "fixed");
   EXPECT_TRUE(ev.pass) << ev.message;
-  const auto* t = find(ev, "REQ-SV-01");
-  ASSERT_NE(t, nullptr);
-  EXPECT_FALSE(t->applicable);
-  EXPECT_NE(t->note.find("\"fixed\""), std::string::npos) << t->note;
+  EXPECT_TRUE(not_applicable(ev, "REQ-SV-01", {"\"fixed\""}));
   EXPECT_TRUE(std::isnan(ev.theta_predicted_std[0]));  // a fixed estimate has no spread theory
   EXPECT_EQ(ev.theta_final_std[0], 0.0);
 }
@@ -250,9 +283,7 @@ TEST(VerifySeed, ShortCampaignWindowsAreClippedOrNotApplicable) {
   s.info.checkpoints = {60, 300, 600, 1200};
   const auto ev = verify(s, "short");
   EXPECT_NE(find(ev, "REQ-NEES-01.w600-1200"), nullptr);
-  const auto* late = find(ev, "REQ-NEES-01.w1800-1200");
-  ASSERT_NE(late, nullptr);
-  EXPECT_FALSE(late->applicable);
+  EXPECT_TRUE(not_applicable(ev, "REQ-NEES-01.w1800-1200"));
 }
 
 // ---- integrity: missing data is an input error, never "not applicable" ---------------------
@@ -266,6 +297,13 @@ void expect_input_error(const fs::path& dir, const std::string& where) {
   }
 }
 
+// A spoiled file resealed (as a tool writing its own folder would): the records in
+// campaign.json match again, so the error is the parser's own.
+void expect_sealed_error(const fs::path& dir, const std::string& where) {
+  cmkf::io::seal_campaign_files(dir);
+  expect_input_error(dir, where);
+}
+
 // Keeps the first `lines` lines of a file.
 void truncate_lines(const fs::path& p, int lines) {
   std::ifstream in(p);
@@ -275,80 +313,62 @@ void truncate_lines(const fs::path& p, int lines) {
   std::ofstream(p) << text;
 }
 
-TEST(VerifyIntegrity, BadInputIsLocated) {
-  Synthetic s = seed_campaign();
-  s.info.runs = 20;
-  const auto dir = write_campaign(s, "bad");
+// The integrity tests write 20-run seed campaigns and spoil one of their files.
+class VerifyIntegrity : public cmkf::verification::testing::SeedCampaignTest {};
+
+TEST_F(VerifyIntegrity, BadInputIsLocated) {
+  const auto dir = write("bad");
   fs::remove(dir / "blocks.csv");
   expect_input_error(dir, "blocks.csv:0: missing: campaign.json records this data file");
   std::ofstream(dir / "blocks.csv") << "run,block,t_start,t_end\n0,0,0,60\n";
   expect_input_error(dir, "blocks.csv:0: 33 bytes, campaign.json records");
   // Resealed (as a tool writing its own folder would): the parser's own check is reached.
-  cmkf::io::seal_campaign_files(dir);
-  expect_input_error(dir, "blocks.csv:1: missing column");
+  expect_sealed_error(dir, "blocks.csv:1: missing column");
   std::ofstream(dir / "campaign.json") << "{\"runs\": 20,";
   expect_input_error(dir, "campaign.json:1: malformed JSON");
   std::ofstream(dir / "campaign.json") << R"({"format": "cmkf-campaign-1", "runs": 20})";
   expect_input_error(dir, std::string("campaign.json:0: not a campaign of format ") +
                               std::string(cmkf::io::kCampaignFormat));
-  fs::remove_all(dir);
 }
 
-TEST(VerifyIntegrity, TruncatedEnsembleIsAnInputError) {
-  Synthetic s = seed_campaign();
-  s.info.runs = 20;
-  const auto dir = write_campaign(s, "trunc");
+TEST_F(VerifyIntegrity, TruncatedEnsembleIsAnInputError) {
+  const auto dir = write("trunc");
   // Header plus rows t = 0 .. 1200 s: the checkpoints 1800 .. 3600 s have no row.
   truncate_lines(dir / "ensemble.csv", 1 + 21);
   expect_input_error(dir, "bytes, campaign.json records");  // cut after the campaign wrote it
   cmkf::io::seal_campaign_files(dir);  // a folder sealed short: the parser still refuses it
   expect_input_error(dir, "ensemble.csv:0: no row at the checkpoint t = 1800 s");
-  fs::remove_all(dir);
 }
 
-TEST(VerifyIntegrity, MissingCheckpointColumnIsAnInputError) {
-  Synthetic s = seed_campaign();
-  s.info.runs = 20;
-  const auto dir = write_campaign(s, "column");
+TEST_F(VerifyIntegrity, MissingCheckpointColumnIsAnInputError) {
+  const auto dir = write("column");
   // campaign.json announces a checkpoint that runs.csv does not hold.
   auto c = s.info;
   c.checkpoints.insert(c.checkpoints.end() - 1, 3300.0);
   cmkf::verification::testing::write_campaign_json(c, dir);
   expect_input_error(dir, "runs.csv:1: missing column 'theta_raw_S_v_x@3300'");
-  fs::remove_all(dir);
 }
 
-TEST(VerifyIntegrity, RunWithoutBlocksInAWindowIsAnInputError) {
-  Synthetic s = seed_campaign();
-  s.info.runs = 20;
-  const auto dir = write_campaign(s, "blocks");
+TEST_F(VerifyIntegrity, RunWithoutBlocksInAWindowIsAnInputError) {
+  const auto dir = write("blocks");
   // Drops the last run's blocks (60 per run).
   truncate_lines(dir / "blocks.csv", 1 + 19 * 60);
-  cmkf::io::seal_campaign_files(dir);
-  expect_input_error(dir, "blocks.csv:0: run 19 has no block inside [600, 1800] s");
-  fs::remove_all(dir);
+  expect_sealed_error(dir, "blocks.csv:0: run 19 has no block inside [600, 1800] s");
 }
 
-TEST(VerifyIntegrity, TooFewRunsOrRowsAreInputErrors) {
-  Synthetic s = seed_campaign();
-  s.info.runs = 20;
-  const auto dir = write_campaign(s, "rows");
+TEST_F(VerifyIntegrity, TooFewRunsOrRowsAreInputErrors) {
+  const auto dir = write("rows");
   truncate_lines(dir / "runs.csv", 1 + 19);
-  cmkf::io::seal_campaign_files(dir);
-  expect_input_error(dir, "runs.csv:0: 19 rows, campaign.json says 20 runs");
-  fs::remove_all(dir);
+  expect_sealed_error(dir, "runs.csv:0: 19 rows, campaign.json says 20 runs");
   s.info.runs = 1;
-  const auto one = write_campaign(s, "one");
+  const auto one = write("one");
   expect_input_error(one, "campaign.json:0: need at least 2 runs, got 1");
-  fs::remove_all(one);
 }
 
-TEST(VerifyIntegrity, UndefinedValueOfARunThatDidNotDivergeIsAnInputError) {
+TEST_F(VerifyIntegrity, UndefinedValueOfARunThatDidNotDivergeIsAnInputError) {
   // An empty cell is accepted only from a run whose NEES shows it diverged, and only from then
   // on: anywhere else it is missing data, located at its row.
-  Synthetic s = seed_campaign();
-  s.info.runs = 20;
-  const auto dir = write_campaign(s, "undefined");
+  const auto dir = write("undefined");
   const auto blank = [](const fs::path& d, const char* file, int line, int column) {
     std::ifstream in(d / file);
     std::vector<std::string> rows;
@@ -368,25 +388,20 @@ TEST(VerifyIntegrity, UndefinedValueOfARunThatDidNotDivergeIsAnInputError) {
   const auto kurt =
       static_cast<int>(std::find(header.begin(), header.end(), "kurt_r_x") - header.begin());
   blank(dir, "runs.csv", 5, kurt);  // run 3
-  cmkf::io::seal_campaign_files(dir);
-  expect_input_error(dir, "runs.csv:5: kurt_r_x is undefined");
-  fs::remove_all(dir);
+  expect_sealed_error(dir, "runs.csv:5: kurt_r_x is undefined");
   // Run 3 diverges at 1800 s; a NEES component of its block at 1200 s (before) is empty too.
   s.diverged_run = 3;
   s.diverged_at = 1800.0;
-  const auto d2 = write_campaign(s, "before");
+  const auto d2 = write("before");
   const int block20 = 1 + 3 * 60 + 20 + 1;  // the line of run 3's block 20 (1200 s)
   blank(d2, "blocks.csv", block20, 6);      // nees_comp_avg_r_x
-  cmkf::io::seal_campaign_files(d2);
-  expect_input_error(d2, "blocks.csv:202: nees_comp_avg_r_x is undefined");
-  fs::remove_all(d2);
+  expect_sealed_error(d2, "blocks.csv:202: nees_comp_avg_r_x is undefined");
   // An undefined NIS in a block with a measurement is itself a divergence (NEES defined).
   s.diverged_run = -1;
-  const auto d3 = write_campaign(s, "nis");
+  const auto d3 = write("nis");
   blank(d3, "blocks.csv", block20, 5);  // nis_avg
   cmkf::io::seal_campaign_files(d3);
   const Evidence ev = verify_campaign(d3);
-  fs::remove_all(d3);
   const auto* t = find(ev, "REQ-NIS-01.w600-1800");
   ASSERT_NE(t, nullptr);
   EXPECT_EQ(t->p_value, 0.0);
@@ -395,10 +410,8 @@ TEST(VerifyIntegrity, UndefinedValueOfARunThatDidNotDivergeIsAnInputError) {
   EXPECT_TRUE(find(ev, "REQ-NEES-01.w600-1800")->passed);
 }
 
-TEST(VerifyIntegrity, AlteredOrMissingDataFileIsRefused) {
-  Synthetic s = seed_campaign();
-  s.info.runs = 20;
-  const auto dir = write_campaign(s, "altered");
+TEST_F(VerifyIntegrity, AlteredOrMissingDataFileIsRefused) {
+  const auto dir = write("altered");
   ASSERT_NO_THROW((void)verify_campaign(dir));
   // One digit of ensemble.csv changed, same size: only the SHA-256 tells.
   std::string text;
@@ -415,7 +428,6 @@ TEST(VerifyIntegrity, AlteredOrMissingDataFileIsRefused) {
   cmkf::io::seal_campaign_files(dir);
   fs::remove(dir / "runs.csv");
   expect_input_error(dir, "runs.csv:0: missing: campaign.json records this data file");
-  fs::remove_all(dir);
 }
 
 // ---- a model of other sizes: 3 states, 2 measurements, 2 parameters, k = 2 -----------------
@@ -451,7 +463,7 @@ double toy_predicted_sd(double t, int i) {
       cmkf::asymptotic_theta_covariance(est.design_pseudo_inverse(), omega, samples)(i, i));
 }
 
-Synthetic toy_campaign(const std::string& estimator = "seed") {
+Synthetic toy_campaign(const std::string& estimator = "cm") {
   Synthetic s;
   auto& c = s.info;
   c.kind = "model";
@@ -516,11 +528,8 @@ TEST(VerifyModel, CheckpointBetweenMeasurementsHasNoNisTest) {
   s.info.checkpoints = {300, 600, 1201, 2400, 3600};
   s.ensemble_every = 1.0;
   const auto ev = verify(s, "toy_odd");
-  const auto* nis = find(ev, "REQ-NIS-02.t1201");
-  ASSERT_NE(nis, nullptr);
-  EXPECT_FALSE(nis->applicable);
-  EXPECT_NE(nis->note.find("no measurement at t = 1201 s (one every 2 steps)"), std::string::npos)
-      << nis->note;
+  EXPECT_TRUE(
+      not_applicable(ev, "REQ-NIS-02.t1201", {"no measurement at t = 1201 s (one every 2 steps)"}));
   EXPECT_TRUE(find(ev, "REQ-NEES-02.t1201")->applicable);
   EXPECT_TRUE(find(ev, "REQ-NIS-02.t2400")->applicable);
 }
@@ -542,13 +551,9 @@ TEST(VerifyModel, InflatedNeesAndNisFail) {
 TEST(VerifyModel, UserEstimatorHasNoSpreadPredictionButABound) {
   const auto ev = verify(toy_campaign("my_filter"), "toy_user");
   EXPECT_TRUE(ev.pass) << ev.message;
-  const auto* spread = find(ev, "REQ-SV-02.s_q");
-  ASSERT_NE(spread, nullptr);
-  EXPECT_FALSE(spread->applicable);
-  EXPECT_NE(spread->note.find("no asymptotic prediction for estimator my_filter"),
-            std::string::npos)
-      << spread->note;
-  EXPECT_NE(spread->note.find("Cramer-Rao bound sd"), std::string::npos) << spread->note;
+  EXPECT_TRUE(
+      not_applicable(ev, "REQ-SV-02.s_q",
+                     {"no asymptotic prediction for estimator my_filter", "Cramer-Rao bound sd"}));
   EXPECT_FALSE(find(ev, "REQ-SV-03.s_q")->applicable);
   EXPECT_TRUE(find(ev, "REQ-SV-01.s_q")->applicable);
   EXPECT_TRUE(find(ev, "REQ-SV-04.s_q")->applicable);
@@ -580,13 +585,9 @@ TEST(Requirements, BuiltinParsesAndErrorsAreLocated) {
   const fs::path p =
       fs::temp_directory_path() / ("cmkf_req_" + std::to_string(::getpid()) + ".toml");
   auto expect = [&](const std::string& text, const std::string& where) {
-    std::ofstream(p) << text;
-    try {
-      (void)cmkf::verification::load_requirements(p.string());
-      FAIL() << text;
-    } catch (const cmkf::io::InputError& e) {
-      EXPECT_NE(std::string(e.what()).find(where), std::string::npos) << e.what();
-    }
+    expect_read_error(p, text, where, [](const std::string& file) {
+      (void)cmkf::verification::load_requirements(file);
+    });
   };
   const std::string ok =
       "[[requirement]]\nid = \"A\"\nstatement = \"s\"\nmethod = \"test\"\n"

@@ -127,13 +127,10 @@ TEST(Holm, FamilyWiseRateUnderGlobalNull) {
   constexpr int kTrials = 2000;
   constexpr double kAlpha = 0.1;
   std::vector<double> p(kTests);
-  std::int64_t any = 0;
-  for (int t = 0; t < kTrials; ++t) {
-    for (double& v : p) {
-      v = uniform(rng);
-    }
-    any += holm_family(p, kAlpha).passed ? 0 : 1;
-  }
+  const std::int64_t any = testing::count_rejected(kTrials, [&] {
+    testing::draw_into(p, uniform, rng);
+    return !holm_family(p, kAlpha).passed;
+  });
   EXPECT_TRUE(RateConsistent(any, kTrials, 1.0 - std::pow(1.0 - kAlpha / kTests, kTests)));
 }
 

@@ -83,6 +83,16 @@ long xcount(const std::string& file, const std::string& expr) {
   return std::stol(xpath(file, "count(" + expr + ")"));
 }
 
+// "tests failures skipped": the counts of the testsuite named `name` in `file`.
+std::string suite_counts(const std::string& file, const std::string& name) {
+  std::string counts;
+  for (const char* count : {"tests", "failures", "skipped"}) {
+    if (!counts.empty()) counts += ' ';
+    counts += xpath(file, "string(//testsuite[@name='" + name + "']/@" + count + ")");
+  }
+  return counts;
+}
+
 ::testing::AssertionResult valid(const std::string& file) {
   const Shell r =
       shell(std::string("xmllint --noout --schema ") + quoted(CMKF_JUNIT_XSD) + " " + quoted(file));
@@ -133,15 +143,21 @@ io::Evidence evidence() {
   ev.tests[1].note = "runs 3 and 7 dominate";
   ev.message = "fail: 2 of 4 checks rejected";
   ev.runs = 20;
-  ev.estimator = "seed";
+  ev.estimator = "cm";
   ev.model = "seed";
   ev.model_kind = "seed";
   return ev;
 }
 
-TEST_F(JunitTest, CountsAreTheEvidencesPerSuiteAndInTotal) {
+// The evidence above as a JUnit source without a label or seed.
+JunitSource source() {
   JunitSource src;
   src.evidence = evidence();
+  return src;
+}
+
+TEST_F(JunitTest, CountsAreTheEvidencesPerSuiteAndInTotal) {
+  JunitSource src = source();
   src.seed = 42;
   const std::string f = save(junit_xml({src}));
   ASSERT_TRUE(valid(f));
@@ -151,12 +167,8 @@ TEST_F(JunitTest, CountsAreTheEvidencesPerSuiteAndInTotal) {
   EXPECT_EQ(xcount(f, "//testcase/skipped"), 1);
   EXPECT_EQ(xpath(f, "string(/testsuites/@tests)"), "5");
   EXPECT_EQ(xpath(f, "string(/testsuites/@failures)"), "2");
-  EXPECT_EQ(xpath(f, "string(//testsuite[@name='REQ-A']/@tests)"), "3");
-  EXPECT_EQ(xpath(f, "string(//testsuite[@name='REQ-A']/@failures)"), "1");
-  EXPECT_EQ(xpath(f, "string(//testsuite[@name='REQ-A']/@skipped)"), "1");
-  EXPECT_EQ(xpath(f, "string(//testsuite[@name='REQ-B']/@tests)"), "2");
-  EXPECT_EQ(xpath(f, "string(//testsuite[@name='REQ-B']/@failures)"), "1");
-  EXPECT_EQ(xpath(f, "string(//testsuite[@name='REQ-B']/@skipped)"), "0");
+  EXPECT_EQ(suite_counts(f, "REQ-A"), "3 1 1");
+  EXPECT_EQ(suite_counts(f, "REQ-B"), "2 1 0");
   // Each check once, under its requirement, in the evidence's order.
   EXPECT_EQ(xpath(f, "string(//testsuite[@name='REQ-A']/testcase[2]/@name)"), "REQ-A.w2");
   EXPECT_EQ(xpath(f, "string(//testcase[@name='REQ-B.x']/@classname)"), "REQ-B");
@@ -171,8 +183,7 @@ TEST_F(JunitTest, CountsAreTheEvidencesPerSuiteAndInTotal) {
 }
 
 TEST_F(JunitTest, AFailureCarriesStatisticRegionPValuesAndNote) {
-  JunitSource src;
-  src.evidence = evidence();
+  JunitSource src = source();
   const std::string f = save(junit_xml({src}));
   ASSERT_TRUE(valid(f));
   const std::string m = xpath(f, "string(//testcase[@name='REQ-A.w2']/failure/@message)");
@@ -191,8 +202,7 @@ TEST_F(JunitTest, AFailureCarriesStatisticRegionPValuesAndNote) {
 }
 
 TEST_F(JunitTest, HostileTextIsEscapedAndReadsBackIntact) {
-  JunitSource src;
-  src.evidence = evidence();
+  JunitSource src = source();
   const std::string markup = "a&b<c>d\"e'f]]>g&amp;";
   src.evidence.requirements[0].id = "REQ<&\"'>";
   for (auto& c : src.evidence.tests)
@@ -237,27 +247,24 @@ TEST_F(JunitTest, SeveralVerdictsAreOneFileWithASuitePerEstimatorAndRequirement)
   EXPECT_EQ(xpath(f, "string(/testsuites/@tests)"), "11");
   EXPECT_EQ(xpath(f, "string(/testsuites/@failures)"), "3");
   EXPECT_EQ(xcount(f, "//skipped"), 3);
-  EXPECT_EQ(xpath(f, "string(//testsuite[@name='ml/REQ-B']/@failures)"), "0");
-  EXPECT_EQ(xpath(f, "string(//testsuite[@name='ml/REQ-B']/@skipped)"), "1");
+  EXPECT_EQ(suite_counts(f, "ml/REQ-B"), "3 0 1");
   EXPECT_EQ(xpath(f, "string(//testsuite[@name='ml/REQ-B']/testcase[1]/@classname)"), "ml/REQ-B");
 }
 
 TEST_F(JunitTest, ACheckOfAnUnlistedRequirementStillHasASuite) {
-  JunitSource src;
-  src.evidence = evidence();
+  JunitSource src = source();
   src.evidence.tests.push_back(check("REQ-X.1", "REQ-X", true, false));
   src.evidence.requirements.push_back(requirement("REQ-EMPTY", "nis_window"));
   const std::string f = save(junit_xml({src}));
   ASSERT_TRUE(valid(f));
   EXPECT_EQ(xcount(f, "//testcase"), 6);
-  EXPECT_EQ(xpath(f, "string(//testsuite[@name='REQ-X']/@failures)"), "1");
-  EXPECT_EQ(xpath(f, "string(//testsuite[@name='REQ-EMPTY']/@tests)"), "0");
+  EXPECT_EQ(suite_counts(f, "REQ-X"), "1 1 0");
+  EXPECT_EQ(suite_counts(f, "REQ-EMPTY"), "0 0 0");
   EXPECT_EQ(xpath(f, "string(//testcase[@name='REQ-X.1']/failure/@type)"), "rejected");
 }
 
 TEST_F(JunitTest, WritesAtomicallyAndOverwritesAnEarlierFile) {
-  JunitSource src;
-  src.evidence = evidence();
+  JunitSource src = source();
   const std::string path = (dir_ / "out.xml").string();
   std::ofstream(path) << "stale";
   check_junit_path(path, dir_ / "campaign");

@@ -298,7 +298,7 @@ TEST(Detection, TTestKeepsItsSizeAndFollowsTheNonCentralT) {
   EXPECT_NEAR(t_test_detection(0.001, 10'000'000, 0.01), t_test_detection(0.001, 9'999'999, 0.01),
               1e-4);
   EXPECT_DOUBLE_EQ(t_test_detection(10.0, 100, 0.01), 1.0);
-  EXPECT_THROW((void)t_test_detection(0.1, 1, 0.01), std::invalid_argument);
+  EXPECT_THROW((void)t_test_detection(0.1, 1, 0.01), cmkf::Error);
 }
 
 TEST(Detection, ChiSquareAverageKeepsItsSizeUnderTheNull) {
@@ -327,7 +327,7 @@ TEST(Detection, NormalRectangleProbability) {
   EXPECT_NEAR(normal_rectangle_probability(one, Eigen::Vector2d(-1, -0.5), Eigen::Vector2d(1, 2)),
               Phi(1) - Phi(-0.5), 2e-3);
   EXPECT_THROW((void)normal_rectangle_probability(R, Eigen::Vector2d(1, 0), Eigen::Vector2d(0, 1)),
-               std::invalid_argument);
+               cmkf::Error);
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/verification/power.hpp"
+#include "verify_test_util.hpp"
 
 namespace {
 
@@ -94,13 +95,9 @@ TEST(Power, ThresholdsAreInterpolatedInLogMagnitude) {
 TEST(Power, ResultsFileIsValidated) {
   const auto p = std::filesystem::temp_directory_path() / ("cmkf_pw_" + std::to_string(::getpid()));
   auto expect = [&](const std::string& text, const std::string& where) {
-    std::ofstream(p) << text;
-    try {
-      (void)cmkf::verification::read_power_results(p.string());
-      FAIL() << text;
-    } catch (const cmkf::io::InputError& e) {
-      EXPECT_NE(std::string(e.what()).find(where), std::string::npos) << e.what();
-    }
+    cmkf::verification::testing::expect_read_error(p, text, where, [](const std::string& file) {
+      (void)cmkf::verification::read_power_results(file);
+    });
   };
   const std::string h = "class,magnitude,label,seed,runs,duration,failed\n";
   expect("class,x\n", ":1: wrong header");

@@ -193,7 +193,7 @@ TEST(RecordingVerify, MissingAlteredOrForeignFilesAreRefused) {
     EXPECT_NE(e.file().find("innovations.csv"), std::string::npos) << e.what();
   }
   write_folder(f.dir, 1200.0, {}, 5);
-  write_estimate_json(f.dir, {{"estimator", "seed"}});
+  write_estimate_json(f.dir, {{"estimator", "cm"}});
   EXPECT_THROW((void)cmkf::verification::verify_recording(f.dir), InputError);
   // A duration edited upward: the innovations no longer cover it (windows would fall empty).
   write_folder(f.dir, 1200.0, {}, 5);
@@ -219,7 +219,7 @@ TEST(RecordingVerify, MissingAlteredOrForeignFilesAreRefused) {
   {
     const auto path = f.dir / cmkf::io::files::kEstimateJson;
     nlohmann::json j = nlohmann::json::parse(std::ifstream(path));
-    j["estimator"] = "seed";
+    j["estimator"] = "cm";
     std::ofstream(path) << j.dump(2) << "\n";
   }
   try {
@@ -236,6 +236,25 @@ TEST(RecordingVerify, MissingAlteredOrForeignFilesAreRefused) {
 // Missing and edited fixes are counted in the evidence; the edited ones are those
 // innovations.csv marks, and estimate.json must say the same (docs/math.md, "Missing and
 // edited measurements").
+// estimate.json of format 2 named covariance matching "seed": still verified, its estimator read
+// as "cm" (format/include/cmkf/format/estimator_name.hpp); format 3 keeps every name as written.
+TEST(RecordingVerify, Format2IsReadWithTheCurrentEstimatorName) {
+  Folder f;
+  const nlohmann::json same{{"S_v", {1e-6, 1e-6}}, {"S_v_sd", {2e-8, 2e-8}}};
+  write_folder(f.dir, 1200.0, {}, 5, {{"split_t", 600.0}, {"first", same}, {"second", same}});
+  nlohmann::json j = nlohmann::json::parse(std::ifstream(f.dir / cmkf::io::files::kEstimateJson));
+  j["format"] = std::string(cmkf::io::kEstimateFormatOldEstimatorName);
+  j["estimator"] = "seed";
+  write_estimate_json(f.dir, j);
+  EXPECT_EQ(cmkf::verification::verify_recording(f.dir).estimator, "cm");
+  j["format"] = std::string(cmkf::io::kEstimateFormat);
+  write_estimate_json(f.dir, j);
+  EXPECT_EQ(cmkf::verification::verify_recording(f.dir).estimator, "seed");
+  j["format"] = "cmkf-estimate-1";
+  write_estimate_json(f.dir, j);
+  EXPECT_THROW((void)cmkf::verification::verify_recording(f.dir), InputError);
+}
+
 TEST(RecordingVerify, EditedAndMissingFixesAreCountedAndCrossChecked) {
   Folder f;
   write_folder(f.dir, 1200.0, {}, 8, nullptr, {2000, 7000}, 3);

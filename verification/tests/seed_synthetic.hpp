@@ -2,8 +2,13 @@
 // The seed scenario's layout as a synthetic campaign (synthetic_campaign.hpp) for the `cmkf
 // verify` tests: the seed model's matrices, its predicted sd of the raw estimate, 200 runs of
 // 1 h.
+#include <gtest/gtest.h>
+
 #include <cmath>
+#include <filesystem>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "cmkf/covariance_matching.hpp"
 #include "cmkf/fisher.hpp"
@@ -39,7 +44,7 @@ inline double seed_predicted_sd(double t) {
                                                      std::round(t / 0.1) - 1.0)(0, 0));
 }
 
-inline Synthetic seed_campaign(const std::string& estimator = "seed") {
+inline Synthetic seed_campaign(const std::string& estimator = "cm") {
   Synthetic s;
   auto& c = s.info;
   c.kind = "seed";
@@ -62,5 +67,26 @@ inline Synthetic seed_campaign(const std::string& estimator = "seed") {
   s.theta_sd = [](double t, int) { return seed_predicted_sd(t); };
   return s;
 }
+
+/// Tests on small seed campaigns: `s` is the seed's with 20 runs (few to write, enough for every
+/// check), and what write() and remove_later() name is removed when the test ends.
+class SeedCampaignTest : public ::testing::Test {
+ protected:
+  SeedCampaignTest() { s.info.runs = 20; }
+  ~SeedCampaignTest() override {
+    for (const auto& p : written_) std::filesystem::remove_all(p);
+  }
+  /// Writes `s` as the campaign folder `name`.
+  std::filesystem::path write(const std::string& name) {
+    written_.push_back(write_campaign(s, name));
+    return written_.back();
+  }
+  void remove_later(std::filesystem::path p) { written_.push_back(std::move(p)); }
+
+  Synthetic s = seed_campaign();
+
+ private:
+  std::vector<std::filesystem::path> written_;
+};
 
 }  // namespace cmkf::verification::testing

@@ -169,6 +169,14 @@ int count_rejections(int replications, PValue&& p_value) {
   return rejections;
 }
 
+// The test rejects at kAlpha in at least `min_rate` of kPowerReplications replications.
+template <class PValue>
+void expect_power(const std::string& what, double min_rate, PValue&& p_value) {
+  const int rejections = count_rejections(kPowerReplications, p_value);
+  report(what, rejections, kPowerReplications);
+  EXPECT_GE(rejections, min_rate * kPowerReplications) << what;
+}
+
 TEST(SingleRun, AutocorrelationMatchesDefinition) {
   constexpr int kLags = 4;
   const AutocorrelationResult r = innovation_autocorrelation(kShort, kLags);
@@ -336,28 +344,20 @@ TEST(SingleRun, NisWindowHoldsItsLevel) {
 
 TEST(SingleRun, LjungBoxDetectsAr1) {
   constexpr double kPhi = 0.2;
-  const int rejections = count_rejections(kPowerReplications, [&](int i) {
-    return ljung_box_test(ar1(201, i, kPhi), kLjungBoxLags).p_value;
-  });
-  report("ljung_box_power_ar1_0.2", rejections, kPowerReplications);
-  EXPECT_GE(rejections, 0.99 * kPowerReplications);
+  expect_power("ljung_box_power_ar1_0.2", 0.99,
+               [&](int i) { return ljung_box_test(ar1(201, i, kPhi), kLjungBoxLags).p_value; });
 }
 
 TEST(SingleRun, JarqueBeraDetectsStudentT5) {
   constexpr int kDof = 5;
-  const int rejections = count_rejections(
-      kPowerReplications, [&](int i) { return jarque_bera_test(student_t(202, i, kDof)).p_value; });
-  report("jarque_bera_power_t5", rejections, kPowerReplications);
-  EXPECT_GE(rejections, 0.90 * kPowerReplications);
+  expect_power("jarque_bera_power_t5", 0.90,
+               [&](int i) { return jarque_bera_test(student_t(202, i, kDof)).p_value; });
 }
 
 TEST(SingleRun, NisWindowDetectsScaleOf1_1) {
   constexpr double kScale = 1.1;
-  const int rejections = count_rejections(kPowerReplications, [&](int i) {
-    return nis_window_test(nis(203, i, kScale), kNisDim).p_value;
-  });
-  report("nis_window_power_scale_1.1", rejections, kPowerReplications);
-  EXPECT_GE(rejections, 0.90 * kPowerReplications);
+  expect_power("nis_window_power_scale_1.1", 0.90,
+               [&](int i) { return nis_window_test(nis(203, i, kScale), kNisDim).p_value; });
 }
 
 // ----- preconditions -----

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "cmkf/error.hpp"
 #include "cmkf/verification/statistics.hpp"
 
 namespace cmkf::verification::testing {
@@ -52,12 +53,12 @@ inline ::testing::AssertionResult RateAbove(std::int64_t events, std::int64_t tr
   return ::testing::AssertionFailure() << account;
 }
 
-/// Passes iff `call` throws std::invalid_argument whose message contains every fragment.
+/// Passes iff `call` throws cmkf::Error whose message contains every fragment.
 inline ::testing::AssertionResult ThrowsInvalid(const std::function<void()>& call,
                                                 std::initializer_list<std::string> fragments) {
   try {
     call();
-  } catch (const std::invalid_argument& e) {
+  } catch (const cmkf::Error& e) {
     const std::string what = e.what();
     for (const std::string& f : fragments) {
       if (what.find(f) == std::string::npos) {
@@ -71,6 +72,35 @@ inline ::testing::AssertionResult ThrowsInvalid(const std::function<void()>& cal
            << "threw a different exception type with message '" << e.what() << "'";
   }
   return ::testing::AssertionFailure() << "did not throw";
+}
+
+/// How many of `trials` simulated tests reject: `rejects()` simulates one and says whether it
+/// rejected.
+template <class Trial>
+std::int64_t count_rejected(int trials, Trial&& rejects) {
+  std::int64_t rejections = 0;
+  for (int t = 0; t < trials; ++t) {
+    rejections += rejects() ? 1 : 0;
+  }
+  return rejections;
+}
+
+/// Fills `v` with draws of `dist`, in order.
+template <class Distribution>
+void draw_into(std::vector<double>& v, Distribution& dist, std::mt19937_64& rng) {
+  for (double& x : v) {
+    x = dist(rng);
+  }
+}
+
+/// The average of `n` draws of `dist`, each multiplied by `scale` (a mis-scaled covariance).
+template <class Distribution>
+double mean_of_draws(std::mt19937_64& rng, Distribution& dist, int n, double scale = 1.0) {
+  double sum = 0.0;
+  for (int i = 0; i < n; ++i) {
+    sum += scale * dist(rng);
+  }
+  return sum / n;
 }
 
 /// NEES of `steps` consecutive error vectors of dimension `dof`, each component a stationary

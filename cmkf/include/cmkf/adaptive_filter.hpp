@@ -1,7 +1,7 @@
 #pragma once
 /// @file adaptive_filter.hpp
 /// The CMKF: a Kalman filter that propagates with the noise parameters in force from an
-/// on-line estimator (seed eq. (23) with Q_a replaced by its current admissible estimate).
+/// on-line estimator (paper eq. (23) with Q_a replaced by its current admissible estimate).
 #include <memory>
 
 #include "cmkf/kalman_filter.hpp"

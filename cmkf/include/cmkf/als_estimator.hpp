@@ -95,9 +95,7 @@ class PsdConstrainedQuadratic {
 template <int N, int M, int U>
 class AlsEstimator final : public NoiseEstimator<N, M, U> {
  public:
-  using Model = LtiModel<N, M, U>;
-  using typename NoiseEstimator<N, M, U>::MeasurementVector;
-  using typename NoiseEstimator<N, M, U>::InputVector;
+  CMKF_NOISE_ESTIMATOR_TYPES(N, M, U);
 
   /// @pre theta0 has model.parameters() entries, Q(theta0) definite on the range of
   ///      Q0 + sum Phi_i (theta0 > 0 suffices). @throws cmkf::Error.
@@ -121,12 +119,9 @@ class AlsEstimator final : public NoiseEstimator<N, M, U> {
     theta0_ = theta0;
     K_ = als_.gain;
     const int m = model.measurements();
-    sums_.assign(static_cast<std::size_t>(options.lags + 1), Covariance<M>::Zero(m, m));
-    history_.assign(static_cast<std::size_t>(std::max(options.lags, 1)), Vector<M>::Zero(m));
+    lag_sums_ = detail::LagProductSums<M>(options.lags, m);
     chat_ = VectorX::Zero(static_cast<Eigen::Index>(als_.moments.size()));
-    est_.theta = theta0;
-    est_.theta_latest =
-        VectorX::Constant(model.parameters(), std::numeric_limits<double>::quiet_NaN());
+    detail::start_estimate(est_, theta0);
     unconstrained_ = est_.theta_latest;
   }
 
@@ -151,12 +146,7 @@ class AlsEstimator final : public NoiseEstimator<N, M, U> {
     x_ = xp;
     x_.noalias() += K_ * y;
     const int L = options_.lags;
-    const std::int64_t k = innovations_;
-    sums_[0].noalias() += y * y.transpose();
-    for (int j = 1; j <= L && j <= k; ++j)
-      sums_[static_cast<std::size_t>(j)].noalias() +=
-          y * history_[static_cast<std::size_t>((k - j) % L)].transpose();
-    if (L > 0) history_[static_cast<std::size_t>(k % L)] = y;
+    lag_sums_.add(y);
     ++innovations_;
     est_.samples = innovations_;
     if (innovations_ > L && innovations_ % options_.solve_every == 0) solve();
@@ -170,8 +160,7 @@ class AlsEstimator final : public NoiseEstimator<N, M, U> {
     for (std::size_t r = 0; r < als_.moments.size(); ++r) {
       const LagMoment& mo = als_.moments[r];
       chat_(static_cast<Eigen::Index>(r)) =
-          sums_[static_cast<std::size_t>(mo.lag)](mo.row, mo.col) /
-          static_cast<double>(innovations_ - mo.lag);
+          lag_sums_.sum(mo.lag)(mo.row, mo.col) / static_cast<double>(innovations_ - mo.lag);
     }
     unconstrained_ = pinv_ * chat_ - offset_;
     VectorX theta = unconstrained_;
@@ -180,12 +169,7 @@ class AlsEstimator final : public NoiseEstimator<N, M, U> {
       ++constrained_solves_;
     }
     est_.theta_latest = theta;
-    est_.admissible = admissible_theta(dyn_, theta, Admissibility::PsdCovariance);
-    if (est_.admissible) {
-      est_.theta = theta;
-    } else {
-      ++est_.inadmissible_steps;
-    }
+    detail::record_raw_theta(est_, dyn_, Admissibility::PsdCovariance);
   }
 
   /// (A3) at the last solve (NaN before it).
@@ -211,8 +195,7 @@ class AlsEstimator final : public NoiseEstimator<N, M, U> {
   Gain<N, M> K_;
   Vector<N> x_;
   bool started_ = false;
-  std::vector<Covariance<M>> sums_;
-  std::vector<Vector<M>> history_;
+  detail::LagProductSums<M> lag_sums_;
   std::int64_t innovations_ = 0, constrained_solves_ = 0;
   NoiseEstimate est_;
 };

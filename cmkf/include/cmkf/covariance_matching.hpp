@@ -10,7 +10,8 @@
 /// @note docs/math.md, "The lag-0 moment model and covariance-matching least squares" and
 ///       "Admissibility"; the seed's eqs. (29)-(35) as corrected in "Corrections to the paper".
 /// The first Z is formed as soon as the window and one step are filled (z_0 .. z_l, u_0 ..
-/// u_{l-1}); every later step adds one. This exact convention is the one called "seed".
+/// u_{l-1}); every later step adds one. This exact convention is the estimator called "cm"
+/// (covariance matching; "seed" before, docs/cli.md, "Estimator names").
 /// A missing measurement (skip) breaks the window: the pseudo-state needs l consecutive fixes
 /// and Z_k two consecutive pseudo-states, so after a gap the next Z is formed once l + 1
 /// consecutive fixes are in again. Every Z formed has the distribution it has without gaps, so
@@ -43,9 +44,7 @@ struct CovarianceMatchingOptions {
 template <int N, int M, int U>
 class CovarianceMatchingEstimator final : public NoiseEstimator<N, M, U> {
  public:
-  using Model = LtiModel<N, M, U>;
-  using typename NoiseEstimator<N, M, U>::MeasurementVector;
-  using typename NoiseEstimator<N, M, U>::InputVector;
+  CMKF_NOISE_ESTIMATOR_TYPES(N, M, U);
   static constexpr int kVecSize = size_product(N, N);
 
   /// @pre theta0 has model.parameters() entries and is admissible under options.
@@ -77,13 +76,11 @@ class CovarianceMatchingEstimator final : public NoiseEstimator<N, M, U> {
     S_ = Covariance<N>::Zero(n, n);
     xbar_prev_ = Vector<N>::Zero(n);
     Z_last_ = Vector<N>::Zero(n);
-    est_.theta = theta0;
-    est_.theta_latest =
-        VectorX::Constant(model.parameters(), std::numeric_limits<double>::quiet_NaN());
+    detail::start_estimate(est_, theta0);
     CMKF_ENSURE(admissible(theta0), "initial theta is not admissible");
   }
 
-  std::string_view name() const override { return "seed"; }
+  std::string_view name() const override { return "cm"; }
 
   void start(const MeasurementVector& z0) override {
     CMKF_ENSURE(fixes_ == 0, "start() called twice");

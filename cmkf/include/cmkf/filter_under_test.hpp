@@ -38,7 +38,7 @@ struct FilterContext {
 class FilterUnderTest {
  public:
   virtual ~FilterUnderTest() = default;
-  /// Identifier recorded as the campaign's estimator ("seed", "ml", "fixed" or the user's).
+  /// Identifier recorded as the campaign's estimator ("cm", "ml", "fixed" or the user's).
   virtual std::string_view name() const = 0;
   virtual void start(const FilterContext& context) = 0;
   /// Propagates one base step with the known input u (size: the model's inputs, maybe 0).

@@ -111,14 +111,47 @@ GlsWeights gls_weights(const MovingAverageForm& ma, const LagMomentModel& mm, co
 
 namespace detail {
 void validate(const GlsOptions& o);
+
+/// Running lag products S_h = sum_k v_k v_{k-h}^T, h = 0..L, of a vector sequence (each from
+/// the (h + 1)-th vector on), with a ring of the last L vectors: the sums behind the sample
+/// moments Ghat(h) of gls (of the Z_k) and Chat_j of als (of the innovations y_k,
+/// als_estimator.hpp).
+template <int K>
+class LagProductSums {
+ public:
+  LagProductSums() = default;
+  /// L = lags >= 0 lags of vectors of `size` entries.
+  LagProductSums(int lags, int size)
+      : lags_(lags),
+        sums_(static_cast<std::size_t>(lags + 1), Covariance<K>::Zero(size, size)),
+        history_(static_cast<std::size_t>(std::max(lags, 1)), Vector<K>::Zero(size)) {}
+
+  void add(const Vector<K>& v) {
+    const std::int64_t k = count_;  // vectors before this one
+    sums_[0].noalias() += v * v.transpose();
+    for (int h = 1; h <= lags_ && h <= k; ++h)
+      sums_[static_cast<std::size_t>(h)].noalias() +=
+          v * history_[static_cast<std::size_t>((k - h) % lags_)].transpose();
+    if (lags_ > 0) history_[static_cast<std::size_t>(k % lags_)] = v;
+    ++count_;
+  }
+  /// S_h, the sum of count() - h products. @pre 0 <= h <= L.
+  const Covariance<K>& sum(int h) const { return sums_[static_cast<std::size_t>(h)]; }
+  std::int64_t count() const { return count_; }
+
+ private:
+  int lags_ = 0;
+  std::vector<Covariance<K>> sums_;
+  std::vector<Vector<K>> history_;
+  std::int64_t count_ = 0;
+};
+
 }  // namespace detail
 
 template <int N, int M, int U>
 class GlsEstimator final : public NoiseEstimator<N, M, U> {
  public:
-  using Model = LtiModel<N, M, U>;
-  using typename NoiseEstimator<N, M, U>::MeasurementVector;
-  using typename NoiseEstimator<N, M, U>::InputVector;
+  CMKF_NOISE_ESTIMATOR_TYPES(N, M, U);
 
   /// @pre theta0 has model.parameters() entries and is admissible.
   /// @throws cmkf::Error if the model is unobservable, the stacked design is rank-deficient
@@ -137,12 +170,9 @@ class GlsEstimator final : public NoiseEstimator<N, M, U> {
     mm_ = lag_moment_model(ma_, dyn_, options.lags);
     reweight(theta0);  // refuses an unidentifiable theta naming the rank
     const int n = model.states();
-    sums_.assign(static_cast<std::size_t>(options.lags + 1), Covariance<N>::Zero(n, n));
-    history_.assign(static_cast<std::size_t>(std::max(options.lags, 1)), Vector<N>::Zero(n));
+    lag_sums_ = detail::LagProductSums<N>(options.lags, n);
     mvec_ = VectorX::Zero((options.lags + 1) * n * n);
-    est_.theta = theta0;
-    est_.theta_latest =
-        VectorX::Constant(model.parameters(), std::numeric_limits<double>::quiet_NaN());
+    detail::start_estimate(est_, theta0);
     next_reweight_ = options.reweight_first;
   }
 
@@ -170,37 +200,23 @@ class GlsEstimator final : public NoiseEstimator<N, M, U> {
  private:
   void add(const Vector<N>& Z) {
     const int L = options_.lags;
-    const std::int64_t k = est_.samples;  // Z's before this one
-    sums_[0].noalias() += Z * Z.transpose();
-    for (int h = 1; h <= L && h <= k; ++h)
-      sums_[static_cast<std::size_t>(h)].noalias() += Z * lagged(h).transpose();
-    if (L > 0) history_[static_cast<std::size_t>(k % L)] = Z;
+    lag_sums_.add(Z);
     ++est_.samples;
     if (est_.samples <= L) return;  // every lag needs one product first
-    const auto nn = static_cast<Eigen::Index>(sums_[0].size());
+    const auto nn = static_cast<Eigen::Index>(lag_sums_.sum(0).size());
     for (int h = 0; h <= L; ++h)
       mvec_.segment(h * nn, nn) =
-          sums_[static_cast<std::size_t>(h)].reshaped() / static_cast<double>(est_.samples - h);
+          lag_sums_.sum(h).reshaped() / static_cast<double>(est_.samples - h);
     if (est_.samples >= next_reweight_) {
       reweight(est_.theta);
       next_reweight_ = std::min(2 * est_.samples, est_.samples + options_.reweight_every);
     }
     est_.theta_latest.noalias() = weights_.gain * mvec_;
     est_.theta_latest -= offset_;
-    est_.admissible = admissible_theta(dyn_, est_.theta_latest, options_.admissibility);
-    if (est_.admissible) {
-      est_.theta = est_.theta_latest;
-    } else {
-      ++est_.inadmissible_steps;
-    }
+    detail::record_raw_theta(est_, dyn_, options_.admissibility);
     const double K = static_cast<double>(est_.samples);
     for (int i = 0; i < est_.theta.size(); ++i)
       est_.theta_sd(i) = std::sqrt(weights_.covariance(i, i) / K) / std::abs(est_.theta(i));
-  }
-  // Z_{k-h} for the newest k, h = 1..L (before the newest is stored).
-  const Vector<N>& lagged(int h) const {
-    const int L = options_.lags;
-    return history_[static_cast<std::size_t>((est_.samples - h) % L)];
   }
   void reweight(const VectorX& theta) {
     weights_ = gls_weights(ma_, mm_, dyn_.Q(theta), dyn_.R(), options_);
@@ -216,8 +232,7 @@ class GlsEstimator final : public NoiseEstimator<N, M, U> {
   LagMomentModel mm_;
   GlsWeights weights_;
   VectorX offset_, mvec_;
-  std::vector<Covariance<N>> sums_;
-  std::vector<Vector<N>> history_;
+  detail::LagProductSums<N> lag_sums_;
   std::int64_t next_reweight_ = 0;
   int reweights_ = 0;
   NoiseEstimate est_;

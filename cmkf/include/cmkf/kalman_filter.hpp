@@ -1,7 +1,7 @@
 #pragma once
 /// @file kalman_filter.hpp
 /// Linear Kalman filter with Joseph-form update and Cholesky solves (no explicit inverse).
-/// @note Propagation: seed eqs. (17) and (23). Update: seed eqs. (24), (25), (27).
+/// @note Propagation: paper eqs. (17) and (23). Update: paper eqs. (24), (25), (27).
 #include <Eigen/Cholesky>
 #include <cmath>
 #include <limits>
@@ -11,7 +11,7 @@
 namespace cmkf {
 
 enum class UpdateForm {
-  Joseph,    ///< P = (I-KH) P (I-KH)^T + K R K^T: PSD for any gain (seed eq. 27)
+  Joseph,    ///< P = (I-KH) P (I-KH)^T + K R K^T: PSD for any gain (paper eq. 27)
   Standard,  ///< P = (I-KH) P: equal to Joseph at the optimal gain, kept for cross-checks
 };
 
@@ -179,7 +179,7 @@ class KalmanFilter {
     detail::ensure_symmetric_psd(P_, "initial covariance P0", true);
   }
 
-  /// x^- = F x + B u, P^- = F P F^T + Q. @note Seed eqs. (17), (23).
+  /// x^- = F x + B u, P^- = F P F^T + Q. @note Paper eqs. (17), (23).
   void predict(const Vector<U>& u, const StateCovariance& Q) {
     xt_.noalias() = model_.F() * x_;
     if constexpr (U == Dynamic) {
@@ -194,7 +194,7 @@ class KalmanFilter {
     detail::symmetrize_into(Pt_, P_);
   }
 
-  /// Measurement update with z; returns the innovation, S and NIS. @note Seed eqs. (24)-(27).
+  /// Measurement update with z; returns the innovation, S and NIS. @note Paper eqs. (24)-(27).
   /// @throws cmkf::Error if S is not positive definite.
   const Innovation<M>& update(const Vector<M>& z) {
     const auto& H = model_.H();

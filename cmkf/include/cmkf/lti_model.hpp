@@ -6,7 +6,7 @@
 ///     Cov(xi) = Q0 + sum_i theta_i Phi_i,  Cov(eta) = R.
 ///
 /// @note docs/math.md, "The generic LTI form". For the seed model F is the
-///       filter transition Fh (seed eq. 17), B = Gh and u the measured delta-v.
+///       filter transition Fh (paper eq. 17), B = Gh and u the measured delta-v.
 #include <Eigen/Cholesky>
 #include <cmath>
 #include <string>
@@ -121,5 +121,10 @@ DynamicModel to_dynamic(const LtiModel<N, M, U>& m) {
   std::vector<MatrixX> phi(m.Phi().begin(), m.Phi().end());
   return DynamicModel(m.F(), m.B(), m.H(), m.Q0(), std::move(phi), m.R());
 }
+
+/// A PSD basis of all symmetric n x n matrices, n (n + 1) / 2 members: e_i e_i^T for
+/// i = 0..n-1, then (e_i + e_j)(e_i + e_j)^T for i < j in row order. With it Q(theta) is a full
+/// symmetric Q, the parameterisation of the example in docs/math.md, "Identifiability".
+std::vector<MatrixX> symmetric_psd_basis(int n);
 
 }  // namespace cmkf

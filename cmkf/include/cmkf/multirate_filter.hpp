@@ -2,7 +2,7 @@
 /// @file multirate_filter.hpp
 /// The library's own filter under test for any LTI model file: a Kalman filter at the base
 /// rate whose process noise Q(theta) uses the estimate in force, and an on-line noise
-/// estimator ("seed" covariance matching, "ml" maximum likelihood, "fixed", and the baselines
+/// estimator ("cm" covariance matching, "ml" maximum likelihood, "fixed", and the baselines
 /// "gls", "als", "sage_husa", "vb") that works on the
 /// LIFTED model, i.e. the system seen at the measurement epochs (docs/math.md, "Multi-rate:
 /// the lifted system"; cmkf/lifting.hpp).
@@ -28,7 +28,7 @@
 /// xbar_j, follows exactly the recursion of the filter started at 0 on the shifted data (the
 /// gains depend on the data only through the innovations), so the innovations, all either
 /// estimator uses, are those of the filter started at x0. The others need no shift: the
-/// pseudo-state residual ("seed", "gls") cancels any free response, and ALS's fixed stable filter
+/// pseudo-state residual ("cm", "gls") cancels any free response, and ALS's fixed stable filter
 /// forgets its start.
 #include <cstdint>
 #include <optional>
@@ -52,7 +52,7 @@ namespace cmkf {
 
 struct MultirateFilterOptions {
   KalmanFilterOptions kalman;
-  CovarianceMatchingOptions covariance_matching;  ///< "seed"
+  CovarianceMatchingOptions covariance_matching;  ///< "cm"
   MlEstimatorOptions ml;                          ///< "ml"
   GlsOptions gls;                                 ///< "gls"
   AlsOptions als;                                 ///< "als"
@@ -60,8 +60,8 @@ struct MultirateFilterOptions {
   VbOptions vb;                                   ///< "vb"
 };
 
-/// Estimator names MultirateAdaptiveFilter accepts ("seed", "ml", "fixed", "gls", "als",
-/// "sage_husa", "vb"), in table order.
+/// Estimator names MultirateAdaptiveFilter accepts: estimator_names() of the estimator registry
+/// (cmkf/estimator_registry.hpp), in its order.
 const std::vector<std::string>& multirate_estimators();
 
 class MultirateAdaptiveFilter final : public FilterUnderTest {
@@ -117,7 +117,7 @@ class MultirateAdaptiveFilter final : public FilterUnderTest {
   DynamicModel lifted_;
   int k_ = 1;
   std::string estimator_name_;
-  std::size_t kind_ = 0;  ///< index into the estimator table
+  std::size_t kind_ = 0;  ///< index into estimator_registry()
   MultirateFilterOptions options_;
   // The estimator as constructed once (its setup: MA form, pseudo-inverse, ...) and the live
   // copy of the current run, reset by copy assignment (same sizes: no reallocation).

@@ -29,6 +29,10 @@ namespace detail {
 /// G is n x m and finite, P0 n x n symmetric PSD. @throws cmkf::Error naming the first failure.
 void ensure_own_filter_start(const DynamicModel& model, const VectorX& theta0, const MatrixX& G,
                              const MatrixX& P0, Admissibility rule);
+/// Takes the raw est.theta_latest (already stored) into est: admissible under `rule`, it becomes
+/// the estimate in force; otherwise the one in force is kept and the refusal counted
+/// (NoiseEstimate; docs/baselines.md).
+void record_raw_theta(NoiseEstimate& est, const DynamicModel& model, Admissibility rule);
 }  // namespace detail
 
 class NoiseBasisProjection {

@@ -12,7 +12,10 @@
 /// and edited measurements"). Estimators that cannot do this say so through
 /// handles_missing_measurements().
 #include <cstdint>
+#include <limits>
+#include <string>
 #include <string_view>
+#include <vector>
 
 #include "cmkf/lti_model.hpp"
 #include "cmkf/seed_sizes.hpp"
@@ -48,16 +51,49 @@ void ensure_input(const V& u, Eigen::Index inputs) {
   CMKF_ENSURE(u.size() == inputs && u.allFinite(), "input must have {} finite entries", inputs);
 }
 
+/// The names of a dispatch table of estimators (entries with a `name`: the estimator registry
+/// of `filter.estimator`, estimator_registry.cpp), in table order.
+template <typename Table>
+std::vector<std::string> entry_names(const Table& table) {
+  std::vector<std::string> names;
+  for (const auto& e : table) names.emplace_back(e.name);
+  return names;
+}
+
+/// The estimate before the first sample: theta0 in force, theta_latest NaN (NoiseEstimate).
+inline void start_estimate(NoiseEstimate& est, const VectorX& theta0) {
+  est.theta = theta0;
+  est.theta_latest = VectorX::Constant(theta0.size(), std::numeric_limits<double>::quiet_NaN());
+}
+
 }  // namespace detail
+
+/// The type names of NoiseEstimator<N, M, U> (the model an estimator is built on, the data it
+/// takes, the state and the covariances) in an estimator class template E<N, M, U> deriving
+/// from it: names of a dependent base are not found in a derived template without a
+/// using-declaration, so each estimator opens its public part with
+/// CMKF_NOISE_ESTIMATOR_TYPES(N, M, U); (in the manner of manif's MANIF_INHERIT_... macros).
+#define CMKF_NOISE_ESTIMATOR_TYPES(N, M, U)                          \
+  using typename ::cmkf::NoiseEstimator<N, M, U>::Model;             \
+  using typename ::cmkf::NoiseEstimator<N, M, U>::MeasurementVector; \
+  using typename ::cmkf::NoiseEstimator<N, M, U>::InputVector;       \
+  using typename ::cmkf::NoiseEstimator<N, M, U>::StateVector;       \
+  using typename ::cmkf::NoiseEstimator<N, M, U>::StateCovariance;   \
+  using typename ::cmkf::NoiseEstimator<N, M, U>::MeasurementCovariance
 
 template <int N, int M, int U>
 class NoiseEstimator {
  public:
-  using MeasurementVector = Vector<M>;
-  using InputVector = Vector<U>;
+  /// The model's vector and covariance types (lti_model.hpp).
+  using Model = LtiModel<N, M, U>;
+  using MeasurementVector = typename Model::MeasurementVector;
+  using InputVector = typename Model::InputVector;
+  using StateVector = typename Model::StateVector;
+  using StateCovariance = typename Model::StateCovariance;
+  using MeasurementCovariance = typename Model::MeasurementCovariance;
 
   virtual ~NoiseEstimator() = default;
-  /// Short identifier used in configuration and outputs ("seed", "fixed", ...).
+  /// Short identifier used in configuration and outputs ("cm", "fixed", ...).
   virtual std::string_view name() const = 0;
   virtual void start(const MeasurementVector& z0) = 0;
   virtual void update(const InputVector& u_prev, const MeasurementVector& z) = 0;
@@ -77,8 +113,7 @@ class NoiseEstimator {
 template <int N, int M, int U>
 class FixedEstimator final : public NoiseEstimator<N, M, U> {
  public:
-  using typename NoiseEstimator<N, M, U>::MeasurementVector;
-  using typename NoiseEstimator<N, M, U>::InputVector;
+  CMKF_NOISE_ESTIMATOR_TYPES(N, M, U);
 
   explicit FixedEstimator(VectorX theta) {
     CMKF_ENSURE(theta.size() > 0 && theta.allFinite(), "fixed theta must be finite, non-empty");

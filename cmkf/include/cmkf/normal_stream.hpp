@@ -14,6 +14,7 @@
 #include <cstring>
 #include <limits>
 
+#include "cmkf/det_math.hpp"
 #include "cmkf/error.hpp"
 #include "cmkf/random.hpp"
 
@@ -61,25 +62,7 @@ inline double polar_log(double x) {
   const bool small = m < 0.70710678118654752440;
   m = small ? m * 2.0 : m;
   const double dk = biased - (small ? 1023.0 : 1022.0);
-  constexpr double kLn2Hi = 6.93147180369123816490e-01;
-  constexpr double kLn2Lo = 1.90821492927058770002e-10;
-  const double f = m - 1.0;
-  const double s = f / (2.0 + f);
-  const double s2 = s * s;
-  double p = 2.0 / 23.0;
-  p = p * s2 + 2.0 / 21.0;
-  p = p * s2 + 2.0 / 19.0;
-  p = p * s2 + 2.0 / 17.0;
-  p = p * s2 + 2.0 / 15.0;
-  p = p * s2 + 2.0 / 13.0;
-  p = p * s2 + 2.0 / 11.0;
-  p = p * s2 + 2.0 / 9.0;
-  p = p * s2 + 2.0 / 7.0;
-  p = p * s2 + 2.0 / 5.0;
-  p = p * s2 + 2.0 / 3.0;
-  const double hfsq = 0.5 * f * f;
-  const double R = s2 * p;
-  return dk * kLn2Hi - ((hfsq - (s * (hfsq + R) + dk * kLn2Lo)) - f);
+  return det::detail::log_reduced(m - 1.0, dk);
 }
 
 }  // namespace detail

@@ -24,8 +24,7 @@
 #include <cmath>
 #include <limits>
 
-#include "cmkf/noise_basis.hpp"
-#include "cmkf/noise_estimator.hpp"
+#include "cmkf/own_filter_estimator.hpp"
 
 namespace cmkf {
 
@@ -35,118 +34,70 @@ struct SageHusaOptions {
 };
 
 template <int N, int M, int U>
-class SageHusaEstimator final : public NoiseEstimator<N, M, U> {
+class SageHusaEstimator final : public detail::OwnFilterEstimator<N, M, U> {
+  using Base = detail::OwnFilterEstimator<N, M, U>;
+
  public:
-  using Model = LtiModel<N, M, U>;
-  using typename NoiseEstimator<N, M, U>::MeasurementVector;
-  using typename NoiseEstimator<N, M, U>::InputVector;
-  using StateCovariance = Covariance<N>;
+  CMKF_NOISE_ESTIMATOR_TYPES(N, M, U);
 
   /// The internal filter starts at x_0 = G z_0 with covariance P0, and Q_0 = Q(theta0).
   /// @pre theta0 admissible; G n x m finite; P0 symmetric PSD; 0 < fading < 1.
   SageHusaEstimator(const Model& model, const VectorX& theta0, Matrix<N, M> G, StateCovariance P0,
                     const SageHusaOptions& options = {})
-      : model_(model),
-        dyn_(to_dynamic(model)),
-        basis_(dyn_),
-        options_(options),
-        G_(std::move(G)),
-        P_(std::move(P0)) {
+      : Base(model, std::move(G), std::move(P0)), options_(options) {
     CMKF_ENSURE(std::isfinite(options.fading) && options.fading > 0.0 && options.fading < 1.0,
                 "sage_husa fading factor must be in (0, 1), got {}", options.fading);
-    detail::ensure_own_filter_start(dyn_, theta0, G_, P_, options.admissibility);
-    const int n = model.states();
-    Q_ = model.Q(theta0);
-    x_ = Vector<N>::Zero(n);
-    I_ = StateCovariance::Identity(n, n);
-    est_.theta = theta0;
-    est_.theta_latest =
-        VectorX::Constant(model.parameters(), std::numeric_limits<double>::quiet_NaN());
+    this->start_filter(theta0, options.admissibility);
   }
 
   std::string_view name() const override { return "sage_husa"; }
 
-  void start(const MeasurementVector& z0) override {
-    CMKF_ENSURE(!started_, "start() called twice");
-    detail::ensure_fix(z0, model_.measurements());
-    x_ = G_ * z0;
-    started_ = true;
-  }
+  /// Q_k of (SH2), raw (possibly indefinite).
+  const StateCovariance& Q_estimate() const { return this->Q_; }
+  /// Steps at which Q_k was not PSD.
+  std::int64_t indefinite_steps() const { return indefinite_steps_; }
 
-  void update(const InputVector& u_prev, const MeasurementVector& z) override {
-    CMKF_ENSURE(started_, "update() before start()");
-    detail::ensure_input(u_prev, model_.inputs());
-    detail::ensure_fix(z, model_.measurements());
-    const auto& F = model_.F();
-    const auto& H = model_.H();
-    ++steps_;
-    x_ = F * x_ + model_.B() * u_prev;
-    const StateCovariance FPF = F * P_ * F.transpose();
-    const StateCovariance Pm = FPF + Q_;
+ private:
+  void step(const InputVector& u_prev, const MeasurementVector& z) override {
+    const auto& F = this->model_.F();
+    const auto& H = this->model_.H();
+    const auto& R = this->model_.R();
+    StateCovariance& P = this->P_;
+    StateCovariance& Q = this->Q_;
+    Vector<N>& x = this->x_;
+    NoiseEstimate& est = this->est_;
+    x = F * x + this->model_.B() * u_prev;
+    const StateCovariance FPF = F * P * F.transpose();
+    const StateCovariance Pm = FPF + Q;
     const Matrix<N, M> PHt = Pm * H.transpose();
-    const Covariance<M> S = H * PHt + model_.R();
+    const Covariance<M> S = H * PHt + R;
     const Eigen::LLT<Covariance<M>> llt(S);
     if (llt.info() != Eigen::Success || !Pm.allFinite()) {
-      P_ = 0.5 * (Pm + Pm.transpose());  // prediction only; Q kept (counted)
-      ++filter_failures_;
+      P = 0.5 * (Pm + Pm.transpose());  // prediction only; Q kept (counted)
+      ++this->filter_failures_;
       return;
     }
-    const Vector<M> nu = z - H * x_;
+    const Vector<M> nu = z - H * x;
     const Gain<N, M> K = llt.solve(PHt.transpose()).transpose();
-    x_ += K * nu;
-    const StateCovariance IKH = I_ - K * H;
-    P_ = IKH * Pm * IKH.transpose() + K * model_.R() * K.transpose();
-    P_ = 0.5 * (P_ + P_.transpose()).eval();
+    x += K * nu;
+    const StateCovariance IKH = this->I_ - K * H;
+    P = IKH * Pm * IKH.transpose() + K * R * K.transpose();
+    P = 0.5 * (P + P.transpose()).eval();
     // (SH1), (SH2) with k = steps_.
     bk_ *= options_.fading;  // b^k
     const double d = (1.0 - options_.fading) / (1.0 - bk_ * options_.fading);
     const Vector<N> Knu = K * nu;
-    Q_ = (1.0 - d) * Q_ + d * (Knu * Knu.transpose() + P_ - FPF);
-    Q_ = 0.5 * (Q_ + Q_.transpose()).eval();
-    if (!is_psd(Q_)) ++indefinite_steps_;
-    est_.theta_latest = basis_.theta(Q_);
-    ++est_.samples;
-    est_.admissible = admissible_theta(dyn_, est_.theta_latest, options_.admissibility);
-    if (est_.admissible) {
-      est_.theta = est_.theta_latest;
-    } else {
-      ++est_.inadmissible_steps;
-    }
+    Q = (1.0 - d) * Q + d * (Knu * Knu.transpose() + P - FPF);
+    Q = 0.5 * (Q + Q.transpose()).eval();
+    if (!is_psd(Q)) ++indefinite_steps_;
+    est.theta_latest = this->basis_.theta(Q);
+    ++est.samples;
+    detail::record_raw_theta(est, this->dyn_, options_.admissibility);
   }
 
-  const NoiseEstimate& estimate() const override { return est_; }
-
-  bool handles_missing_measurements() const override { return true; }
-  /// Prediction only with the Q_k in force; (SH1)-(SH2) take no step.
-  void skip(const InputVector& u_prev) override {
-    CMKF_ENSURE(started_, "skip() before start()");
-    detail::ensure_input(u_prev, model_.inputs());
-    x_ = model_.F() * x_ + model_.B() * u_prev;
-    const StateCovariance Pm = model_.F() * P_ * model_.F().transpose() + Q_;
-    P_ = 0.5 * (Pm + Pm.transpose());
-  }
-
-  /// Q_k of (SH2), raw (possibly indefinite).
-  const StateCovariance& Q_estimate() const { return Q_; }
-  /// Steps at which Q_k was not PSD.
-  std::int64_t indefinite_steps() const { return indefinite_steps_; }
-  /// Steps at which S_k was not positive definite (prediction only).
-  std::int64_t filter_failures() const { return filter_failures_; }
-  const Vector<N>& x() const { return x_; }
-  const StateCovariance& P() const { return P_; }
-
- private:
-  Model model_;
-  DynamicModel dyn_;
-  NoiseBasisProjection basis_;
   SageHusaOptions options_;
-  Matrix<N, M> G_;
-  StateCovariance P_, Q_, I_;
-  Vector<N> x_;
-  bool started_ = false;
   double bk_ = 1.0;
-  std::int64_t steps_ = 0, indefinite_steps_ = 0, filter_failures_ = 0;
-  NoiseEstimate est_;
+  std::int64_t indefinite_steps_ = 0;
 };
 
 CMKF_ESTIMATOR_INSTANCES(extern, SageHusaEstimator);

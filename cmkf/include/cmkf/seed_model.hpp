@@ -3,7 +3,7 @@
 /// The seed's two-axis planar accelerometer model, state [r_x v_x b_x r_y v_y b_y], input the
 /// measured delta-v [dv_x dv_y], fixes [r_x v_x r_y v_y]. Both axes identical in form and
 /// decoupled; theta = (S_vx, S_vy).
-/// @note docs/math.md, "The seed model and the Q_a correction"; seed eqs. (6), (7), (8), (17).
+/// @note docs/math.md, "The seed model and the Q_a correction"; paper eqs. (6), (7), (8), (17).
 #include <array>
 
 #include "cmkf/lti_model.hpp"
@@ -32,16 +32,16 @@ struct FilterParameters {
 /// @pre dt > 0, tau > 0, sigma_ss > 0, R_diag > 0, all finite. @throws cmkf::Error.
 void validate(const FilterParameters& p);
 
-/// Q_b = (1 - exp(-2T/tau)) sigma_ss^2. @note Seed eq. (7).
+/// Q_b = (1 - exp(-2T/tau)) sigma_ss^2. @note Paper eq. (7).
 double bias_noise_variance(double dt, double tau, double sigma_ss);
 
 /// Per-axis Q_a basis: [T^3/4 T^2/2 0; T^2/2 T 0; 0 0 0] (Note) or T^3/3 (Paper).
 /// @note docs/math.md, "The seed model and the Q_a correction".
 Covariance<3> qa_axis_basis(double dt, QaForm form);
 
-/// Filter transition Fh per axis: [1 T -T^2/2; 0 1 -T; 0 0 phi]. @note Seed eq. (17).
+/// Filter transition Fh per axis: [1 T -T^2/2; 0 1 -T; 0 0 phi]. @note Paper eq. (17).
 Transition<3> filter_axis_transition(double dt, double tau);
-/// Truth transition F per axis: [1 T 0; 0 1 0; 0 0 phi] = expm(A T). @note Seed eq. (6).
+/// Truth transition F per axis: [1 T 0; 0 1 0; 0 0 phi] = expm(A T). @note Paper eq. (6).
 Transition<3> truth_axis_transition(double dt, double tau);
 
 /// One axis' filter model (states [r v b], fixes [r v], input dv), theta = S_v of that axis.

@@ -5,9 +5,9 @@
 /// the delta-v output, white position/velocity fix noise.
 ///
 /// Per axis, step k -> k+1 (sample time T), with the acceleration a_k of the profile at t_k held
-/// over the step (seed eq. (6)):
+/// over the step (paper eq. (6)):
 ///     r_{k+1} = r_k + T v_k + T^2/2 a_k,  v_{k+1} = v_k + T a_k,  b_{k+1} = phi b_k + w_k,
-///     u_k = T a_k + T b_k + nu_k  (delta-v over [t_k, t_k + T), seed eq. (12)),
+///     u_k = T a_k + T b_k + nu_k  (delta-v over [t_k, t_k + T), paper eq. (12)),
 ///     z_k = [r_k; v_k] + eta_k,
 /// w_k ~ N(0, (1 - phi^2) sigma_ss^2), nu_k ~ N(0, S_v T), eta_k ~ N(0, diag(R_r, R_v)),
 /// b_0 ~ N(0, sigma_ss^2) (stationary). Profile: r(0) = (radius, 0), v(0) = (0, radius w),

@@ -70,9 +70,9 @@ class SizedKalmanFilter {
 
   /// Restart at (x0, P0) without rebuilding the model. @pre as for the constructor.
   void reset(const VectorX& x0, const MatrixX& P0) { core_->reset(x0, P0); }
-  /// x^- = F x + B u, P^- = F P F^T + Q. @note Seed eqs. (17), (23).
+  /// x^- = F x + B u, P^- = F P F^T + Q. @note Paper eqs. (17), (23).
   void predict(const VectorX& u, const MatrixX& Q) { core_->predict(u, Q); }
-  /// Joseph-form update with z. @note Seed eqs. (24)-(27).
+  /// Joseph-form update with z. @note Paper eqs. (24)-(27).
   /// @throws cmkf::Error if S is not positive definite.
   const Innovation<Dynamic>& update(const VectorX& z) {
     core_->update(z);

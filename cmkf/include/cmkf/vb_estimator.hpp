@@ -39,8 +39,7 @@
 #include <cmath>
 #include <limits>
 
-#include "cmkf/noise_basis.hpp"
-#include "cmkf/noise_estimator.hpp"
+#include "cmkf/own_filter_estimator.hpp"
 
 namespace cmkf {
 
@@ -56,68 +55,56 @@ void validate(const VbOptions& o);
 }  // namespace detail
 
 template <int N, int M, int U>
-class VbEstimator final : public NoiseEstimator<N, M, U> {
+class VbEstimator final : public detail::OwnFilterEstimator<N, M, U> {
+  using Base = detail::OwnFilterEstimator<N, M, U>;
+
  public:
-  using Model = LtiModel<N, M, U>;
-  using typename NoiseEstimator<N, M, U>::MeasurementVector;
-  using typename NoiseEstimator<N, M, U>::InputVector;
-  using StateCovariance = Covariance<N>;
-  using MeasurementCovariance = Covariance<M>;
+  CMKF_NOISE_ESTIMATOR_TYPES(N, M, U);
 
   /// Its filter starts at x_0 = G z_0 with covariance P0.
   /// @pre theta0 admissible; G n x m finite; P0 symmetric PSD. @throws cmkf::Error.
   VbEstimator(const Model& model, const VectorX& theta0, Matrix<N, M> G, StateCovariance P0,
               const VbOptions& options = {})
-      : model_(model),
-        dyn_(to_dynamic(model)),
-        basis_(dyn_),
-        options_(options),
-        G_(std::move(G)),
-        P_(std::move(P0)) {
+      : Base(model, std::move(G), std::move(P0)), options_(options) {
     detail::validate(options);
-    detail::ensure_own_filter_start(dyn_, theta0, G_, P_, options.admissibility);
+    this->start_filter(theta0, options.admissibility);
     const int n = model.states(), m = model.measurements();
-    Qn_ = model.Q(theta0);
-    x_ = Vector<N>::Zero(n);
-    I_ = StateCovariance::Identity(n, n);
     u_ = static_cast<double>(m) + 1.0 + options.tau;
     U_ = options.tau * model.R();
     Qsum_ = StateCovariance::Zero(n, n);
     Qmean_ = Qsum_;
     Rsum_ = MeasurementCovariance::Zero(m, m);
-    est_.theta = theta0;
-    est_.theta_latest =
-        VectorX::Constant(model.parameters(), std::numeric_limits<double>::quiet_NaN());
-    est_.R = model.R();
+    this->est_.R = model.R();
   }
 
   std::string_view name() const override { return "vb"; }
 
-  void start(const MeasurementVector& z0) override {
-    CMKF_ENSURE(!started_, "start() called twice");
-    detail::ensure_fix(z0, model_.measurements());
-    x_ = G_ * z0;
-    started_ = true;
+  /// The running mean of Qhat_k (theta_latest is its basis fit).
+  const StateCovariance& Q_mean() const { return Qmean_; }
+  /// The running mean of R_k over the steps so far.
+  MeasurementCovariance R_mean() const {
+    return this->est_.samples > 0
+               ? MeasurementCovariance(Rsum_ / static_cast<double>(this->est_.samples))
+               : MeasurementCovariance(this->model_.R());
   }
 
-  void update(const InputVector& u_prev, const MeasurementVector& z) override {
-    CMKF_ENSURE(started_, "update() before start()");
-    detail::ensure_input(u_prev, model_.inputs());
-    detail::ensure_fix(z, model_.measurements());
-    const auto& F = model_.F();
-    const auto& H = model_.H();
-    const double m = model_.measurements();
-    ++steps_;
-    const Vector<N> xp = F * x_ + model_.B() * u_prev;
-    const StateCovariance FPF = F * P_ * F.transpose();
-    const StateCovariance T_prior = options_.tau * (FPF + Qn_);
+ private:
+  void step(const InputVector& u_prev, const MeasurementVector& z) override {
+    const auto& F = this->model_.F();
+    const auto& H = this->model_.H();
+    const StateCovariance& Qn = this->Q_;  // the nominal Q~
+    NoiseEstimate& est = this->est_;
+    const double m = this->model_.measurements();
+    const Vector<N> xp = F * this->x_ + this->model_.B() * u_prev;
+    const StateCovariance FPF = F * this->P_ * F.transpose();
+    const StateCovariance T_prior = options_.tau * (FPF + Qn);
     // (V1): t_k - n - 1 = tau + 1.
     const double t_dof = options_.tau + 1.0;
     const double u_k = options_.rho * (u_ - m - 1.0) + m + 2.0;
     const MeasurementCovariance U_prior = options_.rho * U_;
     Vector<N> xi = xp;
-    StateCovariance Pi = FPF + Qn_, Pk = Pi;
-    MeasurementCovariance Uk = U_prior, Rk = model_.R();
+    StateCovariance Pi = FPF + Qn, Pk = Pi;
+    MeasurementCovariance Uk = U_prior, Rk = this->model_.R();
     const Vector<M> nu = z - H * xp;
     for (int i = 0; i < options_.iterations; ++i) {
       // (V2)
@@ -131,76 +118,37 @@ class VbEstimator final : public NoiseEstimator<N, M, U> {
       const Eigen::LLT<MeasurementCovariance> llt(S);
       if (llt.info() != Eigen::Success || !Pk.allFinite() || !Rk.allFinite()) {
         // Prediction only; the posteriors kept (counted).
-        x_ = xp;
-        P_ = 0.5 * (FPF + Qn_ + (FPF + Qn_).transpose());
-        ++filter_failures_;
+        this->x_ = xp;
+        this->P_ = 0.5 * (FPF + Qn + (FPF + Qn).transpose());
+        ++this->filter_failures_;
         return;
       }
       const Gain<N, M> K = llt.solve(PHt.transpose()).transpose();
       xi = xp + K * nu;
-      const StateCovariance IKH = I_ - K * H;
+      const StateCovariance IKH = this->I_ - K * H;
       Pi = IKH * Pk * IKH.transpose() + K * Rk * K.transpose();
       Pi = 0.5 * (Pi + Pi.transpose()).eval();
     }
-    x_ = xi;
-    P_ = Pi;
+    this->x_ = xi;
+    this->P_ = Pi;
     u_ = u_k;
     U_ = 0.5 * (Uk + Uk.transpose());
     // theta from the running mean of Qhat_k = P_k|k-1 - F P_{k-1} F^T.
     Qsum_ += Pk - FPF;
     Rsum_ += Rk;
-    ++est_.samples;
-    const double count = static_cast<double>(est_.samples);
+    ++est.samples;
+    const double count = static_cast<double>(est.samples);
     Qmean_ = Qsum_ / count;
     Qmean_ = 0.5 * (Qmean_ + Qmean_.transpose()).eval();
-    est_.R = 0.5 * (Rk + Rk.transpose());
-    est_.theta_latest = basis_.theta(Qmean_);
-    est_.admissible = admissible_theta(dyn_, est_.theta_latest, options_.admissibility);
-    if (est_.admissible) {
-      est_.theta = est_.theta_latest;
-    } else {
-      ++est_.inadmissible_steps;
-    }
+    est.R = 0.5 * (Rk + Rk.transpose());
+    est.theta_latest = this->basis_.theta(Qmean_);
+    detail::record_raw_theta(est, this->dyn_, options_.admissibility);
   }
 
-  const NoiseEstimate& estimate() const override { return est_; }
-
-  bool handles_missing_measurements() const override { return true; }
-  /// Prediction only (as when S is not positive definite): the posteriors of P and R and the
-  /// running means take no step.
-  void skip(const InputVector& u_prev) override {
-    CMKF_ENSURE(started_, "skip() before start()");
-    detail::ensure_input(u_prev, model_.inputs());
-    x_ = model_.F() * x_ + model_.B() * u_prev;
-    const StateCovariance Pm = model_.F() * P_ * model_.F().transpose() + Qn_;
-    P_ = 0.5 * (Pm + Pm.transpose());
-  }
-
-  /// The running mean of Qhat_k (theta_latest is its basis fit).
-  const StateCovariance& Q_mean() const { return Qmean_; }
-  /// The running mean of R_k over the steps so far.
-  MeasurementCovariance R_mean() const {
-    return est_.samples > 0 ? MeasurementCovariance(Rsum_ / static_cast<double>(est_.samples))
-                            : MeasurementCovariance(model_.R());
-  }
-  /// Steps at which H P H^T + R was not positive definite (prediction only).
-  std::int64_t filter_failures() const { return filter_failures_; }
-  const Vector<N>& x() const { return x_; }
-  const StateCovariance& P() const { return P_; }
-
- private:
-  Model model_;
-  DynamicModel dyn_;
-  NoiseBasisProjection basis_;
   VbOptions options_;
-  Matrix<N, M> G_;
-  StateCovariance P_, Qn_, I_, Qsum_, Qmean_;
+  StateCovariance Qsum_, Qmean_;
   MeasurementCovariance U_, Rsum_;
-  Vector<N> x_;
   double u_ = 0.0;
-  bool started_ = false;
-  std::int64_t steps_ = 0, filter_failures_ = 0;
-  NoiseEstimate est_;
 };
 
 CMKF_ESTIMATOR_INSTANCES(extern, VbEstimator);

@@ -29,8 +29,12 @@ namespace cmkf::io {
 
 /// Format tag of campaign.json (2: generic model description and theta_* columns; 3: integrity
 /// records of the data files; 4: deterministic, the same bytes for the same configuration and
-/// build, with what differs from one execution to the next in run.json).
-inline constexpr std::string_view kCampaignFormat = "cmkf-campaign-4";
+/// build, with what differs from one execution to the next in run.json; 5: covariance matching
+/// recorded as "cm", estimator_name.hpp).
+inline constexpr std::string_view kCampaignFormat = "cmkf-campaign-5";
+/// The previous format, still read: format 5 but for covariance matching's old name "seed",
+/// which campaign_info_from_json reads as "cm" (in `model.estimator` and `config`).
+inline constexpr std::string_view kCampaignFormatOldEstimatorName = "cmkf-campaign-4";
 /// Format tag of run.json: one execution's record (host, start and end times, command,
 /// throughput, the shards merged), tied to its campaign.json by that file's SHA-256.
 inline constexpr std::string_view kRunFormat = "cmkf-run-1";
@@ -141,7 +145,7 @@ struct CampaignInfo {
   int measure_every = 1;      ///< a measurement every k-th base step
   std::int64_t runs = 0;      ///< runs in the outputs
   std::uint64_t seed = 0;     ///< campaign seed
-  std::string estimator;      ///< "seed", "ml", "fixed", or a user filter's name
+  std::string estimator;      ///< "cm", "ml", "fixed", another built-in, or a user filter's name
   bool adaptive = true;       ///< the filter estimates theta (false for "fixed")
   std::vector<double> checkpoints;  ///< s, the times of the theta columns of runs.csv
   ModelMatrices truth;   ///< the model the truth was simulated from (the seed: its LTI form)

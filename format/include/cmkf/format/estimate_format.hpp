@@ -17,7 +17,11 @@
 
 namespace cmkf::io {
 
-inline constexpr std::string_view kEstimateFormat = "cmkf-estimate-2";
+/// Format tag of estimate.json (3: covariance matching recorded as "cm", estimator_name.hpp).
+inline constexpr std::string_view kEstimateFormat = "cmkf-estimate-3";
+/// The previous format, still read: format 3 but for covariance matching's old name "seed" in
+/// "estimator", which its readers (`cmkf verify`, `cmkf report`) read as "cm".
+inline constexpr std::string_view kEstimateFormatOldEstimatorName = "cmkf-estimate-2";
 
 namespace files {
 inline constexpr std::string_view kEstimateJson = "estimate.json";

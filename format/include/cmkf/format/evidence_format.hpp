@@ -17,8 +17,11 @@
 namespace cmkf::io {
 
 /// Format tag of evidence.json (2: per-parameter estimates and convergence; 3: the records of
-/// the data it judged and the requirements text it applied, so that a report can recompute it).
-inline constexpr std::string_view kEvidenceFormat = "cmkf-evidence-3";
+/// the data it judged and the requirements text it applied, so that a report can recompute it;
+/// 4: covariance matching recorded as "cm", estimator_name.hpp). Only this format is read: a
+/// report recomputes the evidence and requires these very bytes, so older evidence is made
+/// again by `cmkf verify` (which reads a campaign.json of format 4).
+inline constexpr std::string_view kEvidenceFormat = "cmkf-evidence-4";
 
 /// Figures a check result points to (`CheckResult::figure`): the ids of the report's figures
 /// that show the statistic, named here once for `cmkf verify` and `cmkf report`.

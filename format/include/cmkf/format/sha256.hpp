@@ -39,7 +39,7 @@ class Sha256 {
 std::string sha256_hex(std::string_view bytes);
 
 /// SHA-256 of a file's bytes as 64 lowercase hex digits.
-/// @throws std::runtime_error naming the file if it cannot be read.
+/// @throws io::InputError located at the file (`PATH:0: cannot open`, or `cannot read`).
 std::string sha256_file_hex(const std::filesystem::path& path);
 
 }  // namespace cmkf::io

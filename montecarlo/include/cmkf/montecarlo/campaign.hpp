@@ -25,19 +25,18 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "cmkf/filter_under_test.hpp"
 #include "cmkf/format/campaign_format.hpp"
+#include "cmkf/format/command_summary.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/montecarlo/scenario.hpp"
 
 namespace cmkf::mc {
-
-/// Exit code after SIGINT or SIGTERM: checkpoints are intact, --resume finishes the campaign.
-inline constexpr int kExitInterrupted = io::kExitStopped;
 
 /// A run of the seed kernel looks at CampaignOptions::stop every this many steps (a power of
 /// two; its steps take tens to hundreds of ns, so a stop lands within milliseconds at no cost).
@@ -78,6 +77,15 @@ enum class Engine {
   Reference,  ///< cmkf::AdaptiveKalmanFilter<6, 4, 2> with the 6-state estimator
 };
 
+/// Where a campaign's computation stands (CampaignOptions::progress).
+struct CampaignProgress {
+  std::int64_t runs_done = 0;         ///< runs checkpointed before this session plus those computed
+  std::int64_t runs_total = 0;        ///< runs this campaign (or shard) must have
+  double run_steps_per_second = 0.0;  ///< this session's
+  double seconds_left = 0.0;          ///< estimated; NaN until a run has ended
+  bool finished = false;              ///< the last call: the computation has ended
+};
+
 struct CampaignOptions {
   std::string scenario = "seed";  ///< "seed" or a TOML file
   std::vector<std::string> sets;  ///< --set KEY=VALUE overlays, in order
@@ -86,13 +94,15 @@ struct CampaignOptions {
   int threads = 1;
   std::string shard;      ///< "K/M", empty for the whole campaign
   bool resume = false;    ///< continue the campaign in `out` (or start it if there is none)
-  bool quiet = false;     ///< no summary line
-  bool progress = false;  ///< draw a progress line on stderr (the CLI: stderr is a TTY)
+  /// Called about every 250 ms while the runs are computed (rank 0), from a thread of the
+  /// campaign's own, and once more with `finished` set when they end: a front end's progress
+  /// line (the CLI draws one when stderr is a terminal). Empty: none.
+  std::function<void(const CampaignProgress&)> progress;
   std::string out;
   std::vector<std::string> command;  ///< argv, recorded in campaign.json
   /// Polled within each run (kStopPollSteps); when it becomes true the campaign
   /// stops, abandons the runs in progress, keeps every completed chunk, and returns
-  /// kExitInterrupted. From the folder's preparation to the end of the computation a stop is
+  /// io::Outcome::Stopped. From the folder's preparation to the end of the computation a stop is
   /// the campaign's (io::StopsTakenByWork): the caller sets this flag, then calls
   /// io::stop_on_signal (docs/robustness.md, "Signals").
   const std::atomic<bool>* stop = nullptr;
@@ -107,9 +117,16 @@ struct CampaignOptions {
   std::string filter_name;
 };
 
-/// Runs (or resumes) a campaign. Returns 0, or kExitInterrupted after `stop`.
+/// What a campaign did (its message: the throughput line, or that it was already complete).
+struct CampaignSummary : io::CommandSummary {
+  std::int64_t runs_computed = 0;     ///< in this process and session
+  double run_steps_per_second = 0.0;  ///< this session's, all threads and processes
+};
+
+/// Runs (or resumes) a campaign. Outcome Done, or Stopped after `stop` (its checkpoints intact:
+/// --resume finishes it). On an MPI rank other than 0 the summary is empty.
 /// @throws io::InputError for every user error (nothing that looks complete is left behind).
-int run_campaign(const CampaignOptions& o);
+CampaignSummary run_campaign(const CampaignOptions& o);
 
 /// What `cmkf plan` predicts from: the campaign of scenario `s` before it runs (its model's
 /// matrices, steps, checkpoints and whiteness window, the filter's P0 and its initial error's
@@ -124,13 +141,12 @@ struct MergeOptions {
   /// Continue a merge into `out` that was interrupted (kill -9), or find it complete: as a
   /// campaign's --resume; without it a folder holding any of a campaign's files is refused.
   bool resume = false;
-  bool quiet = false;
   std::vector<std::string> command;
 };
 
 /// Merges shards into the single-campaign outputs, byte-identical to one run.
 /// @throws io::InputError if the inputs have different configurations, overlap, or miss chunks.
-int run_merge(const MergeOptions& o);
+io::CommandSummary run_merge(const MergeOptions& o);
 
 /// One step of one run as the engine computes it (tools and tests). Indices: states r_x, v_x,
 /// b_x, r_y, v_y, b_y; w: fix components r_x, v_x, r_y, v_y.

@@ -1,12 +1,14 @@
 #pragma once
 /// @file commands.hpp
 /// The CLI's subcommands as functions (the `cmkf` executable is a thin CLI11 front end), so
-/// tests can run them in-process. Each returns the process exit code and throws io::InputError for
-/// bad input.
+/// tests can run them in-process. Each takes its Options, returns an io::CommandSummary (what it
+/// did, for the front end to print) and throws io::InputError for bad input.
 #include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "cmkf/format/command_summary.hpp"
 
 namespace cmkf::mc {
 
@@ -24,7 +26,7 @@ struct SimulateOptions {
   std::string out;
 };
 /// Writes DIR/imu.csv, DIR/fixes.csv, DIR/truth.csv and DIR/simulation.json.
-int run_simulate(const SimulateOptions& o);
+io::CommandSummary run_simulate(const SimulateOptions& o);
 
 struct EstimateOptions {
   std::string imu;
@@ -32,15 +34,14 @@ struct EstimateOptions {
   std::string config = "seed";  ///< "seed" (built-in defaults) or a TOML file
   std::vector<std::string> sets;
   std::string out;
-  bool quiet = false;
   /// The innovation gate (docs/cli.md, "Missing and edited fixes"): a fix whose NIS exceeds the
   /// chi-square(m) quantile 1 - gate is edited (0 < gate < 1); unset: no gate.
   std::optional<double> gate;
   std::vector<std::string> command;  ///< argv, recorded in run.json
 };
 /// Writes DIR/history.csv, innovations.csv, estimate.json and run.json (tied to estimate.json),
-/// and removes the evidence and report of earlier data in DIR; prints the final estimate
-/// unless quiet.
-int run_estimate(const EstimateOptions& o);
+/// and removes the evidence and report of earlier data in DIR. The summary's message is the final
+/// estimate and its standard error.
+io::CommandSummary run_estimate(const EstimateOptions& o);
 
 }  // namespace cmkf::mc

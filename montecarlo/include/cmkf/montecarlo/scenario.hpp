@@ -14,9 +14,10 @@
 ///   [truth]          S_v (2), sigma_ss (2), tau (2), R_diag (4), vrw_shape ("gaussian" |
 ///                    "student_t4"), fix_delay (steps, 0..1000): the last two inject faults
 ///   [truth.profile]  radius, period
-///   [filter]         S_v0 (2), sigma_ss (2), tau (2), R_diag (4), estimator ("seed" | "fixed" |
+///   [filter]         S_v0 (2), sigma_ss (2), tau (2), R_diag (4), estimator ("cm" | "fixed" |
 ///                    "ml" | "gls" | "als" | "sage_husa" | "vb", or an array of them for a
-///                    paired comparison), qa_form ("note" | "paper"); the baselines' settings
+///                    paired comparison; "seed", the old name of "cm", is read as "cm" with a
+///                    note: Scenario::notes), qa_form ("note" | "paper"); the baselines' settings
 ///                    in [filter.gls] lags, [filter.als] lags, solve_every,
 ///                    [filter.sage_husa] fading, [filter.vb] tau, rho, iterations (also in a
 ///                    model file's [filter])
@@ -43,10 +44,10 @@ struct FilterConfig {
   std::array<double, 2> sigma_ss{1e-3, 1e-3};
   std::array<double, 2> tau{3600.0, 3600.0};
   std::array<double, 4> R_diag{1e-8, 1e-6, 1e-8, 1e-6};
-  std::string estimator = "seed";  ///< the estimator a campaign runs: estimators.front()
-  /// Every estimator listed (`estimator = ["seed", "ml"]`): `cmkf campaign` runs one campaign per
+  std::string estimator = "cm";  ///< the estimator a campaign runs: estimators.front()
+  /// Every estimator listed (`estimator = ["cm", "ml"]`): `cmkf campaign` runs one campaign per
   /// estimator on the same simulated data (same seed, so the comparison is paired).
-  std::vector<std::string> estimators{"seed"};
+  std::vector<std::string> estimators{"cm"};
   seed::QaForm qa_form = seed::QaForm::Note;
   /// The baselines' settings (docs/baselines.md), in both forms: [filter.gls] lags,
   /// [filter.als] lags and solve_every, [filter.sage_husa] fading, [filter.vb] tau, rho and
@@ -116,6 +117,10 @@ struct Scenario {
   /// A model file's model (a TOML with a `[model]` table); null for the built-in seed
   /// scenario and seed-form TOML files, whose truth/filter are the fields above.
   std::shared_ptr<const ModelSpec> model;
+  /// How the configuration was read, one line each (an old name read as the current one:
+  /// format/include/cmkf/format/estimator_name.hpp): the commands that load a scenario hand
+  /// them on as their io::CommandSummary::notes.
+  std::vector<std::string> notes;
 
   /// The filter's model parameters (dt from the scenario).
   seed::FilterParameters filter_parameters() const;

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "cmkf/format/command_summary.hpp"
+
 namespace cmkf::reports {
 
 struct AllanCommandOptions {
@@ -19,11 +21,11 @@ struct AllanCommandOptions {
   std::vector<double> taus;             ///< extra tau (s), each a whole multiple of dt
   double confidence = 0.95;
   std::string out;
-  bool quiet = false;
 };
 
 /// @throws io::InputError (`<command line>:0: ...`) for a tau that is not a whole multiple of
 ///         dt or is beyond half the record, a confidence outside (0, 1), too few samples.
-int run_allan(const AllanCommandOptions& options);
+/// The summary's message gives each axis's N and bias instability.
+io::CommandSummary run_allan(const AllanCommandOptions& options);
 
 }  // namespace cmkf::reports

@@ -1,7 +1,7 @@
 #pragma once
 /// @file comparison.hpp
 /// The paired estimator comparison: several campaigns of the same model and truth that differ
-/// only in the noise-parameter estimator (`cmkf campaign --set 'filter.estimator=["seed","ml"]'`
+/// only in the noise-parameter estimator (`cmkf campaign --set 'filter.estimator=["cm","ml"]'`
 /// runs them on the same simulated data into OUT/<estimator>), compared against each other and
 /// against the Cramér-Rao bound, per noise parameter of the model (names from campaign.json's
 /// layout). Writes, into the output directory,
@@ -28,6 +28,8 @@
 #include <filesystem>
 #include <string>
 #include <vector>
+
+#include "cmkf/format/command_summary.hpp"
 
 namespace cmkf::reports {
 
@@ -69,7 +71,7 @@ struct ComparisonResult {
 /// rate, truth or checkpoints in campaign.json: located at the value in the differing file,
 /// naming the key), fewer than two
 /// directories or one given twice (`<command line>:0`). Nothing is written then.
-/// @throws std::invalid_argument for unusable options.
+/// @throws cmkf::Error for unusable options.
 ComparisonResult write_comparison(const std::filesystem::path& out,
                                   const std::vector<std::filesystem::path>& campaign_dirs,
                                   const ComparisonOptions& options = {});
@@ -78,14 +80,12 @@ ComparisonResult write_comparison(const std::filesystem::path& out,
 struct CompareCommandOptions {
   std::string out;                ///< output directory
   std::vector<std::string> dirs;  ///< the campaign directories, in table order
-  bool quiet = false;             ///< print nothing on success (errors are still printed)
   ComparisonOptions compare{};
 };
 
-/// `cmkf compare`: writes the comparison, prints the path of comparison.html and the warnings
-/// (on stderr); returns the process exit code, 0.
-/// @throws cmkf::io::InputError for bad input (the CLI prints `cmkf: error: FILE:LINE: msg` and
-/// exits with 2).
-int run_compare(const CompareCommandOptions& options);
+/// `cmkf compare`: writes the comparison. The summary's message names comparison.html, its
+/// warnings are ComparisonResult::warnings.
+/// @throws cmkf::io::InputError for bad input.
+io::CommandSummary run_compare(const CompareCommandOptions& options);
 
 }  // namespace cmkf::reports

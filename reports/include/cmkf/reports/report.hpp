@@ -27,6 +27,8 @@
 #include <string>
 #include <vector>
 
+#include "cmkf/format/command_summary.hpp"
+
 namespace cmkf::reports {
 
 struct ReportOptions {
@@ -66,7 +68,7 @@ struct ReportResult {
 };
 
 /// Generates the report of campaign directory `dir` (see the file comment).
-/// @throws cmkf::io::InputError for bad input; std::invalid_argument for bad options.
+/// @throws cmkf::io::InputError for bad input; cmkf::Error for bad options.
 ReportResult write_report(const std::filesystem::path& dir, const ReportOptions& options = {});
 /// The report of a recording's estimate folder (`cmkf estimate`, then `cmkf verify`): verdict,
 /// requirement -> check -> result, the innovations with their +-3 sigma bands, the NIS with its
@@ -80,21 +82,19 @@ ReportResult write_recording_report(const std::filesystem::path& dir,
 struct ReportCommandOptions {
   std::string dir;     ///< the campaign directory
   bool pdf = false;    ///< also print report.html to DIR/report.pdf with headless Chromium
-  bool quiet = false;  ///< print nothing on success (errors are still printed)
-  /// Chromium executable used for --pdf; when it does not exist, --pdf fails with exit code 2.
+  /// Chromium executable used for --pdf; when it does not exist, --pdf ends in BadInput.
   std::string chromium = "/usr/bin/chromium";
   double pdf_timeout_s = 180.0;  ///< Chromium is killed after this long
   ReportOptions report{};
 };
 
-/// `cmkf report`: writes the report, prints the path of report.html (and report.pdf) and the
-/// content warnings (ReportResult::warnings, on stderr), returns
-/// the process exit code: 0 on success; 2 when --pdf is asked for and Chromium is not installed
-/// (the HTML report is still written, a one-line message says how to install Chromium);
-/// 3 when Chromium fails to print.
-/// @throws cmkf::io::InputError for bad input (the CLI prints `cmkf: error: FILE:LINE: msg` and
-/// exits with 2).
-int run_report(const ReportCommandOptions& options);
+/// `cmkf report`: writes the report. The summary's message names report.html (and report.pdf),
+/// its warnings are the content warnings (ReportResult::warnings). Outcome Done; BadInput when
+/// --pdf is asked for and Chromium is not installed (the HTML report is still written; `error`
+/// says how to install Chromium); ToolFailed when Chromium fails to print; Stopped when a stop
+/// ended the printing.
+/// @throws cmkf::io::InputError for bad input.
+io::CommandSummary run_report(const ReportCommandOptions& options);
 
 /// Prints `html` to `pdf` with headless Chromium (private profile under a fresh temporary
 /// folder, no network services, no sandbox, no GPU). Writes to a partial file and renames it on

@@ -14,7 +14,7 @@
 /// Data problems (NaN/Inf, non-positive values on a log axis, points outside manual limits,
 /// unusable manual limits, empty panels) never throw: they are skipped and reported in
 /// RenderResult::warnings. Programming errors (mismatched series lengths, invalid ids or
-/// styles) throw std::invalid_argument with the offending value.
+/// styles) throw cmkf::Error with the offending value.
 
 #include <cstddef>
 #include <cstdint>
@@ -179,7 +179,7 @@ using Series =
 // ---------------------------------------------------------------------------------------------
 
 /// One panel: two axes, a title and series drawn in the order they were added (later on top).
-/// The add_* functions copy the data and throw std::invalid_argument when the lengths differ
+/// The add_* functions copy the data and throw cmkf::Error when the lengths differ
 /// or a style value is out of range; the values themselves are checked only at render time.
 class Plot {
  public:
@@ -222,7 +222,7 @@ class Plot {
 /// HTML page without clashes.
 class Figure {
  public:
-  /// @throws std::invalid_argument for an invalid id or a grid outside 1..kMaxGrid per side.
+  /// @throws cmkf::Error for an invalid id or a grid outside 1..kMaxGrid per side.
   explicit Figure(std::string id, std::size_t rows = 1, std::size_t cols = 1);
 
   static constexpr std::size_t kMaxGrid = 4;
@@ -291,7 +291,7 @@ struct RenderResult {
 };
 
 /// Renders the figure. Never throws for data problems (see the file comment).
-/// @throws std::invalid_argument when the options are unusable (non-positive sizes, a figure
+/// @throws cmkf::Error when the options are unusable (non-positive sizes, a figure
 /// too small to hold its axes) and says which value is wrong.
 RenderResult render(const Figure& figure, const RenderOptions& options = {});
 
@@ -318,7 +318,7 @@ struct Tick {
 /// fixed with as many decimals as the step needs ("0.0", "0.2"), or, when the largest
 /// magnitude is >= 1e5 or < 1e-3, a common power of ten ("0.5×10⁻⁶"); negative numbers use
 /// U+2212 MINUS SIGN.
-/// @throws std::invalid_argument unless lo < hi are finite and max_ticks >= 2.
+/// @throws cmkf::Error unless lo < hi are finite and max_ticks >= 2.
 std::vector<Tick> linear_ticks(double lo, double hi, int max_ticks);
 
 /// Log10 ticks on [lo, hi]: labels at 1, 2 and 5 x 10^k when that gives between 2 and
@@ -327,14 +327,14 @@ std::vector<Tick> linear_ticks(double lo, double hi, int max_ticks);
 /// are at most max_labels decades); when fewer than two decades lie inside, linear ticks.
 /// Labels are plain decimals ("0.01", "20") when every label lies in [1e-3, 1e5), otherwise
 /// powers of ten ("10⁻⁶", "2×10⁻⁶").
-/// @throws std::invalid_argument unless 0 < lo < hi are finite and max_labels >= 2.
+/// @throws cmkf::Error unless 0 < lo < hi are finite and max_labels >= 2.
 std::vector<Tick> log10_ticks(double lo, double hi, int max_labels);
 
 /// Maps data values on one axis to pixel coordinates: v = lo goes exactly to pixel_lo and
 /// v = hi exactly to pixel_hi (pixel_lo > pixel_hi is allowed, e.g. for a y axis).
 class AxisMap {
  public:
-  /// @throws std::invalid_argument unless lo < hi are finite (and positive on a log axis) and
+  /// @throws cmkf::Error unless lo < hi are finite (and positive on a log axis) and
   /// the pixel ends are finite and different.
   AxisMap(Scale scale, double lo, double hi, double pixel_lo, double pixel_hi);
 
@@ -362,7 +362,7 @@ struct PixelPoint {
 /// Indices (ascending, unique) kept by M4 decimation of a polyline: each run of consecutive
 /// points with the same floor(x / column_px) keeps its first, last, lowest-y and highest-y point
 /// (the first occurrence on ties). See Decimation.
-/// @throws std::invalid_argument unless column_px is finite and > 0.
+/// @throws cmkf::Error unless column_px is finite and > 0.
 std::vector<std::size_t> decimate_m4(std::span<const PixelPoint> points, double column_px);
 
 }  // namespace cmkf::reports

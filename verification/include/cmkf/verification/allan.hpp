@@ -36,14 +36,14 @@ struct AllanCurve {
 
 /// The averaging factors 1, 2, 4, ... up to (n - 1) / 2 for n samples, with `extra` (each in
 /// [1, (n - 1) / 2]) merged in; sorted, without repeats.
-/// @throws std::invalid_argument if n < 3 or an extra factor is out of range.
+/// @throws cmkf::Error if n < 3 or an extra factor is out of range.
 std::vector<std::int64_t> allan_factors(std::size_t n, std::span<const std::int64_t> extra = {});
 
 /// The curve of one axis from its delta-v samples dv_i over [t_i, t_i + dt) (the velocity
 /// x_i = sum_{j<i} dv_j is the "phase"): sigma^2(m dt) = sum_i (x_{i+2m} - 2 x_{i+m} + x_i)^2 /
 /// (2 (m dt)^2 (N - 2m)), N = n + 1 velocity points. EDF for white noise (NIST SP 1065,
 /// eq. 46): [3 (N - 1) / (2m) - 2 (N - 2) / N] 4 m^2 / (4 m^2 + 5).
-/// @throws std::invalid_argument if dt is not finite and > 0, a sample is not finite, fewer
+/// @throws cmkf::Error if dt is not finite and > 0, a sample is not finite, fewer
 ///         than 3 samples, a factor out of range, confidence outside (0, 1).
 AllanCurve overlapping_allan(std::span<const double> dv, double dt,
                              std::span<const std::int64_t> factors, double confidence = 0.95);
@@ -68,7 +68,7 @@ struct AllanResolution {
   double quantisation_N = 0.0;
 };
 
-/// @throws std::invalid_argument if dt is not finite and > 0, a sample is not finite or fewer
+/// @throws cmkf::Error if dt is not finite and > 0, a sample is not finite or fewer
 ///         than 3 samples.
 AllanResolution allan_resolution(std::span<const double> dv, double dt);
 

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "cmkf/format/command_summary.hpp"
 #include "cmkf/format/evidence_format.hpp"
 
 namespace cmkf::verification {
@@ -66,12 +67,15 @@ void check_judged(const std::filesystem::path& dir, const io::Evidence& ev,
 struct VerifyCommandOptions {
   std::string dir;
   VerifyOptions verify;
-  bool quiet = false;
   std::string junit;  ///< also write the checks as JUnit XML to this file (junit.hpp)
 };
+/// The verdict: outcome Done (PASS) or VerdictFail; the message names it, each rejected test and
+/// the files written.
+struct VerifySummary : io::CommandSummary {
+  bool pass = false;
+};
 /// Verifies DIR (a campaign, or a recording's estimate when DIR has estimate.json and no
-/// campaign.json), writes DIR/evidence.json (and the JUnit file, if asked) and prints a
-/// summary; returns 0 (pass) or 1 (fail).
-int run_verify(const VerifyCommandOptions& options);
+/// campaign.json) and writes DIR/evidence.json (and the JUnit file, if asked).
+VerifySummary run_verify(const VerifyCommandOptions& options);
 
 }  // namespace cmkf::verification

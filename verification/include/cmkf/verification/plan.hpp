@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "cmkf/format/campaign_format.hpp"
+#include "cmkf/format/command_summary.hpp"
 
 namespace cmkf::verification {
 
@@ -65,9 +66,8 @@ struct PlanCommandOptions {
   /// The resolved scenario, recorded in plan.json (null where not given).
   std::shared_ptr<const nlohmann::json> config;
   std::string out;
-  bool quiet = false;
 };
-/// Writes DIR/plan.json and DIR/plan.md and prints the table. Returns 0.
-int run_plan(const PlanCommandOptions& options);
+/// Writes DIR/plan.json and DIR/plan.md; the summary's message is plan.md's text.
+io::CommandSummary run_plan(const PlanCommandOptions& options);
 
 }  // namespace cmkf::verification

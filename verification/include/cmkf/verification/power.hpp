@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "cmkf/format/command_summary.hpp"
+
 namespace cmkf::verification {
 
 /// One campaign's outcome: results.csv row `class,magnitude,label,seed,runs,duration,failed`.
@@ -77,7 +79,13 @@ struct PowerSummary {
 std::vector<PowerRecord> read_power_results(const std::string& path);
 PowerSummary summarize_power(const std::vector<PowerRecord>& records, double alpha_family);
 
-/// `cmkf power-summary RESULTS --out DIR`: writes DIR/power.json and DIR/power.csv.
-int run_power_summary(const std::string& results, const std::string& out, double alpha_family);
+struct PowerSummaryCommandOptions {
+  std::string results;         ///< results.csv of a power study (ci/power-study)
+  std::string out;             ///< the output directory
+  double alpha_family = 0.01;  ///< the verdicts' family-wise alpha
+};
+/// `cmkf power-summary RESULTS --out DIR`: writes DIR/power.json and DIR/power.csv; the
+/// summary's message lists the rates.
+io::CommandSummary run_power_summary(const PowerSummaryCommandOptions& options);
 
 }  // namespace cmkf::verification

@@ -14,7 +14,7 @@
 ///   `note` names. `passed` is `lower <= statistic <= upper`, which is the same decision as
 ///   `p_value >= alpha` up to rounding at the boundary. (exceedance_probability is the one
 ///   exception: there `[lower, upper]` is a confidence interval; see its comment.)
-/// - Violated preconditions throw std::invalid_argument with a message naming the function,
+/// - Violated preconditions throw cmkf::Error (cmkf/error.hpp) with a message naming the function,
 ///   the argument and the offending value.
 #include <Eigen/Core>
 #include <cstddef>
@@ -78,7 +78,7 @@ struct Interval {
 /// @note Bar-Shalom et al. (2001), sec. 5.4.2 (Monte Carlo NEES/NIS tests); docs/math.md,
 /// "Verification statistics".
 ///       For N = 50, dof = 2, alpha = 0.05 this is [1.484, 2.591] (their worked example).
-/// @throws std::invalid_argument if runs <= 0, dof <= 0 or alpha is not in (0, 1).
+/// @throws cmkf::Error if runs <= 0, dof <= 0 or alpha is not in (0, 1).
 [[nodiscard]] ChiSquareRegion chi2_average_region(int runs, int dof, double alpha);
 
 /// Per-step Monte Carlo average NEES (dof = n) or NIS (dof = m) test at one time step:
@@ -86,7 +86,7 @@ struct Interval {
 /// N * average. The runs must be independent; steps are not combined here (see
 /// window_average_test / decimated_chi2_test for that).
 /// @note Bar-Shalom et al. (2001), sec. 5.4.2; docs/math.md, "Verification statistics".
-/// @throws std::invalid_argument on runs <= 0, dof <= 0, alpha outside (0, 1), or an average
+/// @throws cmkf::Error on runs <= 0, dof <= 0, alpha outside (0, 1), or an average
 ///         that is negative or not finite.
 [[nodiscard]] TestResult mc_average_chi2_test(double average, int runs, int dof, double alpha);
 
@@ -95,7 +95,7 @@ struct Interval {
 /// (white innovations) but NOT for NEES, whose consecutive values are strongly correlated.
 /// @note Bar-Shalom et al. (2001), sec. 5.4.2 (single-run tests); docs/math.md, "Verification
 /// statistics".
-/// @throws std::invalid_argument as mc_average_chi2_test, with steps in place of runs.
+/// @throws cmkf::Error as mc_average_chi2_test, with steps in place of runs.
 [[nodiscard]] TestResult time_average_chi2_test(double average, int steps, int dof, double alpha);
 
 /// Window test that stays valid although consecutive steps are correlated: each run contributes
@@ -108,7 +108,7 @@ struct Interval {
 /// @note docs/math.md, "Window averages across runs" (tests are based on quantities that are
 ///       independent across runs). A binomial count of per-step exceedances is not a valid
 ///       substitute.
-/// @throws std::invalid_argument if fewer than 2 averages, any not finite or negative, dof <= 0
+/// @throws cmkf::Error if fewer than 2 averages, any not finite or negative, dof <= 0
 ///         or alpha outside (0, 1).
 [[nodiscard]] TestResult window_average_test(std::span<const double> per_run_window_averages,
                                              int dof, double alpha);
@@ -120,7 +120,7 @@ struct Interval {
 /// `statistic` is the average of the values; the region is chi2_average_region(M, dof, alpha).
 /// @note docs/math.md, "Monte Carlo chi-square at steps" (steps decimated until their
 ///       correlation is shown negligible).
-/// @throws std::invalid_argument on an empty span, values that are negative or not finite,
+/// @throws cmkf::Error on an empty span, values that are negative or not finite,
 ///         dof <= 0 or alpha outside (0, 1).
 [[nodiscard]] TestResult decimated_chi2_test(std::span<const double> decimated_values, int dof,
                                              double alpha);
@@ -130,7 +130,7 @@ struct Interval {
 /// For an independent series r(j) is approximately N(0, 1/K), so a decimation stride s is
 /// adequate when |r(s)| of the per-step series is within a few 1/sqrt(K) on a pilot run long
 /// enough that 1/sqrt(K) is itself small.
-/// @throws std::invalid_argument if lag < 0, lag >= size, a value is not finite, or the series is
+/// @throws cmkf::Error if lag < 0, lag >= size, a value is not finite, or the series is
 ///         constant (zero variance).
 [[nodiscard]] double lag_autocorrelation(std::span<const double> series, int lag);
 
@@ -141,7 +141,7 @@ struct Interval {
 /// Bias test across runs: two-sided one-sample Student t-test of mean(samples) = expected,
 /// df = N - 1. `statistic` is the sample mean; the region is `expected -/+ t s / sqrt(N)`.
 /// A zero sample spread gives p = 1 if the mean equals `expected` exactly, else p = 0.
-/// @throws std::invalid_argument on fewer than 2 samples, a non-finite value or expected,
+/// @throws cmkf::Error on fewer than 2 samples, a non-finite value or expected,
 ///         or alpha outside (0, 1).
 [[nodiscard]] TestResult mean_test(std::span<const double> samples, double expected, double alpha);
 
@@ -150,7 +150,7 @@ struct Interval {
 /// Unlike mean_test it does not estimate the spread from the samples, so a few extreme values
 /// (heavy tails under the alternative) raise the statistic instead of widening the region.
 /// `statistic` is the sample mean; the region is `expected -/+ z_(1-alpha/2) sqrt(variance/N)`.
-/// @throws std::invalid_argument on fewer than 2 samples, a non-finite value or expected,
+/// @throws cmkf::Error on fewer than 2 samples, a non-finite value or expected,
 ///         variance not finite and > 0, or alpha outside (0, 1).
 [[nodiscard]] TestResult mean_known_variance_test(std::span<const double> samples, double expected,
                                                   double variance, double alpha);
@@ -160,7 +160,7 @@ struct Interval {
 /// sd the true spread of one run's value.
 /// t_test_detection: mean_test / window_average_test across `runs` runs, per-run values normal:
 /// the non-central t(runs - 1, shift sqrt(runs)) outside +-t_(1-alpha/2).
-/// @throws std::invalid_argument if runs < 2, alpha outside (0, 1) or the shift not finite.
+/// @throws cmkf::Error if runs < 2, alpha outside (0, 1) or the shift not finite.
 [[nodiscard]] double t_test_detection(double standardized_shift, std::int64_t runs, double alpha);
 /// The two rejection tails of t_test_detection for a signed shift: P(T < -t_c), P(T > t_c).
 struct RejectionTails {
@@ -172,7 +172,7 @@ struct RejectionTails {
 /// Genz's sequential conditioning (Genz 1992, J. Comput. Graph. Statist. 1, 141-149) averaged
 /// over a fixed Richtmyer lattice of `points` points with the baker's transform: deterministic,
 /// error ~1e-3 or better for a few dozen dimensions.
-/// @throws std::invalid_argument if the shapes disagree, correlation is not positive
+/// @throws cmkf::Error if the shapes disagree, correlation is not positive
 ///         semidefinite with unit diagonal, lower > upper, or points < 1.
 [[nodiscard]] double normal_rectangle_probability(const Eigen::MatrixXd& correlation,
                                                   const Eigen::VectorXd& lower,
@@ -180,7 +180,7 @@ struct RejectionTails {
 /// chi2_average_detection: mc_average_chi2_test (runs x dof) when each run's value is
 /// sum_i lambda_i chi2_1 with sum lambda = mean and sum lambda^2 = sum_sq (a quadratic form of
 /// a Gaussian error); the runs' sum is approximated by Satterthwaite's g chi2_h with the same
-/// first two moments. @throws std::invalid_argument also if mean or sum_sq is not finite and > 0.
+/// first two moments. @throws cmkf::Error also if mean or sum_sq is not finite and > 0.
 [[nodiscard]] double chi2_average_detection(double mean, double sum_sq, std::int64_t runs, int dof,
                                             double alpha);
 
@@ -188,7 +188,7 @@ struct RejectionTails {
 /// variance sigma^2? Under normality (N - 1) s^2 / sigma^2 ~ chi2(N - 1); two-sided.
 /// `statistic` is the ratio s^2 / sigma^2 and the region is
 /// `[chi2inv(alpha/2, N-1), chi2inv(1-alpha/2, N-1)] / (N - 1)`.
-/// @throws std::invalid_argument on fewer than 2 samples, a non-finite value, predicted variance
+/// @throws cmkf::Error on fewer than 2 samples, a non-finite value, predicted variance
 ///         that is not finite and > 0, or alpha outside (0, 1).
 [[nodiscard]] TestResult variance_ratio_test(std::span<const double> samples,
                                              double predicted_variance, double alpha);
@@ -199,7 +199,7 @@ struct RejectionTails {
 /// the interval's upper end is <= p0, i.e. the data demonstrate P < p0; `p_value` is then the
 /// exact binomial P(X <= x | p0), and passing is equivalent to p_value <= (1 - confidence) / 2.
 /// With p0 = 1 (default) the result is informational: passed = true, p_value = 1.
-/// @throws std::invalid_argument on an empty span, non-finite values, epsilon not finite or < 0,
+/// @throws cmkf::Error on an empty span, non-finite values, epsilon not finite or < 0,
 ///         confidence outside (0, 1), or max_probability outside (0, 1].
 [[nodiscard]] TestResult exceedance_probability(std::span<const double> samples, double truth,
                                                 double epsilon, double confidence,
@@ -213,7 +213,7 @@ struct RejectionTails {
 /// lower = Beta^-1((1-c)/2; x, n-x+1) (0 when x = 0), upper = Beta^-1((1+c)/2; x+1, n-x)
 /// (1 when x = n). Coverage is at least `confidence` for every true p.
 /// @note Clopper & Pearson (1934). 0 of 10 at 95% gives [0, 0.3085]; 5 of 10, [0.1871, 0.8129].
-/// @throws std::invalid_argument if trials <= 0, successes outside [0, trials] or confidence
+/// @throws cmkf::Error if trials <= 0, successes outside [0, trials] or confidence
 ///         outside (0, 1).
 [[nodiscard]] Interval clopper_pearson(std::int64_t successes, std::int64_t trials,
                                        double confidence);
@@ -222,7 +222,7 @@ struct RejectionTails {
 /// `alpha_family` (original order). Valid under arbitrary dependence between the tests, which
 /// matters here because tests at nearby steps are strongly correlated.
 /// @note Holm (1979), Scand. J. Statist. 6, 65-70.
-/// @throws std::invalid_argument on an empty span, a p-value outside [0, 1] or NaN, or
+/// @throws cmkf::Error on an empty span, a p-value outside [0, 1] or NaN, or
 ///         alpha_family outside (0, 1).
 [[nodiscard]] std::vector<bool> holm_reject(std::span<const double> p_values, double alpha_family);
 
@@ -275,7 +275,7 @@ struct SlopeResult {
 };
 
 /// Log-log slope with its t interval (see SlopeResult).
-/// @throws std::invalid_argument if the spans differ in size or have fewer than 3 points, a value
+/// @throws cmkf::Error if the spans differ in size or have fewer than 3 points, a value
 ///         is not finite and > 0, all x are equal, or confidence is outside (0, 1).
 [[nodiscard]] SlopeResult loglog_slope(std::span<const double> x, std::span<const double> y,
                                        double confidence);
@@ -292,7 +292,7 @@ struct SlopeResult {
 /// runs, correlated in time within a run: the OLS t-interval of loglog_slope_test is then too
 /// narrow). Two-sided normal test of slope == expected_slope at level alpha; `[lower, upper] =
 /// expected -/+ z sd`. Resampling draws from `key`'s stream, so the result is deterministic.
-/// @throws std::invalid_argument on fewer than 2 runs or 3 times, non-finite errors, ragged
+/// @throws cmkf::Error on fewer than 2 runs or 3 times, non-finite errors, ragged
 ///         rows, resamples < 100.
 [[nodiscard]] TestResult loglog_slope_bootstrap_test(std::span<const double> t,
                                                      const std::vector<std::vector<double>>& errors,

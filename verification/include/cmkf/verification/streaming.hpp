@@ -23,11 +23,11 @@ class Welford {
  public:
   Welford() = default;
   /// Rebuilds an accumulator from stored moments (e.g. a campaign checkpoint).
-  /// @throws std::invalid_argument if count < 0, m2 < 0, values are not finite, or count == 0
+  /// @throws cmkf::Error if count < 0, m2 < 0, values are not finite, or count == 0
   ///         with non-zero moments.
   static Welford from_moments(std::int64_t count, double mean, double m2);
 
-  /// @throws std::invalid_argument if x is not finite (a NaN would silently poison the campaign).
+  /// @throws cmkf::Error if x is not finite (a NaN would silently poison the campaign).
   void add(double x);
   void merge(const Welford& other) noexcept;
 
@@ -57,12 +57,12 @@ class Welford {
 /// with the same pairwise merge (delta delta^T in place of delta^2).
 class VectorMoments {
  public:
-  /// @throws std::invalid_argument if dimension < 1.
+  /// @throws cmkf::Error if dimension < 1.
   explicit VectorMoments(int dimension);
 
-  /// @throws std::invalid_argument on a size mismatch or a non-finite entry.
+  /// @throws cmkf::Error on a size mismatch or a non-finite entry.
   void add(const Eigen::Ref<const Eigen::VectorXd>& x);
-  /// @throws std::invalid_argument on a dimension mismatch.
+  /// @throws cmkf::Error on a dimension mismatch.
   void merge(const VectorMoments& other);
 
   [[nodiscard]] int dimension() const noexcept { return static_cast<int>(mean_.size()); }
@@ -80,7 +80,7 @@ class VectorMoments {
 };
 
 /// Fixed-order balanced merge of vector accumulators (see merge_tree for Welford).
-/// @throws std::invalid_argument on an empty span or mismatched dimensions.
+/// @throws cmkf::Error on an empty span or mismatched dimensions.
 [[nodiscard]] VectorMoments merge_tree(std::span<const VectorMoments> parts);
 
 }  // namespace cmkf::verification

@@ -79,7 +79,7 @@ struct WhitenessResult {
 
 /// Batch test: `runs[i]` holds run i's innovations, one row per step, one column per component.
 /// Runs may differ in length but not in the number of components.
-/// @throws std::invalid_argument on an empty span, inconsistent column counts, runs too short
+/// @throws cmkf::Error on an empty span, inconsistent column counts, runs too short
 ///         for max_lag or the ensemble steps, non-finite values, a component that is identically
 ///         zero in some run, fewer than 2 runs when ensemble steps are requested, or invalid
 ///         options (max_lag < 1, negative steps, alphas outside (0, 1)).
@@ -90,11 +90,11 @@ struct WhitenessResult {
 /// and O(L m + m |captured steps|) memory, independent of the run length.
 class RunWhitenessAccumulator {
  public:
-  /// @throws std::invalid_argument if components < 1 or the options are invalid.
+  /// @throws cmkf::Error if components < 1 or the options are invalid.
   RunWhitenessAccumulator(int components, const WhitenessOptions& options);
 
   /// Adds the innovation of the next step (step index = steps() before the call).
-  /// @throws std::invalid_argument on a size mismatch or a non-finite entry.
+  /// @throws cmkf::Error on a size mismatch or a non-finite entry.
   void add(const Eigen::Ref<const Eigen::VectorXd>& innovation);
 
   [[nodiscard]] int steps() const noexcept { return steps_; }
@@ -117,17 +117,17 @@ class RunWhitenessAccumulator {
 /// merge in a fixed order for bit-reproducible results.
 class WhitenessAccumulator {
  public:
-  /// @throws std::invalid_argument if components < 1 or the options are invalid.
+  /// @throws cmkf::Error if components < 1 or the options are invalid.
   WhitenessAccumulator(int components, WhitenessOptions options);
 
-  /// @throws std::invalid_argument if the run was built with other options or component count,
+  /// @throws cmkf::Error if the run was built with other options or component count,
   ///         is too short, or has an identically zero component.
   void add_run(const RunWhitenessAccumulator& run);
-  /// @throws std::invalid_argument if the accumulators were built with different options.
+  /// @throws cmkf::Error if the accumulators were built with different options.
   void merge(const WhitenessAccumulator& other);
 
   [[nodiscard]] int runs() const noexcept { return runs_; }
-  /// @throws std::invalid_argument if no run was added, or fewer than 2 with ensemble steps.
+  /// @throws cmkf::Error if no run was added, or fewer than 2 with ensemble steps.
   [[nodiscard]] WhitenessResult result() const;
 
  private:
