@@ -2,10 +2,10 @@
 //
 //   cmkf_bench --benchmark_filter=Pipeline     the full per-run pipeline (what campaigns pay)
 //   BM_Pipeline/threads:2                       two threads, each on its own runs (real time)
-//   BM_Chunks/{seed,fixed,ml}/W                 whole chunks through the campaign's RunKernel,
+//   BM_Chunks/{cm,fixed,ml}/W                   whole chunks through the campaign's RunKernel,
 //                                               W runs per SIMD batch (0: what the CPU picks,
 //                                               the campaign's default); threads:2 as above
-//   BM_KernelOnly/{fixed,seed,ml,gls,als,sage_husa,vb}
+//   BM_KernelOnly/{fixed,cm,ml,gls,als,sage_husa,vb}
 //                                               truth + filter + estimator, no accumulators
 //   BM_Normals                                  the batched normal generator (8 per step)
 //   BM_ReferencePipeline                        TruthSimulator + AdaptiveKalmanFilter<6,4,2>
@@ -106,7 +106,7 @@ void BM_Chunks(benchmark::State& state, const char* estimator) {
       ->Unit(benchmark::kMillisecond)       \
       ->UseRealTime()                       \
       ->Threads(2)
-CMKF_BENCH_CHUNKS(seed);
+CMKF_BENCH_CHUNKS(cm);
 CMKF_BENCH_CHUNKS(fixed);
 CMKF_BENCH_CHUNKS(ml);
 
