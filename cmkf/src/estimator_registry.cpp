@@ -154,6 +154,11 @@ const EstimatorInfo& estimator_info(std::string_view name) {
   return *e;
 }
 
+AsymptoticTheory theory_of(std::string_view name) {
+  const EstimatorInfo* e = find_estimator(name);
+  return e ? e->theory : AsymptoticTheory::none;
+}
+
 const std::vector<std::string>& estimator_names() {
   static const std::vector<std::string> names = detail::entry_names(kEstimators);
   return names;

@@ -458,7 +458,7 @@ CampaignSummary run_campaign(const CampaignOptions& o) {
   if (tr) status = tr->broadcast(status);
   if (status == "ERROR") throw io::InputError("<mpi>", 0, "rank 0 could not prepare the campaign");
   CampaignSummary summary;
-  summary.notes = std::move(notes);
+  if (rank == 0) summary.notes = std::move(notes);  // said once, as the other lines are
   if (status == "DONE") {
     if (rank == 0) summary.message = fmt::format("campaign in {} is already complete\n", o.out);
     return summary;

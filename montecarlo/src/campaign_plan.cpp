@@ -2,6 +2,7 @@
 // files, campaign.json's model description, and the fingerprint of everything the numbers
 // depend on (checkpoints of another configuration are refused by it).
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -11,7 +12,9 @@
 
 #include "campaign_engine.hpp"
 #include "cmkf/error.hpp"
+#include "cmkf/estimator_registry.hpp"
 #include "cmkf/filter_under_test.hpp"
+#include "cmkf/format/estimator_name.hpp"
 #include "cmkf/format/input_error.hpp"
 #include "cmkf/montecarlo/model_spec.hpp"
 #include "scenario_tables.hpp"
@@ -301,6 +304,13 @@ UserFilterInfo probe_user_filter(const Scenario& s, const CampaignOptions& o) {
                          fmt::format("filter name '{}' given without a filter", o.filter_name));
   if (o.filter_name.empty())
     throw io::InputError("<command line>", 0, "a user filter needs a name (filter_name)");
+  // verify reads the recorded name to choose the predicted spread of theta: a user's filter
+  // named like a built-in estimator would be judged by that estimator's theory.
+  if (find_estimator(o.filter_name) != nullptr || o.filter_name == io::kCovarianceMatchingOldName)
+    throw io::InputError("<command line>", 0,
+                         fmt::format("the user filter's name '{}' is a built-in estimator's "
+                                     "(known: {}); give it a name of its own",
+                                     o.filter_name, fmt::join(estimator_names(), ", ")));
   if (!s.model)
     throw io::InputError(s.source, 0,
                          fmt::format("the filter '{}' needs a model file (a [model] table): the "

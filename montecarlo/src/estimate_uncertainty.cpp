@@ -12,16 +12,6 @@
 
 namespace cmkf::mc::detail {
 
-namespace {
-
-// The registry's theory of `estimator` (none for a name it does not know).
-AsymptoticTheory theory_of(std::string_view estimator) {
-  const EstimatorInfo* e = find_estimator(estimator);
-  return e ? e->theory : AsymptoticTheory::none;
-}
-
-}  // namespace
-
 UnitUncertainty unit_uncertainty(const DynamicModel& model, std::string_view estimator,
                                  const VectorX& theta) {
   UnitUncertainty u;

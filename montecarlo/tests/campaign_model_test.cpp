@@ -256,4 +256,23 @@ TEST(CampaignModel, UserFilterRunsThroughTheFactoryAndMergesWithoutIt) {
   EXPECT_THROW(cmkf::mc::run_merge(m), InputError);
 }
 
+// verify chooses the predicted spread of theta by the recorded estimator's name: a user's
+// filter may not take a built-in estimator's name (nor covariance matching's old one).
+TEST(CampaignModel, UserFilterNamedLikeABuiltInEstimatorIsRefused) {
+  ModelDir d("user_name");
+  for (const char* name : {"ml", "cm", "gls", "seed", "fixed"}) {
+    CampaignOptions o = options(d, std::string("out_") + name, {});
+    o.filter_factory = [] { return std::make_unique<UserKf>(); };
+    o.filter_name = name;
+    try {
+      (void)cmkf::mc::run_campaign(o);
+      ADD_FAILURE() << name << " was accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("a built-in estimator's"), std::string::npos)
+          << e.what();
+    }
+    EXPECT_FALSE(fs::exists(d / (std::string("out_") + name) / "campaign.json")) << name;
+  }
+}
+
 }  // namespace

@@ -98,12 +98,6 @@ constexpr std::array<EstimatorTheory, 3> kTheories{{
     {AsymptoticTheory::cramer_rao, &no_preparation, &crb_sd},  // efficient: its spread is the bound
 }};
 
-// The registry's theory of the recorded estimator (none for a user's filter).
-AsymptoticTheory theory_of(const std::string& estimator) {
-  const EstimatorInfo* e = find_estimator(estimator);
-  return e ? e->theory : AsymptoticTheory::none;
-}
-
 }  // namespace
 
 // filter.gls.lags as the configuration records it (the library's default where it does not).

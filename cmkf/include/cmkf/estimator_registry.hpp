@@ -92,5 +92,8 @@ const EstimatorInfo* find_estimator(std::string_view name);
 const EstimatorInfo& estimator_info(std::string_view name);
 /// The names, in table order.
 const std::vector<std::string>& estimator_names();
+/// The asymptotic theory of `name`: none for a name the registry does not know (a user's
+/// filter).
+AsymptoticTheory theory_of(std::string_view name);
 
 }  // namespace cmkf

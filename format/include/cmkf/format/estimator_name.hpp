@@ -4,6 +4,8 @@
 /// old name "seed", which configurations may still give and which campaign.json of format 4
 /// and estimate.json of format 2 recorded (docs/cli.md, "Estimator names"). The configuration
 /// readers and the readers of those formats map it here, in one place.
+#include <fmt/format.h>
+
 #include <string>
 #include <string_view>
 
@@ -19,8 +21,10 @@ inline std::string current_estimator_name(std::string_view name) {
 
 /// The note a reader reports once when a configuration gave the old name (CommandSummary::notes).
 inline std::string old_estimator_name_note() {
-  return "filter.estimator \"seed\" is the old name of \"cm\" (covariance matching); it runs as "
-         "\"cm\"";
+  return fmt::format(
+      "filter.estimator \"{0}\" is the old name of \"{1}\" (covariance matching); it runs as "
+      "\"{1}\"",
+      kCovarianceMatchingOldName, kCovarianceMatchingName);
 }
 
 }  // namespace cmkf::io
