@@ -5,6 +5,7 @@ add_library(cmkf_verification
   src/consistency.cpp
   src/detection.cpp
   src/mismatch.cpp
+  src/steady_state.cpp
   src/multiple_testing.cpp
   src/regression.cpp
   src/sample_tests.cpp
@@ -49,6 +50,7 @@ configure_file(src/builtin_requirements.cpp.in
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
              ${CMAKE_CURRENT_SOURCE_DIR}/requirements.toml)
 add_library(cmkf_verify
+  src/adaptive_null.cpp
   src/campaign_data.cpp
   src/checks.cpp
   src/diagnostics.cpp
@@ -67,7 +69,8 @@ target_link_libraries(cmkf_verify
   PRIVATE cmkf::core Boost::headers fmt::fmt tomlplusplus::tomlplusplus)
 if(CMKF_BUILD_TESTS)
   cmkf_add_gtest(verify_tests
-    SOURCES tests/evidence_test.cpp tests/evidence_check_test.cpp tests/power_test.cpp
+    SOURCES tests/asymptotic_regime_test.cpp tests/evidence_test.cpp tests/evidence_check_test.cpp
+            tests/power_test.cpp
             tests/recording_test.cpp
     LIBS cmkf::verify cmkf::core Boost::headers
     LABELS unit)

@@ -353,6 +353,10 @@ void resolve_campaign(const toml::table& root, Scenario& s) {
     c.checkpoints.clear();
     for (double t : default_checkpoints())
       if (t <= s.duration * (1.0 + 1e-12)) c.checkpoints.push_back(t);
+    // The last checkpoint is the end of the run, so that the final estimate and the parameter
+    // checks describe the whole record (docs/cli.md, "Monte Carlo campaigns").
+    if (c.checkpoints.empty() || s.duration - c.checkpoints.back() >= s.dt * (1.0 - 1e-9))
+      c.checkpoints.push_back(s.duration);
   }
   if (c.block < s.dt * (1.0 - 1e-12))
     throw error_at(

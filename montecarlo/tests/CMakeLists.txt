@@ -93,6 +93,15 @@ add_test(NAME reports.check_report_chromium
   COMMAND bash -c "rm -rf '${CMAKE_CURRENT_BINARY_DIR}/report-ci' && '$<TARGET_FILE:cmkf_cli>' campaign --runs 20 --seed 3 --set duration=900 --set campaign.raw_runs=3 --quiet --out '${CMAKE_CURRENT_BINARY_DIR}/report-ci'; [ $? -le 1 ] && bash '${PROJECT_SOURCE_DIR}/ci/check-report' '${CMAKE_CURRENT_BINARY_DIR}/report-ci'")
 set_tests_properties(reports.check_report_chromium PROPERTIES LABELS "report" TIMEOUT 900)
 
+# The adaptive filter's null and the asymptotic regime on real campaigns of a 3-state model
+# (docs/math.md, "The adaptive filter's null").
+cmkf_add_gtest(adaptive_null_tests
+  SOURCES adaptive_null_test.cpp
+  LIBS cmkf::montecarlo cmkf::verify
+  LABELS unit)
+target_compile_definitions(adaptive_null_tests PRIVATE
+  CMKF_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+
 # `cmkf plan` against real campaigns (the seed scenario and a multi-rate model file).
 cmkf_add_gtest(plan_tests
   SOURCES plan_test.cpp

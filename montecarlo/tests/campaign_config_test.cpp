@@ -27,7 +27,7 @@ TEST(CampaignConfig, DefaultsAndClippedCheckpoints) {
   EXPECT_EQ(s.campaign.chunk_runs, 4);
   EXPECT_EQ(s.campaign.checkpoints, cmkf::mc::default_checkpoints());
   const auto short_run = cmkf::mc::load_scenario("seed", {"duration=700.0"});
-  EXPECT_EQ(short_run.campaign.checkpoints, (std::vector<double>{60.0, 300.0, 600.0}));
+  EXPECT_EQ(short_run.campaign.checkpoints, (std::vector<double>{60.0, 300.0, 600.0, 700.0}));
   const auto big = cmkf::mc::load_scenario("seed", {"campaign.runs=10000"});
   EXPECT_EQ(big.campaign.chunk_runs, 40);  // ceil(10000 / 256)
   const auto huge = cmkf::mc::load_scenario("seed", {"campaign.runs=1000000"});

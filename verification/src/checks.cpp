@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <boost/math/distributions/binomial.hpp>
+#include <boost/math/distributions/chi_squared.hpp>
 #include <boost/math/distributions/normal.hpp>
 #include <cmath>
 #include <cstdint>
@@ -100,29 +101,97 @@ void require_whole_block(const io::Requirement& r, const Window& w, const CheckI
                                    r.id, w.text, block));
 }
 
+// How far an adaptive filter's estimate of theta may move a statistic's mean: the band
+// kAdaptiveMargin |1/2 tr(H Sigma)| around the dof (adaptive_null.hpp; docs/math.md, "The
+// adaptive filter's null"); statistic: 0 the NEES, 1 + i state i's component, -1 the NIS.
+struct NullBand {
+  double margin = 0.0;
+  std::string note;  ///< for the test's note (empty for a filter that does not adapt)
+};
+NullBand null_band(const CheckInput& in, double start, double end, int statistic) {
+  NullBand s;
+  if (!in.data.info.adaptive) return s;
+  const auto inf = inflation(in.null, in.prediction, start, end);
+  if (!inf) {
+    s.note = fmt::format("; adaptive filter, tested without a band for its estimate's error ({})",
+                         in.null.missing);
+    return s;
+  }
+  const double e = statistic == 0  ? inf->nees
+                   : statistic < 0 ? inf->nis
+                                   : inf->components(statistic - 1);
+  s.margin = kAdaptiveMargin * std::abs(e);
+  s.note = fmt::format(
+      "; adaptive filter: null mean within +-{:.4g} of the dof ({} x the effect 1/2 tr(H Sigma) "
+      "= {:.4g} of its estimate's error, docs/math.md, \"The adaptive filter's null\")",
+      s.margin, kAdaptiveMargin, e);
+  return s;
+}
+
+// The window-average t-test of the composite null |mean - dof| <= margin: its p-value is the
+// one at the band's nearer edge (1 inside), its region the band widened by the t half-width.
+TestResult banded_window_test(const std::vector<double>& v, int dof, const NullBand& band,
+                              double al) {
+  TestResult t = window_average_test(v, dof, al);  // validates the values
+  if (band.margin > 0.0) {
+    const double lo = dof - band.margin, hi = dof + band.margin;
+    const TestResult edge = detail::one_sample_t_test(v, std::clamp(t.statistic, lo, hi), al);
+    const double half = edge.upper - std::clamp(t.statistic, lo, hi);
+    t.p_value = edge.p_value;
+    t.lower = lo - half;
+    t.upper = hi + half;
+    t.passed = t.statistic >= t.lower && t.statistic <= t.upper;
+  }
+  t.note += band.note;
+  return t;
+}
+
+// The Monte Carlo chi-square test at a step with the band: the average is c chi2(N dof) / N for
+// some c in [1 - margin / dof, 1 + margin / dof]; the p-value is the largest over that range
+// (1 where the average over c can be the median).
+TestResult banded_chi2_test(double avg, int N, int dof, const NullBand& band, double al) {
+  TestResult t = mc_average_chi2_test(avg, N, dof, al);
+  if (band.margin > 0.0) {
+    const double c_lo = std::max(0.5, 1.0 - band.margin / dof), c_hi = 1.0 + band.margin / dof;
+    const double median =
+        boost::math::median(boost::math::chi_squared_distribution<>(static_cast<double>(N) * dof)) /
+        N;
+    const double u = std::clamp(median, avg / c_hi, avg / c_lo);
+    t.p_value = mc_average_chi2_test(u, N, dof, al).p_value;
+    t.lower *= c_lo;
+    t.upper *= c_hi;
+    t.passed = avg >= t.lower && avg <= t.upper;
+  }
+  t.note += band.note;
+  return t;
+}
+
 void window_average(const io::Requirement& r, const Window& w, const CheckInput& in, CheckSink& out,
-                    const char* column, int dof, std::string_view figure) {
+                    const char* column, int dof, std::string_view figure, int statistic) {
   require_whole_block(r, w, in);
   auto v = window_averages(in.data, column, w.start, w.end);
+  const NullBand band = null_band(in, w.start, w.end, statistic);
   test_runs(out, r, r.id + "." + w.id, w.text, figure, in, v, column,
-            [v, dof](double al) { return window_average_test(v, dof, al); });
+            [v, dof, band](double al) { return banded_window_test(v, dof, band, al); });
 }
 void nees_window(const io::Requirement& r, const Window& w, const CheckInput& in, CheckSink& out) {
-  window_average(r, w, in, out, "nees_avg", layout(in).n(), io::figure::kNees);
+  window_average(r, w, in, out, "nees_avg", layout(in).n(), io::figure::kNees, 0);
 }
 void nis_window(const io::Requirement& r, const Window& w, const CheckInput& in, CheckSink& out) {
-  window_average(r, w, in, out, "nis_avg", layout(in).m(), io::figure::kNis);
+  window_average(r, w, in, out, "nis_avg", layout(in).m(), io::figure::kNis, -1);
 }
 
 // Every state's normalised squared error e_i^2 / P_ii: mean 1 under consistency.
 void nees_components(const io::Requirement& r, const Window& w, const CheckInput& in,
                      CheckSink& out) {
   require_whole_block(r, w, in);
+  int i = 0;
   for (const auto& s : layout(in).states) {
     const std::string column = io::col::nees_comp_avg(s);
     auto v = window_averages(in.data, column, w.start, w.end);
+    const NullBand band = null_band(in, w.start, w.end, 1 + i++);
     test_runs(out, r, fmt::format("{}.{}.{}", r.id, s, w.id), w.text, io::figure::kNeesComponents,
-              in, v, column, [v](double al) { return window_average_test(v, 1, al); });
+              in, v, column, [v, band](double al) { return banded_window_test(v, 1, band, al); });
   }
 }
 
@@ -149,8 +218,9 @@ void steps(const io::Requirement& r, const Window& w, const CheckInput& in, Chec
       continue;
     }
     const double avg = d.ensemble.rows[row][col];
-    std::function<TestResult(double)> eval = [avg, N, dof](double al) {
-      return mc_average_chi2_test(avg, N, dof, al);
+    const NullBand band = null_band(in, t, t, nees ? 0 : -1);
+    std::function<TestResult(double)> eval = [avg, N, dof, band](double al) {
+      return banded_chi2_test(avg, N, dof, band, al);
     };
     if (!std::isfinite(avg)) {
       // The ensemble mean includes every run: undefined once one has diverged.
@@ -258,7 +328,7 @@ std::optional<double> spread_or_skip(const io::Requirement& r, const Window& w,
   const auto sd = predicted_sd(p, t, i);
   if (sd && *sd > 0.0) return sd;
   std::string why;
-  if (!p.sd) {
+  if (!has_theory(p)) {
     why = p.missing;
     if (const auto crb = crb_sd(p, t, i)) {
       const auto v = raw_at(in, name, t);
@@ -275,13 +345,55 @@ std::optional<double> spread_or_skip(const io::Requirement& r, const Window& w,
   return std::nullopt;
 }
 
+// ---- the asymptotic regime ----------------------------------------------------------------
+
+// The sd that tells whether parameter i is in the asymptotic regime at t: the estimator's
+// predicted sd, else the Cramer-Rao bound (no estimator's sd is below it); empty without either.
+struct RegimeSd {
+  double sd = 0.0;
+  const char* basis = "";
+};
+std::optional<RegimeSd> regime_sd(const CheckInput& in, int i, double t) {
+  if (const auto sd = predicted_sd(in.prediction, t, i)) return RegimeSd{*sd, "predicted"};
+  if (const auto sd = crb_sd(in.prediction, t, i)) return RegimeSd{*sd, "Cramer-Rao"};
+  return std::nullopt;
+}
+
+// Why parameter i is not in the asymptotic regime at t (relative sd above
+// asymptotic_relative_sd(N), docs/math.md, "The asymptotic regime"), or empty if it is: the
+// asymptotic checks (bias, spread, exceedance, rate) hold only there. An exact theory
+// (covariance matching) holds everywhere.
+std::optional<std::string> outside_regime(const CheckInput& in, int i, double truth, double t) {
+  if (in.prediction.exact) return std::nullopt;
+  const double rho = asymptotic_relative_sd(in.data.run_count());
+  if (truth == 0.0)
+    return std::string(
+        "a relative sd is undefined for a true value of 0, so the asymptotic "
+        "regime is");
+  const auto r = regime_sd(in, i, t);
+  if (!r)
+    return "no predicted or Cramer-Rao sd to tell the asymptotic regime (" +
+           (in.prediction.crb_missing.empty() ? in.prediction.missing : in.prediction.crb_missing) +
+           ")";
+  const double rel = r->sd / std::abs(truth);
+  if (rel <= rho) return std::nullopt;
+  return fmt::format(
+      "not in the asymptotic regime at {}: {} relative sd {:.3g}, above the {:.3g} that the "
+      "asymptotic theory this check tests needs with {} runs",
+      at_text(t), r->basis, rel, rho, in.data.run_count());
+}
+
 // Bias: the Monte Carlo mean of the raw estimate at the last checkpoint equals the truth
 // (docs/math.md, "Parameter bias"; the raw estimate, since admissibility selection biases the
 // estimate in force, "Admissibility").
 void theta_bias(const io::Requirement& r, const Window& w, const CheckInput& in, CheckSink& out) {
   for_each_parameter(r, w, in, out,
-                     [&](int, const std::string& name, double truth, const std::string& id) {
+                     [&](int i, const std::string& name, double truth, const std::string& id) {
                        const double tl = in.data.checkpoints.back();
+                       if (const auto why = outside_regime(in, i, truth, tl)) {
+                         out.not_applicable(r, id, w.text, *why);
+                         return;
+                       }
                        auto v = raw_at(in, name, tl);
                        test_runs(out, r, id, at_text(tl), io::figure::kTheta, in, v, name,
                                  [v, truth](double al) { return mean_test(v, truth, al); });
@@ -292,10 +404,14 @@ void theta_bias(const io::Requirement& r, const Window& w, const CheckInput& in,
 // (docs/math.md, "Parameter spread").
 void theta_spread(const io::Requirement& r, const Window& w, const CheckInput& in, CheckSink& out) {
   for_each_parameter(r, w, in, out,
-                     [&](int i, const std::string& name, double, const std::string& id) {
+                     [&](int i, const std::string& name, double truth, const std::string& id) {
                        const double tl = in.data.checkpoints.back();
                        const auto sd = spread_or_skip(r, w, in, out, i, name, id, tl);
                        if (!sd) return;
+                       if (const auto why = outside_regime(in, i, truth, tl)) {
+                         out.not_applicable(r, id, w.text, *why);
+                         return;
+                       }
                        auto v = raw_at(in, name, tl);
                        const double var = *sd * *sd;
                        test_runs(out, r, id, at_text(tl), io::figure::kTheta, in, v, name,
@@ -317,6 +433,10 @@ void theta_exceedance(const io::Requirement& r, const Window& w, const CheckInpu
         }
         const auto sd = spread_or_skip(r, w, in, out, i, name, id, tl);
         if (!sd) return;
+        if (const auto why = outside_regime(in, i, truth, tl)) {
+          out.not_applicable(r, id, w.text, *why);
+          return;
+        }
         const auto v = raw_at(in, name, tl);
         const double eps = kExceedanceEpsilon * std::abs(truth);
         const boost::math::normal_distribution<> nd;
@@ -345,16 +465,36 @@ void theta_exceedance(const io::Requirement& r, const Window& w, const CheckInpu
       });
 }
 
-// Rate: the log-log slope of the RMS error over the checkpoints is -1/2. The slope's spread
-// comes from resampling whole runs, since the checkpoints of one run are correlated
-// (docs/math.md, "Convergence rate").
+// Rate: the log-log slope of the RMS error over the checkpoints is -1/2, where that law holds:
+// at the checkpoints whose predicted relative sd (the estimator's, else the Cramer-Rao bound,
+// which no estimator's sd is below) is at most asymptotic_relative_sd(N). The slope's spread comes
+// from resampling whole runs, since the checkpoints of one run are correlated (docs/math.md,
+// "Convergence rate").
 void theta_rate(const io::Requirement& r, const Window& w, const CheckInput& in, CheckSink& out) {
-  const std::vector<double>& ts = in.data.checkpoints;
+  const std::vector<double>& all = in.data.checkpoints;
   const int N = in.data.run_count();
   for_each_parameter(
       r, w, in, out, [&](int i, const std::string& name, double truth, const std::string& id) {
+        const double rho = asymptotic_relative_sd(N);
+        std::vector<double> ts;
+        const auto last = regime_sd(in, i, all.back());
+        const std::string basis = last ? last->basis : "";
+        for (double t : all) {
+          if (const auto why = outside_regime(in, i, truth, t)) {
+            if (truth == 0.0 || !regime_sd(in, i, t)) {
+              out.not_applicable(r, id, w.text, *why);
+              return;
+            }
+            continue;
+          }
+          ts.push_back(t);
+        }
         if (ts.size() < 3) {
-          out.not_applicable(r, id, w.text, "fewer than 3 checkpoints");
+          out.not_applicable(
+              r, id, w.text,
+              fmt::format("{} of {} checkpoints in the asymptotic regime ({} relative sd at most "
+                          "{:.3g} for {} runs), fewer than 3",
+                          ts.size(), all.size(), basis, rho, N));
           return;
         }
         std::vector<std::vector<double>> err(static_cast<std::size_t>(N),
@@ -370,9 +510,14 @@ void theta_rate(const io::Requirement& r, const Window& w, const CheckInput& in,
         }
         // A fixed stream per campaign seed and parameter: the same campaign, the same evidence.
         const StreamKey key{in.data.info.seed, 0, 0x5105e000u + static_cast<std::uint64_t>(i)};
+        const std::string regime = fmt::format(
+            "; checkpoints {:g} to {:g} s ({} of {}: {} relative sd at most {:.3g} for {} runs)",
+            ts.front(), ts.back(), ts.size(), all.size(), basis, rho, N);
         test_runs(out, r, id, w.text, io::figure::kThetaRate, in, first_undefined, name,
-                  [ts, err, key](double al) {
-                    return loglog_slope_bootstrap_test(ts, err, -0.5, al, key);
+                  [ts, err, key, regime](double al) {
+                    TestResult t = loglog_slope_bootstrap_test(ts, err, -0.5, al, key);
+                    t.note += regime;
+                    return t;
                   });
       });
 }
@@ -402,6 +547,10 @@ constexpr std::array<CheckKind, 12> kChecks{{
 }};
 
 }  // namespace
+
+double asymptotic_relative_sd(int runs) {
+  return kAsymptoticRelativeSd * std::pow(kAsymptoticRuns / std::max(1, runs), 0.25);
+}
 
 std::string not_adaptive(const io::CampaignInfo& c) {
   return fmt::format("the filter's estimator \"{}\" does not estimate its noise parameters",

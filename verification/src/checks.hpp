@@ -14,6 +14,7 @@
 #include <string_view>
 #include <vector>
 
+#include "adaptive_null.hpp"
 #include "campaign_data.hpp"
 #include "cmkf/format/evidence_format.hpp"
 #include "cmkf/verification/evidence.hpp"
@@ -25,6 +26,17 @@ namespace cmkf::verification {
 /// Relative error threshold of the exceedance check (requirements.toml, REQ-SV-03) and of the
 /// exceedance probabilities evidence.json reports.
 inline constexpr double kExceedanceEpsilon = 0.5;
+/// The asymptotic regime of the parameter checks (REQ-SV-01 to REQ-SV-04): where the predicted
+/// relative sd r of the estimate is at most kAsymptoticRelativeSd (kAsymptoticRuns / N)^(1/4),
+/// so that the terms the asymptotic theory leaves out, of order r^2, stay the same fraction of
+/// the checks' resolution, of order N^(-1/2) (docs/math.md, "The asymptotic regime").
+inline constexpr double kAsymptoticRelativeSd = 0.1;
+inline constexpr double kAsymptoticRuns = 200.0;
+double asymptotic_relative_sd(int runs);
+/// The adaptive filter's band: this many times the curvature term 1/2 tr(H Sigma), for that
+/// term and a first-order term of the estimator's O(1/t) bias of the same order (docs/math.md,
+/// "The adaptive filter's null").
+inline constexpr double kAdaptiveMargin = 2.0;
 
 /// A test whose p-value is known once evaluated; eval(alpha) also gives the display region.
 struct PendingCheck {
@@ -54,6 +66,7 @@ struct Window {
 struct CheckInput {
   const CampaignData& data;
   const Prediction& prediction;
+  const AdaptiveNull& null;         ///< an adaptive filter's NEES and NIS (adaptive_null.hpp)
   const std::string& requirements;  ///< the requirements file, as messages name it
 };
 

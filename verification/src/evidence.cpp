@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "adaptive_null.hpp"
 #include "campaign_data.hpp"
 #include "checks.hpp"
 #include "cmkf/format/estimate_format.hpp"
@@ -44,7 +45,8 @@ io::CheckResult evaluated(const PendingCheck& p, double alpha_each) {
 // Runs every requirement's check in its windows, clipped to the campaign.
 CheckSink run_checks(const RequirementSet& reqs, const CampaignData& d, const Prediction& pred) {
   CheckSink sink;
-  const CheckInput in{d, pred, reqs.source};
+  const AdaptiveNull null = adaptive_null(d.info, pred);
+  const CheckInput in{d, pred, null, reqs.source};
   for (const io::Requirement& r : reqs.requirements) {
     if (r.applies_to == "adaptive" && !d.info.adaptive) {
       sink.not_applicable(r, r.id, "", not_adaptive(d.info));

@@ -34,27 +34,25 @@ DynamicModel model_of(const io::ModelMatrices& m, const std::string& side,
 
 // Covariance matching on the filter's lifted model; the truth's lifted noise gives Omega
 // (docs/math.md, "Omega and the predicted spread"). theta0 only has to be admissible: G and
-// Omega do not depend on it.
+// Omega do not depend on it. Per sample, Cov theta = G Omega G^T.
 void predict_covariance_matching(Prediction& p, const DynamicModel& filter,
                                  const DynamicModel& truth, const Eigen::VectorXd& theta_true) {
   try {
     const CovarianceMatchingEstimator<Dynamic, Dynamic, Dynamic> est(
         filter, VectorX::Constant(filter.parameters(), 1.0));
-    p.design_pinv = est.design_pseudo_inverse();
-    p.omega = moment_covariance(est.moving_average(), truth.Q(theta_true), truth.R());
+    p.unit_covariance = asymptotic_theta_covariance(
+        est.design_pseudo_inverse(),
+        moment_covariance(est.moving_average(), truth.Q(theta_true), truth.R()), 1.0);
     p.window = est.moving_average().window;
+    p.exact = true;
   } catch (const cmkf::Error& e) {
     p.missing = fmt::format("covariance matching: {}", e.what());
   }
 }
 
-std::optional<double> covariance_matching_sd(const Prediction& p, double t, int i) {
-  if (!p.design_pinv) return std::nullopt;
-  // The first Z needs the fixes z_0 .. z_l: after K measurements there are K - l + 1 samples.
-  const double samples =
-      std::max(1.0, measurements_until(t, p.dt, p.measure_every) - p.window + 1.0);
-  const MatrixX cov = asymptotic_theta_covariance(*p.design_pinv, *p.omega, samples);
-  return std::sqrt(cov(i, i));
+// The first Z needs the fixes z_0 .. z_l: after K measurements there are K - l + 1 samples.
+double covariance_matching_samples(const Prediction& p, double t) {
+  return std::max(1.0, measurements_until(t, p.dt, p.measure_every) - p.window + 1.0);
 }
 
 // Multi-lag GLS on the filter's lifted model (docs/baselines.md, "gls: its predicted spread"):
@@ -72,30 +70,36 @@ void predict_gls(Prediction& p, const DynamicModel& filter, const DynamicModel& 
     std::vector<MatrixX> gamma;
     for (int h = 0; h <= ma.order(); ++h)
       gamma.push_back(autocovariance(ma, truth.Q(theta_true), truth.R(), h));
-    p.design_pinv = w.gain;
-    p.omega = lag_moment_covariance(gamma, lag_moment_list(ma.states, options.lags, false));
+    p.unit_covariance = asymptotic_theta_covariance(
+        w.gain, lag_moment_covariance(gamma, lag_moment_list(ma.states, options.lags, false)), 1.0);
     p.window = ma.window;
   } catch (const cmkf::Error& e) {
     p.missing = fmt::format("multi-lag covariance matching: {}", e.what());
   }
 }
 
+// An efficient estimator: its spread is the Cramer-Rao bound (K I)^-1 (predict() sets the unit
+// covariance I^-1 once the Whittle information is known).
 void no_preparation(Prediction&, const DynamicModel&, const DynamicModel&, const Eigen::VectorXd&) {
+}
+double measurements_received(const Prediction& p, double t) {
+  return std::max(1.0, measurements_until(t, p.dt, p.measure_every));  // z_1 .. z_K
 }
 
 // The asymptotic theories (the registry's kinds, cmkf/estimator_registry.hpp): what they need
-// from the models, and their sd.
+// from the models, and their sample count.
 struct EstimatorTheory {
   AsymptoticTheory theory;
   void (*prepare)(Prediction&, const DynamicModel& filter, const DynamicModel& truth,
                   const Eigen::VectorXd& theta_true);
-  Prediction::SdFunction sd;
+  Prediction::SamplesFunction samples;
 };
 constexpr std::array<EstimatorTheory, 3> kTheories{{
-    {AsymptoticTheory::covariance_matching, &predict_covariance_matching, &covariance_matching_sd},
+    {AsymptoticTheory::covariance_matching, &predict_covariance_matching,
+     &covariance_matching_samples},
     // the same sandwich, other gain and moments
-    {AsymptoticTheory::gls_sandwich, &predict_gls, &covariance_matching_sd},
-    {AsymptoticTheory::cramer_rao, &no_preparation, &crb_sd},  // efficient: its spread is the bound
+    {AsymptoticTheory::gls_sandwich, &predict_gls, &covariance_matching_samples},
+    {AsymptoticTheory::cramer_rao, &no_preparation, &measurements_received},
 }};
 
 }  // namespace
@@ -134,7 +138,7 @@ Prediction predict(const io::CampaignInfo& c) {
   const auto* theory = std::find_if(kTheories.begin(), kTheories.end(),
                                     [&](const EstimatorTheory& t) { return t.theory == kind; });
   if (theory != kTheories.end()) {
-    p.sd = theory->sd;
+    p.samples = theory->samples;
     theory->prepare(p, filter, truth, c.truth.theta);
   } else {
     p.missing = fmt::format("no asymptotic prediction for estimator {}", c.estimator);
@@ -149,6 +153,12 @@ Prediction predict(const io::CampaignInfo& c) {
     p.crb_missing = fmt::format("no Cramer-Rao bound: {}", e.what());
     p.fisher.reset();  // reported as null: no bound where the information is singular
   }
+  if (kind == AsymptoticTheory::cramer_rao) {
+    if (p.fisher)
+      p.unit_covariance = cramer_rao_bound(*p.fisher, 1.0).covariance;
+    else
+      p.missing = p.crb_missing;
+  }
   return p;
 }
 
@@ -158,8 +168,14 @@ std::optional<double> crb_sd(const Prediction& p, double t, int i) {
   return cramer_rao_bound(*p.fisher, samples).std_dev(i);
 }
 
+std::optional<MatrixX> predicted_covariance(const Prediction& p, double t) {
+  if (!p.samples || !p.unit_covariance) return std::nullopt;
+  return MatrixX(*p.unit_covariance / p.samples(p, t));
+}
+
 std::optional<double> predicted_sd(const Prediction& p, double t, int i) {
-  return p.sd ? p.sd(p, t, i) : std::nullopt;
+  if (!p.samples || !p.unit_covariance) return std::nullopt;
+  return std::sqrt(std::max(0.0, (*p.unit_covariance)(i, i)) / p.samples(p, t));
 }
 
 }  // namespace cmkf::verification

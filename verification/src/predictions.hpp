@@ -22,11 +22,16 @@ namespace cmkf::verification {
 struct Prediction {
   std::string estimator;
   int parameters = 0;
-  using SdFunction = std::optional<double> (*)(const Prediction&, double t, int i);
-  SdFunction sd = nullptr;  ///< the estimator's theory (null: no asymptotic prediction)
-  // Covariance matching ("cm", "gls"): the gain G, the covariance Omega of the moments it
-  // takes and the MA window l (first Z after l+1 fixes).
-  std::optional<MatrixX> design_pinv, omega;
+  /// The estimator's theory: Cov theta_hat(t) = unit_covariance / samples(t) (null, empty:
+  /// no asymptotic prediction, or one the truth makes undefined).
+  using SamplesFunction = double (*)(const Prediction&, double t);
+  SamplesFunction samples = nullptr;
+  std::optional<MatrixX> unit_covariance;
+  /// Whether the theory holds at every sample count, not only asymptotically: covariance
+  /// matching's raw estimate is linear in the sample moments (unbiased at every step, its
+  /// covariance the sandwich), so its checks need no asymptotic regime.
+  bool exact = false;
+  // Covariance matching ("cm", "gls"): the MA window l (first Z after l+1 fixes).
   int window = 0;
   int gls_lags = 0;  ///< "gls": the lags L of its moments (config.filter.gls.lags)
   // The Whittle information of the truth (empty where theta is unidentifiable in the truth).
@@ -46,5 +51,11 @@ std::optional<double> crb_sd(const Prediction& p, double t, int i);
 /// The estimator's own asymptotic sd of parameter i at t ("cm": Omega; "ml": the CRB);
 /// empty for an estimator without a prediction or where the truth makes it undefined.
 std::optional<double> predicted_sd(const Prediction& p, double t, int i);
+
+/// Whether the estimator has a theory of its spread (p.samples set), defined or not.
+inline bool has_theory(const Prediction& p) { return p.samples != nullptr; }
+
+/// The predicted covariance Sigma(t) of theta_hat; empty where predicted_sd is.
+std::optional<MatrixX> predicted_covariance(const Prediction& p, double t);
 
 }  // namespace cmkf::verification

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <initializer_list>
+#include <iostream>
 #include <iterator>
 #include <limits>
 #include <ostream>
@@ -21,6 +22,7 @@
 #include "cmkf/lifting.hpp"
 #include "cmkf/seed_model.hpp"
 #include "cmkf/verification/evidence.hpp"
+#include "evidence_test_support.hpp"
 #include "seed_synthetic.hpp"
 #include "synthetic_campaign.hpp"
 #include "verify_test_util.hpp"
@@ -38,40 +40,11 @@ using cmkf::verification::testing::seed_predicted_sd;
 using cmkf::verification::testing::Synthetic;
 using cmkf::verification::testing::write_campaign;
 
-const CheckResult* find(const Evidence& e, const std::string& id) {
-  for (const auto& t : e.tests)
-    if (t.id == id) return &t;
-  return nullptr;
-}
-
 using cmkf::io::requirement_failed;
-
-// The check `id` is listed, not applicable, and its note gives every fragment of `why`.
-::testing::AssertionResult not_applicable(const Evidence& e, const std::string& id,
-                                          std::initializer_list<const char*> why = {}) {
-  const CheckResult* t = find(e, id);
-  if (t == nullptr) return ::testing::AssertionFailure() << id << " is not listed";
-  if (t->applicable) return ::testing::AssertionFailure() << id << " is applicable";
-  for (const char* w : why)
-    if (t->note.find(w) == std::string::npos)
-      return ::testing::AssertionFailure()
-             << id << ": note '" << t->note << "' lacks '" << w << "'";
-  return ::testing::AssertionSuccess();
-}
-
-int applicable(const Evidence& e) {
-  int n = 0;
-  for (const auto& t : e.tests) n += t.applicable;
-  return n;
-}
-
-Evidence verify(const Synthetic& s, const std::string& name,
-                const cmkf::verification::VerifyOptions& o = {}) {
-  const auto dir = write_campaign(s, name);
-  Evidence ev = verify_campaign(dir, o);
-  fs::remove_all(dir);
-  return ev;
-}
+using cmkf::verification::testing::applicable;
+using cmkf::verification::testing::find;
+using cmkf::verification::testing::not_applicable;
+using cmkf::verification::testing::verify;
 
 TEST(VerifySeed, NullCampaignPasses) {
   const auto ev = verify(seed_campaign(), "null");
@@ -137,11 +110,15 @@ TEST(VerifySeed, MlSpreadIsJudgedAgainstTheCramerRaoBound) {
 TEST(VerifySeed, GlsSpreadIsJudgedAgainstItsSandwich) {
   // Estimates spreading as the lag-0 seed estimator's (0.32 relative at 1 h) are 2.8 times what
   // GLS on lags 0..2 predicts (docs/baselines.md, "gls: its predicted spread"): REQ-SV-02 fails.
-  const auto wide = verify(seed_campaign("gls"), "gls_wide");
+  // 100 runs: GLS's relative sd 0.116 at 1 h is then inside the asymptotic regime (at most
+  // 0.1 (200 / N)^(1/4) = 0.119, docs/math.md, "The asymptotic regime").
+  Synthetic base = seed_campaign("gls");
+  base.info.runs = 100;
+  const auto wide = verify(base, "gls_wide");
   EXPECT_FALSE(find(wide, "REQ-SV-02.S_v_x")->passed);
   EXPECT_NEAR(wide.theta_predicted_std[0] / 1e-6, 0.116, 0.005);
   // Spreading as predicted: passes.
-  Synthetic s = seed_campaign("gls");
+  Synthetic s = base;
   const std::vector<double> ts = wide.checkpoints, sd = wide.convergence[0].predicted_sd;
   s.theta_sd = [ts, sd](double t, int) {
     for (std::size_t k = 0; k < ts.size(); ++k)
@@ -149,6 +126,7 @@ TEST(VerifySeed, GlsSpreadIsJudgedAgainstItsSandwich) {
     return std::numeric_limits<double>::quiet_NaN();
   };
   const auto own = verify(s, "gls_own");
+  EXPECT_TRUE(find(own, "REQ-SV-02.S_v_x")->applicable);
   EXPECT_TRUE(find(own, "REQ-SV-02.S_v_x")->passed);
   EXPECT_TRUE(find(own, "REQ-SV-02.S_v_y")->passed);
 }
@@ -555,8 +533,16 @@ TEST(VerifyModel, UserEstimatorHasNoSpreadPredictionButABound) {
       not_applicable(ev, "REQ-SV-02.s_q",
                      {"no asymptotic prediction for estimator my_filter", "Cramer-Rao bound sd"}));
   EXPECT_FALSE(find(ev, "REQ-SV-03.s_q")->applicable);
-  EXPECT_TRUE(find(ev, "REQ-SV-01.s_q")->applicable);
-  EXPECT_TRUE(find(ev, "REQ-SV-04.s_q")->applicable);
+  // Its bias and rate are asymptotic properties, judged where the Cramer-Rao bound, below any
+  // estimator's sd, says the estimate can be in its asymptotic regime (docs/math.md, "The
+  // asymptotic regime"): s_b from 662 s on (relative bound 0.043 at 1 h), s_q not within the
+  // hour (0.229 at 1 h, above the 0.1 of 200 runs).
+  EXPECT_TRUE(find(ev, "REQ-SV-01.s_b")->applicable);
+  EXPECT_TRUE(find(ev, "REQ-SV-04.s_b")->applicable);
+  EXPECT_TRUE(not_applicable(
+      ev, "REQ-SV-01.s_q",
+      {"not in the asymptotic regime at t = 3600 s", "Cramer-Rao relative sd 0.229"}));
+  EXPECT_TRUE(not_applicable(ev, "REQ-SV-04.s_q", {"0 of 5 checkpoints in the asymptotic regime"}));
   EXPECT_TRUE(std::isnan(ev.theta_predicted_std[0]));
   EXPECT_GT(ev.theta_crb_std[0], 0.0);
   EXPECT_GT(ev.convergence[0].efficiency.back(), 0.0);

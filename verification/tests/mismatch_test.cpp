@@ -331,3 +331,44 @@ TEST(Detection, NormalRectangleProbability) {
 }
 
 }  // namespace
+
+namespace {
+
+// The steady state against the moments' forward pass run long: the window mean over whole
+// measurement intervals after the transient is the steady-state mean of every statistic.
+TEST(SteadyStateMeans, AgreeWithTheForwardPassRunLong) {
+  MismatchedFilter f = small_model();
+  f.steps = 4000;
+  using cmkf::verification::Quadratic;
+  // Steps 2001..4000: 1000 whole intervals (a measurement every 2nd step); the NIS at the
+  // measured ones.
+  const double t0 = 2000 * f.dt, t1 = 4000 * f.dt;
+  const std::vector<QuadraticWindow> windows{{Quadratic::Nees, 0, t0, t1},
+                                             {Quadratic::Nis, 0, t0, t1},
+                                             {Quadratic::NeesComponent, 0, t0, t1},
+                                             {Quadratic::NeesComponent, 1, t0, t1}};
+  const auto mm = cmkf::verification::mismatch_moments(f, windows, {}, 0, 0);
+  const auto ss = cmkf::verification::steady_state_means(f);
+  EXPECT_NEAR(ss.nees, mm.windows[0].mean, 1e-9 * ss.nees);
+  EXPECT_NEAR(ss.nis, mm.windows[1].mean, 1e-9 * ss.nis);
+  EXPECT_NEAR(ss.components(0), mm.windows[2].mean, 1e-9);
+  EXPECT_NEAR(ss.components(1), mm.windows[3].mean, 1e-9);
+  EXPECT_GT(std::abs(ss.nees - 2.0), 0.1);  // the mismatch shows
+}
+
+// A filter that knows the truth's noise is consistent: NEES n, each component 1, NIS m.
+TEST(SteadyStateMeans, MatchedFilterIsConsistent) {
+  MismatchedFilter f = small_model();
+  f.Q_filter = f.Q_truth;
+  f.R_filter = f.R_truth;
+  const auto ss = cmkf::verification::steady_state_means(f);
+  EXPECT_NEAR(ss.nees, 2.0, 1e-9);
+  EXPECT_NEAR(ss.components(0), 1.0, 1e-9);
+  EXPECT_NEAR(ss.components(1), 1.0, 1e-9);
+  EXPECT_NEAR(ss.nis, 1.0, 1e-9);
+  // No steady state of this form for a dynamics mismatch.
+  f.F_truth = MatrixX{{1.0, 0.1}, {0.0, 0.9}};
+  EXPECT_THROW((void)cmkf::verification::steady_state_means(f), cmkf::Error);
+}
+
+}  // namespace

@@ -102,4 +102,20 @@ MismatchMoments mismatch_moments(const MismatchedFilter& f,
                                  std::span<const QuadraticStep> steps, std::int64_t white_start,
                                  int lags);
 
+/// The steady-state means of the statistics of `f` (docs/math.md, "The adaptive filter's
+/// null"): the NEES and each state's e_i^2 / P_ii averaged over the base steps of one
+/// measurement interval (the posterior at the measured step, the prior between), and the NIS at
+/// the measured step. The filter's periodic steady state comes from the lifted Riccati equation
+/// (structured doubling), the true error's from a Lyapunov equation under the same gain; the
+/// initial covariances and `steps` play no part.
+struct SteadyStateMeans {
+  double nees = 0.0;
+  VectorX components;  ///< n
+  double nis = 0.0;
+};
+/// @pre the shapes agree, the covariances are symmetric PSD, R_filter PD, F_truth empty or equal
+///      to F, measure_every >= 1; the lifted filter has a stabilising steady state
+///      (cmkf::Error otherwise).
+SteadyStateMeans steady_state_means(const MismatchedFilter& f);
+
 }  // namespace cmkf::verification

@@ -1,0 +1,52 @@
+#pragma once
+// Helpers of the `cmkf verify` tests on synthetic campaigns (synthetic_campaign.hpp): verify
+// one, and find its checks.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <initializer_list>
+#include <string>
+
+#include "cmkf/format/evidence_format.hpp"
+#include "cmkf/verification/evidence.hpp"
+#include "synthetic_campaign.hpp"
+
+namespace cmkf::verification::testing {
+
+/// The check `id` of `e`, or nullptr.
+inline const io::CheckResult* find(const io::Evidence& e, const std::string& id) {
+  for (const auto& t : e.tests)
+    if (t.id == id) return &t;
+  return nullptr;
+}
+
+/// The check `id` is listed, not applicable, and its note gives every fragment of `why`.
+inline ::testing::AssertionResult not_applicable(const io::Evidence& e, const std::string& id,
+                                                 std::initializer_list<const char*> why = {}) {
+  const io::CheckResult* t = find(e, id);
+  if (t == nullptr) return ::testing::AssertionFailure() << id << " is not listed";
+  if (t->applicable) return ::testing::AssertionFailure() << id << " is applicable";
+  for (const char* w : why)
+    if (t->note.find(w) == std::string::npos)
+      return ::testing::AssertionFailure()
+             << id << ": note '" << t->note << "' lacks '" << w << "'";
+  return ::testing::AssertionSuccess();
+}
+
+/// The number of applicable checks.
+inline int applicable(const io::Evidence& e) {
+  int n = 0;
+  for (const auto& t : e.tests) n += t.applicable;
+  return n;
+}
+
+/// The evidence of `s`, written as the campaign folder `name` (removed after).
+inline io::Evidence verify(const Synthetic& s, const std::string& name,
+                           const VerifyOptions& o = {}) {
+  const auto dir = write_campaign(s, name);
+  io::Evidence ev = verify_campaign(dir, o);
+  std::filesystem::remove_all(dir);
+  return ev;
+}
+
+}  // namespace cmkf::verification::testing
