@@ -144,6 +144,9 @@ CheckResult check_from_json(const Reader& rd, const nlohmann::json& j, const std
   CheckResult c;
   read_texts(rd, j, w, c, {{&CheckResult::id, "id"}, {&CheckResult::requirement, "requirement"}});
   c.applicable = rd.boolean(j, "applicable", w);
+  c.not_verified = rd.boolean(j, "not_verified", w);
+  if (c.applicable && c.not_verified)
+    rd.fail(fmt::format("'{}' is applicable and not verified at once", w));
   c.passed = rd.boolean(j, "passed", w);
   // A check that was not evaluated has no statistic or p-values (null).
   c.statistic = rd.number(j, "statistic", w, !c.applicable);
@@ -197,7 +200,7 @@ std::string Evidence::file_text() const { return to_json().dump(2) + "\n"; }
 nlohmann::json Evidence::to_json() const {
   nlohmann::json j;
   j["format"] = kEvidenceFormat;
-  j["verdict"] = pass ? "pass" : "fail";
+  j["verdict"] = verdict_name(*this);
   j["alpha_family"] = alpha_family;
   // Holm controls the family-wise error rate at alpha under any dependence between the tests.
   j["designed_false_alarm"] = alpha_family;
@@ -207,6 +210,7 @@ nlohmann::json Evidence::to_json() const {
   j["model"] = model;
   j["model_kind"] = model_kind;
   j["failed_requirements"] = failed_requirements;
+  j["unverified_requirements"] = unverified_requirements;
   j["requirements"] = nlohmann::json::array();
   for (const auto& r : requirements) {
     nlohmann::json w = nlohmann::json::array();
@@ -232,6 +236,7 @@ nlohmann::json Evidence::to_json() const {
                           {"p_value", t.applicable ? num(t.p_value) : none},
                           {"p_adjusted", t.applicable ? num(t.p_adjusted) : none},
                           {"applicable", t.applicable},
+                          {"not_verified", t.not_verified},
                           {"passed", t.passed},
                           {"window", t.window},
                           {"note", t.note},
@@ -296,6 +301,10 @@ nlohmann::json Evidence::to_json() const {
   return j;
 }
 
+std::string verdict_name(const Evidence& e) {
+  return e.pass ? "pass" : e.incomplete ? "incomplete" : "fail";
+}
+
 bool requirement_failed(const Evidence& e, const std::string& requirement) {
   return std::find(e.failed_requirements.begin(), e.failed_requirements.end(), requirement) !=
          e.failed_requirements.end();
@@ -310,9 +319,11 @@ Evidence evidence_from_json(const nlohmann::json& j, const std::string& file) {
                         kEvidenceFormat, tag.dump()));
   Evidence e;
   const std::string verdict = rd.text(j, "verdict", "");
-  if (verdict != "pass" && verdict != "fail")
-    rd.fail(fmt::format("'verdict' must be \"pass\" or \"fail\", got \"{}\"", verdict));
+  if (verdict != "pass" && verdict != "fail" && verdict != "incomplete")
+    rd.fail(
+        fmt::format("'verdict' must be \"pass\", \"fail\" or \"incomplete\", got \"{}\"", verdict));
   e.pass = verdict == "pass";
+  e.incomplete = verdict == "incomplete";
   e.alpha_family = rd.number(j, "alpha_family", "", false);
   if (!(e.alpha_family > 0.0 && e.alpha_family < 0.5))
     rd.fail("'alpha_family' must be in (0, 0.5)");
@@ -328,6 +339,11 @@ Evidence evidence_from_json(const nlohmann::json& j, const std::string& file) {
     rd.fail(fmt::format("'model_kind' must be \"seed\", \"model\" or \"recording\", got \"{}\"",
                         e.model_kind));
   e.failed_requirements = rd.texts(j, "failed_requirements", "");
+  e.unverified_requirements = rd.texts(j, "unverified_requirements", "");
+  if (e.incomplete != (e.failed_requirements.empty() && !e.unverified_requirements.empty()))
+    rd.fail(
+        "'verdict' is \"incomplete\" exactly when no requirement failed and some were not "
+        "verified ('failed_requirements', 'unverified_requirements')");
   if (e.model_kind == "recording") {
     const auto& ed = rd.at(j, "editing", "");
     const auto& missing = rd.at(ed, "missing_fixes", "editing.");
@@ -357,10 +373,13 @@ Evidence evidence_from_json(const nlohmann::json& j, const std::string& file) {
                           c.requirement));
     e.tests.push_back(std::move(c));
   }
-  for (const auto& f : e.failed_requirements)
-    if (std::none_of(e.requirements.begin(), e.requirements.end(),
-                     [&](const Requirement& r) { return r.id == f; }))
-      rd.fail(fmt::format("'failed_requirements' names an unknown requirement '{}'", f));
+  for (const auto* list : {&e.failed_requirements, &e.unverified_requirements})
+    for (const auto& f : *list)
+      if (std::none_of(e.requirements.begin(), e.requirements.end(),
+                       [&](const Requirement& r) { return r.id == f; }))
+        rd.fail(fmt::format(
+            "'{}' names an unknown requirement '{}'",
+            list == &e.failed_requirements ? "failed_requirements" : "unverified_requirements", f));
 
   const auto& est = rd.at(j, "estimates", "");
   e.parameters = rd.texts(est, "parameters", "estimates.");

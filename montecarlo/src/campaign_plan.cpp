@@ -199,16 +199,9 @@ Plan make_plan(const Scenario& s, const UserFilterInfo* user) {
       prev = end;
     }
   }
-  // Whiteness window (docs/math.md, "Whiteness"): after the first checkpoint at or beyond
-  // 600 s if that leaves at least a quarter of the run, else after half the run (a run that
-  // ends at its 600-s checkpoint would otherwise have no whiteness data at all).
-  p.white_start = p.K / 2;
-  for (std::size_t i = 0; i < c.checkpoints.size(); ++i) {
-    if (c.checkpoints[i] >= 600.0) {
-      if (4 * p.ck_steps[i] <= 3 * p.K) p.white_start = p.ck_steps[i];
-      break;
-    }
-  }
+  // Whiteness window (docs/math.md, "Whiteness"): the steps after the first sixth of the run,
+  // where the built-in requirements' windows start (verification/requirements.toml).
+  p.white_start = p.K / 6;
   p.raw_runs = std::min(c.raw_runs, p.runs);
   p.raw_every = c.raw_every;
 

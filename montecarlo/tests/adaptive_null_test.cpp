@@ -2,7 +2,8 @@
 // (tests/data/oscillator-3state.toml; docs/math.md, "The adaptive filter's null" and "The
 // asymptotic regime"): the correct "ml" filter's NEES, per-state NEES and NIS stay within the
 // band its estimate's error allows, the predicted curvature term beside the measured departure,
-// and its verdict passes; the filter that knows theta passes; a filter with R twice the truth's
+// and nothing is rejected (the verdict is incomplete: the record ends before the asymptotic
+// regime of q_b); the filter that knows theta passes; a filter with R twice the truth's
 // fails however its theta is estimated.
 #include <gtest/gtest.h>
 
@@ -50,18 +51,25 @@ double band(const cmkf::io::CheckResult& c) {
   return std::stod(c.note.substr(at + std::string("null mean within +-").size()));
 }
 
-TEST(AdaptiveNull, CorrectMlFilterStaysInItsBandAndPasses) {
+TEST(AdaptiveNull, CorrectMlFilterStaysInItsBandAndNothingIsRejected) {
   const TempDir dir("cmkf_adaptive_null_", "ml");
   for (std::uint64_t seed : {11u, 12u}) {
     const auto ev = campaign(dir / ("ml" + std::to_string(seed)), {}, seed);
-    EXPECT_TRUE(ev.pass) << ev.message;
+    // Nothing rejected; q_b's parameter checks (and q_osc's rate: 2 checkpoints in the regime)
+    // are not verified in 5000 s: the verdict is incomplete, not a pass.
+    EXPECT_TRUE(ev.failed_requirements.empty()) << ev.message;
+    EXPECT_TRUE(ev.incomplete) << ev.message;
+    EXPECT_EQ(ev.unverified_requirements,
+              (std::vector<std::string>{"REQ-SV-01", "REQ-SV-02", "REQ-SV-03", "REQ-SV-04"}));
     struct Stat {
       const char* id;
       double dof;
     };
-    for (const Stat s : {Stat{"REQ-NEES-01.w600-1800", 3.0}, Stat{"REQ-NEES-01.w1800-3600", 3.0},
-                         Stat{"REQ-NEES-03.b.w600-1800", 1.0}, Stat{"REQ-NIS-01.w600-1800", 1.0},
-                         Stat{"REQ-NIS-01.w1800-3600", 1.0}}) {
+    // The built-in windows on 5000 s: [1/6, 1/2] and [1/2, 1] of the run.
+    for (const Stat s :
+         {Stat{"REQ-NEES-01.w833.333-2500", 3.0}, Stat{"REQ-NEES-01.w2500-5000", 3.0},
+          Stat{"REQ-NEES-03.b.w833.333-2500", 1.0}, Stat{"REQ-NIS-01.w833.333-2500", 1.0},
+          Stat{"REQ-NIS-01.w2500-5000", 1.0}}) {
       const auto* c = find(ev, s.id);
       ASSERT_NE(c, nullptr) << s.id;
       const double margin = band(*c);
@@ -73,8 +81,8 @@ TEST(AdaptiveNull, CorrectMlFilterStaysInItsBandAndPasses) {
       EXPECT_TRUE(c->passed) << s.id << ": " << c->note;
     }
     // Outside the asymptotic regime at the end of the run, q_b's parameter checks are not
-    // applicable (relative sd 0.14 > 0.1 with 200 runs), q_osc's spread is judged.
-    EXPECT_FALSE(find(ev, "REQ-SV-02.q_b")->applicable);
+    // verified (relative sd 0.14 > 0.1 with 200 runs), q_osc's spread is judged.
+    EXPECT_TRUE(find(ev, "REQ-SV-02.q_b")->not_verified);
     EXPECT_TRUE(find(ev, "REQ-SV-02.q_osc")->applicable);
   }
 }
@@ -85,7 +93,9 @@ TEST(AdaptiveNull, KnownThetaPassesAndWrongRFails) {
       campaign(dir / "fixed", {"filter.estimator=\"fixed\"", "filter.theta0=[0.01,0.02]"}, 21);
   EXPECT_TRUE(known.pass) << known.message;
   // No band for a filter that does not adapt.
-  EXPECT_EQ(find(known, "REQ-NEES-01.w600-1800")->note.find("null mean within"), std::string::npos);
+  const auto* nees = find(known, "REQ-NEES-01.w833.333-2500");
+  ASSERT_NE(nees, nullptr);
+  EXPECT_EQ(nees->note.find("null mean within"), std::string::npos);
   const auto wrong_r = campaign(dir / "ml_r2", {"filter.R=[[2.0]]"}, 22);
   EXPECT_FALSE(wrong_r.pass);
   EXPECT_TRUE(cmkf::io::requirement_failed(wrong_r, "REQ-NIS-01"));

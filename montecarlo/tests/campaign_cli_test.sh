@@ -24,8 +24,13 @@ same_outputs() {  # dirA dirB label
 }
 
 # --- happy path, threads, shards ---------------------------------------------------------
-"$CMKF" campaign "${small[@]}" --threads 1 --quiet --out "$work/t1" > "$work/t1.out" || bad "campaign 1 thread"
-"$CMKF" campaign "${small[@]}" --threads 2 --out "$work/t2" > "$work/summary" || bad "campaign 2 threads"
+# These campaigns are about their outputs: a verdict (exit 0 or 1) ends a complete campaign (the
+# built-in windows are fractions of the record, and the seed's estimator fails some of its
+# checks on a minute of data).
+"$CMKF" campaign "${small[@]}" --threads 1 --quiet --out "$work/t1" > "$work/t1.out"
+[ $? -le 1 ] || bad "campaign 1 thread"
+"$CMKF" campaign "${small[@]}" --threads 2 --out "$work/t2" > "$work/summary"
+[ $? -le 1 ] || bad "campaign 2 threads"
 same_outputs "$work/t1" "$work/t2" "threads 1 vs 2"
 # The old name of covariance matching, "seed" (docs/cli.md, "Estimator names"): the CSV bytes
 # of "cm" (the default), "cm" recorded, one note; in a list it runs into OUT/cm.
@@ -94,7 +99,8 @@ grep -q '"format": "cmkf-run-1"' "$work/t1/run.json" && ok || bad "run.json form
 grep -q '"threads": 2' "$work/t2/run.json" && ok || bad "run.json throughput threads"
 # Without --threads: the CPUs this process may use (nproc), one per core of a 2-core job;
 # shared among the ranks of a node under MPI. The outputs are the same bytes.
-"$CMKF" campaign "${small[@]}" --quiet --out "$work/tdef" || bad "campaign default threads"
+"$CMKF" campaign "${small[@]}" --quiet --out "$work/tdef"
+[ $? -le 1 ] || bad "campaign default threads"
 same_outputs "$work/t1" "$work/tdef" "threads 1 vs default"
 grep -q "\"threads\": $(nproc)\$" "$work/tdef/run.json" && ok || bad "default threads != nproc"
 rm -rf "$work/tdef"
@@ -102,7 +108,7 @@ OMPI_COMM_WORLD_LOCAL_SIZE=$(($(nproc) * 2)) "$CMKF" campaign "${small[@]}" --qu
   2>/dev/null; rc=$?
 # (a cmkf built without MPI refuses a job that looks started by mpirun only by
 # OMPI_COMM_WORLD_SIZE; the local size alone just divides the CPUs)
-[ $rc -eq 0 ] && grep -q '"threads": 1$' "$work/tdef/run.json" && ok \
+[ $rc -le 1 ] && grep -q '"threads": 1$' "$work/tdef/run.json" && ok \
   || bad "default threads with more local ranks than CPUs: exit $rc"
 # Integrity records: sha256sum agrees with campaign.json; an altered data file is refused by
 # verify, report and --resume (exit 2, located), and verify writes no evidence from it.
@@ -218,7 +224,8 @@ fi
 # --- kill -9 and SIGINT, then --resume ----------------------------------------------------
 long=(--runs 960 --seed 3 --set duration=300.0 --set campaign.raw_runs=2 --set campaign.chunk_runs=2
       --set campaign.block=50.0 --threads 2)
-"$CMKF" campaign "${long[@]}" --quiet --out "$work/ref" || bad "reference campaign"
+"$CMKF" campaign "${long[@]}" --quiet --out "$work/ref"
+[ $? -le 1 ] || bad "reference campaign"
 killed=0
 for trial in 1 2 3 4; do
   out="$work/kill$trial"
@@ -232,7 +239,8 @@ for trial in 1 2 3 4; do
   if [ $rc -ne 0 ]; then
     killed=$((killed + 1))
     [ ! -e "$out/campaign.json" ] && ok || bad "kill $trial: campaign.json after kill -9"
-    "$CMKF" campaign "${long[@]}" --quiet --resume --out "$out" || bad "resume after kill $trial"
+    "$CMKF" campaign "${long[@]}" --quiet --resume --out "$out"
+    [ $? -le 1 ] || bad "resume after kill $trial"
   fi
   same_outputs "$work/ref" "$out" "kill -9 after ${delay}s (rc $rc) then --resume"
 done
@@ -252,7 +260,8 @@ for sig in INT TERM; do
     [ "$(wc -l < "$work/int.err")" -eq 1 ] && ok || bad "SIG$sig message not one line: $(cat "$work/int.err")"
     [ ! -e "$out/ensemble.csv" ] && ok || bad "outputs after SIG$sig"
     ls "$out/.chunks"/chunk_*.bin > /dev/null 2>&1 && ok || bad "no checkpoints after SIG$sig"
-    "$CMKF" campaign "${long[@]}" --quiet --resume --out "$out" || bad "resume after SIG$sig"
+    "$CMKF" campaign "${long[@]}" --quiet --resume --out "$out"
+    [ $? -le 1 ] || bad "resume after SIG$sig"
   else
     [ $rc -eq 0 ] && ok || bad "SIG$sig: exit code $rc, expected 130"
   fi

@@ -8,7 +8,9 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 fails=0
 bad() { echo "FAIL: $*"; fails=$((fails + 1)); }
-args=(--runs 30 --seed 11 --set duration=90.0 --set campaign.raw_runs=3 --set campaign.chunk_runs=2)
+# The bytes are the subject, not the verdict (the seed estimator fails checks on 90 s of data).
+args=(--runs 30 --seed 11 --set duration=90.0 --set campaign.raw_runs=3 --set campaign.chunk_runs=2
+      --no-verify --no-report)
 "$CMKF" campaign "${args[@]}" --quiet --out "$work/one" || bad "single process"
 "$MPIRUN" --allow-run-as-root --oversubscribe -np 2 "$CMKF" campaign "${args[@]}" --out "$work/mpi2" \
   > "$work/mpi2.out" 2>&1 || bad "mpirun -np 2: $(cat "$work/mpi2.out")"

@@ -273,7 +273,7 @@ TEST(Campaign, OutputsAgreeWithDirectComputation) {
   // runs.csv: time averages, final errors, checkpoints, whiteness.
   const Table rt = load(d / "c" / "runs.csv");
   ASSERT_EQ(rt.rows.size(), N);
-  const std::int64_t kw = K / 2;  // no checkpoint >= 600 s: whiteness over the second half
+  const std::int64_t kw = K / 6;  // whiteness after the first sixth of the run
   for (std::size_t r = 0; r < N; ++r) {
     const auto& tr = runs[r];
     double nees = 0.0, nis = 0.0;
@@ -305,7 +305,7 @@ TEST(Campaign, OutputsAgreeWithDirectComputation) {
         EXPECT_EQ(raw, tr[k].theta_raw[0]);
       }
     }
-    // Whiteness: sum_k w(k) w(k+L) / sum_k w(k)^2 over k > K/2; kurtosis over the same steps.
+    // Whiteness: sum_k w(k) w(k+L) / sum_k w(k)^2 over k > K/6; kurtosis over the same steps.
     const char* comps[] = {"r_x", "v_x", "r_y", "v_y"};
     EXPECT_EQ(rt.at(r, "white_steps"), static_cast<double>(K - kw));
     for (std::size_t j = 0; j < 4; ++j) {

@@ -355,17 +355,16 @@ TEST(ModelKernel, ByteIdenticalForOneAndTwoThreads) {
   }
 }
 
-TEST(CampaignPlan, WhitenessWindowStartsAt600sOnlyIfDataRemains) {
-  // dt 0.1: 600 s is step 6000. A 1-h run uses the 600-s checkpoint; a run that ends at
-  // 600 s (or too soon after it) falls back to its second half.
+TEST(CampaignPlan, WhitenessWindowStartsAfterTheFirstSixthOfTheRun) {
+  // dt 0.1: the steps k > K / 6, where the built-in requirements' windows start (600 s of an
+  // hour: step 6000).
   const auto plan_for = [](double duration) {
     return cmkf::mc::detail::make_plan(tracker_scenario(1, "fixed", 0.04, duration));
   };
   EXPECT_EQ(plan_for(3600.0).white_start, 6000);
-  EXPECT_EQ(plan_for(800.0).white_start, 6000);  // 2000 of 8000 steps remain
-  EXPECT_EQ(plan_for(700.0).white_start, 3500);  // 1000 of 7000: too few, second half
-  EXPECT_EQ(plan_for(600.0).white_start, 3000);
-  EXPECT_EQ(plan_for(60.0).white_start, 300);  // no checkpoint at 600 s
+  EXPECT_EQ(plan_for(800.0).white_start, 1333);  // 8000 / 6, rounded down
+  EXPECT_EQ(plan_for(600.0).white_start, 1000);
+  EXPECT_EQ(plan_for(60.0).white_start, 100);
 }
 
 TEST(CampaignPlan, HugeBlockIsOneBlockNotAnEndlessLoop) {

@@ -108,8 +108,8 @@ TEST(Plan, PredictsTheMeasuredStatisticsOfTheSeedScenario) {
   const auto ev = campaign(dir / "c", "seed", sets, runs);
   const PlanResult p = plan("seed", sets, runs);
   for (const char* id :
-       {"REQ-NIS-01.w600-1800", "REQ-NEES-01.w600-1800", "REQ-NEES-03.r_x.w600-1800",
-        "REQ-NEES-03.v_y.w600-1800", "REQ-WHITE-01.v_x.lag1"})
+       {"REQ-NIS-01.w900-1800", "REQ-NEES-01.w900-1800", "REQ-NEES-03.r_x.w900-1800",
+        "REQ-NEES-03.v_y.w900-1800", "REQ-WHITE-01.v_x.lag1"})
     expect_predicted(p, ev, id, runs);
   EXPECT_FALSE(ev.pass);
   EXPECT_GT(p.detection_at_runs, 0.99);
@@ -128,7 +128,7 @@ TEST(Plan, PredictsTheMeasuredStatisticsOfAMultiRateModel) {
                                       "campaign.checkpoints=[60.0,300.0,600.0,900.0]"};
   const auto ev = campaign(dir / "c", model, sets, runs);
   const PlanResult p = plan(model, sets, runs);
-  for (const char* id : {"REQ-NIS-01.w600-900", "REQ-NEES-03.r.w600-900", "REQ-NEES-03.v.w600-900"})
+  for (const char* id : {"REQ-NIS-01.w450-900", "REQ-NEES-03.r.w450-900", "REQ-NEES-03.v.w450-900"})
     expect_predicted(p, ev, id, runs);
 }
 
@@ -140,8 +140,8 @@ TEST(Plan, PredictsTheMeasuredStatisticsOfABiasTimeConstantMismatch) {
   const auto sets = with(kFixed, {"duration=1800.0", "filter.tau=[360.0,360.0]"});
   const auto ev = campaign(dir / "c", "seed", sets, runs);
   const PlanResult p = plan("seed", sets, runs);
-  for (const char* id : {"REQ-NEES-01.w600-1800", "REQ-NEES-03.b_x.w600-1800",
-                         "REQ-NEES-03.b_y.w600-1800"})
+  for (const char* id :
+       {"REQ-NEES-01.w900-1800", "REQ-NEES-03.b_x.w900-1800", "REQ-NEES-03.b_y.w900-1800"})
     expect_predicted(p, ev, id, runs);
   EXPECT_FALSE(ev.pass);
   EXPECT_GT(p.detection_at_runs, 0.99);

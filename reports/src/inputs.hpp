@@ -123,7 +123,7 @@ struct Inputs {
   std::optional<Power> power;
 
   [[nodiscard]] const io::CampaignLayout& layout() const { return campaign.info.layout; }
-  [[nodiscard]] std::string verdict() const { return evidence.pass ? "pass" : "fail"; }
+  [[nodiscard]] std::string verdict() const { return io::verdict_name(evidence); }
 };
 
 /// How load_inputs takes DIR/evidence.json.

@@ -255,7 +255,7 @@ Document build(const RecordingInputs& in, const std::vector<FigureBlock>& figure
   doc.title = fmt::format("Recording verification report: {}", j.value("imu", std::string()));
   Banner b;
   b.pass = e.pass;
-  b.headline = e.pass ? "VERDICT: PASS" : "VERDICT: FAIL";
+  b.headline = e.pass ? "VERDICT: PASS" : e.incomplete ? "VERDICT: INCOMPLETE" : "VERDICT: FAIL";
   b.lines.push_back({text(e.message)});
   b.lines.push_back({text(fmt::format(
       "One recording (no truth, one run): only the checks that need neither are applicable. "
@@ -307,8 +307,14 @@ Document build(const RecordingInputs& in, const std::vector<FigureBlock>& figure
   TableBlock tr;
   tr.header = {"requirement", "check", "window", "statistic", "region", "p", "Holm p", "result"};
   for (const auto& c : e.tests) {
-    const std::string result = !c.applicable ? "n/a" : c.passed ? "pass" : "FAIL";
-    const std::string cls = !c.applicable ? "na" : c.passed ? "pass" : "fail";
+    const std::string result = c.not_verified  ? "NOT VERIFIED"
+                               : !c.applicable ? "n/a"
+                               : c.passed      ? "pass"
+                                               : "FAIL";
+    const std::string cls = c.not_verified  ? "fail"
+                            : !c.applicable ? "na"
+                            : c.passed      ? "pass"
+                                            : "fail";
     tr.rows.push_back({cell(c.requirement), cell(c.id), cell(c.window),
                        cell(c.applicable ? number(c.statistic) : "", "num"),
                        cell(c.applicable && c.lower && c.upper
@@ -419,7 +425,7 @@ ReportResult write_recording_report(const fs::path& dir, const ReportOptions& op
   result.html = dir / "report.html";
   result.markdown = dir / "report.md";
   result.manifest = dir / "manifest.sha256";
-  result.verdict = in.evidence.pass ? "pass" : "fail";
+  result.verdict = io::verdict_name(in.evidence);
   result.message = fmt::format("recording report: verdict {}", result.verdict);
   return result;
 }

@@ -49,7 +49,7 @@ std::vector<RequirementStatus> requirement_status(const Inputs& in,
   }
   const bool any_failed =
       std::any_of(out.begin(), out.end(), [](const auto& s) { return s.failed; });
-  if (e.pass == any_failed)
+  if (e.pass == (any_failed || e.incomplete))
     warnings.push_back(
         fmt::format("evidence.json: verdict '{}' disagrees with the requirement "
                     "results ({} failed or without a test)",

@@ -82,7 +82,9 @@ void Builder::traceability() {
       const std::string window =
           !tr.window.empty() ? tr.window : (s.req ? windows_text(s.req->windows) : std::string());
       row.push_back(cell(window.empty() ? kNotRecorded : window, "nowrap"));
-      if (!tr.applicable)
+      if (tr.not_verified)
+        row.push_back(cell("NOT VERIFIED", "fail"));
+      else if (!tr.applicable)
         row.push_back(cell("NOT APPLICABLE", "na"));
       else
         row.push_back(cell(tr.passed ? "PASS" : "FAIL", tr.passed ? "pass" : "fail"));

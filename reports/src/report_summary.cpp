@@ -15,10 +15,20 @@ void Builder::banner() {
   Banner b;
   b.pass = e.pass;
   const std::size_t nf = failed_count();
-  b.headline = b.pass
-                   ? fmt::format("VERDICT: PASS — all {} requirements met", reqs.size())
+  b.headline = b.pass ? fmt::format("VERDICT: PASS — all {} requirements met", reqs.size())
+               : e.incomplete
+                   ? fmt::format("VERDICT: INCOMPLETE — {} of {} requirements not verified",
+                                 e.unverified_requirements.size(), reqs.size())
                    : fmt::format("VERDICT: FAIL — {} of {} requirements not met", nf, reqs.size());
-  if (!b.pass) {
+  if (e.incomplete) {
+    Inline line{text("Not verified (none failed; the checks' notes say why): ")};
+    for (std::size_t i = 0; i < e.unverified_requirements.size(); ++i) {
+      if (i) line.push_back(text(", "));
+      const auto& id = e.unverified_requirements[i];
+      line.push_back(anchor_link(id, anchor("req-", id)));
+    }
+    b.lines.push_back(line);
+  } else if (!b.pass) {
     Inline line{text("Failed requirements: ")};
     bool first = true;
     for (const auto& s : reqs) {

@@ -26,6 +26,19 @@ void CheckSink::test(const io::Requirement& r, std::string id, std::string windo
   pending.push_back(std::move(p));
 }
 
+void CheckSink::not_verified(const io::Requirement& r, std::string id, std::string window,
+                             const std::string& why) {
+  io::CheckResult c;
+  c.id = std::move(id);
+  c.requirement = r.id;
+  c.applicable = false;
+  c.not_verified = true;
+  c.passed = true;
+  c.window = std::move(window);
+  c.note = "not verified: " + why;
+  skipped.push_back(std::move(c));
+}
+
 void CheckSink::not_applicable(const io::Requirement& r, std::string id, std::string window,
                                const std::string& why) {
   io::CheckResult c;
@@ -85,20 +98,19 @@ void test_runs(CheckSink& out, const io::Requirement& r, std::string id, std::st
 // Per-run window averages of the NEES (n dof) or NIS (m dof): independent across runs, so
 // window_average_test is valid however correlated the steps are (docs/math.md, "Window
 // averages across runs").
-// blocks.csv's averages cover whole blocks: a window that holds none is a requirement the
-// campaign's blocks cannot serve, to be mended in the requirements file.
-void require_whole_block(const io::Requirement& r, const Window& w, const CheckInput& in) {
+// blocks.csv's averages cover whole blocks: a window that holds none cannot be tested on
+// these blocks (a campaign with shorter blocks, campaign.block, would serve it): why, or empty.
+std::optional<std::string> no_whole_block(const Window& w, const CheckInput& in) {
   const io::CsvTable& b = in.data.blocks;
   const std::size_t i0 = io::column(b, "t_start"), i1 = io::column(b, "t_end");
   const double tol = 0.5 * in.data.info.dt;
   for (const auto& row : b.rows)
-    if (row[i0] >= w.start - tol && row[i1] <= w.end + tol) return;
+    if (row[i0] >= w.start - tol && row[i1] <= w.end + tol) return std::nullopt;
   const double block = b.rows.empty() ? 0.0 : b.rows.front()[i1] - b.rows.front()[i0];
-  throw io::InputError(in.requirements, r.windows_line,
-                       fmt::format("requirement '{}': window {} holds no whole block of the "
-                                   "campaign's blocks.csv (blocks of {:g} s): a window of this "
-                                   "check must span at least one block",
-                                   r.id, w.text, block));
+  return fmt::format(
+      "window {} holds no whole block of the campaign's blocks.csv (blocks of "
+      "{:g} s): a campaign with shorter blocks (campaign.block) would serve it",
+      w.text, block);
 }
 
 // How far an adaptive filter's estimate of theta may move a statistic's mean: the band
@@ -168,7 +180,10 @@ TestResult banded_chi2_test(double avg, int N, int dof, const NullBand& band, do
 
 void window_average(const io::Requirement& r, const Window& w, const CheckInput& in, CheckSink& out,
                     const char* column, int dof, std::string_view figure, int statistic) {
-  require_whole_block(r, w, in);
+  if (const auto why = no_whole_block(w, in)) {
+    out.not_verified(r, r.id + "." + w.id, w.text, *why);
+    return;
+  }
   auto v = window_averages(in.data, column, w.start, w.end);
   const NullBand band = null_band(in, w.start, w.end, statistic);
   test_runs(out, r, r.id + "." + w.id, w.text, figure, in, v, column,
@@ -184,7 +199,10 @@ void nis_window(const io::Requirement& r, const Window& w, const CheckInput& in,
 // Every state's normalised squared error e_i^2 / P_ii: mean 1 under consistency.
 void nees_components(const io::Requirement& r, const Window& w, const CheckInput& in,
                      CheckSink& out) {
-  require_whole_block(r, w, in);
+  if (const auto why = no_whole_block(w, in)) {
+    out.not_verified(r, r.id + "." + w.id, w.text, *why);
+    return;
+  }
   int i = 0;
   for (const auto& s : layout(in).states) {
     const std::string column = io::col::nees_comp_avg(s);
@@ -302,7 +320,7 @@ void for_each_parameter(const io::Requirement& r, const Window& w, const CheckIn
     return;
   }
   if (in.data.checkpoints.empty()) {
-    out.not_applicable(r, r.id, w.text, "no checkpoint within the campaign");
+    out.not_verified(r, r.id, w.text, "no checkpoint within the campaign");
     return;
   }
   for (int i = 0; i < c.layout.p(); ++i) {
@@ -341,7 +359,7 @@ std::optional<double> spread_or_skip(const io::Requirement& r, const Window& w,
     why = reason.empty() ? "the predicted spread is 0"
                          : fmt::format("no asymptotic spread ({})", reason);
   }
-  out.not_applicable(r, id, w.text, why);
+  out.not_verified(r, id, w.text, why);
   return std::nullopt;
 }
 
@@ -391,7 +409,7 @@ void theta_bias(const io::Requirement& r, const Window& w, const CheckInput& in,
                      [&](int i, const std::string& name, double truth, const std::string& id) {
                        const double tl = in.data.checkpoints.back();
                        if (const auto why = outside_regime(in, i, truth, tl)) {
-                         out.not_applicable(r, id, w.text, *why);
+                         out.not_verified(r, id, w.text, *why);
                          return;
                        }
                        auto v = raw_at(in, name, tl);
@@ -409,7 +427,7 @@ void theta_spread(const io::Requirement& r, const Window& w, const CheckInput& i
                        const auto sd = spread_or_skip(r, w, in, out, i, name, id, tl);
                        if (!sd) return;
                        if (const auto why = outside_regime(in, i, truth, tl)) {
-                         out.not_applicable(r, id, w.text, *why);
+                         out.not_verified(r, id, w.text, *why);
                          return;
                        }
                        auto v = raw_at(in, name, tl);
@@ -428,13 +446,13 @@ void theta_exceedance(const io::Requirement& r, const Window& w, const CheckInpu
       r, w, in, out, [&](int i, const std::string& name, double truth, const std::string& id) {
         const double tl = in.data.checkpoints.back();
         if (truth == 0.0) {
-          out.not_applicable(r, id, w.text, "a relative error is undefined for a true value of 0");
+          out.not_verified(r, id, w.text, "a relative error is undefined for a true value of 0");
           return;
         }
         const auto sd = spread_or_skip(r, w, in, out, i, name, id, tl);
         if (!sd) return;
         if (const auto why = outside_regime(in, i, truth, tl)) {
-          out.not_applicable(r, id, w.text, *why);
+          out.not_verified(r, id, w.text, *why);
           return;
         }
         const auto v = raw_at(in, name, tl);
@@ -482,7 +500,7 @@ void theta_rate(const io::Requirement& r, const Window& w, const CheckInput& in,
         for (double t : all) {
           if (const auto why = outside_regime(in, i, truth, t)) {
             if (truth == 0.0 || !regime_sd(in, i, t)) {
-              out.not_applicable(r, id, w.text, *why);
+              out.not_verified(r, id, w.text, *why);
               return;
             }
             continue;
@@ -490,7 +508,7 @@ void theta_rate(const io::Requirement& r, const Window& w, const CheckInput& in,
           ts.push_back(t);
         }
         if (ts.size() < 3) {
-          out.not_applicable(
+          out.not_verified(
               r, id, w.text,
               fmt::format("{} of {} checkpoints in the asymptotic regime ({} relative sd at most "
                           "{:.3g} for {} runs), fewer than 3",

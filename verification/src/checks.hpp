@@ -49,8 +49,13 @@ class CheckSink {
  public:
   void test(const io::Requirement& r, std::string id, std::string window, std::string_view figure,
             std::function<TestResult(double)> eval);
+  /// Not applicable to this kind of evidence (a recording has no truth, a fixed filter no
+  /// estimate, no NIS between measurements).
   void not_applicable(const io::Requirement& r, std::string id, std::string window,
                       const std::string& why);
+  /// Applies, but could not be made (the verdict is then at best "incomplete").
+  void not_verified(const io::Requirement& r, std::string id, std::string window,
+                    const std::string& why);
 
   std::vector<PendingCheck> pending;
   std::vector<io::CheckResult> skipped;  ///< the not-applicable entries
@@ -85,7 +90,7 @@ struct CheckKind {
 std::string not_adaptive(const io::CampaignInfo& c);
 
 /// Calls run(w) for the requirement's windows clipped to `duration` (every one for a check
-/// evaluated per window, else the first inside it); a window beyond it is not applicable
+/// evaluated per window, else the first inside it); a window beyond it is not verified
 /// ("window beyond the <subject>").
 template <class F>
 void for_each_window(const io::Requirement& r, double duration, bool per_window,
@@ -94,8 +99,7 @@ void for_each_window(const io::Requirement& r, double duration, bool per_window,
     const double b = std::min(b0, duration);
     Window w{a, b, window_text(a, b), fmt::format("w{:g}-{:g}", a, b)};
     if (a >= b) {
-      sink.not_applicable(r, r.id + "." + w.id, w.text,
-                          fmt::format("window beyond the {}", subject));
+      sink.not_verified(r, r.id + "." + w.id, w.text, fmt::format("window beyond the {}", subject));
       continue;
     }
     run(w);
@@ -106,6 +110,9 @@ void for_each_window(const io::Requirement& r, double duration, bool per_window,
 /// The requirements and family-wise alpha of a verdict into `ev` (evidence.cpp).
 /// @throws io::InputError for an unreadable requirements file or an alpha outside (0, 0.5).
 RequirementSet start_evidence(const VerifyOptions& options, io::Evidence& ev);
+/// The requirements' windows on a record of `duration` s, in `reqs` and in `ev` (what
+/// evidence.json records: the windows as applied).
+void fit_to_record(RequirementSet& reqs, io::Evidence& ev, double duration);
 /// Evaluates the sink's tests at the Bonferroni level, applies Holm's procedure to the family
 /// and writes the results, failed requirements, verdict and (for a non-empty family) message
 /// into `ev` (evidence.cpp). Returns the family's size; an empty one is a failed verdict.

@@ -8,6 +8,7 @@
 #include <fmt/ranges.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 
 #include "adaptive_null.hpp"
@@ -25,6 +26,22 @@
 namespace cmkf::verification {
 
 namespace {
+
+// Each not-verified requirement with the first reason of its checks ("REQ-SV-02 (q_b: ...)").
+std::string unverified_text(const io::Evidence& ev) {
+  std::vector<std::string> items;
+  for (const auto& id : ev.unverified_requirements)
+    for (const auto& t : ev.tests)
+      if (t.requirement == id && t.not_verified) {
+        constexpr std::string_view prefix = "not verified: ";
+        const std::string_view why = std::string_view(t.note).starts_with(prefix)
+                                         ? std::string_view(t.note).substr(prefix.size())
+                                         : std::string_view(t.note);
+        items.push_back(fmt::format("{} ({}: {})", id, t.id, why));
+        break;
+      }
+  return fmt::format("{}", fmt::join(items, "; "));
+}
 
 io::CheckResult evaluated(const PendingCheck& p, double alpha_each) {
   const TestResult t = p.eval(alpha_each);
@@ -100,9 +117,21 @@ std::size_t decide_family(CheckSink sink, const RequirementSet& reqs, io::Eviden
     if (!cr.passed && std::find(ev.failed_requirements.begin(), ev.failed_requirements.end(),
                                 cr.requirement) == ev.failed_requirements.end())
       ev.failed_requirements.push_back(cr.requirement);
-  ev.pass = m > 0 && ev.failed_requirements.empty();
+  // A requirement that applies but was not wholly verified, and did not fail: the verdict
+  // cannot be a pass (docs/cli.md, "Verification").
+  for (const auto& cr : ev.tests)
+    if (cr.not_verified && !io::requirement_failed(ev, cr.requirement) &&
+        std::find(ev.unverified_requirements.begin(), ev.unverified_requirements.end(),
+                  cr.requirement) == ev.unverified_requirements.end())
+      ev.unverified_requirements.push_back(cr.requirement);
+  ev.incomplete = ev.failed_requirements.empty() && !ev.unverified_requirements.empty();
+  ev.pass = m > 0 && ev.failed_requirements.empty() && !ev.incomplete;
 
-  if (m > 0)
+  if (ev.incomplete)
+    ev.message = fmt::format(
+        "incomplete: {} checks, none rejected at family-wise alpha {}; not verified: {}", m,
+        ev.alpha_family, unverified_text(ev));
+  else if (m > 0)
     ev.message =
         ev.pass ? fmt::format("pass: {} checks, none rejected at family-wise alpha {}", m,
                               ev.alpha_family)
@@ -120,8 +149,8 @@ std::string nothing_verified(const io::Evidence& ev, std::string_view subject) {
   for (const auto& t : ev.tests)
     if (!t.applicable && std::find(why.begin(), why.end(), t.note) == why.end())
       why.push_back(t.note);
-  return fmt::format("fail: no applicable check on this {} ({}); nothing was verified", subject,
-                     fmt::join(why, "; "));
+  return fmt::format("{}: no applicable check on this {} ({}); nothing was verified",
+                     ev.incomplete ? "incomplete" : "fail", subject, fmt::join(why, "; "));
 }
 
 RequirementSet start_evidence(const VerifyOptions& options, io::Evidence& ev) {
@@ -138,10 +167,16 @@ RequirementSet start_evidence(const VerifyOptions& options, io::Evidence& ev) {
   return reqs;
 }
 
+void fit_to_record(RequirementSet& reqs, io::Evidence& ev, double duration) {
+  resolve_windows(reqs, duration);
+  ev.requirements = reqs.requirements;
+}
+
 io::Evidence verify_campaign(const std::filesystem::path& dir, const VerifyOptions& options) {
   io::Evidence ev;
-  const RequirementSet reqs = start_evidence(options, ev);
+  RequirementSet reqs = start_evidence(options, ev);
   const CampaignData d = read_campaign_data(dir);
+  fit_to_record(reqs, ev, d.info.duration);
   ev.judged = {d.judged};
   ev.runs = d.info.runs;
   ev.estimator = d.info.estimator;
@@ -171,7 +206,10 @@ VerifySummary run_verify(const VerifyCommandOptions& o) {
   VerifySummary summary;
   summary.pass = ev.pass;
   summary.outcome = ev.pass ? io::Outcome::Done : io::Outcome::VerdictFail;
-  summary.message = fmt::format("verdict: {} ({})\n", ev.pass ? "PASS" : "FAIL", ev.message);
+  std::string verdict = io::verdict_name(ev);
+  std::transform(verdict.begin(), verdict.end(), verdict.begin(),
+                 [](unsigned char ch) { return static_cast<char>(std::toupper(ch)); });
+  summary.message = fmt::format("verdict: {} ({})\n", verdict, ev.message);
   for (const auto& t : ev.tests)
     if (!t.passed)
       summary.message += fmt::format(

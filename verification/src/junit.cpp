@@ -81,7 +81,7 @@ std::string esc_text(std::string_view s) {
 }
 
 struct Counts {
-  std::size_t tests = 0, failures = 0, skipped = 0;
+  std::size_t tests = 0, failures = 0, errors = 0, skipped = 0;
 };
 
 bool failed(const io::CheckResult& c) { return c.applicable && !c.passed; }
@@ -91,7 +91,10 @@ Counts count(const std::vector<const io::CheckResult*>& cases) {
   for (const io::CheckResult* c : cases) {
     ++n.tests;
     if (failed(*c)) ++n.failures;
-    if (!c->applicable) ++n.skipped;
+    // A check that applies but could not be made is an error (the verdict is incomplete); one
+    // that does not apply to this kind of evidence is skipped.
+    if (c->not_verified) ++n.errors;
+    if (!c->applicable && !c->not_verified) ++n.skipped;
   }
   return n;
 }
@@ -145,9 +148,9 @@ void suite(std::string& out, const JunitSource& src, const std::string& requirem
   const std::string name = src.label.empty() ? requirement : src.label + "/" + requirement;
   const Counts n = count(cases);
   out += fmt::format(
-      "  <testsuite name=\"{}\" tests=\"{}\" failures=\"{}\" errors=\"0\" skipped=\"{}\" "
+      "  <testsuite name=\"{}\" tests=\"{}\" failures=\"{}\" errors=\"{}\" skipped=\"{}\" "
       "time=\"0\">\n",
-      esc(name), n.tests, n.failures, n.skipped);
+      esc(name), n.tests, n.failures, n.errors, n.skipped);
   out += "    <properties>\n";
   property(out, "requirement", requirement);
   if (r) {
@@ -155,7 +158,7 @@ void suite(std::string& out, const JunitSource& src, const std::string& requirem
     property(out, "check", r->check);
     property(out, "level", r->level);
   }
-  property(out, "verdict", ev.pass ? "pass" : "fail");
+  property(out, "verdict", io::verdict_name(ev));
   property(out, "verdict_message", ev.message);
   property(out, "alpha_family", fmt::format("{:g}", ev.alpha_family));
   property(out, "model", ev.model);
@@ -167,7 +170,11 @@ void suite(std::string& out, const JunitSource& src, const std::string& requirem
   for (const io::CheckResult* c : cases) {
     const std::string head =
         fmt::format("    <testcase name=\"{}\" classname=\"{}\" time=\"0\"", esc(c->id), esc(name));
-    if (!c->applicable) {
+    if (c->not_verified) {
+      out += head + fmt::format(
+                        ">\n      <error message=\"{}\" type=\"not_verified\"/>\n    </testcase>\n",
+                        esc(c->note));
+    } else if (!c->applicable) {
       out += head + fmt::format(">\n      <skipped message=\"{}\"/>\n    </testcase>\n",
                                 esc(c->note.empty() ? "not applicable" : c->note));
     } else if (failed(*c)) {
@@ -205,6 +212,7 @@ std::string junit_xml(const std::vector<JunitSource>& sources) {
       const Counts n = count(cases);
       total.tests += n.tests;
       total.failures += n.failures;
+      total.errors += n.errors;
       total.skipped += n.skipped;
       suite(body, src, id, cases);
     }
@@ -212,9 +220,9 @@ std::string junit_xml(const std::vector<JunitSource>& sources) {
   // The common schema's <testsuites> carries no skipped count: the suites' add up to it.
   return fmt::format(
       "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
-      "<testsuites name=\"cmkf verify\" tests=\"{}\" failures=\"{}\" errors=\"0\" time=\"0\">\n"
+      "<testsuites name=\"cmkf verify\" tests=\"{}\" failures=\"{}\" errors=\"{}\" time=\"0\">\n"
       "{}</testsuites>\n",
-      total.tests, total.failures, body);
+      total.tests, total.failures, total.errors, body);
 }
 
 JunitSource junit_source(const std::filesystem::path& dir, io::Evidence evidence,

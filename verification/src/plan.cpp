@@ -349,7 +349,8 @@ PlanResult plan_campaign(const io::PlannedCampaign& c, const PlanOptions& o) {
   if (o.runs < 2 || o.runs > o.max_runs)
     throw io::InputError("<command line>", 0,
                          fmt::format("--runs must be in [2, {}], got {}", o.max_runs, o.runs));
-  const RequirementSet reqs = load_requirements(o.requirements);
+  RequirementSet reqs = load_requirements(o.requirements);
+  resolve_windows(reqs, c.info.duration);
   PlanResult p;
   p.alpha_family = o.alpha_family.value_or(reqs.alpha_family);
   if (const std::string why = alpha_problem("--alpha", p.alpha_family); !why.empty())

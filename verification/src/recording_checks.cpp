@@ -177,14 +177,14 @@ RecordingData read_recording(const fs::path& dir, io::Evidence& ev) {
 // ---- the checks on one run ---------------------------------------------------------------
 
 // A window inside the record with too few updates for its test. On a recording without
-// missing fixes that is a method reason (not applicable); where fixes are missing it may be
+// missing fixes the record is too short for it (not verified); where fixes are missing it may be
 // the gaps that took the updates, and missing data never lets a verdict pass: the check fails,
 // saying why (docs/math.md, "Missing and edited measurements").
 void too_few_updates(const io::Requirement& r, std::string id, const Window& w,
                      std::string_view figure, std::size_t updates, const RecordingData& d,
                      const std::string& why, CheckSink& out) {
   if (d.missing_fixes == 0) {
-    out.not_applicable(r, std::move(id), w.text, why);
+    out.not_verified(r, std::move(id), w.text, why);
     return;
   }
   out.test(r, std::move(id), w.text, figure, [why, updates, missing = d.missing_fixes](double) {
@@ -231,8 +231,10 @@ void nis_window(const io::Requirement& r, const Window& w, const RecordingData& 
   const std::vector<double> q(d.nis.begin() + static_cast<std::ptrdiff_t>(lo),
                               d.nis.begin() + static_cast<std::ptrdiff_t>(hi));
   const int m = static_cast<int>(d.components.size());
-  out.test(r, r.id + "." + w.id, w.text, io::figure::kNis, [q, m](double alpha) {
-    const NisWindowResult n = nis_window_test(q, m);
+  // The statistics now, so that the pending test keeps a few numbers, not the window's values
+  // (a long record's windows are long: docs/cli.md, "Verification").
+  const NisWindowResult n = nis_window_test(q, m);
+  out.test(r, r.id + "." + w.id, w.text, io::figure::kNis, [n](double alpha) {
     TestResult t;
     t.name = "single-run NIS sum";
     t.statistic = n.statistic / static_cast<double>(n.count);
@@ -270,8 +272,7 @@ void whiteness(const io::Requirement& r, const Window& w, const RecordingData& d
     }
     for (int L = 1; L <= kLags; ++L)
       out.test(r, fmt::format("{}.{}.lag{}", r.id, j, L), w.text, io::figure::kWhiteness,
-               [v, L](double alpha) {
-                 const AutocorrelationResult a = innovation_autocorrelation(v, L);
+               [a = innovation_autocorrelation(v, L), L](double alpha) {
                  const LagAutocorrelation& x = a.lags.back();
                  return two_sided("single-run autocorrelation", x.value,
                                   detail::z_critical(alpha) * a.null_sd, x.p_value, alpha,
@@ -280,8 +281,7 @@ void whiteness(const io::Requirement& r, const Window& w, const RecordingData& d
                                               L, a.count));
                });
     out.test(r, fmt::format("{}.{}.ljung_box", r.id, j), w.text, io::figure::kWhiteness,
-             [v](double alpha) {
-               const LjungBoxResult b = ljung_box_test(v, kLags);
+             [b = ljung_box_test(v, kLags)](double alpha) {
                TestResult t;
                t.name = "Ljung-Box";
                t.statistic = b.statistic;
@@ -310,8 +310,7 @@ void kurtosis(const io::Requirement& r, const Window& w, const RecordingData& d,
                       out);
       continue;
     }
-    out.test(r, id, w.text, io::figure::kWhiteness, [v](double alpha) {
-      const JarqueBeraResult b = jarque_bera_test(v);
+    out.test(r, id, w.text, io::figure::kWhiteness, [b = jarque_bera_test(v)](double alpha) {
       TestResult t;
       t.name = "Jarque-Bera";
       t.statistic = b.statistic;
@@ -335,11 +334,11 @@ void theta_stability(const io::Requirement& r, const Window& w, const RecordingD
     return;
   }
   if (d.second.empty()) {
-    out.not_applicable(r, r.id, w.text, "the record is too short to be halved");
+    out.not_verified(r, r.id, w.text, "the record is too short to be halved");
     return;
   }
   if (d.first_sd.empty()) {
-    out.not_applicable(r, r.id, w.text, "the estimator has no asymptotic standard error");
+    out.not_verified(r, r.id, w.text, "the estimator has no asymptotic standard error");
     return;
   }
   const char* names[] = {"S_v_x", "S_v_y"};
@@ -347,7 +346,7 @@ void theta_stability(const io::Requirement& r, const Window& w, const RecordingD
     const double a = d.first[i], sa = d.first_sd[i], b = d.second[i], sb = d.second_sd[i];
     const std::string id = fmt::format("{}.{}", r.id, names[i]);
     if (!(sa > 0.0 && sb > 0.0 && std::isfinite(a) && std::isfinite(b))) {
-      out.not_applicable(r, id, w.text, "a half's estimate or standard error is not usable");
+      out.not_verified(r, id, w.text, "a half's estimate or standard error is not usable");
       continue;
     }
     const double split = d.split_t;
@@ -396,8 +395,9 @@ constexpr RecordingKind kRecordingChecks[] = {
 
 io::Evidence verify_recording(const fs::path& dir, const VerifyOptions& options) {
   io::Evidence ev;
-  const RequirementSet reqs = start_evidence(options, ev);
+  RequirementSet reqs = start_evidence(options, ev);
   const RecordingData d = read_recording(dir, ev);
+  fit_to_record(reqs, ev, d.duration);
   CheckSink sink;
   for (const io::Requirement& r : reqs.requirements) {
     const auto form =

@@ -30,7 +30,66 @@ std::string read_string(const toml::table& t, const char* key, const std::string
   return *n->value<std::string>();
 }
 
+// A window bound: a number (seconds) or a string, a fraction of the record's duration
+// written "a/b", "p%" or a decimal in [0, 1] ("1/6", "50%", "1").
+io::WindowBound read_bound(const toml::node& n, const std::string& src) {
+  if (n.is_number()) {
+    const double v = *n.value<double>();
+    if (!(std::isfinite(v) && v >= 0.0))
+      fail_node(n, src, fmt::format("window bound {} s must be finite and >= 0", v));
+    return {v, false};
+  }
+  if (!n.is_string())
+    fail_node(n, src,
+              "a window bound is seconds (a number) or a fraction of the record (\"1/6\", "
+              "\"50%\", \"1\")");
+  const std::string text = *n.value<std::string>();
+  const auto number = [&](const std::string& t) {
+    double v = 0.0;
+    std::size_t used = 0;
+    try {
+      v = std::stod(t, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != t.size() || !std::isfinite(v))
+      fail_node(n, src,
+                fmt::format("window bound \"{}\" is not a fraction of the record (\"1/6\", "
+                            "\"50%\", \"1\")",
+                            text));
+    return v;
+  };
+  double f = 0.0;
+  if (const auto slash = text.find('/'); slash != std::string::npos) {
+    const double den = number(text.substr(slash + 1));
+    if (!(den > 0.0))
+      fail_node(n, src, fmt::format("window bound \"{}\": divides by {}", text, den));
+    f = number(text.substr(0, slash)) / den;
+  } else if (!text.empty() && text.back() == '%') {
+    f = number(text.substr(0, text.size() - 1)) / 100.0;
+  } else {
+    f = number(text);
+  }
+  if (!(f >= 0.0 && f <= 1.0))
+    fail_node(n, src,
+              fmt::format("window bound \"{}\" = {:g} of the record must lie in [0, 1]", text, f));
+  return {f, true};
+}
+
 }  // namespace
+
+void resolve_windows(RequirementSet& set, double duration) {
+  for (io::Requirement& r : set.requirements) {
+    if (r.given_windows.empty()) continue;  // a set built in code: its windows are seconds
+    r.windows.clear();
+    for (const auto& [a, b] : r.given_windows) {
+      const auto at = [duration](const io::WindowBound& x) {
+        return x.of_record ? x.value * duration : x.value;
+      };
+      r.windows.emplace_back(at(a), at(b));
+    }
+  }
+}
 
 RequirementSet parse_requirements(const std::string& text, const std::string& src) {
   toml::table root;
@@ -84,12 +143,17 @@ RequirementSet parse_requirements(const std::string& text, const std::string& sr
       fail_node(w ? *w : n, src, "windows must be a non-empty array of [start, end] pairs");
     for (const toml::node& p : *w->as_array()) {
       const toml::array* pa = p.as_array();
-      if (!pa || pa->size() != 2 || !pa->get(0)->is_number() || !pa->get(1)->is_number())
-        fail_node(p, src, "each window must be [start, end] in seconds");
-      const double a = *pa->get(0)->value<double>(), b = *pa->get(1)->value<double>();
-      if (!(a >= 0.0 && b > a && std::isfinite(b)))
-        fail_node(p, src, fmt::format("window [{}, {}] must satisfy 0 <= start < end", a, b));
-      r.windows.emplace_back(a, b);
+      if (!pa || pa->size() != 2)
+        fail_node(p, src, "each window must be [start, end]: seconds, or fractions of the record");
+      const io::WindowBound a = read_bound(*pa->get(0), src), b = read_bound(*pa->get(1), src);
+      // Bounds of one kind are ordered here; a mixed window is ordered on the record.
+      if (a.of_record == b.of_record && !(b.value > a.value))
+        fail_node(p, src,
+                  fmt::format("window [{:g}, {:g}]{} must satisfy 0 <= start < end", a.value,
+                              b.value, a.of_record ? " (of the record)" : ""));
+      r.given_windows.emplace_back(a, b);
+      // Seconds until resolved against a record (resolve_windows).
+      r.windows.emplace_back(a.of_record ? 0.0 : a.value, b.of_record ? 0.0 : b.value);
     }
     r.windows_line = static_cast<long>(w->source().begin.line);
     set.requirements.push_back(std::move(r));

@@ -50,6 +50,8 @@ TEST(AsymptoticRegime, RecordEndingBeforeTheRegimeIsNotJudgedAsymptotically) {
   s.info.duration = 60.0;
   s.info.steps = 600;
   s.info.checkpoints = {50, 55, 60};
+  s.block = 5.0;  // whole blocks in the windows of a 60 s record
+  s.ensemble_every = 5.0;
   s.theta_sd = [](double t, int) { return crb_sd(t); };
   const auto ev = verify(s, "regime_short");
   for (const char* id : {"REQ-SV-01.S_v_x", "REQ-SV-02.S_v_x", "REQ-SV-03.S_v_x"})

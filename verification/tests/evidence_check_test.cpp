@@ -4,6 +4,8 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -198,19 +200,28 @@ class VerifyMessages : public cmkf::verification::testing::SeedCampaignTest {
 
 // A window that holds no whole block of blocks.csv is the requirements file's fault: located
 // at its `windows` line, not at blocks.csv.
-TEST_F(VerifyMessages, AWindowShorterThanABlockIsBlamedOnTheRequirementsFile) {
+// A window that holds no whole block of blocks.csv cannot be tested on these blocks: the check
+// is not verified, saying what would serve it, and the verdict is incomplete, never a pass.
+TEST_F(VerifyMessages, AWindowShorterThanABlockIsNotVerified) {
   const fs::path dir = write("short_window");
   const auto o = with_requirements(
       dir, "alpha_family = 0.01\n" +
-               requirement_toml("REQ-NIS-SHORT", "short", "nis_window", "all", "[[600, 630]]"));
-  try {
-    (void)cmkf::verification::verify_campaign(dir, o);
-    ADD_FAILURE() << "a window shorter than a block was verified";
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.file(), o.requirements) << e.what();
-    EXPECT_EQ(e.line(), 9) << e.what();
-    EXPECT_NE(std::string(e.what()).find("holds no whole block"), std::string::npos) << e.what();
-  }
+               requirement_toml("REQ-NIS-SHORT", "short", "nis_window", "all", "[[600, 630]]") +
+               requirement_toml("REQ-NIS-LONG", "long", "nis_window", "all", "[[600, 1800]]"));
+  const auto ev = cmkf::verification::verify_campaign(dir, o);
+  EXPECT_FALSE(ev.pass);
+  EXPECT_TRUE(ev.incomplete);
+  EXPECT_EQ(ev.unverified_requirements, std::vector<std::string>{"REQ-NIS-SHORT"});
+  const auto it = std::find_if(ev.tests.begin(), ev.tests.end(),
+                               [](const auto& t) { return t.requirement == "REQ-NIS-SHORT"; });
+  ASSERT_NE(it, ev.tests.end());
+  EXPECT_TRUE(it->not_verified);
+  EXPECT_NE(it->note.find("holds no whole block"), std::string::npos) << it->note;
+  EXPECT_NE(it->note.find("campaign.block"), std::string::npos) << it->note;
+  EXPECT_NE(ev.message.find("incomplete: "), std::string::npos) << ev.message;
+  EXPECT_NE(ev.message.find("REQ-NIS-SHORT (REQ-NIS-SHORT.w600-630: window [600, 630] s holds"),
+            std::string::npos)
+      << ev.message;
 }
 
 // A verdict that verified nothing says why, requirement by requirement: here a recording's

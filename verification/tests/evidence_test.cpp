@@ -136,7 +136,8 @@ TEST(VerifySeed, NoApplicableCheckIsNotAPass) {
   s.info.duration = 300;
   s.info.steps = 3000;
   s.info.checkpoints = {60, 300};
-  const auto ev = verify(s, "empty");
+  // Windows in seconds, all beyond the 300 s campaign.
+  const auto ev = verify(s, "empty", cmkf::verification::testing::seconds_options());
   EXPECT_FALSE(ev.pass);
   EXPECT_NE(ev.message.find("no applicable check"), std::string::npos) << ev.message;
   EXPECT_FALSE(ev.consistency.consistent_from.has_value());  // shorter than one window
@@ -259,9 +260,17 @@ TEST(VerifySeed, ShortCampaignWindowsAreClippedOrNotApplicable) {
   s.info.duration = 1200;
   s.info.steps = 12000;
   s.info.checkpoints = {60, 300, 600, 1200};
-  const auto ev = verify(s, "short");
+  // A requirements file in seconds: windows clipped to the campaign or beyond it.
+  const auto ev = verify(s, "short", cmkf::verification::testing::seconds_options());
   EXPECT_NE(find(ev, "REQ-NEES-01.w600-1200"), nullptr);
   EXPECT_TRUE(not_applicable(ev, "REQ-NEES-01.w1800-1200"));
+  // The built-in requirements are fractions of the record: every window is inside it.
+  const auto scaled = verify(s, "short_scaled");
+  EXPECT_TRUE(find(scaled, "REQ-NEES-01.w200-600")->applicable);
+  EXPECT_TRUE(find(scaled, "REQ-NEES-01.w600-1200")->applicable);
+  EXPECT_TRUE(find(scaled, "REQ-WHITE-01.r_x.lag1")->applicable);
+  EXPECT_EQ(scaled.requirements.front().windows,
+            (std::vector<std::pair<double, double>>{{200, 600}, {600, 1200}}));
 }
 
 // ---- integrity: missing data is an input error, never "not applicable" ---------------------
@@ -528,7 +537,12 @@ TEST(VerifyModel, InflatedNeesAndNisFail) {
 
 TEST(VerifyModel, UserEstimatorHasNoSpreadPredictionButABound) {
   const auto ev = verify(toy_campaign("my_filter"), "toy_user");
-  EXPECT_TRUE(ev.pass) << ev.message;
+  // Nothing rejected, but the spread requirements cannot be verified without a prediction: the
+  // verdict is incomplete, naming them (a user drops or tailors them in its requirements file).
+  EXPECT_FALSE(ev.pass);
+  EXPECT_TRUE(ev.incomplete) << ev.message;
+  EXPECT_TRUE(ev.failed_requirements.empty());
+  EXPECT_TRUE(find(ev, "REQ-SV-02.s_q")->not_verified);
   EXPECT_TRUE(
       not_applicable(ev, "REQ-SV-02.s_q",
                      {"no asymptotic prediction for estimator my_filter", "Cramer-Rao bound sd"}));
@@ -584,6 +598,21 @@ TEST(Requirements, BuiltinParsesAndErrorsAreLocated) {
   expect("alpha_family = 2\n" + ok, ":1: alpha_family must be in");
   expect(ok + "check = \"nees_window\"\nwindows = [[0, 1]]\nextra = 1\n",
          ":9: unknown requirement key");
+  // Fractions of the record: "a/b", "p%" or a decimal in [0, 1], ordered like seconds.
+  const std::string nees = ok + "check = \"nees_window\"\nwindows = ";
+  expect(nees + "[[\"abc\", \"1\"]]\n", ":8: window bound \"abc\" is not a fraction");
+  expect(nees + "[[\"1/0\", \"1\"]]\n", ":8: window bound \"1/0\": divides by 0");
+  expect(nees + "[[\"0\", \"150%\"]]\n", ":8: window bound \"150%\" = 1.5 of the record");
+  expect(nees + "[[\"1/2\", \"1/4\"]]\n", ":8: window [0.5, 0.25] (of the record)");
+  expect(nees + "[[true, 1]]\n", ":8: a window bound is seconds");
+  expect(nees + "[[-1, 1]]\n", ":8: window bound -1 s");
+  std::ofstream(p) << nees + "[[\"1/6\", \"50%\"], [\"0.5\", \"1\"], [100, \"1\"]]\n";
+  auto fractions = cmkf::verification::load_requirements(p.string());
+  cmkf::verification::resolve_windows(fractions, 180.0);
+  EXPECT_EQ(fractions.requirements.front().windows,
+            (std::vector<std::pair<double, double>>{{30, 90}, {90, 180}, {100, 180}}));
+  cmkf::verification::resolve_windows(fractions, 60.0);  // [100 s, 60 s]: beyond the record
+  EXPECT_EQ(fractions.requirements.front().windows.back(), (std::pair<double, double>{100, 60}));
   fs::remove(p);
 }
 

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <initializer_list>
 #include <string>
+#include <utility>
 
 #include "cmkf/format/evidence_format.hpp"
 #include "cmkf/verification/evidence.hpp"
@@ -38,6 +39,27 @@ inline int applicable(const io::Evidence& e) {
   int n = 0;
   for (const auto& t : e.tests) n += t.applicable;
   return n;
+}
+
+/// The built-in requirements with their windows in seconds as on a 1-hour record (a user's
+/// file in seconds: windows beyond a shorter record are not verified, not scaled).
+inline RequirementSet requirements_in_seconds() {
+  std::string text = builtin_requirements_toml();
+  const std::pair<const char*, const char*> forms[] = {
+      {R"([["1/6", "1/2"], ["1/2", "1"]])", "[[600, 1800], [1800, 3600]]"},
+      {R"([["1/6", "1"]])", "[[600, 3600]]"},
+      {R"([["0", "1"]])", "[[0, 3600]]"}};
+  for (const auto& [from, to] : forms)
+    for (auto at = text.find(from); at != std::string::npos; at = text.find(from, at))
+      text.replace(at, std::string(from).size(), to);
+  return parse_requirements(text, "requirements-in-seconds.toml");
+}
+
+/// VerifyOptions with requirements_in_seconds().
+inline VerifyOptions seconds_options() {
+  VerifyOptions o;
+  o.requirement_set = requirements_in_seconds();
+  return o;
 }
 
 /// The evidence of `s`, written as the campaign folder `name` (removed after).

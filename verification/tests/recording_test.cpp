@@ -23,6 +23,7 @@
 #include "cmkf/format/sha256.hpp"
 #include "cmkf/normal_stream.hpp"
 #include "cmkf/verification/evidence.hpp"
+#include "evidence_test_support.hpp"
 
 namespace {
 
@@ -297,7 +298,9 @@ TEST(RecordingVerify, AGapThatEmptiesAWindowFailsItsChecks) {
   Folder f;
   // Updates 6000 .. 11999 missing: the window (600, 1200] s keeps only its last update.
   write_folder(f.dir, 1200.0, {}, 9, nullptr, {}, 6000, {6000, 12000});
-  const auto ev = cmkf::verification::verify_recording(f.dir);
+  // Windows in seconds: the whiteness window is (600, 1200] s.
+  const auto ev =
+      cmkf::verification::verify_recording(f.dir, cmkf::verification::testing::seconds_options());
   EXPECT_FALSE(ev.pass);
   const auto& c = check(ev, "REQ-WHITE-01.r_x");
   EXPECT_TRUE(c.applicable);
@@ -308,10 +311,28 @@ TEST(RecordingVerify, AGapThatEmptiesAWindowFailsItsChecks) {
 TEST(RecordingVerify, ARecordingShorterThanEveryWindowVerifiesNothingAndFails) {
   Folder f;
   write_folder(f.dir, 300.0, {}, 6);
-  const auto ev = cmkf::verification::verify_recording(f.dir);
+  // A requirements file in seconds whose windows all start at 600 s.
+  const auto ev =
+      cmkf::verification::verify_recording(f.dir, cmkf::verification::testing::seconds_options());
   EXPECT_FALSE(ev.pass);
   for (const auto& c : ev.tests) EXPECT_FALSE(c.applicable) << c.id;
   EXPECT_NE(ev.message.find("nothing was verified"), std::string::npos) << ev.message;
+}
+
+// The built-in windows are fractions of the record: a 5-minute recording is verified by its
+// NIS, whiteness and Gaussianity in [50, 150] and [150, 300] s.
+TEST(RecordingVerify, AShortRecordingIsVerifiedInWindowsOfItsLength) {
+  Folder f;
+  write_folder(f.dir, 300.0, {}, 6);
+  const auto ev = cmkf::verification::verify_recording(f.dir);
+  EXPECT_TRUE(ev.pass) << ev.message;
+  EXPECT_TRUE(check(ev, "REQ-NIS-01.w50-150").applicable);
+  EXPECT_TRUE(check(ev, "REQ-NIS-01.w150-300").applicable);
+  EXPECT_TRUE(check(ev, "REQ-WHITE-01.r_x.lag1").applicable);
+  EXPECT_TRUE(check(ev, "REQ-GAUSS-01.r_x").applicable);
+  int evaluated = 0;
+  for (const auto& c : ev.tests) evaluated += c.applicable;
+  EXPECT_GE(evaluated, 10);
 }
 
 }  // namespace

@@ -35,15 +35,25 @@ inline constexpr std::string_view kThetaRate = "theta_rate";
 inline constexpr std::string_view kThetaExceedance = "theta_exceedance";
 }  // namespace figure
 
+/// A window bound as a requirements file gives it: seconds, or a fraction of the record's
+/// duration (docs/cli.md, "Requirements").
+struct WindowBound {
+  double value = 0.0;
+  bool of_record = false;
+};
+
 struct Requirement {
   std::string id;
   std::string statement;
   std::string method;
   std::string check;  ///< a row of the check table (verification/src/checks.*)
-  std::vector<std::pair<double, double>> windows;  ///< s
+  /// s, on the record the evidence judged (the given bounds resolved against its duration)
+  std::vector<std::pair<double, double>> windows;
   std::string level;
   std::string applies_to;  ///< "all" or "adaptive"
   long windows_line = 0;   ///< the line of `windows` in its file, for messages (not written)
+  /// As the requirements file gives them (not written: evidence.json has the resolved ones).
+  std::vector<std::pair<WindowBound, WindowBound>> given_windows{};
 };
 
 /// One check's result, as it appears in evidence.json.
@@ -56,6 +66,11 @@ struct CheckResult {
   double p_value = 1.0;
   double p_adjusted = 1.0;  ///< Holm-adjusted
   bool applicable = true;
+  /// Not made although the requirement applies to this evidence (the note says why: a window
+  /// beyond the record, an estimate outside its asymptotic regime, no prediction to test
+  /// against): the verdict is then "incomplete". False for a check that is not applicable to
+  /// this kind of evidence (a recording has no truth, a fixed filter no estimate).
+  bool not_verified = false;
   bool passed = true;
   std::string window;
   std::string note;
@@ -102,8 +117,13 @@ struct RecordingEditing {
   std::vector<double> edited_t;   ///< s after the first fix
 };
 
+/// The verdict: "pass" only when every requirement that applies was verified and none failed;
+/// "fail" when one failed (or nothing applicable was verified); "incomplete" when none failed
+/// but some were not verified (`unverified_requirements`, their checks' notes say why).
 struct Evidence {
   bool pass = false;
+  bool incomplete = false;
+  std::vector<std::string> unverified_requirements;
   double alpha_family = 0.01;
   std::vector<Requirement> requirements;
   std::vector<CheckResult> tests;
@@ -140,6 +160,9 @@ struct Evidence {
 
 /// Reads evidence.json back. @throws io::InputError `FILE:0:` naming the malformed key.
 Evidence evidence_from_json(const nlohmann::json& j, const std::string& file);
+
+/// "pass", "fail" or "incomplete".
+std::string verdict_name(const Evidence& e);
 
 /// True when `requirement` (e.g. "REQ-NEES-01") is among the evidence's failed requirements.
 bool requirement_failed(const Evidence& e, const std::string& requirement);

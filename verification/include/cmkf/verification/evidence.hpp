@@ -30,6 +30,10 @@ const std::string& builtin_requirements_toml();
 RequirementSet load_requirements(const std::string& name);
 /// The same from a requirements file's text (`source` names it in messages).
 RequirementSet parse_requirements(const std::string& text, const std::string& source);
+/// Every requirement's windows in seconds on a record of `duration` s: a bound given as a
+/// fraction of the record is that fraction of it (a set built in code, without given bounds,
+/// is left as it is).
+void resolve_windows(RequirementSet& set, double duration);
 
 struct VerifyOptions {
   std::string requirements = "builtin";
