@@ -28,26 +28,24 @@ void CheckSink::test(const io::Requirement& r, std::string id, std::string windo
 
 void CheckSink::not_verified(const io::Requirement& r, std::string id, std::string window,
                              const std::string& why) {
-  io::CheckResult c;
-  c.id = std::move(id);
-  c.requirement = r.id;
-  c.applicable = false;
-  c.not_verified = true;
-  c.passed = true;
-  c.window = std::move(window);
-  c.note = "not verified: " + why;
-  skipped.push_back(std::move(c));
+  skip(r, std::move(id), std::move(window), "not verified: " + why, true);
 }
 
 void CheckSink::not_applicable(const io::Requirement& r, std::string id, std::string window,
                                const std::string& why) {
+  skip(r, std::move(id), std::move(window), "not applicable: " + why, false);
+}
+
+void CheckSink::skip(const io::Requirement& r, std::string id, std::string window, std::string note,
+                     bool not_verified) {
   io::CheckResult c;
   c.id = std::move(id);
   c.requirement = r.id;
   c.applicable = false;
+  c.not_verified = not_verified;
   c.passed = true;
   c.window = std::move(window);
-  c.note = "not applicable: " + why;
+  c.note = std::move(note);
   skipped.push_back(std::move(c));
 }
 

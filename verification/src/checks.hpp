@@ -58,7 +58,11 @@ class CheckSink {
                     const std::string& why);
 
   std::vector<PendingCheck> pending;
-  std::vector<io::CheckResult> skipped;  ///< the not-applicable entries
+  std::vector<io::CheckResult> skipped;  ///< the not-applicable and not-verified entries
+
+ private:
+  void skip(const io::Requirement& r, std::string id, std::string window, std::string note,
+            bool not_verified);
 };
 
 /// A requirement's window clipped to the campaign.
