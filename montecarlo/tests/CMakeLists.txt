@@ -88,6 +88,15 @@ add_test(NAME verification.power_study_ci
           --out ${CMAKE_CURRENT_BINARY_DIR}/power-ci)
 set_tests_properties(verification.power_study_ci PROPERTIES LABELS "power" TIMEOUT 900)
 
+# The model family's ci profile: 3 randomly drawn models, each wrong filter (R x1.2, one
+# parameter x2) detected and the correct fixed filter passing (ci/model-family; the nightly
+# profile measures the rates on 30).
+add_test(NAME verification.model_family_ci
+  COMMAND ${CMAKE_COMMAND} -E env CMKF=$<TARGET_FILE:cmkf_cli>
+          python3 ${PROJECT_SOURCE_DIR}/ci/model-family --profile ci --runs 100 --threads 1
+          --out ${CMAKE_CURRENT_BINARY_DIR}/model-family-ci)
+set_tests_properties(verification.model_family_ci PROPERTIES LABELS "power" TIMEOUT 900)
+
 # The report of a real (small) campaign renders in headless Chromium (ci/check-report).
 add_test(NAME reports.check_report_chromium
   COMMAND bash -c "rm -rf '${CMAKE_CURRENT_BINARY_DIR}/report-ci' && '$<TARGET_FILE:cmkf_cli>' campaign --runs 20 --seed 3 --set duration=900 --set campaign.raw_runs=3 --quiet --out '${CMAKE_CURRENT_BINARY_DIR}/report-ci'; [ $? -le 1 ] && bash '${PROJECT_SOURCE_DIR}/ci/check-report' '${CMAKE_CURRENT_BINARY_DIR}/report-ci'")
