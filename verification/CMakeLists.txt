@@ -69,7 +69,8 @@ target_link_libraries(cmkf_verify
   PRIVATE cmkf::core Boost::headers fmt::fmt tomlplusplus::tomlplusplus)
 if(CMKF_BUILD_TESTS)
   cmkf_add_gtest(verify_tests
-    SOURCES tests/asymptotic_regime_test.cpp tests/evidence_test.cpp tests/evidence_check_test.cpp
+    SOURCES tests/asymptotic_regime_test.cpp tests/evidence_test.cpp tests/evidence_model_test.cpp
+            tests/evidence_check_test.cpp
             tests/power_test.cpp
             tests/recording_test.cpp
     LIBS cmkf::verify cmkf::core Boost::headers
