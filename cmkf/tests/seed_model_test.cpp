@@ -43,7 +43,7 @@ TEST(SeedModel, BiasNoiseEqualsItsIntegral) {
 }
 
 TEST(SeedModel, QaBasisIsCovarianceOfGhTimesNoise) {
-  // Q_a = Gh (S_v T) Gh^T for the Note form; the paper's form differs only in (1,1).
+  // Q_a = Gh (S_v T) Gh^T for the corrected form (docs/math.md, "The seed model and the Q_a correction"); the paper's form differs only in (1,1).
   const double T = 0.1;
   const Eigen::Vector3d Gh(T / 2, 1.0, 0.0);
   EXPECT_MATRIX_NEAR(Eigen::Matrix3d(Gh * T * Gh.transpose()), qa_axis_basis(T, QaForm::Note),

@@ -14,7 +14,7 @@
 namespace {
 
 using cmkf::verification::testing::find;
-using cmkf::verification::testing::not_applicable;
+using cmkf::verification::testing::not_verified;
 using cmkf::verification::testing::seed_campaign;
 using cmkf::verification::testing::Synthetic;
 using cmkf::verification::testing::verify;
@@ -42,9 +42,9 @@ TEST(AsymptoticRegime, EfficientEstimatorPassesAndOneAtTheWrongRateFails) {
   EXPECT_TRUE(find(slow, "REQ-SV-02.S_v_x")->passed);
 }
 
-// A record that ends before the regime: the asymptotic checks are not applicable there, with
-// the relative sd and the bound in the note; with fewer runs the bound is wider, 0.1 (200 /
-// N)^(1/4), and the same record is judged.
+// A record that ends before the regime: the asymptotic checks are not verified there, with the
+// relative sd and the bound in each check's note field; with fewer runs the bound is wider,
+// 0.1 (200 / N)^(1/4), and the same record is judged.
 TEST(AsymptoticRegime, RecordEndingBeforeTheRegimeIsNotJudgedAsymptotically) {
   Synthetic s = seed_campaign("ml");
   s.info.duration = 60.0;
@@ -55,11 +55,10 @@ TEST(AsymptoticRegime, RecordEndingBeforeTheRegimeIsNotJudgedAsymptotically) {
   s.theta_sd = [](double t, int) { return crb_sd(t); };
   const auto ev = verify(s, "regime_short");
   for (const char* id : {"REQ-SV-01.S_v_x", "REQ-SV-02.S_v_x", "REQ-SV-03.S_v_x"})
-    EXPECT_TRUE(not_applicable(ev, id,
-                               {"not in the asymptotic regime at t = 60 s",
-                                "predicted relative sd 0.145", "above the 0.1", "200 runs"}));
-  EXPECT_TRUE(
-      not_applicable(ev, "REQ-SV-04.S_v_x", {"0 of 3 checkpoints in the asymptotic regime"}));
+    EXPECT_TRUE(not_verified(ev, id,
+                             {"not in the asymptotic regime at t = 60 s",
+                              "predicted relative sd 0.145", "above the 0.1", "200 runs"}));
+  EXPECT_TRUE(not_verified(ev, "REQ-SV-04.S_v_x", {"0 of 3 checkpoints in the asymptotic regime"}));
   s.info.runs = 25;  // the bound is 0.1 * 8^(1/4) = 0.168
   const auto few = verify(s, "regime_short_few");
   EXPECT_TRUE(find(few, "REQ-SV-01.S_v_x")->applicable);

@@ -4,46 +4,24 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
-#include <algorithm>
 #include <filesystem>
 #include <fstream>
-#include <initializer_list>
-#include <iostream>
-#include <iterator>
-#include <limits>
-#include <ostream>
+#include <optional>
+#include <string>
+#include <vector>
 
 #include "cmkf/covariance_matching.hpp"
-#include "cmkf/fisher.hpp"
-#include "cmkf/format/campaign_format.hpp"
-#include "cmkf/format/file_records.hpp"
-#include "cmkf/format/input_error.hpp"
 #include "cmkf/lifting.hpp"
-#include "cmkf/seed_model.hpp"
 #include "cmkf/verification/evidence.hpp"
 #include "evidence_test_support.hpp"
 #include "seed_synthetic.hpp"
-#include "synthetic_campaign.hpp"
 #include "verify_test_util.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
-using cmkf::io::CheckResult;
-using cmkf::io::Evidence;
-using cmkf::verification::verify_campaign;
-using cmkf::verification::testing::expect_read_error;
-using cmkf::verification::testing::matrices;
-using cmkf::verification::testing::seed_campaign;
-using cmkf::verification::testing::seed_predicted_sd;
-using cmkf::verification::testing::Synthetic;
-using cmkf::verification::testing::write_campaign;
-
 using cmkf::io::requirement_failed;
-using cmkf::verification::testing::applicable;
-using cmkf::verification::testing::find;
-using cmkf::verification::testing::not_applicable;
-using cmkf::verification::testing::verify;
+using namespace cmkf::verification::testing;  // the synthetic campaigns and their checks
 
 // ---- a model of other sizes: 3 states, 2 measurements, 2 parameters, k = 2 -----------------
 // (With one measurement component, covariance matching's lag-0 design had rank 1 for every
@@ -172,8 +150,8 @@ TEST(VerifyModel, UserEstimatorHasNoSpreadPredictionButABound) {
   EXPECT_TRUE(ev.failed_requirements.empty());
   EXPECT_TRUE(find(ev, "REQ-SV-02.s_q")->not_verified);
   EXPECT_TRUE(
-      not_applicable(ev, "REQ-SV-02.s_q",
-                     {"no asymptotic prediction for estimator my_filter", "Cramer-Rao bound sd"}));
+      not_verified(ev, "REQ-SV-02.s_q",
+                   {"no asymptotic prediction for estimator my_filter", "Cramer-Rao bound sd"}));
   EXPECT_FALSE(find(ev, "REQ-SV-03.s_q")->applicable);
   // Its bias and rate are asymptotic properties, judged where the Cramer-Rao bound, below any
   // estimator's sd, says the estimate can be in its asymptotic regime (docs/math.md, "The
@@ -181,10 +159,10 @@ TEST(VerifyModel, UserEstimatorHasNoSpreadPredictionButABound) {
   // hour (0.229 at 1 h, above the 0.1 of 200 runs).
   EXPECT_TRUE(find(ev, "REQ-SV-01.s_b")->applicable);
   EXPECT_TRUE(find(ev, "REQ-SV-04.s_b")->applicable);
-  EXPECT_TRUE(not_applicable(
-      ev, "REQ-SV-01.s_q",
-      {"not in the asymptotic regime at t = 3600 s", "Cramer-Rao relative sd 0.229"}));
-  EXPECT_TRUE(not_applicable(ev, "REQ-SV-04.s_q", {"0 of 5 checkpoints in the asymptotic regime"}));
+  EXPECT_TRUE(
+      not_verified(ev, "REQ-SV-01.s_q",
+                   {"not in the asymptotic regime at t = 3600 s", "Cramer-Rao relative sd 0.229"}));
+  EXPECT_TRUE(not_verified(ev, "REQ-SV-04.s_q", {"0 of 5 checkpoints in the asymptotic regime"}));
   EXPECT_TRUE(std::isnan(ev.theta_predicted_std[0]));
   EXPECT_GT(ev.theta_crb_std[0], 0.0);
   EXPECT_GT(ev.convergence[0].efficiency.back(), 0.0);

@@ -44,6 +44,7 @@ using cmkf::io::requirement_failed;
 using cmkf::verification::testing::applicable;
 using cmkf::verification::testing::find;
 using cmkf::verification::testing::not_applicable;
+using cmkf::verification::testing::not_verified;
 using cmkf::verification::testing::verify;
 
 TEST(VerifySeed, NullCampaignPasses) {
@@ -263,7 +264,7 @@ TEST(VerifySeed, ShortCampaignWindowsAreClippedOrNotApplicable) {
   // A requirements file in seconds: windows clipped to the campaign or beyond it.
   const auto ev = verify(s, "short", cmkf::verification::testing::seconds_options());
   EXPECT_NE(find(ev, "REQ-NEES-01.w600-1200"), nullptr);
-  EXPECT_TRUE(not_applicable(ev, "REQ-NEES-01.w1800-1200"));
+  EXPECT_TRUE(not_verified(ev, "REQ-NEES-01.w1800-1200"));
   // The built-in requirements are fractions of the record: every window is inside it.
   const auto scaled = verify(s, "short_scaled");
   EXPECT_TRUE(find(scaled, "REQ-NEES-01.w200-600")->applicable);

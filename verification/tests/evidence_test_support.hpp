@@ -21,17 +21,35 @@ inline const io::CheckResult* find(const io::Evidence& e, const std::string& id)
   return nullptr;
 }
 
-/// The check `id` is listed, not applicable, and its note gives every fragment of `why`.
-inline ::testing::AssertionResult not_applicable(const io::Evidence& e, const std::string& id,
-                                                 std::initializer_list<const char*> why = {}) {
+/// The check `id` is listed, was not made, is (or is not) `not_verified`, and its note gives
+/// every fragment of `why`.
+inline ::testing::AssertionResult skipped(const io::Evidence& e, const std::string& id,
+                                          bool not_verified,
+                                          std::initializer_list<const char*> why) {
   const io::CheckResult* t = find(e, id);
   if (t == nullptr) return ::testing::AssertionFailure() << id << " is not listed";
   if (t->applicable) return ::testing::AssertionFailure() << id << " is applicable";
+  if (t->not_verified != not_verified)
+    return ::testing::AssertionFailure()
+           << id << (t->not_verified ? " is not verified" : " is not applicable") << ": "
+           << t->note;
   for (const char* w : why)
     if (t->note.find(w) == std::string::npos)
       return ::testing::AssertionFailure()
              << id << ": note '" << t->note << "' lacks '" << w << "'";
   return ::testing::AssertionSuccess();
+}
+
+/// Not applicable to this kind of evidence.
+inline ::testing::AssertionResult not_applicable(const io::Evidence& e, const std::string& id,
+                                                 std::initializer_list<const char*> why = {}) {
+  return skipped(e, id, false, why);
+}
+
+/// Applies, but was not verified (the verdict is then at best incomplete).
+inline ::testing::AssertionResult not_verified(const io::Evidence& e, const std::string& id,
+                                               std::initializer_list<const char*> why = {}) {
+  return skipped(e, id, true, why);
 }
 
 /// The number of applicable checks.

@@ -19,7 +19,7 @@ inline std::string current_estimator_name(std::string_view name) {
   return std::string(name == kCovarianceMatchingOldName ? kCovarianceMatchingName : name);
 }
 
-/// The note a reader reports once when a configuration gave the old name (CommandSummary::notes).
+/// The line a reader reports once when a configuration gave the old name (CommandSummary::notes).
 inline std::string old_estimator_name_note() {
   return fmt::format(
       "filter.estimator \"{0}\" is the old name of \"{1}\" (covariance matching); it runs as "

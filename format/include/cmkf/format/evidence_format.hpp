@@ -66,7 +66,7 @@ struct CheckResult {
   double p_value = 1.0;
   double p_adjusted = 1.0;  ///< Holm-adjusted
   bool applicable = true;
-  /// Not made although the requirement applies to this evidence (the note says why: a window
+  /// Not made although the requirement applies to this evidence (its `note` says why: a window
   /// beyond the record, an estimate outside its asymptotic regime, no prediction to test
   /// against): the verdict is then "incomplete". False for a check that is not applicable to
   /// this kind of evidence (a recording has no truth, a fixed filter no estimate).
