@@ -305,6 +305,10 @@ std::string verdict_name(const Evidence& e) {
   return e.pass ? "pass" : e.incomplete ? "incomplete" : "fail";
 }
 
+std::string verdict_label(const Evidence& e) {
+  return e.pass ? "PASS" : e.incomplete ? "INCOMPLETE" : "FAIL";
+}
+
 bool requirement_failed(const Evidence& e, const std::string& requirement) {
   return std::find(e.failed_requirements.begin(), e.failed_requirements.end(), requirement) !=
          e.failed_requirements.end();

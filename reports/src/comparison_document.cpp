@@ -4,7 +4,6 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
-#include <cctype>
 #include <cmath>
 
 #include "comparison_model.hpp"
@@ -12,13 +11,6 @@
 namespace cmkf::reports::detail {
 
 namespace {
-
-// "PASS", "FAIL", "INCOMPLETE".
-std::string upper(std::string s) {
-  for (char& c : s) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
-  return s;
-}
-
 struct DocBuilder {
   const Common& c;
   const std::vector<Entry>& entries;
@@ -91,7 +83,7 @@ struct DocBuilder {
       const auto& failed = e.in.evidence.failed_requirements;
       t.rows.push_back(
           {cell({anchor_link(e.label, make_anchor("est-", e.label))}),
-           cell(upper(io::verdict_name(e.in.evidence)), pass ? "pass" : "fail"),
+           cell(io::verdict_label(e.in.evidence), pass ? "pass" : "fail"),
            cell(failed.empty() ? std::string("none") : fmt::format("{}", fmt::join(failed, ", "))),
            cell(per_parameter(e, k, bias_text), "num"),
            cell(per_parameter(e, k, [](const Point& p) { return percent(p.rel_sd); }), "num"),
@@ -174,7 +166,7 @@ struct DocBuilder {
     const auto& failed = ev.failed_requirements;
     paragraph({text("Campaign "), code(e.dir),
                text(fmt::format(" (estimator \"{}\"); verdict ", e.estimator)),
-               bold(upper(io::verdict_name(ev))),
+               bold(io::verdict_label(ev)),
                text(!ev.message.empty() ? " (" + ev.message + ")."
                     : failed.empty()
                         ? std::string(".")

@@ -255,7 +255,7 @@ Document build(const RecordingInputs& in, const std::vector<FigureBlock>& figure
   doc.title = fmt::format("Recording verification report: {}", j.value("imu", std::string()));
   Banner b;
   b.pass = e.pass;
-  b.headline = e.pass ? "VERDICT: PASS" : e.incomplete ? "VERDICT: INCOMPLETE" : "VERDICT: FAIL";
+  b.headline = "VERDICT: " + io::verdict_label(e);
   b.lines.push_back({text(e.message)});
   b.lines.push_back({text(fmt::format(
       "One recording (no truth, one run): only the checks that need neither are applicable. "

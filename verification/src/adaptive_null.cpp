@@ -14,17 +14,13 @@ namespace cmkf::verification {
 
 namespace {
 
-// The filter of campaign `c` running with theta_filter on its truth, as mismatch.hpp describes
-// it (the statistics' steady state uses neither the initial covariances nor the step count).
-MismatchedFilter running_with(const io::CampaignInfo& c, const VectorX& theta_filter) {
-  const DynamicModel filter(c.filter.F, c.filter.B, c.filter.H, c.filter.Q0, c.filter.Phi,
-                            c.filter.R);
-  const DynamicModel truth(c.truth.F, c.truth.B, c.truth.H, c.truth.Q0, c.truth.Phi, c.truth.R);
+// The filter of campaign `c` and its truth, as mismatch.hpp describes them; Q_filter is set per
+// theta' (the statistics' steady state uses neither the initial covariances nor the step count).
+MismatchedFilter mismatched(const io::CampaignInfo& c, const DynamicModel& truth) {
   MismatchedFilter m;
-  m.F = filter.F();
-  m.H = filter.H();
-  m.Q_filter = filter.Q(theta_filter);
-  m.R_filter = filter.R();
+  m.F = c.filter.F;
+  m.H = c.filter.H;
+  m.R_filter = c.filter.R;
   m.Q_truth = truth.Q(c.truth.theta);
   m.R_truth = truth.R();
   m.measure_every = c.measure_every;
@@ -64,9 +60,15 @@ AdaptiveNull adaptive_null(const io::CampaignInfo& c, const Prediction& p) {
     h(i) = kHessianStep * std::abs(theta(i));
   }
   const auto n = c.truth.F.rows();
-  // The statistics as one vector: [nees, components..., nis].
+  // The models once (their constructors validate the matrices); Q_filter per evaluation, and
+  // the statistics as one vector: [nees, components..., nis].
+  const DynamicModel filter(c.filter.F, c.filter.B, c.filter.H, c.filter.Q0, c.filter.Phi,
+                            c.filter.R);
+  const DynamicModel truth(c.truth.F, c.truth.B, c.truth.H, c.truth.Q0, c.truth.Phi, c.truth.R);
+  MismatchedFilter m = mismatched(c, truth);
   const auto stats = [&](const VectorX& theta_filter) {
-    const SteadyStateMeans s = steady_state_means(running_with(c, theta_filter));
+    m.Q_filter = filter.Q(theta_filter);
+    const SteadyStateMeans s = steady_state_means(m);
     VectorX v(n + 2);
     v << s.nees, s.components, s.nis;
     return v;

@@ -492,19 +492,16 @@ void theta_rate(const io::Requirement& r, const Window& w, const CheckInput& in,
   for_each_parameter(
       r, w, in, out, [&](int i, const std::string& name, double truth, const std::string& id) {
         const double rho = asymptotic_relative_sd(N);
-        std::vector<double> ts;
+        // Without a true value or an sd to tell it, there is no regime at any checkpoint.
         const auto last = regime_sd(in, i, all.back());
-        const std::string basis = last ? last->basis : "";
-        for (double t : all) {
-          if (const auto why = outside_regime(in, i, truth, t)) {
-            if (truth == 0.0 || !regime_sd(in, i, t)) {
-              out.not_verified(r, id, w.text, *why);
-              return;
-            }
-            continue;
-          }
-          ts.push_back(t);
+        if (truth == 0.0 || !last) {
+          out.not_verified(r, id, w.text, *outside_regime(in, i, truth, all.back()));
+          return;
         }
+        const std::string basis = last->basis;
+        std::vector<double> ts;
+        for (double t : all)
+          if (!outside_regime(in, i, truth, t)) ts.push_back(t);
         if (ts.size() < 3) {
           out.not_verified(
               r, id, w.text,

@@ -8,7 +8,6 @@
 #include <fmt/ranges.h>
 
 #include <algorithm>
-#include <cctype>
 #include <cmath>
 
 #include "adaptive_null.hpp"
@@ -206,10 +205,7 @@ VerifySummary run_verify(const VerifyCommandOptions& o) {
   VerifySummary summary;
   summary.pass = ev.pass;
   summary.outcome = ev.pass ? io::Outcome::Done : io::Outcome::VerdictFail;
-  std::string verdict = io::verdict_name(ev);
-  std::transform(verdict.begin(), verdict.end(), verdict.begin(),
-                 [](unsigned char ch) { return static_cast<char>(std::toupper(ch)); });
-  summary.message = fmt::format("verdict: {} ({})\n", verdict, ev.message);
+  summary.message = fmt::format("verdict: {} ({})\n", io::verdict_label(ev), ev.message);
   for (const auto& t : ev.tests)
     if (!t.passed)
       summary.message += fmt::format(

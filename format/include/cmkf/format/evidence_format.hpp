@@ -163,6 +163,8 @@ Evidence evidence_from_json(const nlohmann::json& j, const std::string& file);
 
 /// "pass", "fail" or "incomplete".
 std::string verdict_name(const Evidence& e);
+/// The same as the command line and the reports show it: "PASS", "FAIL" or "INCOMPLETE".
+std::string verdict_label(const Evidence& e);
 
 /// True when `requirement` (e.g. "REQ-NEES-01") is among the evidence's failed requirements.
 bool requirement_failed(const Evidence& e, const std::string& requirement);
