@@ -157,6 +157,17 @@ TEST(EvidenceFormat, MalformedEvidenceIsRejectedNamingTheKey) {
          "'requirements_applied.toml' must be a string");
   expect([](auto& j) { j.erase("verdict"); }, "missing key 'verdict'");
   expect([](auto& j) { j["verdict"] = "maybe"; }, "'verdict' must be");
+  // An incomplete verdict names what was not verified, and a check is one or the other.
+  expect([](auto& j) { j["verdict"] = "incomplete"; },
+         "'verdict' is \"incomplete\" exactly when no requirement failed");
+  expect([](auto& j) { j.erase("unverified_requirements"); },
+         "missing key 'unverified_requirements'");
+  expect([](auto& j) { j["unverified_requirements"] = {"REQ-Z"}; },
+         "'unverified_requirements' names an unknown requirement 'REQ-Z'");
+  expect([](auto& j) { j["tests"][0].erase("not_verified"); },
+         "missing key 'tests[0].not_verified'");
+  expect([](auto& j) { j["tests"][0]["not_verified"] = true; },
+         "'tests[0].' is applicable and not verified at once");
   expect([](auto& j) { j["runs"] = -1; }, "'runs' must be a non-negative integer");
   expect([](auto& j) { j["tests"][0]["p_value"] = 1.5; },
          "'tests[0].' p-values must lie in [0, 1]");
