@@ -79,7 +79,8 @@ int main(int argc, char** argv) {
 
   cmkf::cli::QuietFlags quiet;
   cmkf::mc::SimulateOptions sim;
-  auto* s = app.add_subcommand("simulate", "Simulate the seed scenario's truth, IMU and fixes");
+  auto* s = app.add_subcommand(
+      "simulate", "Simulate a recording: the seed scenario's or a model file's truth and data");
   add_scenario_options(s, sim.scenario, sim.sets);
   s->add_option("--seed", sim.seed, "Random seed (recorded in the outputs)")
       ->required()
@@ -97,17 +98,26 @@ int main(int argc, char** argv) {
                 "Leave each fix but the first and last out with probability P (dropouts; "
                 "0 <= P < 1)")
       ->capture_default_str();
+  s->add_option("--drop", sim.drop,
+                "A model file: leave each measured cell but the first and last row's empty with "
+                "probability P (partial measurements; 0 <= P < 1)")
+      ->capture_default_str();
   s->add_option("--out", sim.out,
-                "Output directory (imu.csv, fixes.csv, truth.csv, "
-                "simulation.json)")
+                "Output directory (imu.csv, fixes.csv, truth.csv, simulation.json; a model "
+                "file: measurements.csv, inputs.csv, truth.csv, simulation.json)")
       ->required();
 
   cmkf::mc::EstimateOptions est;
-  auto* e = app.add_subcommand("estimate", "Run the CMKF over recorded IMU and fix files");
-  e->add_option("--imu", est.imu, "IMU file: t,dv_x,dv_y")->required();
-  e->add_option("--fixes", est.fixes, "Fix file: t,r_x,v_x,r_y,v_y")->required();
-  e->add_option("--config", est.config, "\"seed\" (built-in) or a TOML file with [filter] keys")
+  auto* e = app.add_subcommand(
+      "estimate", "Run the filter over a recording (the seed's IMU and fixes, or a model file's)");
+  e->add_option("--imu", est.imu, "The seed recording's IMU file: t,dv_x,dv_y");
+  e->add_option("--fixes", est.fixes, "The seed recording's fix file: t,r_x,v_x,r_y,v_y");
+  e->add_option("--config,--scenario", est.config,
+                "\"seed\" (built-in), a TOML file with [filter] keys, or a model file")
       ->capture_default_str();
+  e->add_option("--measurements", est.measurements,
+                "A model file's recording: t,<measurements> (an empty cell: not measured)");
+  e->add_option("--inputs", est.inputs, "Its inputs: t,<inputs>, one row per base step");
   e->add_option("--set", est.sets, "Override a key: KEY=VALUE with a TOML value");
   e->add_option("--out", est.out, "Output directory (estimate.json, history.csv)")->required();
   e->add_option("--gate", est.gate,

@@ -51,6 +51,9 @@ add_library(cmkf_montecarlo
   src/model_file.cpp
   src/model_validation.cpp
   src/recorded_data.cpp
+  src/model_recording.cpp
+  src/model_commands.cpp
+  src/pattern_information.cpp
   src/recording_filter.cpp
   src/commands.cpp
   src/estimate_uncertainty.cpp

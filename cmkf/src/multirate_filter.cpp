@@ -128,6 +128,30 @@ void MultirateAdaptiveFilter::update(const VectorX& z) {
   lifted_input_.reset();
 }
 
+void MultirateAdaptiveFilter::update_rows(const VectorX& z, const MeasurementRows& rows) {
+  CMKF_ENSURE(started_ && first_update_done_,
+              "update_rows() before start() and a complete update(z_0)");
+  auto& est = estimator_mut();
+  CMKF_ENSURE(est.handles_partial_measurements(),
+              "estimator \"{}\" cannot run with partial measurements", estimator_name_);
+  kf_->update_rows(z, rows);
+  const VectorX* data = &z;
+  if (shift_) {
+    xbar_next_.noalias() = lifted_.F() * xbar_;
+    xbar_.swap(xbar_next_);
+    // Only the rows present are read; the others are shifted too but never used.
+    z_shifted_ = z;
+    z_shifted_.noalias() -= lifted_.H() * xbar_;
+    data = &z_shifted_;
+  }
+  est.update_rows(lifted_input_.value(), *data, rows);
+  lifted_input_.reset();
+}
+
+bool MultirateAdaptiveFilter::handles_partial_measurements() const {
+  return std::visit([](const auto& e) { return e.handles_partial_measurements(); }, *prototype_);
+}
+
 bool MultirateAdaptiveFilter::handles_missing_measurements() const {
   return std::visit([](const auto& e) { return e.handles_missing_measurements(); }, *prototype_);
 }

@@ -66,6 +66,11 @@ class SizedKalmanCoreAt final : public SizedKalmanCore {
     mirror_state();
   }
 
+  void update_rows(const VectorX& z, const MeasurementRows& rows) override {
+    last = kf_->update_rows(z, rows);
+    mirror_state();
+  }
+
   bool fixed_size() const override { return N != Dynamic; }
 
  private:

@@ -13,6 +13,7 @@ cmkf_add_gtest(cmkf_unit_tests
     simulator_test.cpp
     fisher_test.cpp
     missing_measurements_test.cpp
+    partial_measurements_test.cpp
     estimator_registry_test.cpp
   LIBS cmkf::core Boost::headers
   LABELS unit)

@@ -120,7 +120,7 @@ void CsvReader::parse_row(std::string_view v) {
   for (std::size_t c = 0; c < cells.size(); ++c) {
     const std::string_view cell = trim(cells[c]);
     double x = 0.0;
-    if (cell.empty() && !expected_) {
+    if (cell.empty() && (!expected_ || empty_cells_)) {
       row_.push_back(std::numeric_limits<double>::quiet_NaN());
       continue;
     }

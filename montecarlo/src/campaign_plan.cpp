@@ -162,6 +162,11 @@ Plan make_plan(const Scenario& s, const UserFilterInfo* user) {
   if (s.model) {
     const ModelSpec& m = *s.model;
     p.layout = m.layout();
+    if (!m.component_every.empty())
+      throw io::InputError(m.source, 0,
+                           "model.measure_every gives one interval per component: that runs on "
+                           "recordings (cmkf simulate, cmkf estimate); a campaign needs one "
+                           "interval for every component");
     p.measure_every = m.measure_every;
     check_cadence(s, p.measure_every);
     info.kind = "model";

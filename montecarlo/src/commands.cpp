@@ -21,25 +21,17 @@
 #include "cmkf/random.hpp"
 #include "cmkf/simulator.hpp"
 #include "estimate_uncertainty.hpp"
+#include "model_commands.hpp"
 #include "provenance.hpp"
 #include "recording_filter.hpp"
+#include "recording_io.hpp"
 #include "seed_kernel.hpp"
 
 namespace cmkf::mc {
 
+using detail::time_text;
+
 namespace {
-
-// simulate and estimate read and write the seed scenario's files (imu.csv, fixes.csv); a model
-// file ([model] table) runs through `cmkf campaign`. Refused, never read as the seed scenario.
-void refuse_model_file(const Scenario& s, const std::string& source, const char* command) {
-  if (s.model)
-    throw io::InputError(source, 0,
-                         fmt::format("{} takes the seed scenario or a seed-form TOML; a model file "
-                                     "([model] table) runs with `cmkf campaign --scenario`",
-                                     command));
-}
-
-std::string time_text(double t) { return fmt::format("{:.12g}", t); }
 
 // `cmkf simulate --drop-fixes`' stream of (seed, run); the truth simulator uses 0 and 1.
 constexpr std::uint64_t kFixDropStream = 2;
@@ -63,7 +55,11 @@ io::CommandSummary run_simulate(const SimulateOptions& o) {
       throw io::InputError("<command line>", 0, "--duration: " + e.reason());
     }
   }
-  refuse_model_file(s, o.scenario, "cmkf simulate");
+  if (s.model) return detail::simulate_model(s, o);
+  if (o.drop != 0.0)
+    throw io::InputError("<command line>", 0,
+                         "--drop is a model file's option; the seed recording drops fixes with "
+                         "--drop-fixes P");
   const std::int64_t K = s.steps();
   if (o.fix_every < 1 || K % o.fix_every != 0)
     throw io::InputError("<command line>", 0,
@@ -131,6 +127,19 @@ constexpr double kZ95 = 1.959963984540054;
 
 io::CommandSummary run_estimate(const EstimateOptions& o) {
   const std::string start_time = detail::utc_now();
+  // A model file's recording has its own format (model_commands.cpp).
+  if (o.config != "seed" && !o.config.empty() && o.imu.empty() && o.fixes.empty()) {
+    const Scenario m = load_scenario(o.config, o.sets);
+    if (m.model) return detail::estimate_model(m, o);
+  }
+  if (!o.measurements.empty() || !o.inputs.empty())
+    throw io::InputError("<command line>", 0,
+                         "--measurements and --inputs are a model file's recording (--scenario "
+                         "MODEL.toml); the seed recording is --imu FILE --fixes FILE");
+  if (o.imu.empty() || o.fixes.empty())
+    throw io::InputError("<command line>", 0,
+                         "the seed recording needs --imu FILE and --fixes FILE (a model file's: "
+                         "--scenario MODEL.toml --measurements FILE)");
   // The recording is validated completely (streaming passes) before anything is configured or
   // run; the estimation then streams it once more.
   const Recording rec = Recording::open(o.imu, o.fixes);
@@ -140,7 +149,10 @@ io::CommandSummary run_estimate(const EstimateOptions& o) {
   std::vector<std::string> sets = o.sets;
   sets.push_back(fmt::format("dt={}", io::format_double(L.dt)));
   Scenario s = load_scenario(o.config, sets);
-  refuse_model_file(s, o.config, "cmkf estimate");
+  if (s.model)
+    throw io::InputError(o.config, 0,
+                         "a model file's recording is --measurements FILE [--inputs FILE], not "
+                         "--imu and --fixes");
   s.overrides = o.sets;  // record what the user gave, not the injected dt
   const std::vector<std::string> fix_components = detail::seed_layout().measurements;
   // The innovation gate: the NIS of a consistent filter's innovation is chi2(m), so P is the

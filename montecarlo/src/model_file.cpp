@@ -444,8 +444,33 @@ ParsedModel read_model_file(TableReader& top, const toml::table& root, Scenario&
       spec.state_units.push_back(*v);
     }
   }
+  // measure_every: one interval for every component, or one per component (docs/model-files.md,
+  // "Keys"): then the epochs' grid is their greatest common divisor, and an epoch measures the
+  // components whose interval divides its step.
   std::int64_t every = 1;
-  if (mr.integer("measure_every", every, 1, 1000000)) pm.measure_every = mt->get("measure_every");
+  const toml::node* every_node = mt->get("measure_every");
+  if (every_node && every_node->is_array()) {
+    const toml::array& a = *every_node->as_array();
+    mr.find("measure_every");
+    if (static_cast<Eigen::Index>(a.size()) != d.m)
+      fail_at(*every_node, src,
+              fmt::format("model.measure_every must be an integer or an array of {} integers "
+                          "(one per measurement)",
+                          d.m));
+    std::int64_t g = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const auto v = a.get(i)->value<std::int64_t>();
+      if (!a.get(i)->is_integer() || !v || *v < 1 || *v > 1000000)
+        fail_at(*a.get(i), src,
+                fmt::format("model.measure_every[{}] must be an integer in [1, 1000000]", i));
+      spec.component_every.push_back(static_cast<int>(*v));
+      g = std::gcd(g, *v);
+    }
+    every = g;
+    pm.measure_every = every_node;
+  } else if (mr.integer("measure_every", every, 1, 1000000)) {
+    pm.measure_every = every_node;
+  }
   spec.measure_every = static_cast<int>(every);
 
   Side base;

@@ -259,6 +259,9 @@ nlohmann::json ModelSpec::to_json() const {
                 {"samples", io::matrix_to_json(input.samples)}};
   if (truth_source == TruthSource::SeedPlanar) j["seed_truth"] = seed_truth_to_json(seed_truth);
   j["raw_extra"] = raw_extra;
+  // Per-component intervals (recordings only: a campaign refuses them, so campaign.json never
+  // has the key).
+  if (!component_every.empty()) j["component_every"] = component_every;
   return j;
 }
 
@@ -282,6 +285,13 @@ ModelSpec model_spec_from_json(const nlohmann::json& j, const std::string& file)
   s.dt = r.number("dt");
   if (!(s.dt > 0.0)) r.fail("dt", "must be > 0");
   s.measure_every = static_cast<int>(r.integer("measure_every", 1, 1000000));
+  if (j.contains("component_every")) {
+    for (const auto v : r.vector("component_every", m)) {
+      if (!(v >= 1.0 && v <= 1e6 && v == std::floor(v)))
+        r.fail("component_every", "must hold whole numbers in [1, 1000000]");
+      s.component_every.push_back(static_cast<int>(v));
+    }
+  }
   s.truth_source = r.enumeration("truth_source", kTruthSources);
   s.truth = side_from_json(r.sub("truth"), n, u, m, p);
   s.filter = side_from_json(r.sub("filter"), n, u, m, p);

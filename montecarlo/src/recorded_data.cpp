@@ -18,6 +18,7 @@
 #include "cmkf/format/sha256.hpp"
 #include "cmkf/format/text_file.hpp"
 #include "input_bounds.hpp"
+#include "recording_io.hpp"
 
 namespace cmkf::mc {
 
@@ -140,26 +141,15 @@ Recording Recording::from_text(std::string imu_text, const std::string& imu_path
 
 namespace {
 
-io::CsvReader reader_of(bool in_memory, const std::string& text, const std::string& path,
-                        const std::vector<std::string>& header) {
-  if (in_memory) return io::CsvReader(std::make_unique<std::istringstream>(text), path, header);
-  return io::CsvReader::open(path, header);
-}
-
-// The bytes of one file must be those validated: a file rewritten between the passes is
-// refused instead of being estimated from a mixture.
-void expect_same(io::CsvReader& reader, const std::string& validated) {
-  if (reader.sha256_hex() != validated)
-    throw io::InputError(reader.source(), 0,
-                         "the file changed while it was being read (its SHA-256 differs between "
-                         "the validation and the estimation passes)");
-}
-
 }  // namespace
 
 void Recording::validate() {
-  const auto imu = [&] { return reader_of(in_memory_, imu_text_, imu_path_, kImuHeader); };
-  const auto fix = [&] { return reader_of(in_memory_, fixes_text_, fixes_path_, kFixHeader); };
+  const auto imu = [&] {
+    return detail::recording_reader(in_memory_, imu_text_, imu_path_, kImuHeader);
+  };
+  const auto fix = [&] {
+    return detail::recording_reader(in_memory_, fixes_text_, fixes_path_, kFixHeader);
+  };
   RecordingLayout& L = layout_;
   // Pass 1: each file on its own (a defect is located in the file that has it).
   io::CsvReader imu1 = imu();
@@ -178,7 +168,7 @@ void Recording::validate() {
   // that periodic fixes give their period and a gap leaves epochs without a fix (missing).
   io::CsvReader imu2 = imu();
   check_uniform(imu_path_, si, rows_of(imu2));
-  expect_same(imu2, L.imu_sha256);
+  detail::expect_same_bytes(imu2, L.imu_sha256);
   io::CsvReader fix2 = fix();
   std::int64_t i = 0, n_previous = 0, k = 0;
   for (Row r; rows_of(fix2)(r); ++i) {
@@ -233,7 +223,7 @@ void Recording::validate() {
     k = std::gcd(k, n);
     n_previous = n;
   }
-  expect_same(fix2, L.fixes_sha256);
+  detail::expect_same_bytes(fix2, L.fixes_sha256);
   L.measure_every = static_cast<int>(k);
   const std::int64_t E = n_previous / k;  // the last fix's epoch
   L.epochs = E + 1;
@@ -270,8 +260,8 @@ void Recording::validate() {
 }
 
 void Recording::replay(const RecordingVisitor& v) const {
-  io::CsvReader imu = reader_of(in_memory_, imu_text_, imu_path_, kImuHeader);
-  io::CsvReader fix = reader_of(in_memory_, fixes_text_, fixes_path_, kFixHeader);
+  io::CsvReader imu = detail::recording_reader(in_memory_, imu_text_, imu_path_, kImuHeader);
+  io::CsvReader fix = detail::recording_reader(in_memory_, fixes_text_, fixes_path_, kFixHeader);
   const auto changed = [](const io::CsvReader& r) {
     return io::InputError(r.source(), 0,
                           "the file changed while it was being read (fewer rows than "
@@ -310,8 +300,8 @@ void Recording::replay(const RecordingVisitor& v) const {
   }
   while (fix.next()) {
   }
-  expect_same(imu, layout_.imu_sha256);
-  expect_same(fix, layout_.fixes_sha256);
+  detail::expect_same_bytes(imu, layout_.imu_sha256);
+  detail::expect_same_bytes(fix, layout_.fixes_sha256);
 }
 
 namespace {

@@ -9,9 +9,10 @@ target_compile_definitions(montecarlo_tests PRIVATE
 
 # Model files (docs/model-files.md): the shipped models, round trips and every bad-file case.
 cmkf_add_gtest(model_spec_tests
-  SOURCES model_spec_test.cpp model_file_errors_test.cpp
-  LIBS cmkf::montecarlo
+  SOURCES model_spec_test.cpp model_file_errors_test.cpp model_recording_test.cpp
+  LIBS cmkf::montecarlo cmkf::verify
   LABELS unit)
+target_include_directories(model_spec_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../src)
 target_compile_definitions(model_spec_tests PRIVATE
   CMKF_MODELS_DIR="${PROJECT_SOURCE_DIR}/models"
   CMKF_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
@@ -117,3 +118,12 @@ cmkf_add_gtest(plan_tests
   LIBS cmkf::montecarlo cmkf::verify
   LABELS unit)
 target_compile_definitions(plan_tests PRIVATE CMKF_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+
+# A recording written by an independent program (pure Python: its own random numbers and Kalman
+# filter) for a model the project does not ship, with 30% of one component's cells empty and a
+# measurement every 2nd step: "ml" within half its sd of the exact batch ML estimate and within
+# 4 sd of the truth, `cmkf verify` passing with >= 10 checks, and failing with R x 2.
+add_test(NAME montecarlo.independent_recording
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/independent_recording.py $<TARGET_FILE:cmkf_cli>
+          ${CMAKE_CURRENT_BINARY_DIR}/independent-recording)
+set_tests_properties(montecarlo.independent_recording PROPERTIES LABELS "unit" TIMEOUT 300)

@@ -308,11 +308,18 @@ grep -q 'x01' "$work/stderr" && ok || bad "control byte not escaped: $(cat "$wor
   --out "$work/ref" --quiet || bad "reference estimate"
 grep -q '"samples": 17999' "$work/ref/estimate.json" && ok || bad "reference samples"
 
-# A model file is run by `cmkf campaign`, never read by simulate/estimate as the seed scenario.
+# A model file's recording (docs/model-files.md, "Recordings"): simulate writes its own files,
+# estimate reads them, never the seed's imu.csv and fixes.csv.
 model="$(cd "$(dirname "$0")/../.." && pwd)/models/gnss-10hz.toml"
-expect_error "simulate on a model file" ".*/models/gnss-10hz.toml:0" \
-  "$CMKF" simulate --scenario "$model" --seed 1 --out "$work/out"
-mk; expect_error "estimate on a model file" ".*/models/gnss-10hz.toml:0" est --config "$model"
+"$CMKF" simulate --scenario "$model" --seed 1 --drop 0.3 --out "$work/mrec" > /dev/null &&
+  [ -s "$work/mrec/measurements.csv" ] && [ -s "$work/mrec/inputs.csv" ] && ok ||
+  bad "simulate on a model file"
+"$CMKF" estimate --scenario "$model" --measurements "$work/mrec/measurements.csv" \
+  --inputs "$work/mrec/inputs.csv" --out "$work/mest" --quiet && ok || bad "estimate a model file"
+"$CMKF" verify "$work/mest" --quiet && ok || bad "verify a model file's recording"
+"$CMKF" report "$work/mest" --quiet && [ -s "$work/mest/report.html" ] && ok ||
+  bad "report a model file's recording"
+mk; expect_error "estimate a model file with the seed's files" ".*/models/gnss-10hz.toml:0" est --config "$model"
 
 # --- cmkf allan -----------------------------------------------------------------------------
 # A static recording (no table motion): N^2 within a few percent of the truth's S_v = 1e-6.

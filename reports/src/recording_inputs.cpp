@@ -111,22 +111,24 @@ void read_history(const fs::path& dir, const std::vector<io::FileRecord>& record
   const std::string path = (dir / io::files::kHistoryCsv).string();
   auto reader = io::CsvReader::open(path, std::nullopt);
   const auto& h = reader.header();
-  const std::size_t cols[] = {column_index(h, "t", path), column_index(h, "S_vx", path),
-                              column_index(h, "sd_S_vx", path), column_index(h, "S_vy", path),
-                              column_index(h, "sd_S_vy", path)};
-  // What the estimate figure draws: per axis the estimate and its band's edges.
+  std::vector<std::size_t> cols{column_index(h, "t", path)};
+  for (const auto& name : in.parameters) {
+    cols.push_back(column_index(h, name, path));
+    cols.push_back(column_index(h, "sd_" + name, path));
+  }
+  // What the estimate figure draws: per parameter the estimate and its band's edges.
   std::vector<RowReducer::Series> series;
-  for (std::size_t a = 0; a < 2; ++a) {
+  for (std::size_t a = 0; a < in.parameters.size(); ++a) {
     const std::size_t s = 1 + 2 * a, sd = 2 + 2 * a;
     series.emplace_back([s](const std::vector<double>& r) { return r[s]; });
     series.emplace_back([s, sd](const std::vector<double>& r) { return r[s] - kZ95 * r[sd]; });
     series.emplace_back([s, sd](const std::vector<double>& r) { return r[s] + kZ95 * r[sd]; });
   }
   RowReducer reducer(recorded_rows(records, io::files::kHistoryCsv), std::move(series));
-  std::vector<double> row(std::size(cols));
+  std::vector<double> row(cols.size());
   std::uintmax_t rows = 0;
   while (reader.next()) {
-    for (std::size_t i = 0; i < std::size(cols); ++i) row[i] = reader.row()[cols[i]];
+    for (std::size_t i = 0; i < cols.size(); ++i) row[i] = reader.row()[cols[i]];
     reducer.add(row);
     ++rows;
   }
@@ -142,6 +144,9 @@ void read_innovations(const fs::path& dir, const std::vector<io::FileRecord>& re
   const std::string path = (dir / io::files::kInnovationsCsv).string();
   in.innovations_header = io::innovations_header(in.names);
   auto reader = io::CsvReader::open(path, in.innovations_header);
+  // A model file's partial measurements: the components an epoch did not measure are empty
+  // (NaN), and each component's sums run over the epochs that measured it (as `cmkf verify`'s).
+  if (in.model_file) reader.allow_empty_cells();
   const auto& h = in.innovations_header;
   const std::size_t m = in.names.size();
   const std::size_t t_col = column_index(h, "t", path), nis_col = column_index(h, "nis", path),
@@ -189,6 +194,7 @@ void read_innovations(const fs::path& dir, const std::vector<io::FileRecord>& re
     }
     for (std::size_t k = 0; k < m; ++k) {
       const double w = r[w_col[k]];
+      if (std::isnan(w)) continue;
       in.w_square_sum[k] += w * w;
       auto& past = recent[k];
       // Lag L pairs w_{i-L} with w_i: in the whole record's sum over i of w_i w_{i+L}, the
@@ -222,6 +228,9 @@ void read_recording_data(const fs::path& dir, RecordingInputs& in) {
   const std::string where = (dir / io::files::kEstimateJson).string();
   const std::vector<io::FileRecord> records = io::file_records_from_json(in.estimate, where);
   in.names = in.estimate.at("measurement_names").get<std::vector<std::string>>();
+  in.model_file = in.estimate.contains("parameters");
+  in.parameters = in.model_file ? in.estimate.at("parameters").get<std::vector<std::string>>()
+                                : std::vector<std::string>{"S_vx", "S_vy"};
   read_history(dir, records, in);
   read_innovations(dir, records, in);
 }

@@ -74,8 +74,14 @@ struct RecordingInputs {
   nlohmann::json estimate;
   io::Evidence evidence;
   std::vector<std::string> names;                          ///< measurement components
+  /// The noise parameters as history.csv names them (the seed's: S_vx, S_vy; a model file's
+  /// estimate.json `parameters`).
+  std::vector<std::string> parameters;
+  /// A model file's recording (estimate.json has `parameters`): innovations may have empty
+  /// cells (components an epoch did not measure).
+  bool model_file = false;
   std::vector<std::pair<std::string, std::string>> files;  ///< (relative name, sha256) read
-  /// history.csv: t, S_vx, sd_S_vx, S_vy, sd_S_vy of the rows kept.
+  /// history.csv: t, then per parameter its value and sd (S_vx, sd_S_vx, ...), of the rows kept.
   std::vector<std::vector<double>> history;
   std::uintmax_t history_rows = 0;
   bool history_reduced = false;

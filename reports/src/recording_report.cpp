@@ -195,10 +195,10 @@ Figure autocorrelation_figure(const RecordingInputs& in, double alpha) {
 }
 
 Figure estimate_figure(const RecordingInputs& in) {
-  Figure fig("recording_estimate", 1, 2);
+  const std::size_t p = in.parameters.size();
+  Figure fig("recording_estimate", (p + 1) / 2, std::min<std::size_t>(p, 2));
   const auto t = column_of(in.history, 0);
-  const char* axes[] = {"x", "y"};
-  for (std::size_t a = 0; a < 2; ++a) {
+  for (std::size_t a = 0; a < p; ++a) {
     const auto s = column_of(in.history, 1 + 2 * a);  // RecordingInputs::history's columns
     const auto sd = column_of(in.history, 2 + 2 * a);
     std::vector<double> bt, lo, hi;
@@ -208,17 +208,19 @@ Figure estimate_figure(const RecordingInputs& in) {
         lo.push_back(s[i] - kZ95 * sd[i]);
         hi.push_back(s[i] + kZ95 * sd[i]);
       }
-    Plot& p = fig.panel(0, a);
-    p.set_title(fmt::format("S_v, axis {}", axes[a]));
-    p.set_x_axis({"time [s]"});
-    p.set_y_axis({"S_v [m²/s³]"});
-    if (!bt.empty()) p.add_band(bt, lo, hi, {.legend = "95% interval"});
-    p.add_line(t, s, {.legend = "estimate in force"});
+    Plot& pl = fig.panel(a / 2, a % 2);
+    const std::string& name = in.parameters[a];
+    pl.set_title(in.model_file ? name : fmt::format("S_v, axis {}", a ? "y" : "x"));
+    pl.set_x_axis({"time [s]"});
+    pl.set_y_axis({in.model_file ? name : std::string("S_v [m²/s³]")});
+    if (!bt.empty()) pl.add_band(bt, lo, hi, {.legend = "95% interval"});
+    pl.add_line(t, s, {.legend = "estimate in force"});
   }
   fig.set_caption(fmt::format(
-      "The filter's VRW PSD estimate S_v against time (estimator \"{}\"), with its 95% normal "
-      "interval from the estimator's asymptotic theory at the current estimate (history.csv "
-      "sd_S_v; none where the estimator has no theory or the estimate is inadmissible).{}",
+      "The filter's {} against time (estimator \"{}\"), with its 95% normal interval from the "
+      "estimator's theory at the current estimate (history.csv sd_*; none where the estimator "
+      "has no theory or the estimate is inadmissible).{}",
+      in.model_file ? "noise-parameter estimates" : "VRW PSD estimate S_v",
       in.estimate.value("estimator", std::string()),
       reduced_note(in.history_reduced, in.history_rows)));
   return fig;
@@ -252,7 +254,8 @@ Document build(const RecordingInputs& in, const std::vector<FigureBlock>& figure
   Document doc;
   const auto& e = in.evidence;
   const auto& j = in.estimate;
-  doc.title = fmt::format("Recording verification report: {}", j.value("imu", std::string()));
+  doc.title = fmt::format("Recording verification report: {}",
+                          j.value(in.model_file ? "measurements_file" : "imu", std::string()));
   Banner b;
   b.pass = e.pass;
   b.headline = "VERDICT: " + io::verdict_label(e);
@@ -269,12 +272,28 @@ Document build(const RecordingInputs& in, const std::vector<FigureBlock>& figure
   const auto row = [&](std::string k, std::string v) {
     cfg.rows.push_back({cell(std::move(k)), cell(std::move(v))});
   };
-  row("IMU file", j.value("imu", std::string()));
-  row("IMU SHA-256", j.value("imu_sha256", std::string()));
-  row("fix file", j.value("fixes", std::string()));
-  row("fix SHA-256", j.value("fixes_sha256", std::string()));
-  row("IMU period dt [s]", number(j.value("dt", NAN)));
-  row("IMU rows per fix", fmt::format("{}", j.value("measure_every", 1)));
+  const auto text_of = [&j](const char* key) {
+    const auto it = j.find(key);
+    return it != j.end() && it->is_string() ? it->get<std::string>() : std::string("—");
+  };
+  if (in.model_file) {
+    row("model", text_of("model"));
+    row("measurement file", text_of("measurements_file"));
+    row("measurement SHA-256", text_of("measurements_sha256"));
+    row("input file", text_of("inputs_file"));
+    row("input SHA-256", text_of("inputs_sha256"));
+    row("base step dt [s]", number(j.value("dt", NAN)));
+    row("base steps per measurement epoch", fmt::format("{}", j.value("measure_every", 1)));
+    row("rows with some components not measured",
+        fmt::format("{}", j.value("partial_rows", std::int64_t{0})));
+  } else {
+    row("IMU file", text_of("imu"));
+    row("IMU SHA-256", text_of("imu_sha256"));
+    row("fix file", text_of("fixes"));
+    row("fix SHA-256", text_of("fixes_sha256"));
+    row("IMU period dt [s]", number(j.value("dt", NAN)));
+    row("IMU rows per fix", fmt::format("{}", j.value("measure_every", 1)));
+  }
   row("updates", fmt::format("{}", in.updates));
   row("fixes missing from the grid", fmt::format("{}", e.editing.missing_fixes));
   row("innovation gate",
@@ -285,6 +304,12 @@ Document build(const RecordingInputs& in, const std::vector<FigureBlock>& figure
   row("fixes edited by the gate", fmt::format("{}", e.editing.edited_t.size()));
   row("duration [s]", number(j.value("duration", NAN)));
   row("estimator", j.value("estimator", std::string()));
+  if (in.model_file && j["theta"].is_array())
+    for (std::size_t a = 0; a < in.parameters.size() && a < j["theta"].size(); ++a)
+      row(in.parameters[a], j["theta_sd"].is_array()
+                                ? fmt::format("{} ± {} (1σ)", number(j["theta"][a].get<double>()),
+                                              number(j["theta_sd"][a].get<double>()))
+                                : number(j["theta"][a].get<double>()));
   if (j.contains("S_v") && j.contains("S_v_sd") && j["S_v_sd"].is_array())
     for (int a = 0; a < 2; ++a)
       row(fmt::format("S_v{} [m²/s³]", a ? "y" : "x"),

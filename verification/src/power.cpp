@@ -57,7 +57,8 @@ std::vector<PowerRecord> read_power_results(const std::string& path) {
             fmt::format("{} must be a whole number in [{:g}, {:g}], got {}", what, lo, hi, x));
     };
     whole_in(v[1], 0.0, 9007199254740992.0, "seed");  // 2^53: exact in the double it was read as
-    whole_in(v[2], 2.0, 2147483647.0, "runs");
+    // 1: one recording's single-run verdict (ci/model-recordings); campaigns have >= 2.
+    whole_in(v[2], 1.0, 2147483647.0, "runs");
     PowerRecord r;
     r.fault_class = c[0];
     r.label = c[2];

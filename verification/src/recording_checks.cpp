@@ -40,6 +40,8 @@ struct RecordingData {
   bool adaptive = false;
   // The halves' estimates and standard errors (empty without a theory of the spread).
   std::vector<double> first, first_sd, second, second_sd;
+  std::vector<std::string> parameters;  ///< the parameters' names (the seed's: S_v_x, S_v_y)
+  std::vector<int> dof;                 ///< per update: the components it measured
   double split_t = 0.0;
   std::int64_t missing_fixes = 0;  ///< estimate.json's (also in the evidence)
 
@@ -92,31 +94,47 @@ RecordingData read_recording(const fs::path& dir, io::Evidence& ev) {
     throw io::InputError(where, 0, "\"measurement_names\", \"t0\" or \"duration\" is invalid");
   ev.estimator = required<std::string>(j, "estimator", where);
   if (old_name) ev.estimator = io::current_estimator_name(ev.estimator);
-  d.adaptive = ev.estimator != "fixed";
+
   // `cmkf estimate` always writes "halves" (null for a record too short to halve): a missing or
   // half-written entry is an altered file, never a reason to skip the stability check.
   const auto h = j.find("halves");
   if (h == j.end() || !(h->is_null() || (h->is_object() && h->contains("second"))))
     throw io::InputError(where, 0, "\"halves\" is missing or incomplete");
+  // A model file's estimate names its parameters and writes theta; the seed's writes S_v.
+  const bool model_file = j.contains("parameters");
+  const char* value_key = model_file ? "theta" : "S_v";
+  const std::string sd_key = std::string(value_key) + "_sd";
+  d.parameters = model_file ? required<std::vector<std::string>>(j, "parameters", where)
+                            : std::vector<std::string>{"S_v_x", "S_v_y"};
+  // A model file's estimate says whether its filter estimates its noise (a user's may not).
+  d.adaptive = model_file ? required<bool>(j, "adaptive", where) : ev.estimator != "fixed";
   if (!h->is_null()) {
     try {
       d.split_t = h->at("split_t").get<double>();
-      d.first = h->at("first").at("S_v").get<std::vector<double>>();
-      d.second = h->at("second").at("S_v").get<std::vector<double>>();
-      if (!h->at("first").at("S_v_sd").is_null() && !h->at("second").at("S_v_sd").is_null()) {
-        d.first_sd = h->at("first").at("S_v_sd").get<std::vector<double>>();
-        d.second_sd = h->at("second").at("S_v_sd").get<std::vector<double>>();
+      d.first = h->at("first").at(value_key).get<std::vector<double>>();
+      d.second = h->at("second").at(value_key).get<std::vector<double>>();
+      if (!h->at("first").at(sd_key).is_null() && !h->at("second").at(sd_key).is_null()) {
+        d.first_sd = h->at("first").at(sd_key).get<std::vector<double>>();
+        d.second_sd = h->at("second").at(sd_key).get<std::vector<double>>();
       }
     } catch (const nlohmann::json::exception&) {
       throw io::InputError(where, 0, "\"halves\" is malformed");
     }
+    const std::size_t p = d.parameters.size();
+    if (d.adaptive &&
+        (d.first.size() != p || d.second.size() != p ||
+         (!d.first_sd.empty() && (d.first_sd.size() != p || d.second_sd.size() != p))))
+      throw io::InputError(where, 0, fmt::format("\"halves\" must have {} values per half", p));
   }
-  ev.model = "seed";
+  ev.model = model_file ? required<std::string>(j, "model", where) : "seed";
   ev.model_kind = "recording";
   ev.runs = 1;
 
   const std::string path = (dir / io::files::kInnovationsCsv).string();
   io::CsvReader r = io::CsvReader::open(path, io::innovations_header(d.components));
+  // A model file's partial measurements leave the cells of the components not measured empty
+  // (NaN here): the same components empty in w, nu and nu_sd, at least one measured.
+  if (model_file) r.allow_empty_cells();
   const std::size_t m = d.components.size();
   d.w.resize(m);
   double previous = -INFINITY;
@@ -126,9 +144,22 @@ RecordingData read_recording(const fs::path& dir, io::Evidence& ev) {
     if (!(t > previous))
       throw io::InputError(path, r.line(), fmt::format("time {} does not increase", c[0]));
     if (!(c[1] >= 0.0)) throw io::InputError(path, r.line(), "nis must be >= 0");
+    int present = 0;
+    for (std::size_t k = 0; k < m; ++k) {
+      const bool here = !std::isnan(c[2 + k]);
+      if (here != !std::isnan(c[2 + m + k]) || here != !std::isnan(c[2 + 2 * m + k]))
+        throw io::InputError(path, r.line(),
+                             fmt::format("component {} is present in some of w, nu and nu_sd "
+                                         "and empty in others",
+                                         d.components[k]));
+      present += here ? 1 : 0;
+    }
+    if (present == 0 || std::isnan(c[0]) || std::isnan(c[1]) || std::isnan(c[2 + 3 * m]))
+      throw io::InputError(path, r.line(), "t, nis, edited and one component are required");
     previous = t;
     d.t.push_back(t);
     d.nis.push_back(c[1]);
+    d.dof.push_back(present);
     for (std::size_t k = 0; k < m; ++k) d.w[k].push_back(c[2 + k]);
     const double edited = c[2 + 3 * m];
     if (edited != 0.0 && edited != 1.0)
@@ -230,10 +261,12 @@ void nis_window(const io::Requirement& r, const Window& w, const RecordingData& 
   }
   const std::vector<double> q(d.nis.begin() + static_cast<std::ptrdiff_t>(lo),
                               d.nis.begin() + static_cast<std::ptrdiff_t>(hi));
-  const int m = static_cast<int>(d.components.size());
+  const std::vector<int> dims(d.dof.begin() + static_cast<std::ptrdiff_t>(lo),
+                              d.dof.begin() + static_cast<std::ptrdiff_t>(hi));
   // The statistics now, so that the pending test keeps a few numbers, not the window's values
-  // (a long record's windows are long: docs/cli.md, "Verification").
-  const NisWindowResult n = nis_window_test(q, m);
+  // (a long record's windows are long: docs/cli.md, "Verification"). Each update's NIS has the
+  // dof of the components it measured.
+  const NisWindowResult n = nis_window_test(q, dims);
   out.test(r, r.id + "." + w.id, w.text, io::figure::kNis, [n](double alpha) {
     TestResult t;
     t.name = "single-run NIS sum";
@@ -251,11 +284,16 @@ void nis_window(const io::Requirement& r, const Window& w, const RecordingData& 
   });
 }
 
-// The normalised innovations of one component inside the window.
+// The normalised innovations of one component inside the window, at the updates that measured
+// it: under the null they are independent N(0, 1) whichever other components an update had
+// (docs/math.md, "Partial measurements"), so the series of the epochs that have it is white.
 std::vector<double> window_values(const RecordingData& d, std::size_t k, const Window& w) {
   const auto [lo, hi] = d.rows(w.start, w.end);
-  return {d.w[k].begin() + static_cast<std::ptrdiff_t>(lo),
-          d.w[k].begin() + static_cast<std::ptrdiff_t>(hi)};
+  std::vector<double> v;
+  v.reserve(hi - lo);
+  for (std::size_t i = lo; i < hi; ++i)
+    if (!std::isnan(d.w[k][i])) v.push_back(d.w[k][i]);
+  return v;
 }
 
 // Per component: the normalised autocorrelation at lags 1..L against its N(0, 1/n) bound, and
@@ -341,10 +379,9 @@ void theta_stability(const io::Requirement& r, const Window& w, const RecordingD
     out.not_verified(r, r.id, w.text, "the estimator has no asymptotic standard error");
     return;
   }
-  const char* names[] = {"S_v_x", "S_v_y"};
-  for (std::size_t i = 0; i < d.first.size() && i < 2; ++i) {
+  for (std::size_t i = 0; i < d.first.size(); ++i) {
     const double a = d.first[i], sa = d.first_sd[i], b = d.second[i], sb = d.second_sd[i];
-    const std::string id = fmt::format("{}.{}", r.id, names[i]);
+    const std::string id = fmt::format("{}.{}", r.id, d.parameters[i]);
     if (!(sa > 0.0 && sb > 0.0 && std::isfinite(a) && std::isfinite(b))) {
       out.not_verified(r, id, w.text, "a half's estimate or standard error is not usable");
       continue;

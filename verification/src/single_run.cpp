@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <cmath>
 #include <cstddef>
+#include <vector>
 
 #include "cmkf/error.hpp"
 #include "cmkf/verification/whiteness.hpp"
@@ -109,6 +110,13 @@ JarqueBeraResult jarque_bera_test(std::span<const double> w) {
 
 NisWindowResult nis_window_test(std::span<const double> nis_values, int measurement_dim) {
   CMKF_ENSURE(measurement_dim >= 1, "measurement_dim must be >= 1, got {}", measurement_dim);
+  const std::vector<int> dims(nis_values.size(), measurement_dim);
+  return nis_window_test(nis_values, dims);
+}
+
+NisWindowResult nis_window_test(std::span<const double> nis_values, std::span<const int> dims) {
+  CMKF_ENSURE(dims.size() == nis_values.size(), "{} dimensions for {} NIS values", dims.size(),
+              nis_values.size());
   CMKF_ENSURE(!nis_values.empty(), "the window holds no NIS value");
   ensure_finite(nis_values, "nis_values");
   double sum = 0.0;
@@ -120,7 +128,11 @@ NisWindowResult nis_window_test(std::span<const double> nis_values, int measurem
   NisWindowResult result;
   result.statistic = sum;
   result.count = static_cast<std::int64_t>(nis_values.size());
-  result.dof = static_cast<double>(measurement_dim) * static_cast<double>(nis_values.size());
+  result.dof = 0.0;
+  for (std::size_t i = 0; i < dims.size(); ++i) {
+    CMKF_ENSURE(dims[i] >= 1, "dims[{}] must be >= 1, got {}", i, dims[i]);
+    result.dof += static_cast<double>(dims[i]);
+  }
   result.p_value = detail::chi2_two_sided_p(result.dof, sum);
   return result;
 }

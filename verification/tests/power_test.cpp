@@ -107,6 +107,7 @@ TEST(Power, ResultsFileIsValidated) {
   expect(h + "R,-2,R x2,1,50,600,1\n", ":2: magnitude must be > 0");
   expect(h + "R,abc,R x2,1,50,600,0\n", "column 'magnitude'");  // named, not 'm'
   expect(h + "R,2,R x2,1,1e300,600,0\n", ":2: runs must be a whole number");
+  expect(h + "R,2,R x2,1,0,600,0\n", ":2: runs must be a whole number");
   expect(h + "R,2,R x2,1.5,50,600,0\n", ":2: seed must be a whole number");
   expect(h, ":1: no results");  // a header alone is no campaign, not a 0/0 rate
   std::ofstream(p) << h << "correct,1,ok,5,50,600,0\n";

@@ -8,6 +8,8 @@
 ///   start(context)                      once, before step 0
 ///   update(z_0)                         step 0 is always a measurement step
 ///   for k = 1 .. K:  predict(u_{k-1});  update(z_k) if k % measure_every == 0
+/// On a recording an epoch may instead be update_rows(z_k, rows) (some components) or skip()
+/// (none).
 /// After each call the campaign reads state() and covariance() (NEES against the truth, every
 /// step) and, after update(), innovation() and innovation_covariance() (NIS and whiteness).
 /// parameters() is the noise-parameter estimate in force (empty for a filter that estimates
@@ -20,6 +22,7 @@
 #include <memory>
 #include <string_view>
 
+#include "cmkf/error.hpp"
 #include "cmkf/types.hpp"
 
 namespace cmkf {
@@ -45,6 +48,20 @@ class FilterUnderTest {
   virtual void predict(const VectorX& u) = 0;
   /// Measurement update with z.
   virtual void update(const VectorX& z) = 0;
+  /// On a recording (docs/model-files.md, "Recordings"): the epoch closing the current interval
+  /// measures only the components `rows` of z (the others are NaN). Default: refused;
+  /// handles_partial_measurements() says whether a filter takes them (checked before any work).
+  virtual void update_rows(const VectorX& z, const MeasurementRows& rows) {
+    (void)z;
+    (void)rows;
+    CMKF_ENSURE(false, "filter \"{}\" does not take partial measurements", name());
+  }
+  virtual bool handles_partial_measurements() const { return false; }
+  /// On a recording: the epoch closing the current interval has no measurement (missing, or
+  /// edited by the innovation gate), in place of update(). Default: nothing (the filter keeps
+  /// its prediction), which is right for a filter without an estimator of its own.
+  virtual void skip() {}
+  virtual bool handles_missing_measurements() const { return true; }
   virtual const VectorX& state() const = 0;
   virtual const MatrixX& covariance() const = 0;
   /// nu = z - h(x^-) of the last update, and its covariance S.

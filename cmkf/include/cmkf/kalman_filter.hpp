@@ -225,6 +225,42 @@ class KalmanFilter {
     return last_;
   }
 
+  /// Update with the components `rows` of z only (a partial measurement, docs/math.md, "Partial
+  /// measurements"): the same Joseph form with H_s = H(rows, :), R_s = R(rows, rows) and z_s =
+  /// z(rows); the other entries of z are not read. The innovation returned has rows.size()
+  /// entries; last_innovation() is not changed. Dynamic sizes (an epoch's subset varies).
+  /// @pre rows increasing, inside [0, m), not empty; z has m entries.
+  /// @throws cmkf::Error if S_s is not positive definite.
+  Innovation<Dynamic> update_rows(const VectorX& z, const MeasurementRows& rows) {
+    detail::ensure_rows(rows, model_.measurements());
+    CMKF_ENSURE(z.size() == model_.measurements(), "measurement must have {} entries, got {}",
+                model_.measurements(), z.size());
+    const MatrixX Hs = model_.H()(rows, Eigen::all);
+    const MatrixX HP = Hs * P_;
+    Innovation<Dynamic> inn;
+    inn.S = HP * Hs.transpose();
+    inn.S += model_.R()(rows, rows);
+    const Eigen::LLT<MatrixX> llt(inn.S);
+    CMKF_ENSURE(llt.info() == Eigen::Success, "innovation covariance S is not positive definite");
+    inn.nu = z(rows) - Hs * x_;
+    const MatrixX Kt = llt.solve(HP);  // K^T = S^-1 H P
+    x_.noalias() += Kt.transpose() * inn.nu;
+    MatrixX IKH = MatrixX::Identity(model_.states(), model_.states());
+    IKH.noalias() -= Kt.transpose() * Hs;
+    MatrixX Pn;
+    if (options_.update_form == UpdateForm::Joseph) {
+      Pn = IKH * P_ * IKH.transpose();
+      Pn.noalias() += Kt.transpose() * model_.R()(rows, rows) * Kt;
+    } else {
+      Pn = IKH * P_;
+    }
+    MatrixX Psym;
+    detail::symmetrize_into(Pn, Psym);
+    P_ = Psym;
+    inn.nis = llt.matrixL().solve(inn.nu).squaredNorm();
+    return inn;
+  }
+
   /// (x - x_true)^T P^-1 (x - x_true).
   double nees(const StateVector& truth) const {
     return normalized_error_squared<N>(StateVector(x_ - truth), P_);

@@ -32,6 +32,15 @@ bool all_finite(const Eigen::MatrixBase<Derived>& m) {
 /// to a relative tolerance kPsdTolerance of its largest absolute entry.
 void ensure_symmetric_psd(const MatrixX& m, const std::string& name, bool definite);
 
+/// Throws unless `rows` is a non-empty increasing subset of [0, m) (MeasurementRows).
+inline void ensure_rows(const MeasurementRows& rows, int m) {
+  CMKF_ENSURE(!rows.empty(), "a partial measurement needs at least one component");
+  for (std::size_t i = 0; i < rows.size(); ++i)
+    CMKF_ENSURE(rows[i] >= 0 && rows[i] < m && (i == 0 || rows[i] > rows[i - 1]),
+                "measurement rows must increase inside [0, {}), got {} at position {}", m, rows[i],
+                i);
+}
+
 }  // namespace detail
 
 /// Dimensions and matrices of an LTI model; validated on construction.

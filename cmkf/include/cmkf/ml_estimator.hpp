@@ -170,70 +170,40 @@ class MlEstimator final : public NoiseEstimator<N, M, U> {
     CMKF_ENSURE(started_, "update() before start()");
     detail::ensure_input(u_prev, model_.inputs());
     detail::ensure_fix(z, model_.measurements());
-    const int n = model_.states(), p = model_.parameters();
-    const auto& H = model_.H();
-    const auto pz = static_cast<std::size_t>(p);
     predict(u_prev);
-    // Innovation and (S2).
-    const Matrix<N, M> PHt = P_ * H.transpose();
-    const Covariance<M> S = H * PHt + model_.R();
-    const Eigen::LLT<Covariance<M>> llt(S);
-    CMKF_ENSURE(llt.info() == Eigen::Success, "innovation covariance S is not positive definite");
-    const Vector<M> nu = z - H * x_;
-    const Vector<M> a = llt.solve(nu);
-    auto& dS = dS_;
-    auto& SidS = SidS_;
-    auto& dnu = dnu_;
-    auto& Sidnu = Sidnu_;
-    for (std::size_t i = 0; i < pz; ++i) {
-      dS[i] = H * dP_[i] * H.transpose();
-      dnu[i] = -(H * dx_[i]);
-      SidS[i] = llt.solve(dS[i]);
-      Sidnu[i] = llt.solve(dnu[i]);
-    }
-    // (G) and (J).
-    for (std::size_t i = 0; i < pz; ++i) {
-      const auto ii = static_cast<int>(i);
-      g_(ii) = -0.5 * (SidS[i].trace() - a.dot(dS[i] * a)) - dnu[i].dot(a);
-      for (std::size_t j = 0; j <= i; ++j) {
-        const auto jj = static_cast<int>(j);
-        J_(ii, jj) = dnu[i].dot(Sidnu[j]) + 0.5 * (SidS[i] * SidS[j]).trace();
-        J_(jj, ii) = J_(ii, jj);
-      }
-    }
-    if (opt_.track_log_likelihood) {
-      const auto L = llt.matrixL();
-      double logdet = 0.0;
-      for (int r = 0; r < model_.measurements(); ++r) logdet += 2.0 * std::log(L(r, r));
-      loglik_ += -0.5 * (logdet + nu.dot(a));
-    }
-    // Measurement update of the filter and (S3)-(S5), still at theta_{k-1}.
-    const Gain<N, M> K = llt.solve(PHt.transpose()).transpose();
-    const StateCovariance IKH = StateCovariance::Identity(n, n) - K * H;
-    for (std::size_t i = 0; i < pz; ++i) {
-      const Matrix<N, M> dW = dP_[i] * H.transpose() - K * dS[i];
-      const Gain<N, M> dK = llt.solve(dW.transpose()).transpose();
-      dx_[i] += dK * nu + K * dnu[i];
-      dP_[i] = IKH * dP_[i] * IKH.transpose();
-      dP_[i] = 0.5 * (dP_[i] + dP_[i].transpose()).eval();
-    }
-    x_ += K * nu;
-    P_ = IKH * P_ * IKH.transpose() + K * model_.R() * K.transpose();
-    P_ = 0.5 * (P_ + P_.transpose()).eval();
-    ++samples_;
-    if (g_.allFinite() && J_.allFinite()) {
-      score_ += g_;
-      step();
-    } else {
-      ++refused_;
-    }
-    bool finite = x_.allFinite() && P_.allFinite();
-    for (std::size_t i = 0; i < pz; ++i)
-      finite = finite && dx_[i].allFinite() && dP_[i].allFinite();
-    if (!finite) {
+    if (!absorb(model_.H(), model_.R(), z, dS_, SidS_, dnu_, Sidnu_)) {
       restart(z);  // the internal filter overflowed (adversarial data): start it again
       ++restarts_;
     }
+    publish();
+  }
+
+  bool handles_partial_measurements() const override { return true; }
+  /// A partial measurement's term of (L): (S2)-(S5), (G) and (J) with H_s = H(rows, :),
+  /// R_s = R(rows, rows) and z_s = z(rows) (docs/math.md, "Partial measurements").
+  void update_rows(const InputVector& u_prev, const MeasurementVector& z,
+                   const MeasurementRows& rows) override {
+    CMKF_ENSURE(started_, "update_rows() before start()");
+    detail::ensure_input(u_prev, model_.inputs());
+    detail::ensure_rows(rows, model_.measurements());
+    CMKF_ENSURE(z.size() == model_.measurements(), "measurement must have {} entries, got {}",
+                model_.measurements(), z.size());
+    const auto r = static_cast<Eigen::Index>(rows.size());
+    for (Eigen::Index i = 0; i < r; ++i)
+      CMKF_ENSURE(std::isfinite(z(rows[static_cast<std::size_t>(i)])),
+                  "measurement component {} is not finite", rows[static_cast<std::size_t>(i)]);
+    predict(u_prev);
+    const MatrixX Hs = model_.H()(rows, Eigen::all);
+    const MatrixX Rs = model_.R()(rows, rows);
+    const VectorX zs = z(rows);
+    const auto pz = static_cast<std::size_t>(model_.parameters());
+    partial_dS_.resize(pz);
+    partial_SidS_.resize(pz);
+    partial_dnu_.resize(pz);
+    partial_Sidnu_.resize(pz);
+    // A restart needs a complete measurement (x = G z): a partial one cannot give it.
+    CMKF_ENSURE(absorb(Hs, Rs, zs, partial_dS_, partial_SidS_, partial_dnu_, partial_Sidnu_),
+                "the internal filter overflowed at a partial measurement");
     publish();
   }
 
@@ -286,6 +256,71 @@ class MlEstimator final : public NoiseEstimator<N, M, U> {
       dP_[i] = F * dP_[i] * F.transpose() + model_.Phi()[i];
       dP_[i] = 0.5 * (dP_[i] + dP_[i].transpose()).eval();
     }
+  }
+
+  // The measurement update of the internal filter with (H, R, z) and its term of (L): the
+  // innovation and (S2), (G), (J), then (S3)-(S5) at theta_{k-1}, and the step (GN). H is the
+  // model's (full measurement) or its rows (partial: dynamic sizes), the scratch vectors of the
+  // same measurement size. Returns false if the filter or its sensitivities overflowed.
+  template <class HMatrix, class RMatrix, class ZVector, class CovS, class VecS>
+  bool absorb(const HMatrix& H, const RMatrix& R, const ZVector& z, std::vector<CovS>& dS,
+              std::vector<CovS>& SidS, std::vector<VecS>& dnu, std::vector<VecS>& Sidnu) {
+    constexpr int Ms = VecS::RowsAtCompileTime;
+    const int n = model_.states();
+    const auto pz = static_cast<std::size_t>(model_.parameters());
+    // Innovation and (S2).
+    const Matrix<N, Ms> PHt = P_ * H.transpose();
+    const CovS S = H * PHt + R;
+    const Eigen::LLT<CovS> llt(S);
+    CMKF_ENSURE(llt.info() == Eigen::Success, "innovation covariance S is not positive definite");
+    const VecS nu = z - H * x_;
+    const VecS a = llt.solve(nu);
+    for (std::size_t i = 0; i < pz; ++i) {
+      dS[i] = H * dP_[i] * H.transpose();
+      dnu[i] = -(H * dx_[i]);
+      SidS[i] = llt.solve(dS[i]);
+      Sidnu[i] = llt.solve(dnu[i]);
+    }
+    // (G) and (J).
+    for (std::size_t i = 0; i < pz; ++i) {
+      const auto ii = static_cast<int>(i);
+      g_(ii) = -0.5 * (SidS[i].trace() - a.dot(dS[i] * a)) - dnu[i].dot(a);
+      for (std::size_t j = 0; j <= i; ++j) {
+        const auto jj = static_cast<int>(j);
+        J_(ii, jj) = dnu[i].dot(Sidnu[j]) + 0.5 * (SidS[i] * SidS[j]).trace();
+        J_(jj, ii) = J_(ii, jj);
+      }
+    }
+    if (opt_.track_log_likelihood) {
+      const auto L = llt.matrixL();
+      double logdet = 0.0;
+      for (Eigen::Index r = 0; r < S.rows(); ++r) logdet += 2.0 * std::log(L(r, r));
+      loglik_ += -0.5 * (logdet + nu.dot(a));
+    }
+    // Measurement update of the filter and (S3)-(S5), still at theta_{k-1}.
+    const Matrix<N, Ms> K = llt.solve(PHt.transpose()).transpose();
+    const StateCovariance IKH = StateCovariance::Identity(n, n) - K * H;
+    for (std::size_t i = 0; i < pz; ++i) {
+      const Matrix<N, Ms> dW = dP_[i] * H.transpose() - K * dS[i];
+      const Matrix<N, Ms> dK = llt.solve(dW.transpose()).transpose();
+      dx_[i] += dK * nu + K * dnu[i];
+      dP_[i] = IKH * dP_[i] * IKH.transpose();
+      dP_[i] = 0.5 * (dP_[i] + dP_[i].transpose()).eval();
+    }
+    x_ += K * nu;
+    P_ = IKH * P_ * IKH.transpose() + K * R * K.transpose();
+    P_ = 0.5 * (P_ + P_.transpose()).eval();
+    ++samples_;
+    if (g_.allFinite() && J_.allFinite()) {
+      score_ += g_;
+      step();
+    } else {
+      ++refused_;
+    }
+    bool finite = x_.allFinite() && P_.allFinite();
+    for (std::size_t i = 0; i < pz; ++i)
+      finite = finite && dx_[i].allFinite() && dP_[i].allFinite();
+    return finite;
   }
 
   void restart(const MeasurementVector& z) {
@@ -354,6 +389,8 @@ class MlEstimator final : public NoiseEstimator<N, M, U> {
   StateCovariance Q_;
   std::vector<Covariance<M>> dS_, SidS_;
   std::vector<Vector<M>> dnu_, Sidnu_;
+  std::vector<MatrixX> partial_dS_, partial_SidS_;  // update_rows' scratch (its sizes vary)
+  std::vector<VectorX> partial_dnu_, partial_Sidnu_;
   double forget_ = 0.0, step_lo_ = 0.0, step_hi_ = 0.0;
   double loglik_ = 0.0;
   std::int64_t samples_ = 0, refused_ = 0, restarts_ = 0;

@@ -14,6 +14,7 @@
 ///   update(z)        Kalman update (Joseph form), then the estimator takes (u'_j, z): the
 ///                    theta it publishes is used from the next prediction on (as in
 ///                    AdaptiveKalmanFilter: data up to the current measurement)
+///   update_rows(z, rows)  instead of update(z) at an epoch that measures only some components
 ///   skip()           instead of update(z) at an epoch whose measurement is missing or was
 ///                    edited: the filter keeps its prediction, the estimator skips the epoch
 ///                    with u'_j (NoiseEstimator::skip; docs/math.md, "Missing and edited
@@ -84,9 +85,18 @@ class MultirateAdaptiveFilter final : public FilterUnderTest {
   void update(const VectorX& z) override;
   /// The epoch closing the current interval has no measurement.
   /// @pre handles_missing_measurements(), update(z_0) done. @throws cmkf::Error otherwise.
-  void skip();
+  void skip() override;
   /// Whether the estimator can skip an epoch (see NoiseEstimator::skip).
-  bool handles_missing_measurements() const;
+  bool handles_missing_measurements() const override;
+  /// The epoch closing the current interval measures only the components `rows` of z (the
+  /// others not read; docs/math.md, "Partial measurements"): the filter's update uses H's rows
+  /// and R's block, and the estimator takes the same (NoiseEstimator::update_rows).
+  /// innovation() then has rows.size() entries.
+  /// @pre handles_partial_measurements(), update(z_0) done (the first measurement is complete).
+  /// @throws cmkf::Error otherwise.
+  void update_rows(const VectorX& z, const MeasurementRows& rows) override;
+  /// Whether the estimator takes partial measurements (NoiseEstimator::update_rows).
+  bool handles_partial_measurements() const override;
   const VectorX& state() const override { return kf_->x(); }
   const MatrixX& covariance() const override { return kf_->P(); }
   const VectorX& innovation() const override { return kf_->last_innovation().nu; }

@@ -107,6 +107,19 @@ class NoiseEstimator {
     (void)u_prev;
     CMKF_ENSURE(false, "estimator \"{}\" cannot skip a missing measurement", name());
   }
+  /// Whether update_rows() is implemented. An estimator that returns false is refused on data
+  /// with partial measurements, before any work.
+  virtual bool handles_partial_measurements() const { return false; }
+  /// Epoch k measures only the components `rows` of z (docs/math.md, "Partial measurements");
+  /// the other entries of z are not read.
+  /// @pre handles_partial_measurements(), start() called. @throws cmkf::Error otherwise.
+  virtual void update_rows(const InputVector& u_prev, const MeasurementVector& z,
+                           const MeasurementRows& rows) {
+    (void)u_prev;
+    (void)z;
+    (void)rows;
+    CMKF_ENSURE(false, "estimator \"{}\" cannot take a partial measurement", name());
+  }
 };
 
 /// Holds theta at a given value: the non-adaptive reference filter (`estimator = "fixed"`).
@@ -127,6 +140,10 @@ class FixedEstimator final : public NoiseEstimator<N, M, U> {
   const NoiseEstimate& estimate() const override { return est_; }
   bool handles_missing_measurements() const override { return true; }
   void skip(const InputVector&) override {}
+  bool handles_partial_measurements() const override { return true; }
+  void update_rows(const InputVector&, const MeasurementVector&, const MeasurementRows&) override {
+    ++est_.samples;
+  }
 
  private:
   NoiseEstimate est_;

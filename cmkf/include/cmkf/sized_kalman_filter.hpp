@@ -32,6 +32,7 @@ class SizedKalmanCore {
   virtual void reset(const VectorX& x0, const MatrixX& P0) = 0;
   virtual void predict(const VectorX& u, const MatrixX& Q) = 0;
   virtual void update(const VectorX& z) = 0;
+  virtual void update_rows(const VectorX& z, const MeasurementRows& rows) = 0;
   virtual bool fixed_size() const = 0;
 
   VectorX x;
@@ -76,6 +77,14 @@ class SizedKalmanFilter {
   /// @throws cmkf::Error if S is not positive definite.
   const Innovation<Dynamic>& update(const VectorX& z) {
     core_->update(z);
+    return core_->last;
+  }
+
+  /// Update with the components `rows` of z only (KalmanFilter::update_rows): the innovation
+  /// returned (and last_innovation() after it) has rows.size() entries.
+  /// @throws cmkf::Error if S is not positive definite or rows are invalid.
+  const Innovation<Dynamic>& update_rows(const VectorX& z, const MeasurementRows& rows) {
+    core_->update_rows(z, rows);
     return core_->last;
   }
 

@@ -5,6 +5,7 @@
 /// generic LTI path uses `Dynamic`. Role names say what a matrix is for, not only its shape.
 #include <Eigen/Core>
 #include <cstdint>
+#include <vector>
 
 #include "cmkf/constants.hpp"
 
@@ -34,6 +35,11 @@ using Gain = Eigen::Matrix<double, N, M>;
 
 using VectorX = Eigen::VectorXd;
 using MatrixX = Eigen::MatrixXd;
+
+/// The measurement components present at one epoch of a partial measurement (indices into z,
+/// increasing, none repeated): H's rows and R's block that the update uses (docs/math.md,
+/// "Partial measurements").
+using MeasurementRows = std::vector<int>;
 
 /// Compile-time size product that stays Dynamic when either factor is.
 constexpr int size_product(int a, int b) {

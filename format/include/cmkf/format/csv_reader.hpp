@@ -38,6 +38,10 @@ class CsvReader {
   static CsvReader open(const std::string& path,
                         std::optional<std::vector<std::string>> expected_header);
 
+  /// With an expected header, read an empty cell as NaN instead of refusing it (a recording's
+  /// component not measured at that row; docs/model-files.md, "Recordings").
+  void allow_empty_cells() { empty_cells_ = true; }
+
   /// Advances to the next data row; false once the data have ended (the trailing lines and the
   /// final line break checked). @throws InputError at the offending line.
   bool next();
@@ -61,7 +65,7 @@ class CsvReader {
   std::vector<double> row_;
   std::string buffer_;
   std::size_t pos_ = 0;
-  bool eof_ = false, done_ = false, last_newline_ = true;
+  bool eof_ = false, done_ = false, last_newline_ = true, empty_cells_ = false;
   long lineno_ = 0, row_line_ = 0;
   std::uintmax_t bytes_ = 0;
   Sha256 hash_;

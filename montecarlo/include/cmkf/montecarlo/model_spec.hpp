@@ -51,6 +51,10 @@ struct ModelSpec {
   std::vector<std::string> states, state_units, inputs, measurements, parameters;
   double dt = 0.0;  ///< base step (s) the matrices are discrete at (Scenario::dt)
   int measure_every = 1;
+  /// Per measurement component, its interval in base steps (`measure_every = [...]`): each a
+  /// multiple of measure_every, their greatest common divisor. Empty: every component at every
+  /// epoch. Recordings only (cmkf simulate, cmkf estimate): a campaign refuses it.
+  std::vector<int> component_every;
   io::ModelMatrices truth;    ///< base-rate truth model; truth.theta the true theta
   io::ModelMatrices filter;   ///< base-rate filter model; filter.theta = theta0
   Eigen::VectorXd x0;         ///< truth's initial mean

@@ -127,6 +127,10 @@ struct NisWindowResult {
 /// @pre values finite and >= 0, c >= 1, m >= 1.
 [[nodiscard]] NisWindowResult nis_window_test(std::span<const double> nis_values,
                                               int measurement_dim);
+/// The same when update t measured dims[t] components (partial measurements): q_t ~ chi2_{dims[t]}
+/// and s ~ chi2_{sum dims}. @pre dims.size() == nis_values.size(), every dims[t] >= 1.
+[[nodiscard]] NisWindowResult nis_window_test(std::span<const double> nis_values,
+                                              std::span<const int> dims);
 
 // ---------------------------------------------------------------------------------------------
 // Stability between two halves of a record
