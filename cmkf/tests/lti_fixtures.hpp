@@ -1,6 +1,9 @@
 #pragma once
 // Small generic LTI systems and a generic simulator for tests (not the seed model).
+#include <gtest/gtest.h>
+
 #include <Eigen/Eigenvalues>
+#include <cmath>
 #include <random>
 #include <vector>
 
@@ -89,6 +92,26 @@ inline Record simulate(const DynamicModel& model, const MatrixX& Q, int K, std::
   }
   (void)lq;
   return r;
+}
+
+/// The score of an estimator run at theta equals central differences of its log-likelihood:
+/// `make(t)` builds a frozen estimator at t (adapt = false, log-likelihood tracked) and
+/// `run(e)` feeds it the record; `score` is the run's at theta.
+template <class Make, class Run>
+void expect_score_is_likelihood_gradient(const VectorX& score, const VectorX& theta, Make make,
+                                         Run run) {
+  for (Eigen::Index i = 0; i < theta.size(); ++i) {
+    const double h = 1e-5 * theta(i);
+    VectorX tp = theta, tm = theta;
+    tp(i) += h;
+    tm(i) -= h;
+    auto ep = make(tp);
+    auto em = make(tm);
+    run(ep);
+    run(em);
+    const double fd = (ep.log_likelihood() - em.log_likelihood()) / (2 * h);
+    EXPECT_NEAR(score(i), fd, 1e-6 * std::abs(fd) + 1e-5) << "theta_" << i;
+  }
 }
 
 }  // namespace cmkf::testing

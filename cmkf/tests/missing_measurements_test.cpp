@@ -114,17 +114,7 @@ TEST(MissingMeasurements, MlPredictsThroughAGapAndItsScoreIsTheGappedLikelihoods
   EXPECT_MATRIX_NEAR(x, base.x(), 1e-9);
   EXPECT_MATRIX_NEAR(P, base.P(), 1e-9);
   EXPECT_NEAR(loglik, base.log_likelihood(), 1e-8 * std::abs(loglik));
-  for (int i = 0; i < 2; ++i) {
-    const double h = 1e-5 * theta(i);
-    VectorX tp = theta, tm = theta;
-    tp(i) += h;
-    tm(i) -= h;
-    Ml ep = frozen(tp), em = frozen(tm);
-    run(ep);
-    run(em);
-    const double fd = (ep.log_likelihood() - em.log_likelihood()) / (2 * h);
-    EXPECT_NEAR(base.score()(i), fd, 1e-6 * std::abs(fd) + 1e-5) << "theta_" << i;
-  }
+  cmkf::testing::expect_score_is_likelihood_gradient(base.score(), theta, frozen, run);
 }
 
 // The multi-rate filter: which estimators can skip an epoch, and that the others are refused

@@ -49,6 +49,14 @@ step estimate_gaps 0 "$CMKF" estimate --imu "$work/sim_drops/imu.csv" \
   --fixes "$work/sim_drops/fixes.csv" --set 'filter.estimator="ml"' --out "$work/est_gaps" --quiet
 step verify_recording "0 1" "$CMKF" verify "$work/est_gate" --quiet
 step verify_gaps "0 1" "$CMKF" verify "$work/est_gaps" --quiet
+# A model file's recording with partial measurements (cmkf-model-simulation-1,
+# cmkf-model-estimate-1) and its evidence.
+step simulate_model 0 "$CMKF" simulate --scenario "$ROOT/models/gnss-10hz.toml" --seed 7 \
+  --duration 60 --set "campaign.checkpoints=[30.0, 60.0]" --drop 0.3 --out "$work/sim_model"
+step estimate_model 0 "$CMKF" estimate --scenario "$ROOT/models/gnss-10hz.toml" \
+  --measurements "$work/sim_model/measurements.csv" --inputs "$work/sim_model/inputs.csv" \
+  --gate 1e-3 --out "$work/est_model" --quiet
+step verify_model "0 1" "$CMKF" verify "$work/est_model" --quiet
 # The Allan deviation needs a static recording (no table motion) to find a white-noise region.
 step simulate_static 0 "$CMKF" simulate --seed 3 --duration 120 --set truth.profile.radius=0.0 \
   --out "$work/static"
@@ -86,6 +94,7 @@ step power 0 "$CMKF" power-summary "$work/power-in/results.csv" --out "$work/pow
 
 # Each kind of file was written (a command that silently wrote nothing would shrink the check).
 for f in sim/simulation.json est_seed/estimate.json est_vb/estimate.json est_gate/evidence.json \
+  sim_model/simulation.json est_model/estimate.json est_model/evidence.json \
   allan/allan.json camp/campaign.json camp/run.json camp/evidence.json camp_model/evidence.json \
   paired/comparison.json shards/s0/.chunks/config.json merged/run.json plan/plan.json \
   power/power.json; do

@@ -125,6 +125,7 @@ io::CommandSummary simulate_model(const Scenario& s, const SimulateOptions& o) {
     if (measured) write_measurement(t, step + 1 < K);
   }
   nlohmann::json j;
+  j["format"] = io::kModelSimulationFormat;
   j["command"] = "simulate";
   j["seed"] = o.seed;
   j["run"] = o.run;
@@ -469,7 +470,7 @@ io::CommandSummary estimate_model(const Scenario& s, const EstimateOptions& o) {
     }
   }
   nlohmann::json j;
-  j["format"] = io::kEstimateFormat;
+  j["format"] = io::kModelEstimateFormat;
   j["estimator"] = estimator;
   j["model"] = spec.name;
   j["parameters"] = spec.parameters;

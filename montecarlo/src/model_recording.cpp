@@ -62,23 +62,27 @@ std::int64_t step_of(double t, double t0, double dt, const std::string& path, lo
 
 }  // namespace
 
+ModelRecording::ModelRecording(const ModelSpec& model, std::string measurements_path,
+                               std::string inputs_path)
+    : measurement_header_(header_of(model.measurements)),
+      input_header_(header_of(model.inputs)),
+      measurements_path_(std::move(measurements_path)),
+      inputs_path_(std::move(inputs_path)) {
+  layout_.dt = model.dt;
+  layout_.measure_every = model.measure_every;
+}
+
 ModelRecording ModelRecording::open(const ModelSpec& model, const std::string& measurements_path,
                                     const std::string& inputs_path) {
   io::require_regular_file(measurements_path, "estimate");
   if (!inputs_path.empty()) io::require_regular_file(inputs_path, "estimate");
-  ModelRecording r;
-  r.measurement_header_ = header_of(model.measurements);
-  r.input_header_ = header_of(model.inputs);
-  r.layout_.dt = model.dt;
-  r.layout_.measure_every = model.measure_every;
-  r.measurements_path_ = measurements_path;
-  r.inputs_path_ = inputs_path;
   if (model.inputs.empty() != inputs_path.empty())
     throw io::InputError("<command line>", 0,
                          model.inputs.empty()
                              ? fmt::format("--inputs: the model {} has no inputs", model.name)
                              : fmt::format("--inputs is required: the model {} has inputs {}",
                                            model.name, fmt::join(model.inputs, ",")));
+  ModelRecording r(model, measurements_path, inputs_path);
   r.validate();
   return r;
 }
@@ -86,13 +90,7 @@ ModelRecording ModelRecording::open(const ModelSpec& model, const std::string& m
 ModelRecording ModelRecording::from_text(const ModelSpec& model, std::string measurements_text,
                                          const std::string& measurements_path,
                                          std::string inputs_text, const std::string& inputs_path) {
-  ModelRecording r;
-  r.measurement_header_ = header_of(model.measurements);
-  r.input_header_ = header_of(model.inputs);
-  r.layout_.dt = model.dt;
-  r.layout_.measure_every = model.measure_every;
-  r.measurements_path_ = measurements_path;
-  r.inputs_path_ = model.inputs.empty() ? std::string() : inputs_path;
+  ModelRecording r(model, measurements_path, model.inputs.empty() ? std::string() : inputs_path);
   r.measurements_text_ = std::move(measurements_text);
   r.inputs_text_ = std::move(inputs_text);
   r.in_memory_ = true;

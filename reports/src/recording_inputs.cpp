@@ -228,7 +228,7 @@ void read_recording_data(const fs::path& dir, RecordingInputs& in) {
   const std::string where = (dir / io::files::kEstimateJson).string();
   const std::vector<io::FileRecord> records = io::file_records_from_json(in.estimate, where);
   in.names = in.estimate.at("measurement_names").get<std::vector<std::string>>();
-  in.model_file = in.estimate.contains("parameters");
+  in.model_file = in.estimate.value("format", std::string()) == io::kModelEstimateFormat;
   in.parameters = in.model_file ? in.estimate.at("parameters").get<std::vector<std::string>>()
                                 : std::vector<std::string>{"S_vx", "S_vy"};
   read_history(dir, records, in);

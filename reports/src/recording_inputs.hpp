@@ -77,7 +77,7 @@ struct RecordingInputs {
   /// The noise parameters as history.csv names them (the seed's: S_vx, S_vy; a model file's
   /// estimate.json `parameters`).
   std::vector<std::string> parameters;
-  /// A model file's recording (estimate.json has `parameters`): innovations may have empty
+  /// A model file's recording (io::kModelEstimateFormat): innovations may have empty
   /// cells (components an epoch did not measure).
   bool model_file = false;
   std::vector<std::pair<std::string, std::string>> files;  ///< (relative name, sha256) read

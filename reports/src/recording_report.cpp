@@ -47,10 +47,12 @@ RecordingInputs load(const fs::path& dir) {
   in.estimate = io::parse_json_text(estimate_text, where);
   const std::string tag =
       in.estimate.is_object() ? in.estimate.value("format", std::string()) : std::string();
-  if (tag != io::kEstimateFormat && tag != io::kEstimateFormatOldEstimatorName)
-    throw io::InputError(
-        where, 0,
-        fmt::format("not a cmkf estimate folder: \"format\" must be \"{}\"", io::kEstimateFormat));
+  if (tag != io::kEstimateFormat && tag != io::kEstimateFormatOldEstimatorName &&
+      tag != io::kModelEstimateFormat)
+    throw io::InputError(where, 0,
+                         fmt::format("not a cmkf estimate folder: \"format\" must be \"{}\" or "
+                                     "\"{}\"",
+                                     io::kEstimateFormat, io::kModelEstimateFormat));
   io::check_file_records(dir, in.estimate, where);
   io::check_run_tie(dir, "estimate_json_sha256", io::files::kEstimateJson,
                     io::sha256_hex(estimate_text));

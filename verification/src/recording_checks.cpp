@@ -72,12 +72,14 @@ RecordingData read_recording(const fs::path& dir, io::Evidence& ev) {
   const nlohmann::json j = io::parse_json_text(text, where);
   const std::string tag = j.is_object() ? j.value("format", std::string()) : std::string();
   const bool old_name = tag == io::kEstimateFormatOldEstimatorName;
-  if (tag != io::kEstimateFormat && !old_name)
+  // A model file's estimate names its parameters and writes theta; the seed's writes S_v.
+  const bool model_file = tag == io::kModelEstimateFormat;
+  if (tag != io::kEstimateFormat && !old_name && !model_file)
     throw io::InputError(where, 0,
-                         fmt::format("not a cmkf estimate folder: \"format\" must be \"{}\" (an "
-                                     "older cmkf wrote no innovations or no run.json: run `cmkf "
-                                     "estimate` again)",
-                                     io::kEstimateFormat));
+                         fmt::format("not a cmkf estimate folder: \"format\" must be \"{}\" or "
+                                     "\"{}\" (an older cmkf wrote no innovations or no run.json: "
+                                     "run `cmkf estimate` again)",
+                                     io::kEstimateFormat, io::kModelEstimateFormat));
   io::FileRecorder own{std::string(io::files::kEstimateJson)};
   own.add(text);
   ev.judged = {own.finish()};
@@ -100,8 +102,6 @@ RecordingData read_recording(const fs::path& dir, io::Evidence& ev) {
   const auto h = j.find("halves");
   if (h == j.end() || !(h->is_null() || (h->is_object() && h->contains("second"))))
     throw io::InputError(where, 0, "\"halves\" is missing or incomplete");
-  // A model file's estimate names its parameters and writes theta; the seed's writes S_v.
-  const bool model_file = j.contains("parameters");
   const char* value_key = model_file ? "theta" : "S_v";
   const std::string sd_key = std::string(value_key) + "_sd";
   d.parameters = model_file ? required<std::vector<std::string>>(j, "parameters", where)

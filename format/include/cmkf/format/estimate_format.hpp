@@ -23,6 +23,13 @@ inline constexpr std::string_view kEstimateFormat = "cmkf-estimate-3";
 /// "estimator", which its readers (`cmkf verify`, `cmkf report`) read as "cm".
 inline constexpr std::string_view kEstimateFormatOldEstimatorName = "cmkf-estimate-2";
 
+/// Format tag of estimate.json for a model file's recording (docs/model-files.md, "Recordings"):
+/// the model's parameters by name (`parameters`, `theta`, `theta_sd`, ...) instead of the seed's
+/// S_v, and innovations.csv with the cells of components not measured empty.
+inline constexpr std::string_view kModelEstimateFormat = "cmkf-model-estimate-1";
+/// Format tag of simulation.json of `cmkf simulate --scenario MODEL.toml`.
+inline constexpr std::string_view kModelSimulationFormat = "cmkf-model-simulation-1";
+
 namespace files {
 inline constexpr std::string_view kEstimateJson = "estimate.json";
 inline constexpr std::string_view kHistoryCsv = "history.csv";

@@ -79,7 +79,7 @@ class ModelRecording {
   void replay(const ModelRecordingVisitor& v) const;
 
  private:
-  ModelRecording() = default;
+  ModelRecording(const ModelSpec& model, std::string measurements_path, std::string inputs_path);
   void validate();
 
   std::vector<std::string> measurement_header_, input_header_;
