@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "cmkf/lti_model.hpp"
+#include "cmkf/ml_estimator.hpp"
 #include "cmkf/random.hpp"
 
 namespace cmkf::testing {
@@ -93,6 +94,25 @@ inline Record simulate(const DynamicModel& model, const MatrixX& Q, int K, std::
   (void)lq;
   return r;
 }
+
+/// "ml" frozen at a theta (adapt = false, log-likelihood tracked) on a 300-step record of
+/// system_with_index(2) drawn at theta = (0.02, 0.01): the likelihood and score tests' setup.
+struct FrozenMl {
+  using Estimator = MlEstimator<Dynamic, Dynamic, Dynamic>;
+  DynamicModel model = system_with_index(2);
+  VectorX theta = (VectorX(2) << 0.02, 0.01).finished();
+  Record rec;
+  MatrixX G = model.H().completeOrthogonalDecomposition().pseudoInverse();
+  MatrixX P0 = MatrixX::Identity(model.states(), model.states());
+
+  explicit FrozenMl(std::uint64_t seed) : rec(simulate(model, model.Q(theta), 300, seed)) {}
+  Estimator at(const VectorX& t) const {
+    MlEstimatorOptions o;
+    o.adapt = false;
+    o.track_log_likelihood = true;
+    return Estimator(model, t, G, P0, o);
+  }
+};
 
 /// The score of an estimator run at theta equals central differences of its log-likelihood:
 /// `make(t)` builds a frozen estimator at t (adapt = false, log-likelihood tracked) and

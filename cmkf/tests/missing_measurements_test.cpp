@@ -67,17 +67,13 @@ TEST(MissingMeasurements, CovarianceMatchingDropsOnlyTheResidualsAGapTouches) {
 // predicts. Its state equals a plain Kalman filter's that skips the same updates, and the score
 // still equals central differences of the log-likelihood of the gapped record.
 TEST(MissingMeasurements, MlPredictsThroughAGapAndItsScoreIsTheGappedLikelihoodsGradient) {
-  const auto model = cmkf::testing::system_with_index(2);
-  const VectorX theta = (VectorX(2) << 0.02, 0.01).finished();
-  const auto rec = cmkf::testing::simulate(model, model.Q(theta), 300, 77);
-  const MatrixX G = model.H().completeOrthogonalDecomposition().pseudoInverse();
-  const MatrixX P0 = MatrixX::Identity(model.states(), model.states());
-  const auto frozen = [&](const VectorX& t) {
-    cmkf::MlEstimatorOptions o;
-    o.adapt = false;
-    o.track_log_likelihood = true;
-    return Ml(model, t, G, P0, o);
-  };
+  const cmkf::testing::FrozenMl setup(77);
+  const auto& model = setup.model;
+  const VectorX& theta = setup.theta;
+  const auto& rec = setup.rec;
+  const MatrixX& G = setup.G;
+  const MatrixX& P0 = setup.P0;
+  const auto frozen = [&](const VectorX& t) { return setup.at(t); };
   const auto run = [&](Ml& e) {
     e.start(rec.z[0]);
     for (int k = 1; k < static_cast<int>(rec.z.size()); ++k) {

@@ -90,17 +90,13 @@ TEST(PartialMeasurements, RowsOutsideTheMeasurementOrUnorderedAreRefused) {
 // rows, its log-likelihood the sum of the partial innovations' terms, and its score the
 // central differences of that log-likelihood.
 TEST(PartialMeasurements, MlLikelihoodAndScoreAreThoseOfThePartialRecord) {
-  const auto model = cmkf::testing::system_with_index(2);
-  const VectorX theta = (VectorX(2) << 0.02, 0.01).finished();
-  const auto rec = cmkf::testing::simulate(model, model.Q(theta), 300, 78);
-  const MatrixX G = model.H().completeOrthogonalDecomposition().pseudoInverse();
-  const MatrixX P0 = MatrixX::Identity(model.states(), model.states());
-  const auto frozen = [&](const VectorX& t) {
-    cmkf::MlEstimatorOptions o;
-    o.adapt = false;
-    o.track_log_likelihood = true;
-    return Ml(model, t, G, P0, o);
-  };
+  const cmkf::testing::FrozenMl setup(78);
+  const auto& model = setup.model;
+  const VectorX& theta = setup.theta;
+  const auto& rec = setup.rec;
+  const MatrixX& G = setup.G;
+  const MatrixX& P0 = setup.P0;
+  const auto frozen = [&](const VectorX& t) { return setup.at(t); };
   const auto run = [&](Ml& e) {
     e.start(rec.z[0]);
     for (int k = 1; k < static_cast<int>(rec.z.size()); ++k) {

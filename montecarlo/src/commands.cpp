@@ -48,6 +48,10 @@ io::CommandSummary run_simulate(const SimulateOptions& o) {
                            fmt::format("--duration must be positive, got {}", *o.duration));
     std::vector<std::string> sets = o.sets;
     sets.push_back(fmt::format("duration={}", io::format_double(*o.duration)));
+    // A simulation has no checkpoints: a model file's [campaign] checkpoints beyond the new
+    // duration are its campaigns', not an error of this recording.
+    if (s.model)
+      sets.push_back(fmt::format("campaign.checkpoints=[{}]", io::format_double(*o.duration)));
     try {
       s = load_scenario(o.scenario, sets);
     } catch (const io::InputError& e) {

@@ -324,7 +324,8 @@ Document build(const RecordingInputs& in, const std::vector<FigureBlock>& figure
           fmt::format("{} [{}, {}] (95%)", number(c.N * c.N), number(c.N_low * c.N_low),
                       number(c.N_high * c.N_high)));
     }
-  } else {
+  } else if (!in.model_file) {
+    // (A model file's recording has no IMU file: its inputs are the model's own.)
     row("Allan deviation", fmt::format("not computed: the IMU file {} was not available",
                                        j.value("imu", std::string())));
   }
