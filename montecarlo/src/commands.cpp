@@ -9,6 +9,7 @@
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <utility>
 
 #include "cmkf/format/campaign_format.hpp"
 #include "cmkf/format/csv.hpp"
@@ -118,16 +119,8 @@ io::CommandSummary run_simulate(const SimulateOptions& o) {
   j["fix_every"] = o.fix_every;
   j["drop_fixes"] = o.drop_fixes;
   j["dropped_fixes"] = dropped;
-  j["scenario"] = to_json(s);
-  out.open("simulation.json") << j.dump(2) << "\n";
-  out.commit();
-  io::CommandSummary summary;
-  summary.notes = s.notes;
-  return summary;
+  return detail::finish_simulation(out, std::move(j), s);
 }
-
-// z_0.975: the half-width of a two-sided 95% normal interval in standard errors.
-constexpr double kZ95 = 1.959963984540054;
 
 io::CommandSummary run_estimate(const EstimateOptions& o) {
   const std::string start_time = detail::utc_now();

@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
+#include <utility>
 
 #include "cmkf/format/campaign_format.hpp"
 #include "cmkf/format/csv.hpp"
@@ -41,9 +42,6 @@ namespace {
 
 // `cmkf simulate --drop`'s stream of (seed, run); the truth uses streams 0, 1 and 2.
 constexpr std::uint64_t kCellDropStream = 3;
-
-// z_0.975: the half-width of a two-sided 95% normal interval in standard errors.
-constexpr double kZ95 = 1.959963984540054;
 
 std::string join_header(const std::vector<std::string>& names) {
   return fmt::format("t,{}\n", fmt::join(names, ","));
@@ -134,12 +132,7 @@ io::CommandSummary simulate_model(const Scenario& s, const SimulateOptions& o) {
   j["drop"] = o.drop;
   j["dropped_cells"] = dropped_cells;
   j["dropped_rows"] = dropped_rows;
-  j["scenario"] = to_json(s);
-  out.open("simulation.json") << j.dump(2) << "\n";
-  out.commit();
-  io::CommandSummary summary;
-  summary.notes = s.notes;
-  return summary;
+  return finish_simulation(out, std::move(j), s);
 }
 
 namespace {

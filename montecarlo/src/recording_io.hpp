@@ -9,8 +9,13 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
+#include "cmkf/format/command_summary.hpp"
 #include "cmkf/format/csv_reader.hpp"
 #include "cmkf/format/input_error.hpp"
+#include "cmkf/format/output_dir.hpp"
+#include "cmkf/montecarlo/scenario.hpp"
 
 namespace cmkf::mc::detail {
 
@@ -33,5 +38,17 @@ inline void expect_same_bytes(io::CsvReader& reader, const std::string& validate
 
 /// A time as the recordings write it (12 significant digits: exact for the grid's times).
 inline std::string time_text(double t) { return fmt::format("{:.12g}", t); }
+
+/// Ends `cmkf simulate`: simulation.json (`j` with the resolved scenario added) and the folder
+/// committed; the summary carries the scenario's notes.
+inline io::CommandSummary finish_simulation(io::OutputDir& out, nlohmann::json j,
+                                            const Scenario& s) {
+  j["scenario"] = to_json(s);
+  out.open("simulation.json") << j.dump(2) << "\n";
+  out.commit();
+  io::CommandSummary summary;
+  summary.notes = s.notes;
+  return summary;
+}
 
 }  // namespace cmkf::mc::detail

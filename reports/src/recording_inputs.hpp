@@ -14,6 +14,7 @@
 #include <utility>
 #include <vector>
 
+#include "cmkf/constants.hpp"
 #include "cmkf/format/evidence_format.hpp"
 
 namespace cmkf::reports::detail {
@@ -59,8 +60,8 @@ class RowReducer {
   std::vector<std::vector<double>> kept_;
 };
 
-/// z_0.975: the half-width of the estimate figure's 95% band in standard errors.
-inline constexpr double kZ95 = 1.959963984540054;
+/// The estimate figure's 95% band: +- kZ95 standard errors.
+using cmkf::kZ95;
 /// The figure lags of the innovations' autocorrelation (the checks test 1..5).
 inline constexpr int kFigureLags = 50;
 /// The NIS is drawn as its moving average over this many updates, with that average's region.

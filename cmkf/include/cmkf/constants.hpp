@@ -9,5 +9,7 @@ namespace cmkf {
 inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// +infinity.
 inline constexpr double kInf = std::numeric_limits<double>::infinity();
+/// z_0.975: the half-width of a two-sided 95% normal interval in standard errors.
+inline constexpr double kZ95 = 1.959963984540054;
 
 }  // namespace cmkf
