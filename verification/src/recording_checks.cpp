@@ -44,6 +44,7 @@ struct RecordingData {
   std::vector<int> dof;                 ///< per update: the components it measured
   double split_t = 0.0;
   std::int64_t missing_fixes = 0;  ///< estimate.json's (also in the evidence)
+  bool model_file = false;         ///< a model file's recording (epochs, not fixes)
 
   // The rows with t in (a, b].
   std::pair<std::size_t, std::size_t> rows(double a, double b) const {
@@ -89,6 +90,7 @@ RecordingData read_recording(const fs::path& dir, io::Evidence& ev) {
   io::check_run_tie(dir, "estimate_json_sha256", io::files::kEstimateJson, ev.judged[0].sha256);
   RecordingData d;
   d.dir = dir.string();
+  d.model_file = model_file;
   d.components = required<std::vector<std::string>>(j, "measurement_names", where);
   const double t0 = required<double>(j, "t0", where);
   d.duration = required<double>(j, "duration", where);
@@ -218,18 +220,19 @@ void too_few_updates(const io::Requirement& r, std::string id, const Window& w,
     out.not_verified(r, std::move(id), w.text, why);
     return;
   }
-  out.test(r, std::move(id), w.text, figure, [why, updates, missing = d.missing_fixes](double) {
-    TestResult t;
-    t.name = "window without enough updates";
-    t.statistic = static_cast<double>(updates);
-    t.p_value = 0.0;
-    t.passed = false;
-    t.note = fmt::format(
-        "{}, and {} fixes are missing from the recording: the requirement "
-        "cannot be verified in this window",
-        why, missing);
-    return t;
-  });
+  const char* what = d.model_file ? "epochs have no measurement in" : "fixes are missing from";
+  out.test(r, std::move(id), w.text, figure,
+           [why, updates, what, missing = d.missing_fixes](double) {
+             TestResult t;
+             t.name = "window without enough updates";
+             t.statistic = static_cast<double>(updates);
+             t.p_value = 0.0;
+             t.passed = false;
+             t.note = fmt::format(
+                 "{}, and {} {} the recording: the requirement cannot be verified in this window",
+                 why, missing, what);
+             return t;
+           });
 }
 
 // A test of `statistic` against the symmetric region [-half_width, half_width], decided by
@@ -451,8 +454,10 @@ io::Evidence verify_recording(const fs::path& dir, const VerifyOptions& options)
   const std::size_t m = decide_family(std::move(sink), reqs, ev);
   if (m == 0) ev.message = nothing_verified(ev, "recording");
   if (ev.editing.missing_fixes > 0 || !ev.editing.edited_t.empty())
-    ev.message += fmt::format(" ({} fixes missing from the recording, {} edited by the gate)",
-                              ev.editing.missing_fixes, ev.editing.edited_t.size());
+    ev.message +=
+        fmt::format(" ({} {} the recording, {} edited by the gate)", ev.editing.missing_fixes,
+                    d.model_file ? "epochs without a measurement in" : "fixes missing from",
+                    ev.editing.edited_t.size());
   return ev;
 }
 
