@@ -97,9 +97,15 @@ std::ofstream& OutputDir::open(const std::string& name) {
   File f;
   f.name = name;
   f.partial = dir_ / ("." + name + ".partial");
-  f.stream = std::make_unique<std::ofstream>(f.partial, std::ios::binary | std::ios::trunc);
-  if (!*f.stream) throw InputError(f.partial.string(), 0, "cannot open file for writing");
+  // Made and registered under the lock: a stop between the two would leave the partial file
+  // behind, known to no OutputDir, and with it the folder that holds it (stop_on_signal).
   const std::lock_guard<std::mutex> guard(live_outputs().lock);
+  f.stream = std::make_unique<std::ofstream>(f.partial, std::ios::binary | std::ios::trunc);
+  if (!*f.stream) {
+    std::error_code ec;
+    std::filesystem::remove(f.partial, ec);
+    throw InputError(f.partial.string(), 0, "cannot open file for writing");
+  }
   files_.push_back(std::move(f));
   return *files_.back().stream;
 }
