@@ -155,6 +155,13 @@ struct RecordingFilters {
     c.P0 = P0;
     c.theta0 = spec.filter.theta;
     f->start(c);
+    // history.csv writes the model's states: a filter with others cannot be recorded here (a
+    // campaign refuses it at its first step likewise).
+    const auto n = static_cast<Eigen::Index>(spec.states.size());
+    CMKF_ENSURE(
+        f->state().size() == n && f->covariance().rows() == n && f->covariance().cols() == n,
+        "filter \"{}\": state {} and covariance {}x{}, the model has {} states", f->name(),
+        f->state().size(), f->covariance().rows(), f->covariance().cols(), n);
     return f;
   }
 };
@@ -186,25 +193,41 @@ ParameterView parameters_of(const FilterUnderTest& f, std::int64_t updates) {
   return v;
 }
 
-// The innovation of the prediction (x, P) for the components `rows` of z: what the update will
-// use, and what the gate judges before it.
-struct PredictedInnovation {
-  VectorX nu, w;  // nu_s and w = L^-1 nu_s (S_s = L L^T)
+// One epoch's innovation as innovations.csv writes it: nu over the components measured, its
+// covariance S and w = L^-1 nu (S = L L^T).
+struct EpochInnovation {
+  VectorX nu, w;
   MatrixX S;
   double nis = 0.0;
 };
-PredictedInnovation predicted_innovation(const DynamicModel& model, const VectorX& x,
-                                         const MatrixX& P, const VectorX& z,
-                                         const MeasurementRows& rows) {
-  const MatrixX Hs = model.H()(rows, Eigen::all);
-  PredictedInnovation p;
-  p.S = Hs * P * Hs.transpose() + model.R()(rows, rows);
-  p.nu = z(rows) - Hs * x;
-  const Eigen::LLT<MatrixX> llt(p.S);
+EpochInnovation whitened(VectorX nu, MatrixX S) {
+  EpochInnovation e;
+  const Eigen::LLT<MatrixX> llt(S);
   CMKF_ENSURE(llt.info() == Eigen::Success, "innovation covariance S is not positive definite");
-  p.w = llt.matrixL().solve(p.nu);
-  p.nis = p.w.squaredNorm();
-  return p;
+  e.w = llt.matrixL().solve(nu);
+  e.nis = e.w.squaredNorm();
+  e.nu = std::move(nu);
+  e.S = std::move(S);
+  return e;
+}
+// The innovation of the built-in filter's prediction (x, P) for the components `rows` of z:
+// what the gate judges before the update (and what an edited epoch records).
+EpochInnovation predicted_innovation(const DynamicModel& model, const VectorX& x, const MatrixX& P,
+                                     const VectorX& z, const MeasurementRows& rows) {
+  const MatrixX Hs = model.H()(rows, Eigen::all);
+  return whitened(z(rows) - Hs * x, Hs * P * Hs.transpose() + model.R()(rows, rows));
+}
+// The filter's own innovation of the update it just made (FilterUnderTest::innovation(), as a
+// campaign records it: a user's filter, linear or not, reports its own nu and S).
+EpochInnovation own_innovation(const FilterUnderTest& f, std::size_t measured) {
+  const auto r = static_cast<Eigen::Index>(measured);
+  CMKF_ENSURE(f.innovation().size() == r && f.innovation_covariance().rows() == r &&
+                  f.innovation_covariance().cols() == r,
+              "filter \"{}\": innovation {} and its covariance {}x{} after an update of {} "
+              "components",
+              f.name(), f.innovation().size(), f.innovation_covariance().rows(),
+              f.innovation_covariance().cols(), r);
+  return whitened(f.innovation(), f.innovation_covariance());
 }
 
 std::vector<double> to_vector(const VectorX& v) { return {v.begin(), v.end()}; }
@@ -269,6 +292,12 @@ io::CommandSummary estimate_model(const Scenario& s, const EstimateOptions& o) {
                            fmt::format("--gate {} must lie strictly between 0 and 1", *o.gate));
     can(probe->handles_missing_measurements(), "<command line>", 0,
         "--gate edits epochs, which the filter must then skip");
+    // The gate judges the prediction before the update, which only the built-in filter's model
+    // gives: a user's filter reports its innovation after its update.
+    if (o.filter_factory)
+      throw io::InputError("<command line>", 0,
+                           "--gate judges the innovation of the prediction, which a user's filter "
+                           "does not report (its innovation() is that of its update)");
     for (int d = 1; d <= m; ++d)
       gate_threshold.push_back(boost::math::quantile(
           boost::math::complement(boost::math::chi_squared(static_cast<double>(d)), *o.gate)));
@@ -316,7 +345,7 @@ io::CommandSummary estimate_model(const Scenario& s, const EstimateOptions& o) {
     line += '\n';
     hist.write(line);
   };
-  const auto write_innovation = [&](double t, const PredictedInnovation& inn,
+  const auto write_innovation = [&](double t, const EpochInnovation& inn,
                                     const MeasurementRows& rows, bool edited) {
     std::vector<double> w(static_cast<std::size_t>(m), NAN), nu = w, sd = w;
     for (std::size_t r = 0; r < rows.size(); ++r) {
@@ -380,19 +409,26 @@ io::CommandSummary estimate_model(const Scenario& s, const EstimateOptions& o) {
         {"samples", v.samples},
         {"edited_fixes", edited}};
   };
-  // One epoch's update of filter f (or its edit by the gate); returns whether it was edited.
-  const auto update = [&](FilterUnderTest& f, const VectorX& z, const MeasurementRows& rows,
-                          const PredictedInnovation& inn) {
-    if (!gate_threshold.empty() && inn.nis > gate_threshold[rows.size() - 1]) {
-      f.skip();
-      return true;
+  // One epoch's update of filter f, or its edit by the gate (judged on the prediction); returns
+  // the innovation it records: the prediction's for an edited epoch, else the filter's own.
+  struct Epoch {
+    EpochInnovation innovation;
+    bool edited = false;
+  };
+  const auto update = [&](FilterUnderTest& f, const VectorX& z, const MeasurementRows& rows) {
+    if (!gate_threshold.empty()) {
+      EpochInnovation inn = predicted_innovation(model, f.state(), f.covariance(), z, rows);
+      if (inn.nis > gate_threshold[rows.size() - 1]) {
+        f.skip();
+        return Epoch{std::move(inn), true};
+      }
     }
     if (static_cast<int>(rows.size()) == m) {
       f.update(z);
     } else {
       f.update_rows(z, rows);
     }
-    return false;
+    return Epoch{own_innovation(f, rows.size()), false};
   };
   rec.replay({[&](std::int64_t e, double t, const VectorX& z, const MeasurementRows& rows) {
                 if (e == 0) {
@@ -400,25 +436,20 @@ io::CommandSummary estimate_model(const Scenario& s, const EstimateOptions& o) {
                   write_row(*filter, t, NAN);
                   return;
                 }
-                const auto inn =
-                    predicted_innovation(model, filter->state(), filter->covariance(), z, rows);
                 const bool starts_second =
                     !second && split >= 1 && e >= split && static_cast<int>(rows.size()) == m;
                 const VectorX x_prior = starts_second ? filter->state() : VectorX();
                 const MatrixX P_prior = starts_second ? filter->covariance() : MatrixX();
-                const bool edited = update(*filter, z, rows, inn);
+                const Epoch epoch = update(*filter, z, rows);
+                const bool edited = epoch.edited;
                 ++updates;
                 if (edited) {
                   edited_t.push_back(t);
                   edited_epochs.insert(e);
                 }
-                write_row(*filter, t, inn.nis);
-                write_innovation(t, inn, rows, edited);
-                if (second) {
-                  const auto inn2 =
-                      predicted_innovation(model, second->state(), second->covariance(), z, rows);
-                  if (update(*second, z, rows, inn2)) ++second_edited;
-                }
+                write_row(*filter, t, epoch.innovation.nis);
+                write_innovation(t, epoch.innovation, rows, edited);
+                if (second && update(*second, z, rows).edited) ++second_edited;
                 if (starts_second) {
                   first_half_updates = updates;
                   halves["split_t"] = t - L.t0;

@@ -82,6 +82,17 @@ TEST(ModelFileErrors, MeasurementInterval) {
   expect_error_at(three, "measure_every", "not a whole number of measurement intervals");
   expect_error(kBase, "case.toml", {"model.measure_every=100"}, "--set[1]", 1,
                "at least 2 are needed");
+  // One interval per component (recordings): the right length, whole numbers in range.
+  const std::string two = edit("inputs = ", "inputs = []\nmeasure_every = [1, 2]");
+  expect_error_at(two, "measure_every", "an array of 1 integers");
+  const std::string zeros = edit("inputs = ", "inputs = []\nmeasure_every = [0]");
+  expect_error_at(zeros, "measure_every", "model.measure_every[0] must be an integer in [1, ");
+  const std::string half = edit("inputs = ", "inputs = []\nmeasure_every = [2.5]");
+  expect_error_at(half, "measure_every", "model.measure_every[0] must be an integer");
+  const auto spec = cmkf::mc::parse_model_spec(
+      edit("inputs = ", "inputs = []\nmeasure_every = [2]"), "case.toml");
+  EXPECT_EQ(spec.measure_every, 2);
+  EXPECT_EQ(spec.component_every, std::vector<int>{2});
 }
 
 TEST(ModelFileErrors, InputTable) {

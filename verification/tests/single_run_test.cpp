@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <boost/math/distributions/chi_squared.hpp>
+
 #include <algorithm>
 #include <boost/math/distributions/binomial.hpp>
 #include <boost/math/distributions/normal.hpp>
@@ -281,6 +283,24 @@ TEST(SingleRun, NisWindowMatchesClosedForm) {
   }
 }
 
+// Updates of different dimensions (partial measurements): the sum is chi2 of the summed dof,
+// the constant-dimension form is the same test, and a value far above its own dof is rejected.
+TEST(SingleRun, NisWindowWithPerUpdateDimensions) {
+  const NisValues q{0.5, 3.0, 1.2, 2.5};
+  const std::vector<int> same(q.size(), 2), mixed{1, 2, 1, 2};
+  const NisWindowResult a = nis_window_test(q, same), b = nis_window_test(q, 2);
+  EXPECT_EQ(a.dof, b.dof);
+  EXPECT_EQ(a.p_value, b.p_value);
+  const NisWindowResult c = nis_window_test(q, mixed);
+  EXPECT_EQ(c.dof, 6.0);
+  EXPECT_NEAR(c.p_value,
+              std::min(1.0, 2.0 * std::min(boost::math::cdf(boost::math::chi_squared(6.0), 7.2),
+                                           boost::math::cdf(boost::math::complement(
+                                               boost::math::chi_squared(6.0), 7.2)))),
+              1e-12);
+  EXPECT_LT(nis_window_test(NisValues{40.0, 1.0}, std::vector<int>{1, 1}).p_value, 1e-6);
+}
+
 TEST(SingleRun, NisWindowKeepsSmallTailsAtLargeDof) {
   // dof = m c = 1e7: against the Wilson-Hilferty approximation (cube root of chi2_k / k normal
   // with mean 1 - 2/(9k) and variance 2/(9k)), whose error is O(1/k), at sums 3 and 10 of its
@@ -389,6 +409,10 @@ TEST(SingleRun, RejectsBadInputs) {
   EXPECT_THROW((void)nis_window_test(NisValues{1.0, 2.0}, 0), cmkf::Error);
   EXPECT_THROW((void)nis_window_test(NisValues{1.0, -0.1}, 2), cmkf::Error);
   EXPECT_THROW((void)nis_window_test(NisValues{1.0, kInf}, 2), cmkf::Error);
+  // Per-update dimensions (partial measurements): one per value, each >= 1.
+  const std::vector<int> dims{1, 2};
+  EXPECT_THROW((void)nis_window_test(NisValues{1.0}, dims), cmkf::Error);
+  EXPECT_THROW((void)nis_window_test(NisValues{1.0, 2.0}, std::vector<int>{1, 0}), cmkf::Error);
 
   // Stability: finite estimates, finite positive standard errors, equal sizes.
   EXPECT_THROW((void)stability_test(1.0, 0.0, 0.5, 0.4), cmkf::Error);
